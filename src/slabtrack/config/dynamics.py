@@ -1,0 +1,55 @@
+"""``[vehicle]``, ``[irregularity]`` and ``[simulation]`` (paper §3, Table 2; spec dynamic_model.md §4–7)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from slabtrack.config.base import StrictModel
+
+
+class VehicleConfig(StrictModel):
+    """The 11-DOF bogie of paper Table 2; the half car body is a constant load M_0 g."""
+
+    bogie_mass: float = Field(default=2600.0, gt=0, description="M_b, kg")
+    wheelset_mass: float = Field(default=1800.0, gt=0, description="M_w, kg")
+    car_body_mass: float = Field(default=28000.0, ge=0, description="M_0 (half car body), kg")
+    axle_load: float | None = Field(
+        default=None, gt=0, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it"
+    )
+    bogie_roll_inertia: float = Field(default=1700.0, gt=0, description="J_br, kg·m²")
+    bogie_pitch_inertia: float = Field(default=1500.0, gt=0, description="J_bp, kg·m²")
+    wheelset_roll_inertia: float = Field(default=1100.0, gt=0, description="J_wr, kg·m²")
+    half_gauge: float = Field(default=0.75, gt=0, description="L, track centre to running circle, m")
+    half_wheelbase: float = Field(default=1.28, gt=0, description="d, m")
+    suspension_half_span: float = Field(default=1.00, gt=0, description="Δ, lateral, m")
+    primary_stiffness: float = Field(default=1.2e6, gt=0, description="k per spring, N/m")
+    primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m")
+    hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]")
+    gravity: float = Field(default=9.81, gt=0, description="m/s²")
+
+
+class IrregularityConfig(StrictModel):
+    """Vertical track irregularity (longitudinal level) as a sum of sines, scaled to a track class."""
+
+    psd: Literal["claus_schiehlen", "fra"] = "claus_schiehlen"
+    A_v: float = Field(default=4.032e-7, gt=0, description="m·rad (drops out after scaling)")
+    Omega_r: float = Field(default=0.0206, gt=0, description="rad/m")
+    Omega_c: float = Field(default=0.8246, gt=0, description="rad/m")
+    wavelength_min: float = Field(default=1.0, gt=0, description="m")
+    wavelength_max: float = Field(default=25.0, gt=0, description="m")
+    n_components: int = Field(default=2000, ge=10)
+    track_class: Literal["A", "B", "C", "D", "E"] = "C"
+    class_sd: dict[str, float] | None = Field(
+        default=None, description="SD per class A–E, m; None: the documented default for the speed range"
+    )
+
+
+class SimulationConfig(StrictModel):
+    """Coupled vehicle–track time integration."""
+
+    speed: float = Field(default=250.0 / 3.6, gt=0, description="m/s")
+    seed: int = Field(default=1, ge=0)
+    time_step: float = Field(default=2.0e-5, gt=0, description="s")
+    model: Literal["3d", "2d"] = "3d"

@@ -1,0 +1,74 @@
+"""``[track]``: data of the dynamic track model (paper Section 3, Table 1; spec dynamic_model.md §2)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from slabtrack.config.base import StrictModel
+
+
+class RailConfig(StrictModel):
+    """One rail as a Rayleigh–Timoshenko beam (paper Section 3)."""
+
+    EI: float = Field(default=6.4e6, gt=0, description="bending stiffness, N·m²")
+    kappa_GA: float = Field(default=250e6, gt=0, description="shear stiffness κGA, N")
+    mass_per_length: float = Field(default=60.0, gt=0, description="kg/m")
+    rotary_inertia: float = Field(default=0.24, ge=0, description="m r², kg·m")
+    lateral_position: float = Field(default=0.75, gt=0, description="|y| of each rail axis, m")
+
+
+class RailPadConfig(StrictModel):
+    """Rail pad per seat; distributed over its footprint as n_x × n_y parallel spring–dampers."""
+
+    stiffness: float = Field(default=34e6, gt=0, description="N/m per seat")
+    damping: float = Field(default=5.8e3, ge=0, description="N·s/m per seat")
+    footprint_x: float = Field(default=0.15, gt=0, description="m [assumption]")
+    footprint_y: float = Field(default=0.15, gt=0, description="m [assumption]")
+    springs_x: int = Field(default=3, ge=1)
+    springs_y: int = Field(default=3, ge=1)
+
+
+class SlabMatConfig(StrictModel):
+    """3 mm rubber slab mat between panel and roadbed, springs in x, y and z (per area)."""
+
+    stiffness: float = Field(default=1.0e9, gt=0, description="N/m³, vertical")
+    damping: float = Field(default=250e3, ge=0, description="N·s/m³, vertical")
+    shear_stiffness_ratio: float = Field(default=1.0, ge=0, description="in-plane / vertical [assumption]")
+
+
+class FoundationConfig(StrictModel):
+    """Winkler foundation under the roadbed (vertical)."""
+
+    stiffness: float = Field(default=100e6, gt=0, description="bed modulus, N/m³")
+    damping: float = Field(default=82e3, ge=0, description="N·s/m³")
+
+
+class LayoutConfig(StrictModel):
+    """Track length and the zones of shell and beam modelling."""
+
+    seat_spacing: float = Field(default=0.65, gt=0, description="m")
+    n_seats: int = Field(default=120, ge=8, description="rail seats along the model (120 → 78 m)")
+    seats_per_panel: int = Field(default=8, ge=1, description="8 seats → 5.2 m panels")
+    shell_panels: int = Field(default=5, ge=0, description="panels modelled with shells in the middle")
+    end_condition: Literal["clamped", "free"] = "clamped"
+
+
+class MeshConfig(StrictModel):
+    element_size: float = Field(default=0.11, gt=0, description="target shell element size, m")
+    rail_elements_per_bay: int = Field(default=4, ge=1, description="rail elements between two seats")
+    max_memory_bytes: float = Field(default=8 * 2**30, gt=0, description="refuse meshes estimated above this")
+
+
+class TrackConfig(StrictModel):
+    rail: RailConfig = RailConfig()
+    pad: RailPadConfig = RailPadConfig()
+    slab_mat: SlabMatConfig = SlabMatConfig()
+    foundation: FoundationConfig = FoundationConfig()
+    layout: LayoutConfig = LayoutConfig()
+    mesh: MeshConfig = MeshConfig()
+    roadbed_E: float | None = Field(
+        default=None, gt=0, description="roadbed modulus for the dynamic model, Pa; None: materials.roadbed.E"
+    )
+    concrete_damping: float = Field(default=0.0, ge=0, description="stiffness-proportional β of concrete")

@@ -1,0 +1,1 @@
+"""Finite elements: reference element definitions (``fe.elements``), vectorised assembly, meshes, MPC."""

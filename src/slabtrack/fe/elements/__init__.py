@@ -1,0 +1,1 @@
+"""Element definitions. Each returns element matrices for *all* elements at once, shape (n_el, n, n)."""

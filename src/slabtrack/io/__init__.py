@@ -1,0 +1,1 @@
+"""Input/output at the edges: results (netCDF), VTK, CSV, atomic file writes."""

@@ -1,0 +1,42 @@
+"""The modal basis handed from the modal analysis to the interaction and stress recovery.
+
+Complex modes of the non-proportionally damped track (spec dynamic_model.md §3): with
+A_t = [[C, M], [M, 0]], B_t = [[K, 0], [0, -M]] and (λ A_t + B_t) ψ = 0, ψ = [φ; λφ], normalised
+ψᵀ A_t ψ = 1 (plain transpose), the modal equations are
+
+    η̇_r = λ_r η_r + φ_rᵀ f(t),        q = Σ_r φ_r η_r.
+
+Only one eigenvalue of each conjugate pair is stored (Im λ > 0) with ``weight`` 2, so that for a
+real load q = Σ_r weight_r · Re(φ_r η_r); real (overdamped) eigenvalues have ``weight`` 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ModalBasis:
+    lam: np.ndarray  # (n_modes,) complex eigenvalues, Im ≥ 0, sorted by |λ|
+    weight: np.ndarray  # (n_modes,) 2.0 for a conjugate pair, 1.0 for a real eigenvalue
+    rail_x: np.ndarray  # (n_nodes,) x of the rail nodes (all rails share them)
+    rail_shapes: np.ndarray  # (n_rails, n_nodes, 2, n_modes) complex φ at (w, θ) of each rail node
+    real_frequencies_hz: np.ndarray  # undamped frequencies of the real basis used for the projection
+    projection: np.ndarray | None = None  # (n_real, n_modes) complex Z: φ_r = Φ_real Z[:, r]
+    residual_flexibility: np.ndarray | None = None  # optional static correction data (rail DOFs)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.lam.size)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.abs(self.lam) / (2 * np.pi)
+
+    @property
+    def damping_ratios(self) -> np.ndarray:
+        return -self.lam.real / np.abs(self.lam)
