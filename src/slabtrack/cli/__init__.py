@@ -20,6 +20,15 @@ from slabtrack.cli import (
 )
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 
+try:  # typer >= 0.2x vendors its own click: catch its exception classes as well as click's.
+    from typer._click import exceptions as _tclick
+except ImportError:  # pragma: no cover
+    _tclick = click.exceptions
+
+
+def _exc(name: str) -> tuple[type[BaseException], ...]:
+    return tuple({getattr(click.exceptions, name), getattr(_tclick, name, getattr(click.exceptions, name))})
+
 app = typer.Typer(
     name="slabtrack",
     help="Low-carbon design of concrete slab track: static check and CO2 optimisation, RC panel, "
@@ -56,16 +65,16 @@ def main(argv: list[str] | None = None) -> int:
         result = command.main(args=args, prog_name="slabtrack", standalone_mode=False)
     except SlabtrackInputError as err:
         return _fail(f"{err.field}: {err.message}")
-    except click.exceptions.NoSuchOption as err:
+    except _exc("NoSuchOption") as err:
         return _fail(err.format_message())
-    except click.exceptions.BadParameter as err:
+    except _exc("BadParameter") as err:
         name = err.param.opts[0] if err.param is not None and err.param.opts else (err.param_hint or "")
         return _fail(f"{name}: {err.message}" if name else err.format_message())
-    except click.exceptions.UsageError as err:
+    except _exc("UsageError") as err:
         return _fail(err.format_message())
-    except click.exceptions.Abort:
+    except _exc("Abort"):
         return _fail("aborted", 130)
-    except click.exceptions.Exit as err:
+    except _exc("Exit") as err:
         return err.exit_code
     except NumericalCheckError as err:
         return _fail(str(err), 3)

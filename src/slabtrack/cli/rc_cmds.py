@@ -1,9 +1,238 @@
-"""CLI commands: rc."""
+"""CLI commands: ``slabtrack rc …`` — the reinforced-concrete panel model (Eurocode 2).
+
+Parse options → build a validated config → call :mod:`slabtrack.rc` → print or emit JSON.  No
+physics here.  Moments are per metre width, N·m/m; the default is the paper's maximum lateral
+moment 9.72 kNm/m.
+"""
 
 from __future__ import annotations
 
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
 import typer
+
+from slabtrack.cli.common import console, emit_json
+from slabtrack.config import SlabtrackConfig, load_config
+from slabtrack.errors import SlabtrackInputError
+
+rc_app = typer.Typer(
+    help="Reinforced-concrete panel (Eurocode 2): cracked stiffness, steel stress, crack width, restraint, "
+    "fatigue, minimum steel and its CO2 (paper §4, §5.3).",
+    no_args_is_help=True,
+)
+
+
+class RestraintOpt(StrEnum):
+    none = "none"
+    full = "full"
+
+
+class TermOpt(StrEnum):
+    short = "short"
+    long = "long"
+
+
+class StateOpt(StrEnum):
+    auto = "auto"
+    I = "I"  # noqa: E741
+    II = "II"
+
+
+_CONFIG = typer.Option(None, "--config", help="TOML config file (defaults: the paper's case).")
+_CLASS = typer.Option(None, "--panel-class", help="Panel concrete class, e.g. C25/30.")
+_T1 = typer.Option(None, "--t1", help="Panel thickness, m.")
+_COVER = typer.Option(None, "--cover", help="Concrete cover to the outer bars, m.")
+_PHI = typer.Option(None, "--bar-diameter", help="Bar diameter, m.")
+_SPACING = typer.Option(None, "--spacing", help="Bar spacing, m.")
+_JSON = typer.Option(False, "--json", help="Print one JSON document.")
+_RESTRAINT = typer.Option(RestraintOpt.none, "--restraint", help="External restraint bound.")
+_TERM = typer.Option(TermOpt.long, "--term", help="Short- or long-term (creep, shrinkage, k_t).")
+_STATE = typer.Option(StateOpt.auto, "--state", help="auto (cracks if f_ctm,fl is reached), I or II.")
+_OUT = typer.Option(Path("rc_studies"), "--out", help="Output directory for CSV and PNG files.")
+_NO_PLOTS = typer.Option(False, "--no-plots", help="Write the CSV files only.")
+_MOMENT = typer.Option(
+    None, "--moment", help="Bending moment per metre width, N·m/m (default 9720: the paper's max. lateral moment)."
+)
+
+
+def _config(
+    config: Path | None,
+    panel_class: str | None = None,
+    t1: float | None = None,
+    cover: float | None = None,
+    bar_diameter: float | None = None,
+    spacing: float | None = None,
+) -> SlabtrackConfig:
+    design: dict[str, Any] = {k: v for k, v in (("panel_class", panel_class), ("t1", t1)) if v is not None}
+    reinf = {k: v for k, v in (("cover", cover), ("bar_diameter", bar_diameter), ("spacing", spacing)) if v is not None}
+    if reinf:
+        design["reinforcement"] = reinf
+    cfg = load_config(config, {"design": design} if design else None)
+    cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
+    from slabtrack.rc.section import PanelGeometry
+
+    PanelGeometry.from_design(cfg.design, cfg.rc.bar_layer)
+    return cfg
+
+
+def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
+    M = cfg.rc.moment_per_m if value is None else value
+    if M != M or M in (float("inf"), float("-inf")):
+        raise SlabtrackInputError("moment", f"must be a finite number, got {value!r}")
+    return float(M)
+
+
+@rc_app.command("stiffness")
+def stiffness_cmd(
+    panel_class: str = _CLASS,
+    t1: float = _T1,
+    cover: float = _COVER,
+    bar_diameter: float = _PHI,
+    spacing: float = _SPACING,
+    config: Path = _CONFIG,
+    json_out: bool = _JSON,
+) -> None:
+    """Bending stiffness per metre, State I and State II short/long term (paper Table 9)."""
+    from slabtrack.rc.section import section_stiffness
+
+    cfg = _config(config, panel_class, t1, cover, bar_diameter, spacing)
+    s = section_stiffness(cfg)
+    out = {
+        "panel_class": s.panel_class,
+        "t1_m": s.t1,
+        "EI_state1": s.EI_state1,
+        "EI_state2_short": s.EI_state2_short,
+        "EI_state2_long": s.EI_state2_long,
+        "ratio_short": s.ratio_short,
+        "ratio_long": s.ratio_long,
+        "EI_state1_long": s.EI_state1_long,
+        "phi_creep": s.phi_creep,
+        "eps_cs": s.eps_cs,
+        "h0_m": s.h0,
+        "E_c_Pa": s.E_c,
+        "E_c_eff_long_Pa": s.E_c_eff_long,
+        "beta_short": s.beta_short,
+        "beta_long": s.beta_long,
+        "units": "EI in N*m^2/m; ratios are fractions of EI_state1 (short term)",
+    }
+    if json_out:
+        emit_json(out)
+        return
+    console.print(f"[bold]{s.panel_class}, t1 = {s.t1:.3f} m[/bold]  (φ(∞,t0) = {s.phi_creep:.4f}, ε_cs = {s.eps_cs:.4e}, h0 = {s.h0 * 1e3:.1f} mm)")
+    console.print(f"  EI State I            {s.EI_state1 / 1e6:8.3f} MN·m²/m")
+    console.print(f"  EI State II short     {s.EI_state2_short / 1e6:8.3f} MN·m²/m  ({s.ratio_short * 100:.1f} %)")
+    console.print(f"  EI State II long      {s.EI_state2_long / 1e6:8.3f} MN·m²/m  ({s.ratio_long * 100:.1f} %)")
+
+
+@rc_app.command("check")
+def check_cmd(
+    panel_class: str = _CLASS,
+    t1: float = _T1,
+    moment: float = _MOMENT,
+    restraint: RestraintOpt = _RESTRAINT,
+    term: TermOpt = _TERM,
+    state: StateOpt = _STATE,
+    cover: float = _COVER,
+    bar_diameter: float = _PHI,
+    spacing: float = _SPACING,
+    config: Path = _CONFIG,
+    json_out: bool = _JSON,
+) -> None:
+    """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre."""
+    from slabtrack.rc.check import check_panel
+
+    cfg = _config(config, panel_class, t1, cover, bar_diameter, spacing)
+    r = check_panel(cfg, _moment(moment, cfg), restraint.value, term.value, state.value)
+    if json_out:
+        emit_json(r.to_dict())
+        return
+    verdict = "[green]passed[/green]" if r.passed else "[red]failed[/red]"
+    console.print(
+        f"[bold]{r.panel_class}, t1 = {r.t1_m:.3f} m, M = {r.moment_per_m_Nm / 1e3:.2f} kNm/m, "
+        f"{r.restraint} restraint, {r.term} term[/bold]: State {r.state}, {verdict}"
+    )
+    console.print(f"  steel stress         {r.steel_stress_Pa / 1e6:8.2f} MPa (f_yk {r.yield_stress_Pa / 1e6:.0f})")
+    console.print(f"  crack width          {r.crack_width_m * 1e3:8.4f} mm (limit {r.crack_width_limit_m * 1e3:.2f})")
+    console.print(f"  cracks over l_res    {'-' if r.n_cracks is None else r.n_cracks}")
+    console.print(
+        f"  fatigue ({r.fatigue_method})     {r.fatigue_equivalent_stress_Pa / 1e6:8.2f} MPa (limit {r.fatigue_limit_Pa / 1e6:.1f})"
+    )
+
+
+@rc_app.command("min-steel")
+def min_steel_cmd(
+    panel_class: str = _CLASS,
+    t1: float = _T1,
+    moment: float = _MOMENT,
+    restraint: RestraintOpt = _RESTRAINT,
+    cover: float = _COVER,
+    config: Path = _CONFIG,
+    json_out: bool = _JSON,
+) -> None:
+    """Minimum steel per panel and its CO2 for each bar diameter (paper Fig. 17)."""
+    from slabtrack.rc.min_steel import min_steel_search
+
+    cfg = _config(config, panel_class, t1, cover)
+    rows = min_steel_search(cfg, _moment(moment, cfg), restraint.value)
+    if json_out:
+        emit_json([r.to_dict() for r in rows])
+        return
+    ref = rows[0]
+    console.print(
+        f"[bold]Minimum steel, {restraint.value} restraint, M = {rows[0].moment_per_m_Nm / 1e3:.2f} kNm/m[/bold] "
+        f"(φ20/140: {ref.reference_steel_kg_per_panel:.1f} kg, {ref.reference_co2_kg_per_panel:.1f} kg CO2 per panel)"
+    )
+    for r in rows:
+        if r.max_spacing_m is None:
+            console.print(f"  φ{r.bar_diameter_m * 1e3:4.0f}: no spacing passes ({r.governing})")
+        else:
+            console.print(
+                f"  φ{r.bar_diameter_m * 1e3:4.0f}/{r.max_spacing_m * 1e3:4.0f}: {r.steel_kg_per_panel:7.1f} kg, "
+                f"{r.co2_kg_per_panel:6.1f} kg CO2, governed by {r.governing}"
+            )
+
+
+@rc_app.command("equivalent")
+def equivalent_cmd(
+    panel_class: str = _CLASS,
+    t1: float = _T1,
+    config: Path = _CONFIG,
+    json_out: bool = _JSON,
+) -> None:
+    """Equivalent homogeneous panel (E, t) for the dynamic model: uncracked, cracked short/long term."""
+    from slabtrack.rc.equivalent import equivalent_panel_properties
+
+    cfg = _config(config, panel_class, t1)
+    rows = [equivalent_panel_properties(cfg, s) for s in ("uncracked", "cracked_short", "cracked_long")]
+    if json_out:
+        emit_json({r.state: {"E_Pa": r.E, "t_m": r.t, "density_kg_m3": r.density, "EI_per_m": r.EI_per_m} for r in rows})
+        return
+    for r in rows:
+        console.print(f"  {r.state:14s} E = {r.E / 1e9:6.2f} GPa, t = {r.t:.4f} m, ρ = {r.density:.0f} kg/m³")
+
+
+@rc_app.command("studies")
+def studies_cmd(
+    out: Path = _OUT,
+    moment: float = _MOMENT,
+    no_plots: bool = _NO_PLOTS,
+    config: Path = _CONFIG,
+    json_out: bool = _JSON,
+) -> None:
+    """Table 9 and Figs. 13–17 of the paper as CSV + PNG."""
+    from slabtrack.rc.studies import write_studies
+
+    cfg = _config(config)
+    paths = write_studies(cfg, out, _moment(moment, cfg), plots=not no_plots)
+    if json_out:
+        emit_json({"files": [str(p) for p in paths]})
+        return
+    for p in paths:
+        console.print(f"  wrote {p}")
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to app."""
+    """Add the ``rc`` sub-app to the root app."""
+    app.add_typer(rc_app, name="rc")

@@ -47,9 +47,21 @@ class IrregularityConfig(StrictModel):
 
 
 class SimulationConfig(StrictModel):
-    """Coupled vehicle–track time integration."""
+    """Coupled vehicle–track time integration (spec §6; interaction.py).
+
+    The bogie centre starts ``run_in`` before the evaluation zone (the shell zone of the 3D model, the
+    middle third of the 2D one) and the run ends when the last wheel leaves the zone [assumption]."""
 
     speed: float = Field(default=250.0 / 3.6, gt=0, description="m/s")
     seed: int = Field(default=1, ge=0)
-    time_step: float = Field(default=2.0e-5, gt=0, description="s")
+    time_step: float = Field(default=2.0e-5, gt=0, description="s (convergence study: docs/dynamics.md)")
     model: Literal["3d", "2d"] = "3d"
+    run_in: float = Field(default=6.0, ge=0, description="bogie-centre distance before the evaluation zone, m")
+    duration: float | None = Field(default=None, gt=0, description="s; None: until the last wheel leaves the zone")
+    eta_stride: int = Field(default=5, ge=1, description="store the modal coordinates every this many steps")
+    t_eval_min: float = Field(default=0.0, ge=0, description="ignore samples before this time, s")
+    max_time_step_fraction: float = Field(
+        default=0.1, gt=0, le=1.0,
+        description="refuse h above this fraction of the period of the highest retained mode (1/modal.fmax)",
+    )
+    backend: Literal["numba", "numpy"] = "numba"

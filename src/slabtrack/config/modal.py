@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field
 
 from slabtrack.config.base import StrictModel
@@ -12,3 +14,12 @@ class ModalConfig(StrictModel):
     real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax")
     static_correction: bool = Field(default=False, description="residual flexibility of truncated modes")
     cache_dir: str | None = Field(default=None, description="modal-basis cache folder; None: ~/.cache/slabtrack")
+    method: Literal["auto", "dense", "sparse"] = Field(
+        default="auto", description="real modes: dense LAPACK, sparse spectrum slicing, or auto by size"
+    )
+    all_modes: bool = Field(
+        default=False, description="dense path only: keep every mode (no truncation; small models)"
+    )
+    dense_max_dofs: int = Field(default=2000, ge=1, description="auto: dense eigensolver up to this many DOFs")
+    modes_per_slice: int = Field(default=300, ge=10, description="Lanczos modes per spectrum slice")
+    lanczos_tol: float = Field(default=1e-10, gt=0, lt=1e-3, description="ARPACK relative tolerance")

@@ -1,11 +1,174 @@
-"""``[static]``: rule constants of the EN 16432-2 reconstruction and optimisation options.
+"""``[static]``: the named method model of the EN 16432-2-style static check, and optimisation options.
 
-Owned by the static-design module; see ``slabtrack.codes.en16432``."""
+The standard's clause text is not public (spec static_method.md §0), so every rule constant of the
+reconstructed calculation chain lives here, in ONE documented model that a user holding the standard can
+override from TOML.  Tags in the descriptions follow the spec: [paper], [standard] (classical formula, quoted
+from memory), [assumption] (reconstruction choice).  SI units throughout (N, m, Pa, kg, K).
+
+The clause functions are in :mod:`slabtrack.codes.en16432`; the chain that uses these constants is
+:mod:`slabtrack.static.chain`.  The choice of the defaults is documented in ``docs/static_method.md``.
+"""
 
 from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, model_validator
 
 from slabtrack.config.base import StrictModel
 
 
+class LoadModel(StrictModel):
+    """Vehicle load and its distribution (spec §4.1, §4.3)."""
+
+    axle_load: float = Field(default=17000.0, gt=0, le=100000.0, description="axle load, kg [paper]")
+    g: float = Field(default=9.81, gt=0, description="gravity, m/s² [assumption]; 10 is the other option")
+    daf: float = Field(default=1.5, ge=1.0, description="dynamic amplification factor [paper]")
+    wheels: Literal["wheelset", "bogie"] = Field(
+        default="wheelset", description="load group on the rail: one wheelset or a two-axle bogie [assumption]"
+    )
+    wheelbase: float = Field(default=2.5, gt=0, description="bogie wheelbase, m (only for wheels='bogie')")
+    wheel_position: Literal["above_seat", "mid_span"] = Field(
+        default="above_seat", description="position of the (first) wheel relative to the seats [assumption]"
+    )
+    gauge_load_spacing: float = Field(
+        default=1.5, gt=0, description="lateral distance of the two rail seat loads s_g, m [paper value]"
+    )
+
+
+class RailModel(StrictModel):
+    """Rail beam on smeared elastic supports (Zimmermann; spec §4.2)."""
+
+    EI: float = Field(default=6.4e6, gt=0, description="rail bending stiffness, N·m² [paper]")
+    seat_spacing: float = Field(default=0.65, gt=0, description="rail seat spacing a, m [paper]")
+    pad_stiffness: float = Field(default=34e6, gt=0, description="rail pad stiffness k_p, N/m [paper]")
+    support_stiffness: float | None = Field(
+        default=None, gt=0, description="optional series support stiffness per seat, N/m [assumption]"
+    )
+    seats_each_side: int = Field(default=8, ge=3, le=40, description="seats modelled on each side of the wheel")
+
+
+class SlabModel(StrictModel):
+    """Plate model of the concrete parts (spec §5.3 b: Westergaard interior load + kei superposition)."""
+
+    enabled: bool = Field(default=True, description="include the slab model in max(beam, slab) [paper]")
+    plate: Literal["composite", "panel"] = Field(
+        default="panel",
+        description="'composite': the bonded two-layer plate on the bed modulus; 'panel': the prefabricated "
+        "panel alone as a plate on the roadbed, which acts only as a stiffer support (spec Q1 a) [assumption]",
+    )
+    support_factor: float = Field(
+        default=1.0, gt=0, description="panel plate: support modulus under the panel = factor × bed modulus"
+    )
+    pad_length: float = Field(default=0.15, gt=0, description="loaded pad area length, m [assumption]")
+    pad_width: float = Field(default=0.15, gt=0, description="loaded pad area width, m [assumption]")
+
+
+class LateralModel(StrictModel):
+    """Free-free lateral beam on Winkler springs (spec §5.4)."""
+
+    enabled: bool = True
+    effective_width: Literal["seat_spacing", "beam_length", "fixed"] = Field(
+        default="beam_length",
+        description="b_eff: seat spacing a, the longitudinal characteristic length L_s, or 'fixed' [assumption]",
+    )
+    fixed_width: float = Field(default=1.0, gt=0, description="b_eff when effective_width='fixed', m")
+
+
+class TemperatureModel(StrictModel):
+    """Temperature gradients used as the lower stress of the fatigue rule (spec §5.5) [assumption]."""
+
+    load: Literal["gradient", "difference"] = Field(
+        default="difference",
+        description="'gradient': ΔT = g·t (K/m times the layer depth); 'difference': a fixed linear temperature "
+        "difference ΔT (K) across the layer, as the ΔT_M components of EN 1991-1-5 §6.1.4.1",
+    )
+    positive_difference: float = Field(default=15.0, ge=0, description="top warmer, K (load='difference')")
+    negative_difference: float = Field(default=8.0, ge=0, description="top cooler, K (load='difference')")
+    positive_gradient: float = Field(default=90.0, ge=0, description="top warmer, K/m (0.09 K/mm)")
+    negative_gradient: float = Field(default=45.0, ge=0, description="top cooler, K/m (0.045 K/mm)")
+    acts_on: Literal["none", "panel", "roadbed", "panel_and_roadbed", "composite"] = Field(
+        default="panel", description="layer(s) over whose depth the linear gradient acts"
+    )
+    model: Literal["restrained", "bradbury"] = Field(
+        default="bradbury", description="infinite restrained plate, or Bradbury finite-slab factor"
+    )
+    bradbury_stiffness: Literal["layer", "composite"] = Field(
+        default="composite",
+        description="radius of relative stiffness of the Bradbury factor: the heated layer alone, or the "
+        "bonded composite on the bed modulus [assumption]",
+    )
+    panel_length: float = Field(default=5.2, gt=0, description="panel length between joints, m [paper]")
+    roadbed_length: float = Field(
+        default=5.2, gt=0, description="roadbed length between (notched) joints for Bradbury, m [assumption]"
+    )
+    alpha_T: float = Field(default=1.0e-5, gt=0, description="thermal expansion coefficient, 1/K")
+
+
+class FatigueRule(StrictModel):
+    """Goodman-type fatigue limit f_lim = f (a + b σ_min/f) ≤ c f (spec §7, EN 1992-1-1 6.8.7 analogy)."""
+
+    rule: Literal["goodman", "constant"] = "goodman"
+    a: float = Field(default=0.5, gt=0, le=1.0, description="limit at σ_min = 0, fraction of f")
+    b: float = Field(default=0.45, ge=0, le=1.0, description="slope on σ_min/f")
+    c: float = Field(default=0.9, gt=0, le=1.0, description="cap, fraction of f")
+    constant: float = Field(default=0.25, gt=0, le=1.0, description="f_lim = constant·f for rule='constant'")
+
+
+class StrengthModel(StrictModel):
+    """Reference flexural tensile strengths f of the fatigue rule (spec §6) [assumption]."""
+
+    panel_basis: Literal["f_ctm", "f_ctk_005", "f_ctd"] = Field(
+        default="f_ctm", description="panel strength from the concrete class (paper Table 3 values)"
+    )
+    gamma_c: float = Field(default=1.5, ge=1.0, description="partial factor for basis 'f_ctd' [standard]")
+    panel_size_effect: bool = Field(
+        default=False, description="f_ctm,fl = max((1.6 - h) f_ctm, f_ctm), EN 1992-1-1 Eq. 3.23"
+    )
+    roadbed_from_panel_class: bool = Field(
+        default=False,
+        description="diagnostic mode of spec §9.1 only: roadbed takes the panel class E and f_ctm "
+        "(contradicts the paper's fixed roadbed)",
+    )
+    poisson: float = Field(default=0.15, ge=0, lt=0.5, description="ν of both layers [paper dynamic model]")
+    use_formula_modulus: bool = Field(
+        default=False, description="panel E from 22 (f_cm/10)^0.3 GPa instead of the Table 3.1 value"
+    )
+
+
+class OptimiseOptions(StrictModel):
+    """Structured global search of paper Eqs. 1-3 (bisection in t2 for each t1, then a 1D scan + refine)."""
+
+    t1_min: float = Field(default=0.05, gt=0, description="lower end of the t1 search, m")
+    t1_max: float = Field(default=0.60, gt=0, description="upper end of the t1 search, m")
+    t2_max: float = Field(default=1.20, gt=0, description="largest roadbed thickness considered, m")
+    t1_scan_points: int = Field(default=221, ge=11, le=5001, description="coarse t1 scan (0.25 cm step)")
+    tolerance: float = Field(default=1.0e-5, gt=0, description="thickness tolerance of bisection/refine, m")
+    single_layer: bool = Field(default=False, description="optimise the single-layer variant (t2 = 0)")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> OptimiseOptions:
+        if self.t1_max <= self.t1_min:
+            raise ValueError("t1_max must exceed t1_min")
+        return self
+
+
 class StaticConfig(StrictModel):
-    pass
+    """The ``[static]`` section: ONE named method model of the reconstructed EN 16432-2 static check.
+
+    ``method_name`` labels the rule set in every output; change it when you change the constants."""
+
+    method_name: str = Field(default="slabtrack-2026.1", description="label of this rule set")
+    bond: Literal["full", "none"] = Field(default="full", description="panel-roadbed bond [paper: full]")
+    bed_modulus: float = Field(default=100e6, gt=0, description="Winkler modulus k under the roadbed, N/m³")
+    load: LoadModel = LoadModel()
+    rail: RailModel = RailModel()
+    slab: SlabModel = SlabModel()
+    lateral: LateralModel = LateralModel()
+    temperature: TemperatureModel = TemperatureModel()
+    fatigue: FatigueRule = FatigueRule()
+    strength: StrengthModel = StrengthModel()
+    panel_min_thickness: float = Field(
+        default=0.0, ge=0, description="optional detailing minimum t1, m (spec Q1 e); 0 = off [assumption]"
+    )
+    optimise: OptimiseOptions = OptimiseOptions()

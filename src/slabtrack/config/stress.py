@@ -1,9 +1,75 @@
-"""``[stress]``: stress recovery and thickness-study options (spec dynamic_model.md §8)."""
+"""``[stress]``: stress recovery and thickness-study options (spec dynamic_model.md §8; paper §5.2).
+
+Defaults marked [assumption] are reconstruction choices the paper does not state.
+"""
 
 from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field, field_validator
 
 from slabtrack.config.base import StrictModel
 
 
 class StressConfig(StrictModel):
-    pass
+    points: Literal["nodes", "gauss"] = Field(
+        default="nodes",
+        description="output points: element-node values averaged per part, or the 2 × 2 Gauss points",
+    )
+    parts: tuple[Literal["panel", "roadbed"], ...] = Field(
+        default=("panel", "roadbed"), min_length=1, description="shell parts whose fields are recovered"
+    )
+    output_stride: int = Field(
+        default=1, ge=1, description="use every n-th saved modal-coordinate sample of the passage"
+    )
+    time_window_margin: float | None = Field(
+        default=3.0, ge=0,
+        description="m; evaluate a point only while a wheel is within this distance of its panel "
+        "(x-bin of one panel length); None: every point at every saved step [assumption]",
+    )
+    static_correction: bool = Field(
+        default=False, description="add the residual static response of the truncated modes (off = paper)"
+    )
+    static_correction_margin: float = Field(
+        default=2.0, ge=0, description="m; rail nodes within this distance of the shell zone carry load cases"
+    )
+    chunk_size: int = Field(default=512, ge=1, description="time steps per BLAS block")
+    precision: Literal["float32", "float64"] = Field(
+        default="float32", description="arithmetic of the superposition matmuls (maxima are float64)"
+    )
+    vtk_frames: int = Field(default=40, ge=0, description="frames of the VTK time series (0: none)")
+    realisations: int = Field(default=5, ge=2, description="Table 8: realisations (seeds seed … seed+n−1)")
+    thicknesses: tuple[float, ...] = Field(
+        default=(0.08, 0.10, 0.12, 0.14, 0.16, 0.18, 0.20), min_length=2,
+        description="Fig. 12: panel thicknesses t1, m",
+    )
+    bed_moduli: tuple[float, ...] = Field(
+        default=(50e6, 100e6, 200e6), min_length=1,
+        description="Fig. 12: foundation bed moduli k_f, N/m³ (not stated in the paper) [assumption]",
+    )
+    scale_foundation_damping: bool = Field(
+        default=True, description="Fig. 12: keep c_f/k_f of [track.foundation] when k_f changes [assumption]"
+    )
+    study_element_size: float | None = Field(
+        default=0.22, gt=0,
+        description="Fig. 12: shell element size of the thickness study, m; None: track.mesh.element_size "
+        "(one modal basis per thickness and bed modulus) [assumption: cost]",
+    )
+    study_track_class: Literal["A", "B", "C", "D", "E"] = "C"
+
+    @field_validator("thicknesses")
+    @classmethod
+    def _thicknesses(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if any(not (0.02 <= t <= 1.0) for t in v):
+            raise ValueError("every thickness must lie in [0.02, 1.0] m")
+        if len(set(v)) != len(v):
+            raise ValueError("thicknesses must be distinct")
+        return tuple(sorted(v))
+
+    @field_validator("bed_moduli")
+    @classmethod
+    def _moduli(cls, v: tuple[float, ...]) -> tuple[float, ...]:
+        if any(not (k > 0) for k in v):
+            raise ValueError("every bed modulus must be > 0 N/m³")
+        return tuple(v)

@@ -71,4 +71,8 @@ class TrackConfig(StrictModel):
     roadbed_E: float | None = Field(
         default=None, gt=0, description="roadbed modulus for the dynamic model, Pa; None: materials.roadbed.E"
     )
+    cracked_panel_mass: Literal["gross", "equivalent"] = Field(
+        default="gross",
+        description="mass of a cracked panel (panel_t override): gross section or equivalent thickness [assumption]",
+    )
     concrete_damping: float = Field(default=0.0, ge=0, description="stiffness-proportional β of concrete")

@@ -28,6 +28,19 @@ class ModalBasis:
     projection: np.ndarray | None = None  # (n_real, n_modes) complex Z: φ_r = Φ_real Z[:, r]
     residual_flexibility: np.ndarray | None = None  # optional static correction data (rail DOFs)
     meta: dict[str, Any] = field(default_factory=dict)
+    # Added by the modal analysis (issue 4):
+    real_dofs: np.ndarray | None = None  # (n_keep,) reduced DOF numbers where the real basis is kept
+    real_shapes: np.ndarray | None = None  # (n_keep, n_real) real Φ at ``real_dofs`` (M-orthonormal)
+    residual_dofs: np.ndarray | None = None  # (n_res,) reduced DOFs of ``residual_flexibility`` rows/cols
+    extras: dict[str, np.ndarray] = field(default_factory=dict)  # per-mode data from a caller's hook
+
+    def shapes_at(self, dofs: np.ndarray) -> np.ndarray:
+        """Complex φ at reduced ``dofs`` (each must be in ``real_dofs``): Φ[dofs] Z, (n, n_modes)."""
+        if self.real_dofs is None or self.real_shapes is None or self.projection is None:
+            raise ValueError("this basis keeps no real shapes")
+        pos = {int(d): i for i, d in enumerate(self.real_dofs)}
+        idx = np.array([pos[int(d)] for d in np.asarray(dofs).ravel()], dtype=np.int64)
+        return self.real_shapes[idx] @ self.projection
 
     @property
     def n_modes(self) -> int:

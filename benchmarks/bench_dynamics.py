@@ -1,0 +1,99 @@
+"""Benchmarks of the coupled vehicle–track simulation (issue 5).
+
+Figures printed:
+* kernel: one passage of 0.4 s at 250 km/h (h = 2·10⁻⁵ s, 20 000 steps) of the 11-DOF bogie over a
+  synthetic 3D-size modal basis (``--modes`` complex modes, default 1000; 2 rails × the reference
+  3D rail node count), wall and CPU time, excluding the basis (the target is ≤ 20 s on 2 cores);
+* 2D: the spec §9.3 regression passage, modal (< 1000 Hz) and full-FE Newmark, with F_max/P_0;
+* time-step convergence of the regression case (h = 4, 2, 1, 0.5 ·10⁻⁵ s).
+
+Run: ``.venv/bin/python benchmarks/bench_dynamics.py [--modes 1000] [--skip-2d]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from slabtrack.config.dynamics import VehicleConfig
+from slabtrack.interaction import RunGeometry, simulate_modal, simulate_newmark
+from slabtrack.irregularity import Irregularity, RailProfile
+from slabtrack.modal.basis import ModalBasis
+from slabtrack.vehicle import build_bogie, build_half_bogie_2d
+
+
+def synthetic_basis(n_modes: int, n_nodes: int, length: float, seed: int = 0) -> ModalBasis:
+    """Random, stable complex modes 50–1000 Hz with smooth rail shapes (timing only)."""
+    rng = np.random.default_rng(seed)
+    f = np.sort(rng.uniform(50.0, 1000.0, n_modes))
+    zeta = rng.uniform(0.005, 0.15, n_modes)
+    w = 2 * np.pi * f
+    lam = -zeta * w + 1j * w * np.sqrt(1 - zeta**2)
+    x = np.linspace(0.0, length, n_nodes)
+    k = rng.uniform(0.2, 10.0, n_modes)
+    shapes = np.zeros((2, n_nodes, 2, n_modes), complex)
+    amp = 1e-3 * (1 + 1j) / np.sqrt(n_modes)
+    for r in range(2):
+        ph = rng.uniform(0, 2 * np.pi, n_modes)
+        shapes[r, :, 0, :] = amp * np.sin(np.outer(x, k) + ph)
+        shapes[r, :, 1, :] = amp * k * np.cos(np.outer(x, k) + ph)
+    return ModalBasis(lam=lam, weight=np.full(n_modes, 2.0), rail_x=x, rail_shapes=shapes,
+                      real_frequencies_hz=f)
+
+
+def bench_kernel(n_modes: int) -> None:
+    basis = synthetic_basis(n_modes, n_nodes=120 * 4 + 1, length=78.0)
+    veh = build_bogie(VehicleConfig())
+    prof = RailProfile.from_sines([0.5e-3, 0.2e-3], [10.0, 2.0], [0.1, 0.7])
+    irr = Irregularity((prof, RailProfile.from_sines([0.5e-3, 0.2e-3], [9.0, 2.3], [0.4, 0.2])))
+    geo = RunGeometry(speed=250 / 3.6, x_start=20.0, duration=0.4, time_step=2e-5)
+    # compile (cache=True: later runs load it from disk)
+    small = RunGeometry(speed=250 / 3.6, x_start=20.0, duration=2e-4, time_step=2e-5)
+    simulate_modal(basis, veh, irr, small, rail_EI=6.4e6, rail_kappa_GA=250e6, rail_y=[0.75, -0.75])
+    t0, c0 = time.perf_counter(), time.process_time()
+    p = simulate_modal(basis, veh, irr, geo, rail_EI=6.4e6, rail_kappa_GA=250e6, rail_y=[0.75, -0.75])
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    print(f"kernel 3D-size passage: {n_modes} synthetic complex modes, {basis.rail_x.size} rail nodes x 2 rails, "
+          f"{geo.n_steps} steps (0.4 s, 250 km/h, h 2e-5): wall {wall:.2f} s, cpu {cpu:.2f} s, "
+          f"{1e6 * wall / geo.n_steps:.1f} us/step; Newton failures {p.n_newton_failures}")
+
+
+def bench_2d() -> None:
+    from slabtrack.config.modal import ModalConfig
+    from slabtrack.fe.track2d import build_regression_track2d
+    from slabtrack.modal.solve import modal_basis
+
+    model = build_regression_track2d()
+    veh = build_half_bogie_2d(VehicleConfig())
+    irr = Irregularity((RailProfile.from_sines([1e-3, 0.3e-3, 0.1e-3], [10.0, 3.0, 1.3], [0.3, 1.1, 2.0]),))
+    basis = modal_basis(model, ModalConfig(fmax=1000.0))
+    kw = {"rail_EI": 6.4e6, "rail_kappa_GA": 250e6}
+    for h in (4e-5, 2e-5, 1e-5, 5e-6):
+        geo = RunGeometry(speed=250 / 3.6, x_start=8.0, duration=0.08, time_step=h, t_eval_min=5e-3)
+        t0 = time.perf_counter()
+        pm = simulate_modal(basis, veh, irr, geo, **kw)
+        tm = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        pn = simulate_newmark(model, veh, irr, geo, **kw)
+        tn = time.perf_counter() - t0
+        sm, sn = pm.summary(), pn.summary()
+        print(f"2D regression h={h:.0e}: modal(<1000 Hz, {basis.n_modes} modes) Fmax/P0 {sm['max_contact_force_ratio']:.5f} "
+              f"std {sm['std_contact_force_ratio']:.5f} [{tm:.2f} s]; full FE Newmark Fmax/P0 "
+              f"{sn['max_contact_force_ratio']:.5f} Fmin {sn['min_contact_force_ratio']:.5f} "
+              f"std {sn['std_contact_force_ratio']:.5f} [{tn:.2f} s]")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--modes", type=int, default=1000)
+    ap.add_argument("--skip-2d", action="store_true")
+    args = ap.parse_args()
+    bench_kernel(args.modes)
+    if not args.skip_2d:
+        bench_2d()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+"""Exploration of the reconstruction questions Q1/Q2 of spec static_method.md §10 (not part of the tests).
+
+For each candidate rule set (overrides of the ``[static]``/``[materials]`` config) this prints the grid optimum
+(0.25 cm grid, widths at the lower bounds) per panel class at 17 t, the limiting check, and t1/t2 at 15 and
+30 t.  Run:  .venv/bin/python benchmarks/explore_static_rules.py [candidate-name ...]
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from slabtrack.config import load_config
+from slabtrack.static.chain import CHECK_NAMES, StaticChain
+
+TABLE5 = {"C25/30": (19, 26, 137), "C40/50": (18, 15, 147), "C50/60": (18, 9.0, 152)}
+T1 = np.arange(0.05, 0.40 + 1e-9, 0.0025)
+T2 = np.arange(0.0, 0.80 + 1e-9, 0.0025)
+G1, G2 = np.meshgrid(T1, T2, indexing="ij")
+
+
+def grid_optimum(cfg, cls, axle):
+    ch = StaticChain(cfg.static, cfg.materials, cls, axle)
+    r = ch.evaluate(G1, G2)
+    sf = np.stack([r[f"sf_{n}"] for n in CHECK_NAMES])
+    ok = sf.min(axis=0) >= 1.0
+    co2 = np.where(ok, ch.co2(G1, G2), np.inf)
+    i = np.unravel_index(np.argmin(co2), co2.shape)
+    if not np.isfinite(co2[i]):
+        return None
+    lim = CHECK_NAMES[int(np.argmin(sf[(slice(None),) + i]))]
+    return G1[i], G2[i], co2[i], lim
+
+
+def run(name, over):
+    cfg = load_config(None, over)
+    line = [f"{name:28s}"]
+    errs = []
+    for cls, (t1p, t2p, cp) in TABLE5.items():
+        o = grid_optimum(cfg, cls, 17000)
+        if o is None:
+            line.append(f"{cls}: infeasible")
+            errs.append(99)
+            continue
+        t1, t2, c, lim = o
+        o15, o30 = grid_optimum(cfg, cls, 15000), grid_optimum(cfg, cls, 30000)
+        tr = "" if o15 is None or o30 is None else f" 15t:{100*o15[0]:.1f}/{100*o15[1]:.1f} 30t:{100*o30[0]:.1f}/{100*o30[1]:.1f}"
+        line.append(f"{cls}: {100*t1:.2f}/{100*t2:.2f} {c:.1f} [{lim[:14]}]{tr}")
+        errs += [abs(100 * t1 - t1p), abs(100 * t2 - t2p) / 2, abs(c / cp - 1) / 0.03]
+    print(" | ".join(line), f"| worst-normalised-error {max(errs):.2f}", flush=True)
+
+
+GPa, MPa = 1e9, 1e6
+CANDIDATES: dict[str, dict] = {
+    # Q1 baseline: no temperature -> t1 runs to the scan limit (spec §9.3, S24)
+    "no-temperature": {"static": {"temperature": {"acts_on": "none"}}},
+    "panel-bradbury-default": {},
+    "panel-restrained": {"static": {"temperature": {"model": "restrained"}}},
+    "composite-bradbury": {"static": {"temperature": {"acts_on": "composite"}}},
+}
+for g in (20, 30, 40, 50, 60):
+    CANDIDATES[f"panel-bradbury-g{g}"] = {"static": {"temperature": {"positive_gradient": g, "negative_gradient": g / 2}}}
+for E in (2, 5, 10, 15):
+    for f in (0.5, 1.0, 1.5):
+        CANDIDATES[f"no-T-Er{E}-fr{f}"] = {
+            "static": {"temperature": {"acts_on": "none"}},
+            "materials": {"roadbed": {"E": E * GPa, "f_flex": f * MPa}},
+        }
+
+for g in (60, 90, 120):
+    for E in (5, 10, 20):
+        CANDIDATES[f"panelT-compBrad-g{g}-Er{E}"] = {
+            "static": {"temperature": {"positive_gradient": g, "negative_gradient": g / 2, "bradbury_stiffness": "composite"}},
+            "materials": {"roadbed": {"E": E * GPa}},
+        }
+        CANDIDATES[f"panelT-layerBrad-g{g}-Er{E}"] = {
+            "static": {"temperature": {"positive_gradient": g, "negative_gradient": g / 2, "bradbury_stiffness": "layer"}},
+            "materials": {"roadbed": {"E": E * GPa}},
+        }
+
+for dT in (6, 8, 10, 12, 15):
+    for br in ("layer", "composite"):
+        for E in (5, 10):
+            CANDIDATES[f"dT{dT}-{br}-Er{E}"] = {
+                "static": {"temperature": {"load": "difference", "positive_difference": dT,
+                                           "negative_difference": dT / 2, "bradbury_stiffness": br}},
+                "materials": {"roadbed": {"E": E * GPa}},
+            }
+
+for dT in (0, 5, 10, 15):
+    for kf in (1, 10):
+        for E in (5, 10):
+            CANDIDATES[f"panelplate-dT{dT}-k{kf}-Er{E}"] = {
+                "static": {"slab": {"plate": "panel", "support_factor": kf},
+                           "temperature": {"acts_on": "panel" if dT else "none", "load": "difference",
+                                           "positive_difference": dT, "negative_difference": dT / 2,
+                                           "bradbury_stiffness": "layer"}},
+                "materials": {"roadbed": {"E": E * GPa}},
+            }
+
+if __name__ == "__main__":
+    if sys.argv[1:2] == ["--match"]:
+        sys.argv = [sys.argv[0]] + [n for n in CANDIDATES if sys.argv[2] in n]
+    names = sys.argv[1:] or list(CANDIDATES)
+    for n in names:
+        run(n, CANDIDATES[n])

@@ -1,0 +1,120 @@
+"""Generate docs/config_reference.md from the pydantic schema of the whole TOML config.
+
+    .venv/bin/python docs/gen_config_reference.py          # writes docs/config_reference.md
+    .venv/bin/python docs/gen_config_reference.py --check  # exit 1 if the file is out of date
+
+One table per config section (nested models get their own heading), with type, default and the
+field's description (units and [assumption] tags come from the descriptions).
+"""
+
+from __future__ import annotations
+
+import sys
+import typing
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel
+from pydantic_core import PydanticUndefined
+
+from slabtrack.config import SlabtrackConfig
+
+OUT = Path(__file__).with_name("config_reference.md")
+
+
+def _type_name(annotation: Any) -> str:
+    text = getattr(annotation, "__name__", None) if not typing.get_args(annotation) else None
+    if text is None:
+        text = str(annotation).replace("typing.", "")
+    for mod in ("slabtrack.config.", "slabtrack.", "study.", "track.", "dynamics.", "modal.", "rc.", "static.",
+                "stress.", "materials.", "design."):
+        text = text.replace(mod, "")
+    return text.replace("|", "\\|")
+
+
+def _submodel(annotation: Any) -> type[BaseModel] | None:
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    return None
+
+
+def _default(field: Any, instance: BaseModel | None, name: str) -> str:
+    if instance is not None:
+        value = getattr(instance, name)
+    elif field.default_factory is not None:
+        try:
+            value = field.default_factory()
+        except TypeError:
+            return "(computed)"
+    elif field.default is PydanticUndefined:
+        return "**required**"
+    else:
+        value = field.default
+    if isinstance(value, BaseModel):
+        return "(table)"
+    text = repr(value)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"`{text}`".replace("|", "\\|")
+
+
+def section_docs(model: type[BaseModel], path: str, out: list[str], instance: BaseModel | None = None) -> None:
+    """One table for ``model``; defaults are read from ``instance`` (the default config) when given."""
+    doc = (model.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+    rows = []
+    nested = []
+    for name, field in model.model_fields.items():
+        sub = _submodel(field.annotation)
+        if sub is not None:
+            nested.append((name, sub))
+            continue
+        desc = (field.description or "").replace("|", "\\|").replace("\n", " ")
+        rows.append(f"| `{name}` | {_type_name(field.annotation)} | {_default(field, instance, name)} | {desc} |")
+    out.append(f"\n## `[{path}]`\n")
+    if doc:
+        out.append(doc + "\n")
+    if rows:
+        out += ["| key | type | default | description |", "|---|---|---|---|", *rows]
+    for name, sub in nested:
+        section_docs(sub, f"{path}.{name}", out, getattr(instance, name) if instance is not None else None)
+
+
+def render() -> str:
+    out = [
+        "# Configuration reference",
+        "",
+        "Generated from the pydantic schema by `docs/gen_config_reference.py` — do not edit by hand.",
+        "All quantities are SI (N, m, s, Pa, kg) unless the key or description says otherwise; unknown keys",
+        "are rejected and every value is range-checked (errors name the dotted field).",
+        "Load a file with `--config FILE`; any key not given keeps its default.",
+    ]
+    defaults = SlabtrackConfig()
+    for name, field in SlabtrackConfig.model_fields.items():
+        sub = _submodel(field.annotation)
+        if sub is not None:
+            section_docs(sub, name, out, getattr(defaults, name))
+    from slabtrack.config.study import SweepConfig
+
+    out.append("\n## `[[study.sweeps]]` (array of tables)\n")
+    sub: list[str] = []
+    section_docs(SweepConfig, "study.sweeps", sub)
+    out += sub[1:]
+    return "\n".join(out) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    text = render()
+    if "--check" in argv:
+        current = OUT.read_text(encoding="utf-8") if OUT.exists() else ""
+        if current != text:
+            print(f"{OUT} is out of date; run docs/gen_config_reference.py", file=sys.stderr)
+            return 1
+        return 0
+    OUT.write_text(text, encoding="utf-8")
+    print(f"wrote {OUT}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,263 @@
+"""Undamped real modes K φ = ω² M φ by sparse shift-invert Lanczos with spectrum slicing
+(spec dynamic_model.md §3, "large models"), with a Sturm (inertia) completeness check and an
+M-orthonormality check.
+
+Method
+------
+* **Inertia count.** For a shift σ, ``K − σM`` is factorised once by SuperLU with a symmetric
+  ordering (``MMD_AT_PLUS_A``), ``diag_pivot_thresh = 0`` and ``SymmetricMode``.  When SuperLU keeps
+  the diagonal pivots (``perm_r == perm_c``, checked every time) the factorisation is
+  ``P (K − σM) Pᵀ = L U`` with ``U = D Lᵀ``, so by Sylvester's law of inertia the number of negative
+  diagonal entries of U equals the number of eigenvalues below σ (the Sturm count ν(σ)).  The same
+  factorisation is the shift-invert operator of the Lanczos run: one factorisation per shift.
+* **Slicing.**  The first shift lies just below zero, so its Lanczos run returns the lowest modes.
+  Each run returns the k eigenvalues nearest its shift; all eigenvalues within the distance r of the
+  farthest one are therefore found, so the run covers the trusted interval (σ − r, σ + r).  The next
+  shift is placed so that about half a slice lies between the previous trusted upper bound and it
+  (density estimated from the modes found so far).  A slice is accepted only if its trusted interval
+  reaches the previous one (else k grows, same factorisation) **and** the number of modes found
+  below its shift equals ν(σ).  The run stops when the modes are complete up to λ_max, where a final
+  count ν(λ_max) is checked.
+* **Orthonormality.**  ``ΦᵀMΦ = I`` is checked exactly for small bases and with random probes
+  (``‖(ΦᵀMΦ − I) z‖``) for large ones; failure raises :class:`NumericalCheckError`.
+
+Small models (``n ≤ dense_max_dofs``) use a dense ``scipy.linalg.eigh``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from slabtrack.errors import NumericalCheckError
+
+
+@dataclass(frozen=True)
+class RealModes:
+    """M-orthonormal undamped modes: ``K Φ = M Φ diag(omega2)``, ``Φᵀ M Φ = I``, ascending."""
+
+    omega2: np.ndarray  # (m,)
+    Phi: np.ndarray  # (n, m)
+    lambda_max: float  # the modes are complete up to this eigenvalue (ω²)
+    sturm_count: int  # ν(λ_max) from the inertia of K − λ_max M
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return np.sqrt(np.maximum(self.omega2, 0.0)) / (2 * np.pi)
+
+    @property
+    def n_modes(self) -> int:
+        return int(self.omega2.size)
+
+
+class ShiftFactor:
+    """``K − σM`` factorised once: Sturm count ``nu`` and the solve ``(K − σM)⁻¹ x``."""
+
+    def __init__(self, K: sp.spmatrix, M: sp.spmatrix, sigma: float):
+        self.sigma = float(sigma)
+        A = (K - self.sigma * M).tocsc()
+        self.lu = sla.splu(
+            A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+        )
+        if not np.array_equal(self.lu.perm_r, self.lu.perm_c):
+            # An off-diagonal pivot breaks U = D Lᵀ; the sign count would not be an inertia.
+            raise NumericalCheckError(
+                "sturm count", f"SuperLU left the symmetric pivot order at shift σ = {self.sigma:.6g}"
+            )
+        d = self.lu.U.diagonal()
+        if np.any(d == 0):
+            raise NumericalCheckError("sturm count", f"singular K − σM at σ = {self.sigma:.6g}")
+        self.nu = int(np.count_nonzero(d < 0))
+        self.nnz = int(self.lu.L.nnz + self.lu.U.nnz)
+
+    def operator(self) -> sla.LinearOperator:
+        n = self.lu.shape[0]
+        return sla.LinearOperator((n, n), matvec=self.lu.solve, matmat=self.lu.solve, dtype=float)
+
+
+def sturm_count(K: sp.spmatrix, M: sp.spmatrix, sigma: float) -> int:
+    """Number of eigenvalues of K φ = λ M φ below ``sigma`` (inertia of K − σM, Sylvester)."""
+    return ShiftFactor(sp.csc_matrix(K), sp.csc_matrix(M), sigma).nu
+
+
+def check_m_orthonormal(
+    Phi: np.ndarray, M: sp.spmatrix, tol: float = 1e-6, exact_limit: float = 2e10, seed: int = 0
+) -> float:
+    """Check ``ΦᵀMΦ = I``; returns the (estimated) Frobenius norm of ``ΦᵀMΦ − I``.
+
+    Exact when n·m² ≤ ``exact_limit`` flops, else estimated from 8 Gaussian probes z:
+    E‖(G − I)z‖² = ‖G − I‖_F².  Raises :class:`NumericalCheckError` above ``tol``."""
+    n, m = Phi.shape
+    if m == 0:
+        return 0.0
+    if n * m * m <= exact_limit:
+        G = Phi.T @ (M @ Phi)
+        err = float(np.linalg.norm(G - np.eye(m)))
+    else:
+        Z = np.random.default_rng(seed).standard_normal((m, 8))
+        R = Phi.T @ (M @ (Phi @ Z)) - Z
+        err = float(np.linalg.norm(R) / math.sqrt(8))
+    if not err <= tol:
+        raise NumericalCheckError("M-orthonormality", f"‖ΦᵀMΦ − I‖_F ≈ {err:.3g} > {tol:.1g}")
+    return err
+
+
+def real_modes(
+    K: sp.spmatrix,
+    M: sp.spmatrix,
+    f_max_hz: float,
+    *,
+    method: str = "auto",
+    dense_max_dofs: int = 2000,
+    modes_per_slice: int = 300,
+    tol: float = 1e-10,
+    orth_tol: float = 1e-6,
+    progress: Callable[[int], None] | None = None,
+    progress_total: Callable[[int], None] | None = None,
+    _drop_slice: int | None = None,
+) -> RealModes:
+    """All undamped modes with frequency ≤ ``f_max_hz`` (spec §3: real basis up to 1.5–2 × f_cut).
+
+    ``method``: "dense" (LAPACK, all of them), "sparse" (spectrum slicing), "auto" (dense for
+    n ≤ ``dense_max_dofs``).  ``progress(n)`` is called with the number of new modes accepted;
+    ``progress_total(N)`` once with ν(λ_max).  ``_drop_slice`` discards one slice (tests of the
+    completeness check only).  Raises :class:`NumericalCheckError` if a check fails."""
+    K = sp.csc_matrix(K)
+    M = sp.csc_matrix(M)
+    n = K.shape[0]
+    lam_max = (2 * np.pi * float(f_max_hz)) ** 2
+    t0 = time.perf_counter()
+    if method == "dense" or (method == "auto" and n <= dense_max_dofs):
+        modes = _dense_modes(K, M, lam_max)
+    elif method in ("sparse", "auto"):
+        modes = _sliced_modes(K, M, lam_max, modes_per_slice, tol, progress, progress_total, _drop_slice)
+    else:
+        raise ValueError(f"unknown method {method!r}")
+    err = check_m_orthonormal(modes.Phi, M, orth_tol)
+    modes.meta.update(orthonormality_error=err, wall_time_s=time.perf_counter() - t0, n_dofs=n)
+    return modes
+
+
+def _dense_modes(K: sp.csc_matrix, M: sp.csc_matrix, lam_max: float) -> RealModes:
+    w, V = la.eigh(K.toarray(), M.toarray())
+    nu = int(np.count_nonzero(w < lam_max))
+    if math.isinf(lam_max):
+        nu = w.size
+    keep = w <= lam_max
+    return RealModes(w[keep], np.ascontiguousarray(V[:, keep]), lam_max, nu, meta={"method": "dense"})
+
+
+def _sliced_modes(
+    K: sp.csc_matrix,
+    M: sp.csc_matrix,
+    lam_max: float,
+    per_slice: int,
+    tol: float,
+    progress: Callable[[int], None] | None,
+    progress_total: Callable[[int], None] | None,
+    drop_slice: int | None,
+) -> RealModes:
+    n = K.shape[0]
+    top = ShiftFactor(K, M, lam_max)
+    nu_total = top.nu
+    top_nnz = top.nnz
+    del top  # free the factors before the Lanczos runs
+    if progress_total is not None:
+        progress_total(nu_total)
+    vals: list[np.ndarray] = []
+    vecs: list[np.ndarray] = []
+    found_below = 0  # modes accepted, all ≤ upper
+    upper = -np.inf  # modes are complete (and accepted) up to here
+    slices: list[dict[str, float]] = []
+    density = None
+    j = 0
+    ε = 1e-9
+    while found_below < nu_total:
+        remaining = nu_total - found_below
+        if j == 0:
+            # Just below zero: the nearest modes of the shift are the lowest ones.
+            sigma = -1e-3 * lam_max
+            k = min(remaining, per_slice)
+            need_below = 0
+        else:
+            if density is None or density <= 0:
+                density = remaining / max(lam_max - upper, 1.0)
+            half = 0.5 * per_slice / density
+            sigma = upper + half
+            if remaining <= 1.3 * per_slice or sigma >= lam_max:
+                # Last slice: shift mid-way in the gap to λ_max; the k nearest are exactly the gap.
+                sigma = 0.5 * (upper + lam_max)
+        fac = ShiftFactor(K, M, sigma)
+        need_below = fac.nu - found_below  # eigenvalues in (upper, σ) still to find
+        if j > 0:
+            # below σ: need_below; above σ within the same distance: about as many (density ratio).
+            k = need_below + max(need_below, 10) + 10
+            if sigma > upper + 0.5 * (lam_max - upper) - 1e-12 * lam_max:
+                k = max(k, remaining + 5)
+        k = int(min(max(k, 1), n - 2))
+        op = fac.operator()
+        for _attempt in range(6):
+            ncv = int(min(n - 1, max(2 * k + 1, k + 64)))
+            w, V = sla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, ncv=ncv)
+            order = np.argsort(w)
+            w, V = w[order], V[:, order]
+            r = float(np.max(np.abs(w - sigma)))
+            lo, hi = sigma - r * (1 - ε), sigma + r * (1 - ε)
+            if k >= n - 2:
+                lo, hi = -np.inf, np.inf
+            reaches = lo <= upper or j == 0
+            if reaches:
+                break
+            k = int(min(n - 2, math.ceil(1.5 * k) + 10))
+        else:
+            raise NumericalCheckError("spectrum slicing", f"slice at σ = {sigma:.6g} did not reach the previous one")
+        hi = min(hi, lam_max)
+        new = (w > upper) & (w <= hi)
+        if j == 0:
+            new = w <= hi
+        n_new_below = int(np.count_nonzero(new & (w < sigma)))
+        if drop_slice is not None and j == drop_slice:
+            new[:] = False
+            n_new_below = 0
+        if found_below + n_new_below != fac.nu:
+            raise NumericalCheckError(
+                "Sturm count",
+                f"{found_below + n_new_below} modes found below σ = {sigma:.6g} (f = "
+                f"{math.sqrt(max(sigma, 0)) / 2 / math.pi:.1f} Hz) but the inertia of K − σM counts {fac.nu}",
+            )
+        slices.append({"sigma": sigma, "k": k, "nu": fac.nu, "n_new": int(new.sum()), "lu_nnz": fac.nnz})
+        del fac, op
+        if np.any(new):
+            vals.append(w[new])
+            vecs.append(V[:, new])
+            wn = w[new]
+            span = float(wn.max() - max(wn.min(), upper if np.isfinite(upper) else wn.min()))
+            if wn.size > 1 and span > 0:
+                density = (wn.size - 1) / span
+        found_below += int(new.sum())
+        upper = hi if np.isfinite(hi) else lam_max
+        if progress is not None:
+            progress(int(new.sum()))
+        j += 1
+        if j > 10 * (nu_total // max(per_slice // 4, 1) + 4):
+            raise NumericalCheckError("spectrum slicing", "too many slices (no progress)")
+        if upper >= lam_max:
+            break
+    omega2 = np.concatenate(vals) if vals else np.zeros(0)
+    Phi = np.concatenate(vecs, axis=1) if vecs else np.zeros((n, 0))
+    if omega2.size != nu_total:
+        raise NumericalCheckError(
+            "Sturm count", f"{omega2.size} modes found below λ_max but the inertia of K − λ_max M counts {nu_total}"
+        )
+    order = np.argsort(omega2)
+    meta = {"method": "sliced", "slices": slices, "lu_nnz_top": top_nnz}
+    return RealModes(omega2[order], np.ascontiguousarray(Phi[:, order]), lam_max, nu_total, meta=meta)

@@ -1,0 +1,143 @@
+"""``modal_basis``: the one entry point from a :class:`TrackModel` to a cached :class:`ModalBasis`
+(real modes → complex modes → rail shapes; spec dynamic_model.md §3)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from slabtrack.config.modal import ModalConfig
+from slabtrack.fe.model import TrackModel
+from slabtrack.modal.basis import ModalBasis
+from slabtrack.modal.cache import cache_key, load_basis, save_basis
+from slabtrack.modal.complex import complex_modes, residual_flexibility
+from slabtrack.modal.real import RealModes, real_modes
+
+
+def rail_dofs(model: TrackModel) -> np.ndarray:
+    """All retained rail DOFs (w and θ of every rail node), ascending and unique."""
+    d = np.concatenate([np.concatenate([r.w_dofs, r.theta_dofs]) for r in model.rails])
+    return np.unique(d[d >= 0])
+
+
+def _rail_shapes(model: TrackModel, phi_of: Callable[[np.ndarray], np.ndarray], n_modes: int) -> np.ndarray:
+    """(n_rails, n_nodes, 2, n_modes) complex φ at (w, θ); eliminated DOFs are zero."""
+    n_nodes = model.rails[0].x.size
+    out = np.zeros((len(model.rails), n_nodes, 2, n_modes), dtype=complex)
+    for i, r in enumerate(model.rails):
+        for j, d in enumerate((r.w_dofs, r.theta_dofs)):
+            ok = d >= 0
+            out[i, ok, j, :] = phi_of(d[ok])
+    return out
+
+
+def _options(cfg: ModalConfig) -> dict[str, Any]:
+    return {
+        "fmax": cfg.fmax,
+        "real_mode_factor": cfg.real_mode_factor,
+        "static_correction": cfg.static_correction,
+        "method": cfg.method,
+        "all_modes": cfg.all_modes,
+    }
+
+
+def modal_basis(
+    model: TrackModel,
+    config: ModalConfig | None = None,
+    cache: bool = True,
+    *,
+    keep_dofs: np.ndarray | None = None,
+    extras: Callable[[RealModes], dict[str, np.ndarray]] | None = None,
+    extras_key: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    progress_total: Callable[[int], None] | None = None,
+) -> ModalBasis:
+    """Complex modal basis of ``model`` below ``config.fmax`` (cached on disk when ``cache``).
+
+    Steps: real modes up to ``real_mode_factor × fmax`` (spectrum slicing or dense,
+    :func:`slabtrack.modal.real.real_modes`, with Sturm and M-orthonormality checks) → projected
+    complex modes (:func:`slabtrack.modal.complex.complex_modes`, a_r = 1) → rail shapes.
+
+    Memory: the full real basis Φ (n_dofs × n_real, ~2.3·10⁵ × 2000 × 8 B ≈ 3.7 GB for the 3D
+    reference model) lives only during the call.  The basis keeps Φ at the rail DOFs plus
+    ``keep_dofs`` (``real_dofs``/``real_shapes``) and the projection ``Z`` (n_real × n_modes), so a
+    complex shape anywhere in ``real_dofs`` is ``real_shapes[rows] @ projection``
+    (:meth:`ModalBasis.shapes_at`).  Per-mode data that needs the whole Φ (e.g. shell stress
+    resultants for stress recovery) is computed by the ``extras`` hook, which receives the
+    :class:`RealModes` and returns named arrays stored in ``ModalBasis.extras`` (and in the cache;
+    ``extras_key`` must then identify the hook's output, it is part of the cache key).
+    ``residual_flexibility`` (static correction, option) is given at the rail DOFs
+    (``residual_dofs``).  ``meta`` records n_dofs, n_real, Sturm count, wall time and ``cache_hit``."""
+    cfg = config if config is not None else ModalConfig()
+    if extras is not None and not extras_key:
+        raise ValueError("extras_key is required with an extras hook")
+    keep = rail_dofs(model)
+    if keep_dofs is not None:
+        keep = np.unique(np.concatenate([keep, np.asarray(keep_dofs, dtype=np.int64).ravel()]))
+    options = _options(cfg) | {"extras_key": extras_key}
+    key = cache_key(model, options, keep)
+    t0 = time.perf_counter()
+    if cache:
+        hit = load_basis(key, cfg.cache_dir)
+        if hit is not None:
+            meta = dict(hit.meta) | {"cache_hit": True, "wall_time_s": time.perf_counter() - t0}
+            return _replace(hit, meta=meta)
+
+    f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
+    method = "dense" if cfg.all_modes else cfg.method
+    real = real_modes(
+        model.K, model.M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
+        modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
+        progress_total=progress_total,
+    )
+    t_real = time.perf_counter() - t0
+    f_keep = float("inf") if cfg.all_modes else cfg.fmax
+    cm = complex_modes(real, model.C, f_keep)
+    t_complex = time.perf_counter() - t0 - t_real
+    real_shapes = np.ascontiguousarray(real.Phi[keep])
+
+    def phi_of(d: np.ndarray) -> np.ndarray:
+        return real.Phi[d] @ cm.Z
+
+    rail_x = model.rails[0].x
+    shapes = _rail_shapes(model, phi_of, cm.lam.size)
+    res = res_dofs = None
+    if cfg.static_correction:
+        res_dofs = rail_dofs(model)
+        res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight)
+    extra_arrays = extras(real) if extras is not None else {}
+    meta = {
+        "n_dofs": model.n_dofs,
+        "n_real": real.n_modes,
+        "real_fmax_hz": f_real if np.isfinite(f_real) else None,
+        "fmax_hz": cfg.fmax,
+        "sturm_count": real.sturm_count,
+        "n_eigenvalues_below_fmax": cm.n_below,
+        "real_method": real.meta.get("method"),
+        "slices": real.meta.get("slices", []),
+        "orthonormality_error": real.meta.get("orthonormality_error"),
+        "time_real_s": t_real,
+        "time_complex_s": t_complex,
+        "wall_time_s": time.perf_counter() - t0,
+        "rail_EI": model.parts.get("rail", {}).get("EI"),
+        "rail_kappa_GA": model.parts.get("rail", {}).get("kappa_GA"),
+        "cache_key": key,
+        "static_correction": cfg.static_correction,
+    }
+    basis = ModalBasis(
+        lam=cm.lam, weight=cm.weight, rail_x=rail_x, rail_shapes=shapes,
+        real_frequencies_hz=real.frequencies_hz, projection=cm.Z, residual_flexibility=res,
+        meta=meta, real_dofs=keep, real_shapes=real_shapes, residual_dofs=res_dofs, extras=extra_arrays,
+    )
+    if cache:
+        save_basis(basis, key, cfg.cache_dir)
+    return _replace(basis, meta=meta | {"cache_hit": False})
+
+
+def _replace(basis: ModalBasis, **changes: Any) -> ModalBasis:
+    import dataclasses
+
+    return dataclasses.replace(basis, **changes)

@@ -1,0 +1,288 @@
+"""Time-varying stress resultants under the computed contact forces (spec dynamic_model.md §1 step 4, §8).
+
+Modal superposition (the production path).  With complex modes φ_r = Φ Z[:, r] and the passage's
+modal coordinates η_r(t) (``q = Σ_r weight_r Re(φ_r η_r)``), the real-mode coordinates are
+x(t) = Re(Z (weight ∘ η(t))) and the resultants at every output point are R(t) = S x(t), where S
+(n_pts·6 × n_real) are the per-real-mode resultants stored by the modal-basis hook
+(:meth:`slabtrack.stress.recovery.ShellRecovery.modal_extras`).  R is evaluated in BLAS blocks
+of time steps and reduced on the fly to the maxima over time.
+
+Static correction [assumption, option]: the truncated modes respond quasi-statically; their stress
+is R_res f(t), where f(t) are the rail nodal loads of the contact forces (Rayleigh–Timoshenko N_w,
+spec §2.2) and R_res = S_static − S_kept,static is the residual of unit loads at the rail DOFs near
+the shell zone: S_static from one factorisation of K, S_kept,static = S Re(Z diag(−weight/λ) φ_railᵀ).
+
+Direct reference (tests, small models): Newmark (β = ¼, γ = ½) on the full K, C, M driven by the
+same rail nodal loads, started from the static solution (the passage starts from static
+equilibrium, spec §6).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from slabtrack.errors import NumericalCheckError
+from slabtrack.fe.elements.beam import rail_point_weights
+from slabtrack.fe.model import TrackModel
+from slabtrack.modal.basis import ModalBasis
+from slabtrack.stress.recovery import N_COMP, ShellRecovery, principal_max
+
+EXTRAS_NAME = "stress_resultants"
+
+
+def passage_samples(passage, stride: int = 1) -> np.ndarray:
+    """Indices into ``passage.t`` of the saved modal samples used (every ``stride``-th)."""
+    if passage.eta is None or passage.t_eta is None:
+        raise NumericalCheckError("passage", "the passage holds no modal coordinates (eta)")
+    idx = np.searchsorted(passage.t, passage.t_eta - 1e-12)
+    idx = np.clip(idx, 0, passage.t.size - 1)
+    return idx[::stride]
+
+
+def modal_coordinates(basis: ModalBasis, eta: np.ndarray, dtype: Any = np.float64) -> np.ndarray:
+    """Real-mode coordinates x = Re(Z (weight ∘ η)), (n_real, n_t), for η (n_t, n_modes)."""
+    if basis.projection is None:
+        raise NumericalCheckError("modal basis", "the basis keeps no projection Z")
+    Z = basis.projection
+    we = (eta * basis.weight[None, :]).T  # (n_modes, n_t)
+    A = np.concatenate([Z.real, -Z.imag], axis=1).astype(dtype)
+    B = np.concatenate([we.real, we.imag], axis=0).astype(dtype)
+    return A @ B
+
+
+def rail_load_matrix(
+    model: TrackModel, passage, sample_idx: np.ndarray, rail_dofs: np.ndarray, rail_EI: float, rail_kappa_GA: float
+) -> np.ndarray:
+    """Rail nodal loads f (n_rd, n_t) of the contact forces at the samples (N_w of spec §2.2).
+
+    Loads on DOFs outside ``rail_dofs`` are dropped; force positive downward (= w)."""
+    col = -np.ones(model.n_dofs, dtype=np.int64)
+    col[rail_dofs] = np.arange(rail_dofs.size)
+    x = passage.contact_x[sample_idx]
+    F = passage.contact_force[sample_idx]
+    out = np.zeros((rail_dofs.size, sample_idx.size))
+    tcols = np.arange(sample_idx.size)
+    for j in range(x.shape[1]):
+        rl = model.rails[int(passage.contact_rail[j])]
+        nodes, N = rail_point_weights(rl.x, x[:, j], rail_EI, rail_kappa_GA)
+        dofs = np.stack([rl.w_dofs[nodes[:, 0]], rl.theta_dofs[nodes[:, 0]],
+                         rl.w_dofs[nodes[:, 1]], rl.theta_dofs[nodes[:, 1]]], axis=1)
+        for a in range(4):
+            d = dofs[:, a]
+            c = np.where(d >= 0, col[np.maximum(d, 0)], -1)
+            ok = c >= 0
+            np.add.at(out, (c[ok], tcols[ok]), N[ok, a] * F[ok, j])
+    return out
+
+
+def shell_zone_rail_dofs(model: TrackModel, margin: float) -> np.ndarray:
+    """Reduced rail DOFs (w, θ) of the nodes within ``margin`` of the shell zone."""
+    lay = model.parts.get("layout", {})
+    x0, x1 = lay.get("shell_x", (-np.inf, np.inf))
+    out = []
+    for rl in model.rails:
+        sel = (rl.x >= x0 - margin) & (rl.x <= x1 + margin)
+        out += [rl.w_dofs[sel], rl.theta_dofs[sel]]
+    d = np.concatenate(out)
+    return np.unique(d[d >= 0])
+
+
+def static_correction_operator(
+    model: TrackModel, recovery: ShellRecovery, basis: ModalBasis, rail_dofs: np.ndarray, *, block: int = 64
+) -> np.ndarray:
+    """Residual resultants of unit loads at ``rail_dofs``: (n_pts, 6, n_rd), S_static − S_kept,static."""
+    S = basis.extras[EXTRAS_NAME]
+    n_pts = S.shape[0]
+    lu = sla.splu(sp.csc_matrix(model.K), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
+    out = np.empty((n_pts, N_COMP, rail_dofs.size))
+    n = model.n_dofs
+    for s in range(0, rail_dofs.size, block):
+        cols = rail_dofs[s : s + block]
+        B = np.zeros((n, cols.size))
+        B[cols, np.arange(cols.size)] = 1.0
+        out[:, :, s : s + block] = recovery.resultants(lu.solve(B))
+    phi = basis.shapes_at(rail_dofs)  # (n_rd, n_modes)
+    lam, w = basis.lam, basis.weight
+    Xs = (basis.projection @ ((-w / lam)[:, None] * phi.T)).real  # (n_real, n_rd)
+    out -= (S.reshape(n_pts * N_COMP, -1).astype(np.float64) @ Xs).reshape(n_pts, N_COMP, -1)
+    return out
+
+
+@dataclass
+class Maxima:
+    """Maxima over time at every output point (SI; moments N·m/m, stresses Pa)."""
+
+    max_Mxx: np.ndarray
+    min_Mxx: np.ndarray
+    max_Myy: np.ndarray
+    min_Myy: np.ndarray
+    max_sigma1: np.ndarray
+    face_sigma1: np.ndarray  # 0 top, 1 bottom
+    t_max_Mxx: np.ndarray
+    t_max_Myy: np.ndarray
+    t_max_sigma1: np.ndarray
+    n_steps: int
+    flops: float
+
+
+def _groups(recovery: ShellRecovery, panel_length: float, x0: float) -> np.ndarray:
+    """Group id per point: the panel for panel points, x-bins of one panel length for the roadbed."""
+    x = recovery.xyz[:, 0]
+    rb = np.floor((x - x0) / panel_length + 1e-9).astype(np.int64)
+    return np.where(recovery.point_panel >= 0, recovery.point_panel, 10_000 + rb)
+
+
+def superpose_maxima(
+    recovery: ShellRecovery,
+    basis: ModalBasis,
+    passage,
+    *,
+    stride: int = 1,
+    chunk: int = 512,
+    dtype: Any = np.float32,
+    window_margin: float | None = 3.0,
+    correction: tuple[np.ndarray, np.ndarray] | None = None,
+    panel_length: float = 5.2,
+    x0: float = 0.0,
+    progress: Callable[[int], None] | None = None,
+) -> Maxima:
+    """Maxima over the saved steps of M_xx, M_yy and σ_I (both faces) at every output point.
+
+    ``correction``: (R_res (n_pts, 6, n_rd), f (n_rd, n_t)) of the static correction, appended to
+    the modal operator as extra columns.  ``window_margin``: a point is evaluated only at the steps
+    when a contact lies within that distance of its group (panel or roadbed bin); None: all steps."""
+    S = basis.extras.get(EXTRAS_NAME)
+    if S is None or S.shape[0] != recovery.n_points:
+        raise NumericalCheckError("modal basis", "the basis holds no stress resultants for this recovery")
+    idx = passage_samples(passage, stride)
+    eta = passage.eta[::stride]
+    X = modal_coordinates(basis, eta, dtype)
+    n_pts = recovery.n_points
+    Sop = S.reshape(n_pts, N_COMP, -1)
+    if correction is not None:
+        R_res, f = correction
+        Sop = np.concatenate([Sop.astype(dtype), R_res.astype(dtype)], axis=2)
+        X = np.concatenate([X, f.astype(dtype)], axis=0)
+    n_t = X.shape[1]
+    g = _groups(recovery, panel_length, x0)
+    xc = passage.contact_x[idx]  # (n_t, n_c)
+    order = np.argsort(g, kind="stable")
+    bounds = np.flatnonzero(np.diff(g[order])) + 1
+    out = {k: np.full(n_pts, -np.inf) for k in ("max_Mxx", "max_Myy", "max_sigma1")}
+    out |= {k: np.full(n_pts, np.inf) for k in ("min_Mxx", "min_Myy")}
+    face = np.zeros(n_pts, dtype=np.int8)
+    targ = {k: np.zeros(n_pts, dtype=np.int64) for k in ("Mxx", "Myy", "sigma1")}
+    n_cols = Sop.shape[2]
+    flops = 0.0
+    steps = 0
+    t_all = np.arange(n_t)
+    for rows in np.split(order, bounds):
+        if window_margin is None:
+            times = t_all
+        else:
+            xa, xb = recovery.xyz[rows, 0].min(), recovery.xyz[rows, 0].max()
+            near = np.any((xc >= xa - window_margin) & (xc <= xb + window_margin), axis=1)
+            times = t_all[near]
+        if times.size == 0:
+            continue
+        Sg = np.ascontiguousarray(Sop[rows].reshape(rows.size * N_COMP, n_cols), dtype=dtype)
+        t_inv2 = (6.0 / recovery.thickness[rows] ** 2)[:, None].astype(dtype)
+        t_inv = (1.0 / recovery.thickness[rows])[:, None].astype(dtype)
+        for s in range(0, times.size, chunk):
+            tt = times[s : s + chunk]
+            R = (Sg @ X[:, tt]).reshape(rows.size, N_COMP, tt.size)
+            flops += 2.0 * Sg.shape[0] * n_cols * tt.size
+            steps += tt.size
+            for name, comp in (("Mxx", 3), ("Myy", 4)):
+                v = R[:, comp]
+                j = np.argmax(v, axis=1)
+                vmax = v[np.arange(rows.size), j]
+                better = vmax > out[f"max_{name}"][rows]
+                out[f"max_{name}"][rows[better]] = vmax[better]
+                targ[name][rows[better]] = tt[j[better]]
+                vmin = v.min(axis=1)
+                out[f"min_{name}"][rows] = np.minimum(out[f"min_{name}"][rows], vmin)
+            N = R[:, 0:3] * t_inv[:, :, None]
+            M = R[:, 3:6] * t_inv2[:, :, None]
+            best = None
+            for fi, sgn in ((0, -1.0), (1, 1.0)):
+                s3 = N + sgn * M
+                p = principal_max(s3[:, 0], s3[:, 1], s3[:, 2])
+                j = np.argmax(p, axis=1)
+                pm = p[np.arange(rows.size), j]
+                if best is None:
+                    best = (pm, j, np.zeros(rows.size, dtype=np.int8))
+                else:
+                    up = pm > best[0]
+                    best = (np.where(up, pm, best[0]), np.where(up, j, best[1]),
+                            np.where(up, np.int8(fi), best[2]))
+            pm, j, fc = best
+            better = pm > out["max_sigma1"][rows]
+            out["max_sigma1"][rows[better]] = pm[better]
+            targ["sigma1"][rows[better]] = tt[j[better]]
+            face[rows[better]] = fc[better]
+            if progress is not None:
+                progress(tt.size)
+    t_s = passage.t[idx]
+    return Maxima(
+        max_Mxx=out["max_Mxx"], min_Mxx=out["min_Mxx"], max_Myy=out["max_Myy"], min_Myy=out["min_Myy"],
+        max_sigma1=out["max_sigma1"], face_sigma1=face, t_max_Mxx=t_s[targ["Mxx"]], t_max_Myy=t_s[targ["Myy"]],
+        t_max_sigma1=t_s[targ["sigma1"]], n_steps=steps, flops=flops,
+    )
+
+
+def superpose_history(
+    basis: ModalBasis, passage, samples: np.ndarray | None = None, *, correction: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """Resultants (n_t, n_pts, 6) at the saved samples ``samples`` (indices into ``passage.t_eta``;
+    None: all) by modal superposition, float64 (frames, tests)."""
+    S = basis.extras[EXTRAS_NAME].astype(np.float64)
+    n_pts = S.shape[0]
+    sel = np.arange(passage.t_eta.size) if samples is None else np.asarray(samples)
+    X = modal_coordinates(basis, passage.eta[sel])
+    R = S.reshape(n_pts * N_COMP, -1) @ X
+    if correction is not None:
+        R_res, f = correction
+        R += R_res.reshape(n_pts * N_COMP, -1) @ f
+    return np.moveaxis(R.reshape(n_pts, N_COMP, -1), 2, 0)
+
+
+def direct_history(
+    model: TrackModel, recovery: ShellRecovery, passage, *, rail_EI: float, rail_kappa_GA: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reference: Newmark (β = ¼, γ = ½) on the full FE track under the passage's contact forces.
+
+    Returns (times, resultants (n_t, n_pts, 6)) at the passage's saved modal samples.  Small models
+    only (one sparse solve per step)."""
+    t = passage.t
+    h = float(t[1] - t[0])
+    all_dofs = np.arange(model.n_dofs)
+    f_all = rail_load_matrix(model, passage, np.arange(t.size), all_dofs, rail_EI, rail_kappa_GA)
+    K, C, M = (sp.csc_matrix(a) for a in (model.K, model.C, model.M))
+    c4, c2 = 4.0 / h**2, 2.0 / h
+    lu = sla.splu((K + c2 * C + c4 * M).tocsc())
+    q = sla.splu(K).solve(f_all[:, 0])
+    v = np.zeros_like(q)
+    a = np.zeros_like(q)  # static start
+    want = passage_samples(passage, 1)
+    pos = {int(i): k for k, i in enumerate(want)}
+    out = np.empty((want.size, recovery.n_points, N_COMP))
+    if 0 in pos:
+        out[pos[0]] = recovery.resultants(q)
+    for n in range(t.size - 1):
+        rhs = f_all[:, n + 1] + M @ (c4 * q + 2 * c2 * v + a) + C @ (c2 * q + v)
+        qn = lu.solve(rhs)
+        an = c4 * (qn - q) - 2 * c2 * v - a
+        v = v + 0.5 * h * (a + an)
+        a, q = an, qn
+        k = pos.get(n + 1)
+        if k is not None:
+            out[k] = recovery.resultants(q)
+    return t[want], out

@@ -1,0 +1,102 @@
+"""Reproduction report: comparison arithmetic, rendering, graceful degradation, and a real report on a
+small configuration (tables with our values beside the paper's, figures embedded).
+
+References: the paper values of ``slabtrack.report.paper_values`` are checked against the paper's
+printed tables (Table 5, 6, 7, 8, 9 as transcribed in spec/verification.md); the deviation column is
+checked by hand arithmetic; the report content against verification.md R15/R16/T5 through the RC engine.
+"""
+
+from __future__ import annotations
+
+import base64
+import re
+
+import pytest
+
+from slabtrack.config import load_config
+from slabtrack.report import paper_values as pv
+from slabtrack.report import reproduce
+from slabtrack.report.model import Section, Table, comparison_row
+from slabtrack.report.render import to_html, to_markdown
+
+
+def test_paper_values_transcription():
+    """Spot checks against verification.md S6–S8, V17, V18, T1–T4, T7, T9 and R15–R16."""
+    assert pv.TABLE5["C25/30"] == {"co2_kg_per_m": 137.0, "t1_m": 0.19, "w1_m": 2.6, "t2_m": 0.26, "w2_m": 3.2}
+    assert pv.TABLE5["C50/60"]["t2_m"] == 0.09 and pv.TABLE5["C40/50"]["co2_kg_per_m"] == 147.0
+    assert pv.TABLE6["C"] == (0.050, 0.049, 0.051) and pv.TABLE7["E"] == (0.050, 0.041, 0.054)
+    assert (pv.FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M, pv.FIG10_MAX_MOMENT_LATERAL_NM_PER_M,
+            pv.FIG11_MAX_PRINCIPAL_STRESS_PA) == (8540.0, 9720.0, 1.63e6)
+    assert pv.TABLE8 == {"moment_lateral": 0.072, "moment_longitudinal": 0.059, "principal_stress": 0.071}
+    assert pv.TABLE9_RATIO_SHORT["C40/50"] == 0.318 and pv.TABLE9_RATIO_LONG["C50/60"] == 0.261
+    assert pv.FIG12_CRACK_THICKNESS_M == 0.10 and pv.CO2_SAVING_FRACTION == 0.35
+
+
+def test_comparison_row_deviation_and_targets():
+    """Hand arithmetic: 140 vs 137 is +2.2 % (inside ±3 %); 0.215 m vs 0.19 m is +2.5 cm (outside ±1 cm)."""
+    r = comparison_row("CO2", 140.0, 137.0, pv.Tol(rel=0.03), "kg/m")
+    assert r[4] == "+2.2 %" and r[6] == "yes"
+    r = comparison_row("t1", 0.215, 0.19, pv.Tol(abs=0.01), "cm", 100)
+    assert r[2] == pytest.approx(21.5) and r[3] == pytest.approx(19.0) and r[4] == "+2.5" and r[6] == "NO"
+    r = comparison_row("spread", 0.09, 0.05, pv.Tol(factor=2.0))
+    assert r[6] == "yes" and comparison_row("spread", 0.11, 0.05, pv.Tol(factor=2.0))[6] == "NO"
+    assert comparison_row("x", None, 1.0, pv.Tol(rel=0.1))[2] == "n/a"
+
+
+def test_render_html_markdown_and_unavailable():
+    png = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg==")
+    from slabtrack.report.model import Figure
+
+    ok = Section("a", "Part A", "§1", tables=[Table("T", ["q", "ours"], [["x", 1.23456]])],
+                 figures=[Figure("f1", "Figure one", png, "cap")])
+    missing = Section.unavailable("b", "Part B", "§2", "module slabtrack.nothing is not available")
+    meta = {"slabtrack_version": "0", "seeds": {"a": [1, 2]}, "config": {"design": {"t1": 0.19}}}
+    html = to_html("Title", [ok, missing], meta)
+    assert "data:image/png;base64," in html and "1.235" in html
+    assert "not available: module slabtrack.nothing is not available" in html
+    md = to_markdown("Title", [ok, missing], meta, "figures")
+    assert "| x | 1.235 |" in md and "![Figure one](figures/f1.png)" in md
+    assert "**not available:** module slabtrack.nothing" in md
+
+
+def _tiny_config():
+    """Smaller than --quick: RC section plus one section whose area is absent (degradation)."""
+    return load_config(None, {"study": {"executor": "serial", "report": {"sections": ["rc", "static"]},
+                                        "quick": {"rc_points": 5}}})
+
+
+def test_report_on_small_configuration(tmp_path, monkeypatch):
+    """A real report: Table 9 ours vs paper (R15/R16 targets met by the RC engine), f_ctm,fl = 3.67 MPa
+    (T5), Figs 13–17 embedded; a section whose area fails says 'not available: <reason>'."""
+    import slabtrack.report.static as static_section
+    from slabtrack.report.model import SectionUnavailable
+
+    def absent(ctx):
+        raise SectionUnavailable("module slabtrack.static.optimise cannot be imported (test)")
+
+    monkeypatch.setattr(static_section, "plan", absent)
+    rep = reproduce(_tiny_config(), tmp_path, quick=True)
+    html = (tmp_path / "report.html").read_text()
+    md = (tmp_path / "report.md").read_text()
+    secs = {s.key: s for s in rep.sections}
+    assert not secs["static"].available and "not available: module slabtrack.static.optimise" in html
+    rc = secs["rc"]
+    assert rc.available, rc.reason
+    comp = next(t for t in rc.tables if t.title.startswith("Table 9 and Eq. 24"))
+    rows = {r[0]: r for r in comp.rows}
+    # ours beside the paper's, with the deviation and the target verdict
+    assert rows["C25/30: EI_II,short / EI_I"][3] == pytest.approx(33.9)
+    assert rows["C25/30: EI_II,short / EI_I"][2] == pytest.approx(33.9, abs=0.5)
+    assert rows["C40/50: EI_II,long / EI_I"][3] == pytest.approx(26.6)
+    assert rows["f_ctm,fl (C25/30, t1 = 0.19 m, Eq. 24)"][2] == pytest.approx(3.67, abs=0.005)
+    assert all(r[6] == "yes" for r in comp.rows)
+    names = {f.name for f in rc.figures}
+    assert {"fig13_steel_stress_vs_cover", "fig14_crack_width_vs_cover", "fig17_min_steel"} <= names
+    assert html.count("data:image/png;base64,") == len(rc.figures)
+    assert "| C25/30: EI_II,short / EI_I | % | 33.8" in md
+    for f in rc.figures:
+        assert (tmp_path / "figures" / f"{f.name}.png").read_bytes()[:4] == b"\x89PNG"
+    meta = rep.metadata
+    assert meta["mode"] == "quick" and meta["slabtrack_version"] and "total_wall_time_s" in meta
+    assert meta["sections_unavailable"]["static"].startswith("module slabtrack.static.optimise")
+    assert re.search(r"total_wall_time_s", html)
