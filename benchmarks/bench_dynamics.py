@@ -25,20 +25,24 @@ from slabtrack.vehicle import build_bogie, build_half_bogie_2d
 
 
 def synthetic_basis(n_modes: int, n_nodes: int, length: float, seed: int = 0) -> ModalBasis:
-    """Random, stable complex modes 50–1000 Hz with smooth rail shapes (timing only)."""
+    """A passive, proportionally damped synthetic basis (timing only): real M-normalised shapes ψ_m
+    (smooth random sines along each rail, static point flexibility Σ ψ²/ω² ≈ 1e-9 m/N), 50–1000 Hz,
+    ζ 0.5–15 %; complex modes λ = −ζω + iω_d, φ = ψ/√(2iω_d) (so that ψᵀA_tψ = 1), weight 2."""
     rng = np.random.default_rng(seed)
     f = np.sort(rng.uniform(50.0, 1000.0, n_modes))
     zeta = rng.uniform(0.005, 0.15, n_modes)
     w = 2 * np.pi * f
-    lam = -zeta * w + 1j * w * np.sqrt(1 - zeta**2)
+    wd = w * np.sqrt(1 - zeta**2)
+    lam = -zeta * w + 1j * wd
     x = np.linspace(0.0, length, n_nodes)
     k = rng.uniform(0.2, 10.0, n_modes)
+    s = np.sqrt(2e-9 / n_modes) * w
+    c = 1.0 / np.sqrt(2j * wd)
     shapes = np.zeros((2, n_nodes, 2, n_modes), complex)
-    amp = 1e-3 * (1 + 1j) / np.sqrt(n_modes)
     for r in range(2):
         ph = rng.uniform(0, 2 * np.pi, n_modes)
-        shapes[r, :, 0, :] = amp * np.sin(np.outer(x, k) + ph)
-        shapes[r, :, 1, :] = amp * k * np.cos(np.outer(x, k) + ph)
+        shapes[r, :, 0, :] = c * s * np.sin(np.outer(x, k) + ph)
+        shapes[r, :, 1, :] = c * s * k * np.cos(np.outer(x, k) + ph)
     return ModalBasis(lam=lam, weight=np.full(n_modes, 2.0), rail_x=x, rail_shapes=shapes,
                       real_frequencies_hz=f)
 

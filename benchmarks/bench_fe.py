@@ -47,7 +47,7 @@ def _one(size: float) -> dict:
     f = np.zeros(model.n_dofs)
     f[rail.w_dofs[i]] = 83.876e3
     t0 = time.perf_counter()
-    q = sla.splu(model.K.tocsc(), permc_spec="MMD_AT_PLUS_A").solve(f)
+    q = sla.splu(model.K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}).solve(f)
     out["static_solve_s"] = time.perf_counter() - t0
     out["rail_deflection_mm"] = float(q[rail.w_dofs[i]] * 1e3)
     out["peak_rss_bytes"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024

@@ -29,7 +29,10 @@ def grid_optimum(cfg, cls, axle):
     i = np.unravel_index(np.argmin(co2), co2.shape)
     if not np.isfinite(co2[i]):
         return None
-    lim = CHECK_NAMES[int(np.argmin(sf[(slice(None),) + i]))]
+    order = np.argsort(sf[(slice(None),) + i])
+    lim = "+".join(CHECK_NAMES[k].replace("roadbed_", "rb_").replace("panel_", "p_").replace("longitudinal", "L")
+                   .replace("lateral", "T").replace("bottom", "b").replace("top", "t").replace("min_thickness", "min")
+                   for k in order[:2])
     return G1[i], G2[i], co2[i], lim
 
 
@@ -44,14 +47,17 @@ def run(name, over):
             errs.append(99)
             continue
         t1, t2, c, lim = o
-        o15, o30 = grid_optimum(cfg, cls, 15000), grid_optimum(cfg, cls, 30000)
+        o15, o30 = (grid_optimum(cfg, cls, 15000), grid_optimum(cfg, cls, 30000)) if TRENDS else (None, None)
         tr = "" if o15 is None or o30 is None else f" 15t:{100*o15[0]:.1f}/{100*o15[1]:.1f} 30t:{100*o30[0]:.1f}/{100*o30[1]:.1f}"
-        line.append(f"{cls}: {100*t1:.2f}/{100*t2:.2f} {c:.1f} [{lim[:14]}]{tr}")
+        line.append(f"{cls}: {100*t1:.2f}/{100*t2:.2f} {c:.1f} [{lim}]{tr}")
         errs += [abs(100 * t1 - t1p), abs(100 * t2 - t2p) / 2, abs(c / cp - 1) / 0.03]
     print(" | ".join(line), f"| worst-normalised-error {max(errs):.2f}", flush=True)
 
 
 GPa, MPa = 1e9, 1e6
+TRENDS = "--no-trends" not in sys.argv
+if not TRENDS:
+    sys.argv.remove("--no-trends")
 CANDIDATES: dict[str, dict] = {
     # Q1 baseline: no temperature -> t1 runs to the scan limit (spec §9.3, S24)
     "no-temperature": {"static": {"temperature": {"acts_on": "none"}}},
@@ -98,6 +104,19 @@ for dT in (0, 5, 10, 15):
                                            "bradbury_stiffness": "layer"}},
                 "materials": {"roadbed": {"E": E * GPa}},
             }
+
+# family "detailing minimum + panel temperature" (docs/static_method.md §Q1/Q2): t_min 0.18 m, gradient in the
+# panel (g- = g+/2), composite slab model, fixed roadbed (E_r, f_r)
+for g in (45, 60, 75, 90):
+    for br in ("layer", "composite"):
+        for E in (3, 5, 10):
+            for f in (0.5, 1.0, 2.0):
+                CANDIDATES[f"tmin18-g{g}-{br}-Er{E}-fr{f}"] = {
+                    "static": {"panel_min_thickness": 0.18, "slab": {"plate": "composite"},
+                               "temperature": {"load": "gradient", "positive_gradient": g, "negative_gradient": g / 2,
+                                               "bradbury_stiffness": br}},
+                    "materials": {"roadbed": {"E": E * GPa, "f_flex": f * MPa}},
+                }
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--match"]:

@@ -109,8 +109,11 @@ def test_pinned_pinned_frequency_closed_form():
 
 @pytest.mark.parametrize("span", [0.65, 0.60])
 def test_pinned_pinned_frequency_fe(span):
-    """F4 by FE: a simply supported span of rail, 16 RT elements, modes 1–3 vs the dispersion (10⁻³)."""
-    K, M, _ = _line(16, span)
+    """F4 by FE: a simply supported span of rail, 64 RT elements, modes 1–3 vs the dispersion (10⁻³).
+
+    With short, shear-dominated elements (Φ ≫ 1) the interdependent N_w tends to linear, so the
+    consistent mass converges as h² (see the convergence test); 64 elements keep mode 3 below 10⁻³."""
+    K, M, _ = _line(64, span)
     free = np.setdiff1d(np.arange(K.shape[0]), [0, K.shape[0] - 2])  # w = 0 at both ends
     w = la.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True)
     f = np.sqrt(w[:3]) / (2 * np.pi)
@@ -152,3 +155,22 @@ def test_point_weights_distribute_force_consistently():
     L = x[j] - x[i]
     assert N[0] + N[2] == pytest.approx(1.0)
     assert N[1] + N[3] + L * N[2] == pytest.approx(0.5 - x[i])
+
+
+def test_frequency_convergence_rate():
+    """Mesh refinement (reference: the Timoshenko dispersion): the error falls monotonically, at least
+    as h² (ratio ≥ 3.8 per halving) in the shear-dominated range and h⁴ in the Euler–Bernoulli limit."""
+    errs = {}
+    for kga in (KGA, 1e15):
+        e = []
+        for n in (8, 16, 32):
+            K, M, _ = _line(n, 0.65, kga=kga)
+            free = np.setdiff1d(np.arange(K.shape[0]), [0, K.shape[0] - 2])
+            w = la.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True)
+            k = np.pi / 0.65
+            a, b, c = MR2 * M_R / kga, M_R + (MR2 + EI * M_R / kga) * k**2, EI * k**4
+            ref = np.sqrt((b - np.sqrt(b * b - 4 * a * c)) / (2 * a))
+            e.append(np.sqrt(w[0]) / ref - 1)
+        errs[kga] = np.array(e)
+    assert np.all(errs[KGA] > 0) and np.all(errs[KGA][:-1] / errs[KGA][1:] > 3.8)
+    assert np.all(errs[1e15][:-1] / errs[1e15][1:] > 14)

@@ -9,7 +9,6 @@ checked by hand arithmetic; the report content against verification.md R15/R16/T
 from __future__ import annotations
 
 import base64
-import re
 
 import pytest
 
@@ -60,26 +59,47 @@ def test_render_html_markdown_and_unavailable():
 
 
 def _tiny_config():
-    """Smaller than --quick: RC section plus one section whose area is absent (degradation)."""
-    return load_config(None, {"study": {"executor": "serial", "report": {"sections": ["rc", "static"]},
-                                        "quick": {"rc_points": 5}}})
+    """Smaller than --quick: static (one axle load, 12 × 12 map) and RC, plus the dynamics section made
+    absent (degradation)."""
+    return load_config(None, {"study": {
+        "executor": "serial",
+        "report": {"sections": ["static", "rc", "dynamics"], "figure_dpi": 50},
+        "quick": {"rc_points": 5, "axle_loads_t": [17.0], "map_axle_loads_t": [17.0], "map_points": 12},
+    }})
 
 
 def test_report_on_small_configuration(tmp_path, monkeypatch):
-    """A real report: Table 9 ours vs paper (R15/R16 targets met by the RC engine), f_ctm,fl = 3.67 MPa
-    (T5), Figs 13–17 embedded; a section whose area fails says 'not available: <reason>'."""
-    import slabtrack.report.static as static_section
+    """A real report.  Static: Table 5 ours beside the paper's (137 kg/m, 19 cm, 26 cm …), our CO2
+    consistent with paper Eq. 1 at our thicknesses (verification.md S5 arithmetic), Figs 6–7 embedded.
+    RC: Table 9 ratios (R15/R16 targets met by the RC engine), f_ctm,fl = 3.67 MPa (T5), Figs 13–17.
+    A section whose area fails says 'not available: <reason>' and is listed in the metadata."""
+    import slabtrack.report.dynamics as dynamics_section
     from slabtrack.report.model import SectionUnavailable
 
     def absent(ctx):
-        raise SectionUnavailable("module slabtrack.static.optimise cannot be imported (test)")
+        raise SectionUnavailable("module slabtrack.dynamics_studies cannot be imported (test)")
 
-    monkeypatch.setattr(static_section, "plan", absent)
+    monkeypatch.setattr(dynamics_section, "plan", absent)
     rep = reproduce(_tiny_config(), tmp_path, quick=True)
     html = (tmp_path / "report.html").read_text()
     md = (tmp_path / "report.md").read_text()
     secs = {s.key: s for s in rep.sections}
-    assert not secs["static"].available and "not available: module slabtrack.static.optimise" in html
+    assert not secs["dynamics"].available and "not available: module slabtrack.dynamics_studies" in html
+    assert rep.metadata["sections_unavailable"]["dynamics"].startswith("module slabtrack.dynamics_studies")
+
+    st = secs["static"]
+    assert st.available, st.reason
+    t5 = next(t for t in st.tables if t.title == "Table 5 — ours vs paper")
+    rows = {r[0]: r for r in t5.rows}
+    assert rows["C25/30: CO2"][3] == 137.0 and rows["C25/30: t1"][3] == pytest.approx(19.0)
+    assert rows["C50/60: t2"][3] == pytest.approx(9.0) and rows["C40/50: CO2"][3] == 147.0
+    ours = {r[0]: r for r in next(t for t in st.tables if t.title.startswith("Table 5 — optimum")).rows}
+    for cls, c in (("C25/30", 290.0), ("C40/50", 390.0), ("C50/60", 430.0)):  # Eq. 1, S1, S2
+        _, co2, t1_cm, w1, t2_cm, w2, _ = ours[cls]
+        assert co2 == pytest.approx(0.678 * (c * w1 * t1_cm / 100 + 72.0 * w2 * t2_cm / 100), rel=1e-6)
+        assert rows[f"{cls}: CO2"][2] == pytest.approx(co2)
+    assert {f.name for f in st.figures} == {"fig7_axle_load_study", "fig6_pass_fail_17t"}
+
     rc = secs["rc"]
     assert rc.available, rc.reason
     comp = next(t for t in rc.tables if t.title.startswith("Table 9 and Eq. 24"))
@@ -92,11 +112,11 @@ def test_report_on_small_configuration(tmp_path, monkeypatch):
     assert all(r[6] == "yes" for r in comp.rows)
     names = {f.name for f in rc.figures}
     assert {"fig13_steel_stress_vs_cover", "fig14_crack_width_vs_cover", "fig17_min_steel"} <= names
-    assert html.count("data:image/png;base64,") == len(rc.figures)
-    assert "| C25/30: EI_II,short / EI_I | % | 33.8" in md
-    for f in rc.figures:
+    assert html.count("data:image/png;base64,") == len(rc.figures) + len(st.figures)
+    assert "| C25/30: EI_II,short / EI_I | % | 33.8" in md and "| C25/30: CO2 | kg/m |" in md
+    for f in rc.figures + st.figures:
         assert (tmp_path / "figures" / f"{f.name}.png").read_bytes()[:4] == b"\x89PNG"
     meta = rep.metadata
-    assert meta["mode"] == "quick" and meta["slabtrack_version"] and "total_wall_time_s" in meta
-    assert meta["sections_unavailable"]["static"].startswith("module slabtrack.static.optimise")
-    assert re.search(r"total_wall_time_s", html)
+    assert meta["mode"] == "quick" and meta["slabtrack_version"] and meta["n_runs"] == 2
+    assert set(meta["section_times_s"]) == {"static", "rc", "dynamics"}
+    assert "total_wall_time_s" in html and (tmp_path / "runs").is_dir()

@@ -45,7 +45,7 @@ def _solve_prescribed(K, n, fixed, values, f=None):
     q = np.zeros(n)
     q[fixed] = values
     rhs = (np.zeros(n) if f is None else f) - K @ q
-    q[free] = sla.splu(K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A").solve(rhs[free])
+    q[free] = sla.splu(K[free][:, free].tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}).solve(rhs[free])
     return q
 
 
@@ -270,7 +270,7 @@ def test_plate_natural_frequencies():
 def test_plate_on_winkler_point_load():
     """Reference: infinite plate on a Winkler foundation under an interior point load (Hertz),
     w_max = P/(8√(kD)).  Free plate ±7ℓ (ℓ = (D/k)^¼; the free-edge effect decays like e^{−r/(ℓ√2)},
-    < 1 % at 7ℓ), mesh graded towards the load (h ≈ ℓ/8 there); the Mindlin shear addition
+    < 1 % at 7ℓ), mesh graded towards the load (h ≈ 0.18ℓ there); the Mindlin shear addition
     ~P ln(ℓ/h)/(2πκGt) is ≈ 0.8 %, so the tolerance is 2 %."""
     from slabtrack.fe.elements import interface
 

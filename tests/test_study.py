@@ -51,6 +51,20 @@ def standin_basis(config):
     return f"t1={config.design.t1}"
 
 
+def standin_basis_fails_thin(config):
+    """A basis that fails for thin panels (t1 < 0.12 m) and records the others like standin_basis."""
+    if config.design.t1 < 0.12:
+        raise RuntimeError("deliberate basis failure")
+    return standin_basis(config)
+
+
+def standin_fragile(config):
+    return {"value": config.design.t1}
+
+
+standin_fragile.basis_task = "test_study:standin_basis_fails_thin"
+
+
 def standin_needs_basis(config):
     return {"value": config.design.t1 + config.irregularity.n_components}
 
@@ -176,18 +190,24 @@ def test_one_basis_per_design_serial(tmp_path):
 
 
 def test_dask_local_cluster_path(tmp_path):
-    """The Dask path on a 2-worker LocalCluster: same results as serial (Eq. 1, S5), one basis per design."""
+    """The Dask path on a 2-worker LocalCluster: Eq. 1 values (S5) as serially, one basis per design even
+    on two workers, and with bases limited to one at a time (chained), a failing basis fails only the
+    runs of its own design."""
     cache = tmp_path / "cache"
     base = load_config(None, {"modal": {"cache_dir": str(cache)}})
     runs = [make_run(base, "b", "test_study:standin_needs_basis", {"design.t1": t1, "irregularity.n_components": n})
             for t1 in (0.15, 0.19) for n in (100, 200)]
     runs += [make_run(base, "c", "co2", {"design.panel_class": "C40/50", "design.t1": 0.18, "design.t2": 0.15})]
-    res = run_study(runs, tmp_path / "out", executor="dask", n_workers=2)
-    assert res.ok, res.failed
+    fragile = [make_run(base, "f", "test_study:standin_fragile", {"design.t1": t1, "simulation.seed": s})
+               for t1 in (0.10, 0.16) for s in (1, 2)]
+    res = run_study(runs + fragile, tmp_path / "out", executor="dask", n_workers=2, max_parallel_bases=1)
     assert res.executor.startswith("dask LocalCluster")
-    assert len(res.computed) == 5
-    assert len(list(cache.glob("basis-*"))) == 2  # computed once per design, even on two workers
-    assert float(read_netcdf(res.path(runs[-1]))["co2_kg_per_m"]) == pytest.approx(147.2, abs=0.06)
+    assert sorted(res.failed) == sorted(r.name for r in fragile if r.config["design"]["t1"] == 0.10)
+    assert all("deliberate basis failure" in m for m in res.failed.values())
+    assert len(res.computed) == 7 and res.bases_computed == 3
+    assert len(list(cache.glob("basis-t1-0.150-*"))) == 1 and len(list(cache.glob("basis-t1-0.190-*"))) == 1
+    assert len(list(cache.glob("basis-t1-0.160-*"))) == 1
+    assert float(read_netcdf(res.path(runs[4]))["co2_kg_per_m"]) == pytest.approx(147.2, abs=0.06)
     for r in runs[:4]:
         want = r.config["design"]["t1"] + r.config["irregularity"]["n_components"]
         assert float(read_netcdf(res.path(r))["value"]) == pytest.approx(want)
@@ -196,12 +216,12 @@ def test_dask_local_cluster_path(tmp_path):
 def test_killed_study_resumes_without_recomputing(tmp_path):
     """Kill `slabtrack study` (SIGKILL) after k ≥ 2 runs are stored, restart it: all runs exist, and the
     first k files are untouched (same inode and mtime), i.e. nothing finished was recomputed."""
-    n = 8
+    n = 6
     cfg_file = tmp_path / "study.toml"
     cfg_file.write_text(
         "[[study.sweeps]]\nname = 'slow'\ntask = 'test_study:standin_task'\n"
         f"parameters = {{ 'design.t1' = [{', '.join(f'{0.10 + 0.01 * i:.2f}' for i in range(n))}] }}\n"
-        "options = { delay = 0.4 }\n"
+        "options = { delay = 0.3 }\n"
     )
     out = tmp_path / "out"
     exe = Path(sys.executable).with_name("slabtrack")

@@ -122,15 +122,17 @@ class RoadbedMaterial(StrictModel):
     """Hydraulically bound layer (HBL) under the panels; one material for every panel class (paper §2.2).
 
     The paper gives no modulus or strength for the HBL.  ``E`` and ``f_flex`` are reconstruction
-    parameters [assumption]; their defaults are set by the static-method calibration documented in
-    ``docs/static_method.md``.
+    parameters [assumption], chosen as physically plausible values (not fitted per class):
+    ``E`` = 10 GPa (middle of the 2-15 GPa range of spec §3) and a static flexural strength ``f_flex`` =
+    1.5 MPa, whose fatigue limit in the static check is 50 % (Goodman a = 0.5, within Leykauf's 50-60 %).
+    See ``docs/static_method.md`` (Q2) for the sensitivity of the optimum to both.
     """
 
     name: str = "HBL"
     cement_content: float = Field(default=72.0, gt=0, description="kg/m³, 3 % of 2400 kg/m³ (EN 16432-2 min.)")
     density: float = Field(default=2400.0, gt=0)
     E: float = Field(default=10.0 * GPa, gt=0, description="Pa [assumption]")
-    f_flex: float = Field(default=1.0 * MPa, gt=0, description="flexural tensile strength, Pa [assumption]")
+    f_flex: float = Field(default=1.5 * MPa, gt=0, description="flexural tensile strength, Pa [assumption]")
     poisson: float = Field(default=0.15, ge=0, lt=0.5)
 
 

@@ -18,7 +18,9 @@ stored as one netCDF file; resumable.
 
 A task has the signature ``task(config: SlabtrackConfig, **options) -> xr.Dataset | dict[str, float]``.
 Optional attributes on the function: ``basis_task`` (name of the task computing the shared basis,
-signature ``basis(config) -> Any``) and ``uses_seed`` (record ``simulation.seed`` in the results).
+signature ``basis(config, **basis_options) -> Any``), ``basis_options`` (names of the run options that
+select the basis, e.g. the panel state; they enter the basis key) and ``uses_seed`` (record
+``simulation.seed`` in the results).
 """
 
 from __future__ import annotations
@@ -245,6 +247,9 @@ def execute_run(run: dict[str, Any], *_dependencies: Any) -> tuple[xr.Dataset, f
     """Run one task (in a worker or in-process); returns the dataset with provenance and the wall time.
 
     ``_dependencies`` (e.g. the basis future's token) only order the execution."""
+    for dep in _dependencies:
+        if isinstance(dep, dict) and dep.get("error"):
+            raise RuntimeError(f"basis: {dep['error']}")
     spec = RunSpec(**run)
     fn = resolve_task(spec.task)
     cfg = validate_model(SlabtrackConfig, spec.config)
@@ -269,12 +274,17 @@ def execute_run(run: dict[str, Any], *_dependencies: Any) -> tuple[xr.Dataset, f
     return ds, wall
 
 
-def execute_basis(task: str, config: dict[str, Any], options: dict[str, Any] | None = None) -> Any:
-    """Compute (or load from the on-disk cache) the basis shared by a group of runs; returns a token."""
-    fn = resolve_task(task)
-    cfg = validate_model(SlabtrackConfig, config)
+def execute_basis(task: str, config: dict[str, Any], options: dict[str, Any] | None = None, *_dependencies: Any) -> Any:
+    """Compute (or load from the on-disk cache) the basis shared by a group of runs; returns a token.
+
+    ``_dependencies`` (an earlier basis) only order the execution (``max_parallel_bases``)."""
     t0 = time.perf_counter()
-    token = fn(cfg, **(options or {}))
+    try:
+        fn = resolve_task(task)
+        cfg = validate_model(SlabtrackConfig, config)
+        token = fn(cfg, **(options or {}))
+    except Exception as err:  # noqa: BLE001 — reported by every run of the group, not by later bases
+        return {"error": _describe(err), "wall_time_s": time.perf_counter() - t0}
     return {"token": token if isinstance(token, (str, int, float, type(None))) else str(type(token)),
             "wall_time_s": time.perf_counter() - t0}
 
@@ -336,8 +346,12 @@ def run_study(
     progress: Callable[[int], None] | None = None,
     on_start: Callable[[int], None] | None = None,
     manifest: dict[str, Any] | None = None,
+    max_parallel_bases: int | None = None,
 ) -> StudyResult:
     """Execute ``runs`` into ``out_dir/runs/``, skipping completed ones; see the module docstring.
+
+    ``max_parallel_bases`` limits how many basis tasks run at the same time on Dask (memory of large
+    3D models); ``None``: no limit.
 
     ``on_start(n_pending)`` is called once before the first task (to size a progress bar), then
     ``progress(1)`` after every finished run.  Failures of individual runs are collected in
@@ -354,16 +368,17 @@ def run_study(
             result.skipped.append(r.name)
         else:
             pending.append(r)
+    groups = _basis_groups(pending)
     if on_start is not None:
-        on_start(len(pending))
+        on_start(len(pending) + len(groups))  # progress counts the basis tasks too
     _write_manifest(out, result, manifest, status="running")
     if pending:
-        groups = _basis_groups(pending)
         if executor == "serial" and scheduler_address is None:
             result.executor = "serial"
             _run_serial(pending, groups, result, progress)
         elif executor in ("dask", "serial"):
-            _run_dask(pending, groups, result, progress, n_workers, threads_per_worker, scheduler_address)
+            _run_dask(pending, groups, result, progress, n_workers, threads_per_worker, scheduler_address,
+                      max_parallel_bases)
         else:
             raise SlabtrackInputError("study.executor", f"unknown executor {executor!r}; use dask or serial")
     result.wall_time_s = time.perf_counter() - t0
@@ -399,13 +414,14 @@ def _run_serial(pending, groups, result: StudyResult, progress) -> None:
         group = _group_of(run)
         if group is not None and group not in bases and group not in basis_errors:
             task, cfg, opts = groups[group]
-            try:
-                bases[group] = execute_basis(task, cfg, opts)
+            token = execute_basis(task, cfg, opts)
+            if token.get("error"):
+                basis_errors[group] = token["error"]
+            else:
+                bases[group] = token
                 result.bases_computed += 1
-            except SlabtrackInputError:
-                raise
-            except Exception as err:  # noqa: BLE001 — one failed basis must not stop the others
-                basis_errors[group] = _describe(err)
+            if progress is not None:
+                progress(1)
         if group in basis_errors:
             result.failed[run.name] = f"basis: {basis_errors[group]}"
         else:
@@ -420,7 +436,8 @@ def _run_serial(pending, groups, result: StudyResult, progress) -> None:
             progress(1)
 
 
-def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, address) -> None:
+def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, address,
+              max_parallel_bases: int | None = None) -> None:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -441,17 +458,26 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
             raise SlabtrackInputError("study.scheduler_address", f"cannot connect to {address}: {err}") from None
         result.executor = f"dask scheduler {address}"
     try:
-        basis_futures = {
-            g: client.submit(execute_basis, task, cfg, opts, key=f"basis-{g.split('|')[-1]}", pure=False,
-                             priority=10)
-            for g, (task, cfg, opts) in groups.items()
-        }
+        basis_futures: dict[str, Any] = {}
+        order: list[Any] = []
+        for g, (task, cfg, opts) in groups.items():
+            # at most max_parallel_bases at a time: basis k waits for basis k - max_parallel_bases
+            deps = [order[-max_parallel_bases]] if max_parallel_bases and len(order) >= max_parallel_bases else []
+            fut = client.submit(execute_basis, task, cfg, opts, *deps, key=f"basis-{g.split('|')[-1]}",
+                                pure=False, priority=10)
+            basis_futures[g] = fut
+            order.append(fut)
         futures = {}
         for run in pending:
             deps = [basis_futures[g]] if (g := _group_of(run)) is not None else []
             fut = client.submit(execute_run, run.to_dict(), *deps, key=f"run-{run.name}", pure=False)
             futures[fut] = run
-        for fut in as_completed(list(futures)):
+        basis_set = set(order)
+        for fut in as_completed(list(futures) + order):
+            if fut in basis_set:
+                if progress is not None:
+                    progress(1)
+                continue
             run = futures[fut]
             try:
                 ds, wall = fut.result()
@@ -462,7 +488,8 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
                 result.failed[run.name] = _describe(err)
             if progress is not None:
                 progress(1)
-        result.bases_computed = sum(1 for f in basis_futures.values() if f.status == "finished")
+        result.bases_computed = sum(1 for f in basis_futures.values()
+                                    if f.status == "finished" and not f.result().get("error"))
     finally:
         client.close()
         if cluster is not None:
@@ -532,6 +559,7 @@ def run_config_study(
         progress=progress,
         on_start=on_start,
         manifest={"config": config.model_dump(mode="json")},
+        max_parallel_bases=st.max_parallel_bases,
     )
 
 
@@ -596,3 +624,63 @@ def task_co2(config: SlabtrackConfig) -> dict[str, float]:
     c_panel = mat.concrete_class(d.panel_class, field="design.panel_class").require_cement_content()
     co2 = concrete_co2_per_m(mat.alpha_c, c_panel, d.w1, d.t1, mat.roadbed.cement_content, d.w2, d.t2)
     return {"co2_kg_per_m": float(co2), "t1_m": d.t1, "t2_m": d.t2}
+
+
+def task_static_check(config: SlabtrackConfig) -> dict[str, float]:
+    """Static EN 16432-2-style check of the config's design: every safety factor and the smallest."""
+    from slabtrack.static.chain import CHECK_NAMES, StaticChain
+
+    d = config.design
+    ch = StaticChain(config.static, config.materials, d.panel_class)
+    r = ch.evaluate(np.asarray(d.t1), np.asarray(d.t2), np.asarray(d.w1), np.asarray(d.w2))
+    out = {f"sf_{n}": float(np.asarray(r[f"sf_{n}"]).reshape(-1)[0]) for n in CHECK_NAMES}
+    out["min_sf"] = min(out.values())
+    out["passed"] = int(out["min_sf"] >= 1.0)
+    out["co2_kg_per_m"] = float(np.asarray(ch.co2(d.t1, d.t2, d.w1, d.w2)).reshape(-1)[0])
+    return out
+
+
+def basis_simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
+    """Track model and modal basis of a passage, once per design (on-disk cache ``modal.cache_dir``)."""
+    from slabtrack.dynamics_studies import track_and_basis
+
+    _, basis = track_and_basis(config, panel_state, config.simulation.model)
+    return str(basis.meta.get("cache_key", ""))
+
+
+def task_simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> dict[str, Any]:
+    """One vehicle passage (``irregularity.track_class``, ``simulation.speed/seed/model``): the
+    contact-force statistics of ``Passage.summary`` (F/P0 over the evaluation zone)."""
+    from slabtrack.dynamics_studies import run_passage
+
+    p = run_passage(config, config.irregularity.track_class, config.simulation.speed, config.simulation.seed,
+                    panel_state, config.simulation.model, n_chunks=1)
+    s = p.summary()
+    out: dict[str, Any] = {k: v for k, v in s.items() if isinstance(v, (int, float))}
+    out["max_contact_force_ratio_per_wheel"] = np.asarray(s["max_contact_force_ratio_per_wheel"], dtype=float)
+    return out
+
+
+task_simulate.basis_task = "slabtrack.study:basis_simulate"
+task_simulate.basis_options = ("panel_state",)
+task_simulate.uses_seed = True
+
+
+def task_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> dict[str, float]:
+    """Stress maxima in the panel for one passage on the 3D model (paper Figs 9–11 numbers)."""
+    from slabtrack.stress.analysis import stress_analysis
+
+    f = stress_analysis(config, panel_state=panel_state, frames=0)
+    return {k: float(v) for k, v in f.summary().items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
+    from slabtrack.stress.analysis import stress_setup
+
+    _, _, basis = stress_setup(config, panel_state)
+    return str(basis.meta.get("cache_key", ""))
+
+
+task_stress.basis_task = "slabtrack.study:basis_stress"
+task_stress.basis_options = ("panel_state",)
+task_stress.uses_seed = True

@@ -39,7 +39,7 @@ app = typer.Typer(
 )
 
 
-@app.callback()
+@app.callback(invoke_without_command=True)
 def _root(
     version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
 ) -> None:
@@ -61,6 +61,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     command = typer.main.get_command(app)
     args = sys.argv[1:] if argv is None else argv
+    if not args:
+        args = ["--help"]
     try:
         result = command.main(args=args, prog_name="slabtrack", standalone_mode=False)
     except SlabtrackInputError as err:

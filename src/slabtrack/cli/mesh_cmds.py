@@ -1,9 +1,89 @@
-"""CLI commands: mesh and VTK export."""
+"""CLI commands: mesh and VTK export (``export-vtk``)."""
 
 from __future__ import annotations
 
+import time
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
 import typer
+
+from slabtrack.cli.common import config_from_options, console, emit_json
+from slabtrack.errors import SlabtrackInputError
+
+
+def _parse_modes(text: str | None) -> list[int]:
+    if not text:
+        return []
+    try:
+        modes = sorted({int(v) for v in text.replace(" ", "").split(",") if v})
+    except ValueError:
+        raise SlabtrackInputError("--modes", f"must be a comma-separated list of mode numbers, got {text!r}") from None
+    if not modes or modes[0] < 1:
+        raise SlabtrackInputError("--modes", f"mode numbers start at 1, got {text!r}")
+    if modes[-1] > 500:
+        raise SlabtrackInputError("--modes", "at most mode 500 can be exported")
+    return modes
+
+
+def lowest_real_modes(K, M, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` lowest undamped modes (frequencies in Hz, shapes (n, k)) by shift-invert Lanczos at
+    a small negative shift, on the modal engineer's factorisation (``modal.real.ShiftFactor``)."""
+    import scipy.sparse.linalg as sla
+
+    from slabtrack.modal.real import ShiftFactor
+
+    d = K.diagonal() / np.maximum(M.diagonal(), 1e-300)
+    sigma = -1e-3 * float(np.median(d[d > 0]))
+    fac = ShiftFactor(K, M, sigma)
+    vals, vecs = sla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", OPinv=fac.operator())
+    order = np.argsort(vals)
+    return np.sqrt(np.maximum(vals[order], 0.0)) / (2 * np.pi), vecs[:, order]
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to ``app``."""
+
+    @app.command("export-vtk")
+    def export_vtk_cmd(
+        out: Annotated[Path, typer.Option("--out", help="Output folder for track_mesh.vtu (and track_modes.vtu).")],
+        config: Annotated[Path | None, typer.Option("--config", help="TOML configuration file.")] = None,
+        element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")] = None,
+        panel_class: Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")] = None,
+        t1: Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")] = None,
+        t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")] = None,
+        modes: Annotated[str | None, typer.Option("--modes", help="Mode numbers to export, e.g. 1,2,3.")] = None,
+        json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
+    ) -> int:
+        """Write the 3D track mesh (and chosen undamped mode shapes) as .vtu files for ParaView."""
+        from slabtrack.fe.track3d import build_track3d
+        from slabtrack.io import vtk
+
+        t0 = time.perf_counter()
+        wanted = _parse_modes(modes)
+        if element_size is not None and not element_size > 0:
+            raise SlabtrackInputError("track.mesh.element_size", f"must be > 0, got {element_size}")
+        cfg = config_from_options(
+            config,
+            design={"panel_class": panel_class, "t1": t1, "t2": t2},
+            track={"mesh": {"element_size": element_size}} if element_size is not None else None,
+        )
+        model = build_track3d(cfg)
+        files = [str(vtk.write_mesh(out / "track_mesh.vtu", model))]
+        summary: dict = {"n_dofs": int(model.n_dofs), "files": files}
+        if wanted:
+            freqs, shapes = lowest_real_modes(model.K, model.M, max(wanted))
+            idx = np.array(wanted) - 1
+            files.append(str(vtk.write_modes(out / "track_modes.vtu", model, shapes[:, idx],
+                                             labels=[str(m) for m in wanted])))
+            summary["modes"] = wanted
+            summary["frequencies_hz"] = [float(f) for f in freqs[idx]]
+        summary["wall_time_s"] = time.perf_counter() - t0
+        if json_out:
+            emit_json(summary)
+        else:
+            console.print(f"3D track: {model.n_dofs} DOFs; wrote {', '.join(files)}")
+            for m, f in zip(summary.get("modes", []), summary.get("frequencies_hz", []), strict=True):
+                console.print(f"  mode {m}: {f:.2f} Hz")
+        return 0

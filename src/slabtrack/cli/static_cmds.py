@@ -1,9 +1,209 @@
-"""CLI commands: static."""
+"""CLI commands of the static EN 16432-2-style check: ``check``, ``optimise``, ``feasibility-map`` (Fig. 6)
+and ``axle-load-study`` (Fig. 7).  Axle loads are given in tonnes here and converted to kg (SI) at once."""
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
 import typer
+from rich.table import Table
+
+from slabtrack.cli.common import config_from_options, console, emit_json
+from slabtrack.errors import SlabtrackInputError
+
+#: Paper Table 5 (17 t): class -> (CO2 kg/m, t1 cm, w1 m, t2 cm, w2 m).
+PAPER_TABLE5 = {
+    "C25/30": (137.0, 19.0, 2.6, 26.0, 3.2),
+    "C40/50": (147.0, 18.0, 2.6, 15.0, 3.2),
+    "C50/60": (152.0, 18.0, 2.6, 9.0, 3.2),
+}
+
+_CONFIG_OPT = typer.Option(None, "--config", help="TOML config file (see docs/config_reference.md).")
+_JSON_OPT = typer.Option(False, "--json", help="Print one JSON document on stdout.")
+
+
+def _axle_kg(tonnes: float) -> float:
+    if not (isinstance(tonnes, (int, float)) and math.isfinite(tonnes) and tonnes > 0):
+        raise SlabtrackInputError("--axle-load", f"must be a finite number of tonnes > 0, got {tonnes!r}")
+    return float(tonnes) * 1000.0
+
+
+def _positive(name: str, value: float | None) -> float | None:
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value > 0):
+        raise SlabtrackInputError(name, f"must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _out_dir(out: Path) -> Path:
+    if out.exists() and not out.is_dir():
+        raise SlabtrackInputError("--out", f"{out} exists and is not a directory")
+    return out
+
+
+def check_cmd(
+    panel_class: str = typer.Option(None, "--panel-class", help="Panel concrete class, e.g. C25/30."),
+    t1: float = typer.Option(None, "--t1", help="Panel thickness, m."),
+    t2: float = typer.Option(None, "--t2", help="Roadbed thickness, m (use --single-layer for none)."),
+    w1: float = typer.Option(None, "--w1", help="Panel width, m (default 2.6)."),
+    w2: float = typer.Option(None, "--w2", help="Roadbed width, m (default 3.2)."),
+    axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
+    single_layer: bool = typer.Option(False, "--single-layer", help="Single-layer variant (no roadbed)."),
+    config: Path = _CONFIG_OPT,
+    json_out: bool = _JSON_OPT,
+) -> None:
+    """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2."""
+    from slabtrack.static.check import check_design
+
+    axle = _axle_kg(axle_load)
+    given = {"--t1": _positive("--t1", t1), "--t2": _positive("--t2", t2), "--w1": _positive("--w1", w1),
+             "--w2": _positive("--w2", w2)}
+    cfg = config_from_options(config)
+    design_changes = {k.lstrip("-"): v for k, v in given.items() if v is not None}
+    if panel_class is not None:
+        design_changes["panel_class"] = panel_class
+    if single_layer:
+        design_changes["t2"] = 0.0
+    cfg = cfg.updated({"design": design_changes}) if design_changes else cfg
+    cfg.materials.concrete_class(cfg.design.panel_class, field="--panel-class")
+    res = check_design(cfg, axle_load_kg=axle)
+    if json_out:
+        emit_json(res.to_dict())
+        return
+    d = cfg.design
+    tab = Table(title=f"Static check {d.panel_class}, t1 = {d.t1 * 100:.1f} cm, t2 = {d.t2 * 100:.1f} cm, "
+                f"w = {d.w1:g}/{d.w2:g} m, {axle / 1000:g} t  [{res.method_name}]")
+    for col in ("check", "traffic σ [MPa]", "temperature σ [MPa]", "limit [MPa]", "SF", ""):
+        tab.add_column(col, justify="right" if col not in ("check", "") else "left")
+    for name, sf in res.safety_factors.items():
+        tab.add_row(
+            name,
+            f"{res.traffic_stress_Pa.get(name, float('nan')) / 1e6:.3f}",
+            f"{res.temperature_stress_Pa.get(name, float('nan')) / 1e6:.3f}",
+            f"{res.strength_limit_Pa.get(name, float('nan')) / 1e6:.3f}",
+            f"{sf:.3f}",
+            "limiting" if name == res.limiting else ("FAIL" if sf < 1 else ""),
+        )
+    console.print(tab)
+    console.print(f"{'PASSED' if res.passed else 'FAILED'}; limiting: {res.limiting}; "
+                  f"CO2 = {res.co2_kg_per_m:.1f} kg/m (paper Eq. 1)")
+
+
+def optimise_cmd(
+    axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
+    config: Path = _CONFIG_OPT,
+    json_out: bool = _JSON_OPT,
+) -> None:
+    """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours."""
+    from slabtrack.static.optimise import best_design, optimise_classes
+
+    axle = _axle_kg(axle_load)
+    cfg = config_from_options(config)
+    designs = optimise_classes(cfg, axle)
+    if json_out:
+        keys = ("concrete_class", "co2_kg_per_m", "t1_m", "w1_m", "t2_m", "w2_m", "limiting")
+        emit_json([{k: d.to_dict()[k] for k in keys} | {"near_active": list(d.near_active)} for d in designs])
+        return
+    tab = Table(title=f"CO2-optimal slab track at {axle / 1000:g} t  [{cfg.static.method_name}]"
+                + ("  (paper Table 5 is for 17 t)" if abs(axle - 17000) > 1e-6 else ""))
+    for col in ("class", "CO2 [kg/m]", "t1 [cm]", "w1 [m]", "t2 [cm]", "w2 [m]", "active checks",
+                "paper CO2", "paper t1", "paper t2"):
+        tab.add_column(col, justify="left" if col in ("class", "active checks") else "right")
+    for d in designs:
+        p = PAPER_TABLE5.get(d.concrete_class)
+        tab.add_row(
+            d.concrete_class,
+            f"{d.co2_kg_per_m:.1f}",
+            f"{d.t1_m * 100:.1f}",
+            f"{d.w1_m:.2f}",
+            f"{d.t2_m * 100:.1f}",
+            f"{d.w2_m:.2f}",
+            ", ".join(d.near_active) or d.limiting,
+            *((f"{p[0]:.0f}", f"{p[1]:.0f}", f"{p[3]:.0f}") if p else ("-", "-", "-")),
+        )
+    console.print(tab)
+    try:
+        b = best_design(designs)
+        console.print(f"f_opt (Eq. 3): {b.concrete_class}, {b.co2_kg_per_m:.1f} kg CO2/m")
+    except ValueError:
+        console.print("no feasible design in the search range")
+
+
+def feasibility_map_cmd(
+    out: Path = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON)."),
+    axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
+    points: int = typer.Option(200, "--points", help="Grid points per axis."),
+    config: Path = _CONFIG_OPT,
+    json_out: bool = _JSON_OPT,
+) -> None:
+    """Paper Fig. 6: pass/fail map in (t1, t2) per panel class with boundaries, kinks and optima."""
+    from slabtrack.static.studies import feasibility_map
+
+    axle = _axle_kg(axle_load)
+    if points < 2 or points > 2000:
+        raise SlabtrackInputError("--points", f"must be between 2 and 2000, got {points}")
+    out = _out_dir(out)
+    cfg = config_from_options(config)
+    fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
+    stem = f"fig6_feasibility_{axle / 1000:g}t"
+    files = [fm.plot(out / f"{stem}.png"), fm.to_csv(out / f"{stem}.csv")]
+    if json_out:
+        from slabtrack.io.atomic import write_text_atomic
+        from slabtrack.io.results import to_json
+
+        d = fm.to_dict()
+        files.append(write_text_atomic(out / f"{stem}.json", to_json(d)))
+        emit_json({"files": [str(f) for f in files], "kinks": d["kinks"], "optima": d["optima"]})
+        return
+    console.print(f"Fig. 6 map at {axle / 1000:g} t written: " + ", ".join(str(f) for f in files))
+    for cls, ks in fm.kinks.items():
+        txt = "; ".join(f"t1 {k['t1_m'] * 100:.1f} cm: {k['from']} → {k['to']}" for k in ks) or "none"
+        console.print(f"  {cls} kinks: {txt}")
+
+
+def axle_load_study_cmd(
+    out: Path = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON)."),
+    min_load: float = typer.Option(15.0, "--min", help="Smallest axle load, tonnes."),
+    max_load: float = typer.Option(30.0, "--max", help="Largest axle load, tonnes."),
+    step: float = typer.Option(1.0, "--step", help="Axle-load step, tonnes."),
+    config: Path = _CONFIG_OPT,
+    json_out: bool = _JSON_OPT,
+) -> None:
+    """Paper Fig. 7: optimal t1, t2 and CO2 per panel class against the axle load."""
+    import numpy as np
+
+    from slabtrack.static.studies import axle_load_study
+
+    lo, hi = _axle_kg(min_load), _axle_kg(max_load)
+    if hi < lo:
+        raise SlabtrackInputError("--max", "must not be below --min")
+    if not (math.isfinite(step) and step > 0):
+        raise SlabtrackInputError("--step", f"must be > 0, got {step!r}")
+    loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * 1000.0))
+    if len(loads) > 200:
+        raise SlabtrackInputError("--step", "more than 200 axle loads requested")
+    out = _out_dir(out)
+    cfg = config_from_options(config)
+    st = axle_load_study(cfg, loads)
+    files = [st.plot(out / "fig7_axle_load_study.png"), st.to_csv(out / "fig7_axle_load_study.csv")]
+    if json_out:
+        from slabtrack.io.atomic import write_text_atomic
+        from slabtrack.io.results import to_json
+
+        d = st.to_dict()
+        files.append(write_text_atomic(out / "fig7_axle_load_study.json", to_json(d)))
+        emit_json({"files": [str(f) for f in files], "trends": d["trends"]})
+        return
+    console.print("Fig. 7 study written: " + ", ".join(str(f) for f in files))
+    for cls, tr in st.trends().items():
+        console.print(f"  {cls}: {tr}")
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
+    app.command("check")(check_cmd)
+    app.command("optimise")(optimise_cmd)
+    app.command("feasibility-map")(feasibility_map_cmd)
+    app.command("axle-load-study")(axle_load_study_cmd)

@@ -224,7 +224,10 @@ def lateral_beam_moments(
     beta_o = (k_s / (4.0 * EI_o)) ** 0.25
     T1 = winkler_transfer_matrix(beta_i, EI_i, load_half_spacing)
     T2 = winkler_transfer_matrix(beta_i, EI_i, np.asarray(inner_half_width) - load_half_spacing)
-    T3 = winkler_transfer_matrix(beta_o, EI_o, np.asarray(outer_half_width) - np.asarray(inner_half_width))
+    # a very flexible outer strip (thin roadbed) has decayed completely after βL ≈ 30; truncating it there is
+    # exact to e^-30 and keeps cosh(βL) finite
+    L3 = np.minimum(np.asarray(outer_half_width) - np.asarray(inner_half_width), 30.0 / beta_o)
+    T3 = winkler_transfer_matrix(beta_o, EI_o, L3)
     T32 = T3 @ T2
     T = T32 @ T1
     # s0 = (w0, 0, m0, 0); end conditions m = v = 0:  T[2:, [0, 2]] (w0, m0) = -P T32[2:, 3]

@@ -148,7 +148,7 @@ class RCConfig(StrictModel):
         default=(0.10, 0.14, 0.20), description="Figs. 15–16 spacings, m [assumption]"
     )
     fig15_bar_diameters: tuple[float, float, float] = Field(
-        default=(0.006, 0.032, 0.0005), description="Figs. 15–16 bar-diameter sweep start, stop, step, m"
+        default=(0.006, 0.025, 0.0005), description="Figs. 15–16 bar-diameter sweep start, stop, step, m"
     )
     fig17_bar_diameters: tuple[float, ...] = Field(
         default=(0.008, 0.010, 0.012, 0.016, 0.020, 0.025), description="Fig. 17 bar diameters, m"

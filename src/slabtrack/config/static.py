@@ -53,7 +53,7 @@ class SlabModel(StrictModel):
 
     enabled: bool = Field(default=True, description="include the slab model in max(beam, slab) [paper]")
     plate: Literal["composite", "panel"] = Field(
-        default="panel",
+        default="composite",
         description="'composite': the bonded two-layer plate on the bed modulus; 'panel': the prefabricated "
         "panel alone as a plate on the roadbed, which acts only as a stiffer support (spec Q1 a) [assumption]",
     )
@@ -79,7 +79,7 @@ class TemperatureModel(StrictModel):
     """Temperature gradients used as the lower stress of the fatigue rule (spec §5.5) [assumption]."""
 
     load: Literal["gradient", "difference"] = Field(
-        default="difference",
+        default="gradient",
         description="'gradient': ΔT = g·t (K/m times the layer depth); 'difference': a fixed linear temperature "
         "difference ΔT (K) across the layer, as the ΔT_M components of EN 1991-1-5 §6.1.4.1",
     )
@@ -134,6 +134,9 @@ class StrengthModel(StrictModel):
     use_formula_modulus: bool = Field(
         default=False, description="panel E from 22 (f_cm/10)^0.3 GPa instead of the Table 3.1 value"
     )
+    use_formula_f_ctm: bool = Field(
+        default=False, description="panel f_ctm from 0.3 f_ck^(2/3) instead of the Table 3.1 value"
+    )
 
 
 class OptimiseOptions(StrictModel):
@@ -142,7 +145,7 @@ class OptimiseOptions(StrictModel):
     t1_min: float = Field(default=0.05, gt=0, description="lower end of the t1 search, m")
     t1_max: float = Field(default=0.60, gt=0, description="upper end of the t1 search, m")
     t2_max: float = Field(default=1.20, gt=0, description="largest roadbed thickness considered, m")
-    t1_scan_points: int = Field(default=221, ge=11, le=5001, description="coarse t1 scan (0.25 cm step)")
+    t1_scan_points: int = Field(default=111, ge=11, le=5001, description="coarse t1 scan (0.5 cm step)")
     tolerance: float = Field(default=1.0e-5, gt=0, description="thickness tolerance of bisection/refine, m")
     single_layer: bool = Field(default=False, description="optimise the single-layer variant (t2 = 0)")
 
@@ -169,6 +172,9 @@ class StaticConfig(StrictModel):
     fatigue: FatigueRule = FatigueRule()
     strength: StrengthModel = StrengthModel()
     panel_min_thickness: float = Field(
-        default=0.0, ge=0, description="optional detailing minimum t1, m (spec Q1 e); 0 = off [assumption]"
+        default=0.18,
+        ge=0,
+        description="constructive minimum panel thickness, m (spec Q1 e; e.g. 2 × 50 mm cover + 4 layers of "
+        "φ20), inferred from paper §5.1/Fig. 7; 0 switches it off [assumption]",
     )
     optimise: OptimiseOptions = OptimiseOptions()

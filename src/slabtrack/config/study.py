@@ -101,7 +101,9 @@ class SweepConfig(StrictModel):
 class ReproduceConfig(StrictModel):
     """The paper reproduction plan: which grids, realisations and models each report section uses.
 
-    The defaults are the paper's (§5); ``[study.quick]`` holds a reduced plan."""
+    The defaults are the paper's (§5); ``[study.quick]`` holds a reduced plan.  The stress and
+    thickness studies take their grids from ``[stress]`` (``realisations``, ``thicknesses``,
+    ``bed_moduli``, ``study_element_size``); a plan changes them through ``config_overrides``."""
 
     axle_load_t: float = Field(default=17.0, gt=0, description="axle load of Table 5 and Figs 6(a), 8–17, t")
     map_axle_loads_t: list[float] = Field(default=[17.0, 25.0], description="Fig. 6 (a), (b), t")
@@ -118,13 +120,6 @@ class ReproduceConfig(StrictModel):
     n_realisations: int = Field(default=5, ge=1, le=100, description="irregularity realisations per case")
     first_seed: int = Field(default=1, ge=0, description="realisation k uses seed first_seed + k")
     dynamics_model: Literal["3d", "2d"] = Field(default="3d", description="track model of Fig. 8/Tables 6–7")
-    stress_realisations: int = Field(default=5, ge=1, le=100, description="Table 8 realisations")
-    thickness_t1: list[float] = Field(
-        default=[0.08, 0.09, 0.10, 0.11, 0.12, 0.14, 0.16, 0.19], description="Fig. 12 panel thicknesses, m"
-    )
-    bed_moduli: list[float] = Field(
-        default=[50e6, 100e6, 200e6], description="Fig. 12 bed moduli, N/m³ [assumption: not stated in paper]"
-    )
     element_size: float | None = Field(
         default=None, gt=0, description="shell element size of the 3D runs, m; None: track.mesh.element_size"
     )
@@ -132,7 +127,7 @@ class ReproduceConfig(StrictModel):
         default_factory=dict, description="nested config changes applied in this mode (e.g. a shorter track)"
     )
 
-    @field_validator("map_axle_loads_t", "axle_loads_t", "speeds_kmh", "thickness_t1", "bed_moduli")
+    @field_validator("map_axle_loads_t", "axle_loads_t", "speeds_kmh")
     @classmethod
     def _positive_list(cls, v: list[float]) -> list[float]:
         if not v:
@@ -162,11 +157,11 @@ def _quick_plan() -> ReproduceConfig:
         rc_points=11,
         dynamics_model="2d",
         n_realisations=5,
-        stress_realisations=3,
-        thickness_t1=[0.08, 0.10, 0.12, 0.19],
-        bed_moduli=[100e6],
         element_size=0.22,
-        config_overrides={"track": {"layout": {"n_seats": 72, "shell_panels": 3}}},
+        config_overrides={
+            "track": {"layout": {"n_seats": 72, "shell_panels": 3}},
+            "stress": {"realisations": 3, "thicknesses": [0.08, 0.10, 0.12, 0.19], "bed_moduli": [100e6]},
+        },
     )
 
 
@@ -201,6 +196,9 @@ class StudyConfig(StrictModel):
     )
     n_workers: int = Field(default=2, ge=1, le=256, description="LocalCluster worker processes")
     threads_per_worker: int = Field(default=1, ge=1, le=64)
+    max_parallel_bases: int | None = Field(
+        default=None, ge=1, description="at most this many modal bases computed at once (memory); None: no limit"
+    )
     reproduce: ReproduceConfig = ReproduceConfig()
     quick: ReproduceConfig = Field(default_factory=_quick_plan)
     report: ReportConfig = ReportConfig()

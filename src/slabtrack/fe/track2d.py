@@ -129,7 +129,7 @@ def build_beam_track(
     def elem_dofs(en: np.ndarray) -> np.ndarray:
         return np.stack([2 * en[:, 0], 2 * en[:, 0] + 1, 2 * en[:, 1], 2 * en[:, 1] + 1], axis=1)
 
-    K_blocks, C_blocks, M_blocks, dof_blocks = [], [], [], []
+    K_blocks, C_blocks, M_blocks = [], [], []
     Phis = []
     for beam, en in zip([rail, *layers], beam_elem_nodes, strict=True):
         Ke, Me = rayleigh_timoshenko_matrices(L, beam.EI, beam.kappa_GA, beam.m, beam.m_r2)
@@ -188,6 +188,7 @@ def build_beam_track(
             "element_nodes": en,
             "w_dofs": reduced[2 * ids],
             "theta_dofs": reduced[2 * ids + 1],
+            "all_w_dofs": reduced[2 * np.unique(en)],  # including the duplicated joint nodes
             "EI": beam.EI,
             "kappa_GA": beam.kappa_GA,
         }

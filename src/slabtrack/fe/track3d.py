@@ -212,6 +212,37 @@ def _check_memory(config: SlabtrackConfig) -> dict[str, float]:
 # builder
 # ----------------------------------------------------------------------------------------------------
 
+def _cat(xs: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate(xs) if xs else np.zeros(0, dtype=np.int64)
+
+
+def rigid_section_mpc(
+    shell_dofs: np.ndarray, y: np.ndarray, z: np.ndarray, beam_dofs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rigid-section MPC of spec §2.3 as (slave, master, coefficient) triples for
+    ``fe.assembly.transformation_matrix``.
+
+    ``shell_dofs`` (n, 5) full DOFs (u, v, w, θx, θy) of the slave shell nodes at offsets (y, z) from
+    the beam axis; ``beam_dofs`` (6,) the master (u, v, w, φx, θy, θz):
+        u_k = u_b + z_k θy − y_k θz,  v_k = v_b − z_k φx,  w_k = w_b + y_k φx,  θx_k = φx,  θy_k = θy."""
+    y = np.asarray(y, dtype=float)
+    z = np.broadcast_to(np.asarray(z, dtype=float), y.shape)
+    one = np.ones_like(y)
+    md = beam_dofs
+    rows = [
+        (0, md[0], one), (0, md[4], z), (0, md[5], -y),
+        (1, md[1], one), (1, md[3], -z),
+        (2, md[2], one), (2, md[3], y),
+        (3, md[3], one),
+        (4, md[4], one),
+    ]
+    keep = [(c, m, k) for c, m, k in rows if np.any(k != 0)]  # zero offsets add no coupling
+    slaves = np.concatenate([shell_dofs[:, c] for c, _, _ in keep])
+    masters = np.concatenate([np.full(y.size, m) for _, m, _ in keep])
+    coefs = np.concatenate([k for _, _, k in keep])
+    return slaves, masters, coefs
+
+
 def build_track3d(
     config: SlabtrackConfig, *, panel_E: float | None = None, panel_t: float | None = None
 ) -> TrackModel:
@@ -440,24 +471,13 @@ def build_track3d(
             if not seg:
                 continue
             mnode = seg[0][-1 if side == "x0" else 0]
-            md = beam_dofs[mnode]
             en = road.edge_nodes(side) + n_pn
             y = s_nodes_xy[en, 1]
             z = s_z[en] - bz[mnode]  # 0: the roadbed shell and beam share the mid-surface
-            sd = s_node_dofs[en]
-            one = np.ones_like(y)
-            # (slave dof, master dof, coefficient): spec §2.3 rigid section
-            rows = [
-                (sd[:, 0], md[0], one), (sd[:, 0], md[4], z), (sd[:, 0], md[5], -y),
-                (sd[:, 1], md[1], one), (sd[:, 1], md[3], -z),
-                (sd[:, 2], md[2], one), (sd[:, 2], md[3], y),
-                (sd[:, 3], md[3], one),
-                (sd[:, 4], md[4], one),
-            ]
-            for s_, m_, c_ in rows:
-                slaves.append(s_)
-                masters.append(np.full(s_.size, m_))
-                coefs.append(c_)
+            sl, ma, co = rigid_section_mpc(s_node_dofs[en], y, z, beam_dofs[mnode])
+            slaves.append(sl)
+            masters.append(ma)
+            coefs.append(co)
     fixed = []
     end_nodes_beam = [] if bx.size == 0 else np.flatnonzero((bx < tol) | (bx > L - tol))
     if clamped:
@@ -475,8 +495,7 @@ def build_track3d(
             if (side == "x0" and x_b < tol) or (side == "x1" and x_b > L - tol):
                 en = road.edge_nodes(side) + n_pn
                 fixed.append((s_node_dofs[en] if clamped else s_node_dofs[en][:, [0, 1]]).ravel())
-    cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0, dtype=np.int64))
-    T, retained = transformation_matrix(n_full, cat(slaves), cat(masters), cat(coefs), cat(fixed))
+    T, retained = transformation_matrix(n_full, _cat(slaves), _cat(masters), _cat(coefs), _cat(fixed))
     Kr_ = (T.T @ K @ T).tocsr()
     Cr_ = (T.T @ C @ T).tocsr()
     Mr_ = (T.T @ M @ T).tocsr()

@@ -64,6 +64,7 @@ def table9(config) -> list[Table9Row]:
     Table 5) with the reinforcement of ``config.design`` (c = 20 mm, φ20/140 by default)."""
     rows = []
     for name, t1 in config.rc.study_classes.items():
+        config.materials.concrete_class(name, field="rc.study_classes")
         s = section_stiffness(config, name, t1)
         paper = PAPER_TABLE9.get(name, (None, None))
         rows.append(
@@ -118,6 +119,7 @@ def cover_study(config, moment_per_m: float | None = None) -> CoverStudy:
     sig = {k: np.full((len(names), covers.size), np.nan) for k, *_ in FIG13_CASES}
     wk = {k: np.full((len(names), covers.size), np.nan) for k, *_ in FIG13_CASES}
     for i, name in enumerate(names):
+        config.materials.concrete_class(name, field="rc.study_classes")
         t1 = float(rc.study_classes[name])
         mat = panel_materials(config, name, t1)
         geom = PanelGeometry(t1, covers, r.bar_diameter, r.spacing, rc.bar_layer)
@@ -250,9 +252,12 @@ def plot_fig14(study: CoverStudy, config=None):
 def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: float, title: str, config):
     fig, axes = _figure(2)
     for ax, restraint in zip(axes, ("none", "full"), strict=True):
+        styles = ("-", "--", ":", "-.")
         for k, s in enumerate(study.spacings):
-            ax.plot(study.steel_ratio[k] * 100, data[restraint][k] * scale, label=f"s = {s * 1e3:.0f} mm")
+            ax.plot(study.steel_ratio[k] * 100, data[restraint][k] * scale, ls=styles[k % 4], label=f"s = {s * 1e3:.0f} mm")
         ax.axhline(line * scale, color="k", ls="--", lw=1, label="limit")
+        top = np.nanmax(data[restraint]) * scale
+        ax.set_ylim(0, max(min(top, 2.5 * line * scale), line * scale) * 1.1)
         ax.set_title(f"({'a' if restraint == 'none' else 'b'}) {'no' if restraint == 'none' else 'full'} restraint", fontsize=9)
         ax.set_xlabel("steel ratio [%]")
         ax.set_ylabel(ylabel)

@@ -117,7 +117,7 @@ def reproduce(
         study = run_study(
             all_runs, out, executor=executor or st.executor, n_workers=st.n_workers,
             threads_per_worker=st.threads_per_worker, scheduler_address=scheduler_address or st.scheduler_address,
-            progress=progress, on_start=on_start,
+            progress=progress, on_start=on_start, max_parallel_bases=st.max_parallel_bases,
             manifest={"kind": "reproduce", "quick": quick},
         )
     elif on_start is not None:

@@ -28,21 +28,17 @@ KEY = "static"
 TITLE = "Static design check and CO2-optimal dimensions"
 PAPER_REF = "§5.1, Table 5, Figs 6–7"
 
-T1_RANGE = (0.05, 0.40)
-T2_RANGE = (0.0, 0.60)
-
-
 def _api():
-    chain = require("slabtrack.static.chain", "StaticChain", "CHECK_NAMES")
-    opt = require("slabtrack.static.optimise", "optimise_class")
-    return chain, opt
+    opt = require("slabtrack.static.optimise", "optimise_classes")
+    studies = require("slabtrack.static.studies", "feasibility_map")
+    return opt, studies
 
 
 # ------------------------------------------------------------------------------------------ tasks
 def task_optimum(config: SlabtrackConfig, axle_load_t: float) -> xr.Dataset:
     """The CO2 optimum of every paper panel class at one axle load (paper Eqs. 1–3)."""
-    _, opt = _api()
-    recs = [opt.optimise_class(config, cls, axle_load_t * 1000.0) for cls in pv.PANEL_CLASSES]
+    opt, _ = _api()
+    recs = opt.optimise_classes(config, axle_load_t * 1000.0, classes=pv.PANEL_CLASSES)
     g = lambda name: np.array([float(getattr(r, name)) for r in recs])  # noqa: E731
     return xr.Dataset(
         {
@@ -51,31 +47,25 @@ def task_optimum(config: SlabtrackConfig, axle_load_t: float) -> xr.Dataset:
             "t2_m": (("panel_class",), g("t2_m")),
             "w1_m": (("panel_class",), g("w1_m")),
             "w2_m": (("panel_class",), g("w2_m")),
+            "feasible": (("panel_class",), np.array([int(r.feasible) for r in recs])),
             "limiting": (("panel_class",), np.array([str(r.limiting) for r in recs])),
         },
-        coords={"panel_class": list(pv.PANEL_CLASSES), "axle_load_t": axle_load_t},
+        coords={"panel_class": [r.concrete_class for r in recs], "axle_load_t": axle_load_t},
+        attrs={"method_name": str(recs[0].method_name)},
     )
 
 
 def task_map(config: SlabtrackConfig, axle_load_t: float, points: int) -> xr.Dataset:
     """Fig. 6: the smallest safety factor on a (t1, t2) grid per panel class, widths at the lower bounds."""
-    chain, _ = _api()
-    t1 = np.linspace(*T1_RANGE, points)
-    t2 = np.linspace(*T2_RANGE, points)
-    G1, G2 = np.meshgrid(t1, t2, indexing="ij")
-    sf = []
-    lim = []
-    for cls in pv.PANEL_CLASSES:
-        ch = chain.StaticChain(config.static, config.materials, cls, axle_load_t * 1000.0)
-        r = ch.evaluate(G1, G2)
-        s = np.stack([np.broadcast_to(r[f"sf_{n}"], G1.shape) for n in chain.CHECK_NAMES])
-        sf.append(s.min(axis=0))
-        lim.append(np.argmin(s, axis=0).astype(np.int16))
+    _, studies = _api()
+    fm = studies.feasibility_map(config, axle_load_t * 1000.0, classes=pv.PANEL_CLASSES, n_t1=points,
+                                 n_t2=points, with_optima=False)
     return xr.Dataset(
-        {"min_sf": (("panel_class", "t1", "t2"), np.array(sf)),
-         "limiting_index": (("panel_class", "t1", "t2"), np.array(lim))},
-        coords={"panel_class": list(pv.PANEL_CLASSES), "t1": t1, "t2": t2, "axle_load_t": axle_load_t},
-        attrs={"check_names": ",".join(chain.CHECK_NAMES)},
+        {"min_sf": (("panel_class", "t1", "t2"), np.asarray(fm.min_sf)),
+         "limiting_index": (("panel_class", "t1", "t2"), np.asarray(fm.limiting_index))},
+        coords={"panel_class": list(fm.classes), "t1": np.asarray(fm.t1), "t2": np.asarray(fm.t2),
+                "axle_load_t": axle_load_t},
+        attrs={"check_names": ",".join(fm.check_names)},
     )
 
 
@@ -155,17 +145,20 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         a = float(ds.axle_load_t)
         fig, axes = new_figure(1, 1, 5.6, 4.4)
         ax = axes[0][0]
+        from matplotlib.lines import Line2D
+
+        handles = []
         for k, cls in enumerate(pv.PANEL_CLASSES):
             sf = ds.min_sf.sel(panel_class=cls).values
-            cs = ax.contour(ds.t1.values * 100, ds.t2.values * 100, sf.T, levels=[1.0], colors=f"C{k}")
-            cs.set_label(cls)
+            ax.contour(ds.t1.values * 100, ds.t2.values * 100, sf.T, levels=[1.0], colors=f"C{k}")
+            handles.append(Line2D([], [], color=f"C{k}", marker="o", label=f"{cls} (boundary, optimum)"))
             if a in by_load:
                 o = by_load[a].sel(panel_class=cls)
                 ax.plot(float(o.t1_m) * 100, float(o.t2_m) * 100, "o", color=f"C{k}", ms=7)
         ax.set_xlabel("t1 [cm]")
         ax.set_ylabel("t2 [cm]")
         ax.set_title(f"min SF = 1 boundaries, {a:g} t (pass: upper right)")
-        ax.legend(fontsize=8)
+        ax.legend(handles=handles, fontsize=8)
         sec.figures.append(figure_from_matplotlib(
             fig, f"fig6_pass_fail_{a:g}t", f"Fig. 6 — pass/fail boundary at {a:g} t",
             f"{ds.sizes['t1']} × {ds.sizes['t2']} grid; markers: optima (ours).", ctx.dpi))

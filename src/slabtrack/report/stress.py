@@ -1,21 +1,154 @@
-"""Report section: stress fields in the panel (paper §5.2: Figs 9–11, Table 8)."""
+"""Report section: stress fields in the concrete panel (paper §5.2: Figs 9–11, Table 8).
+
+One run per realisation (class C, 250 km/h, uncracked, the config's design) through
+``slabtrack.stress.analysis.stress_analysis`` on the 3D model; the runs share one modal basis with
+the per-mode stress resultants, computed first by :func:`basis_stress`.  The largest panel moment is
+handed to the RC section (its moment input).
+"""
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
+import xarray as xr
+
+from slabtrack.config import SlabtrackConfig
+from slabtrack.report import paper_values as pv
 from slabtrack.report._common import require
 from slabtrack.report.context import ReportContext, RunResults
-from slabtrack.report.model import Section
+from slabtrack.report.model import (
+    COMPARISON_COLUMNS,
+    STATEMENT_COLUMNS,
+    Section,
+    Table,
+    comparison_row,
+    figure_from_matplotlib,
+    new_figure,
+    statement_row,
+)
 
 KEY = "stress"
 TITLE = "Stresses in the concrete panel"
 PAPER_REF = "§5.2, Figs 9–11, Table 8"
 
+SPEED_KMH = 250.0
+TRACK_CLASS = "C"
+QUANTITIES = (
+    ("max_moment_longitudinal_Nm_per_m", "max_Mxx", "Fig. 9 — max longitudinal bending moment", "kNm/m", 1e-3,
+     pv.FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M, "moment_longitudinal"),
+    ("max_moment_lateral_Nm_per_m", "max_Myy", "Fig. 10 — max lateral bending moment", "kNm/m", 1e-3,
+     pv.FIG10_MAX_MOMENT_LATERAL_NM_PER_M, "moment_lateral"),
+    ("max_principal_stress_Pa", "max_sigma1", "Fig. 11 — max principal stress", "MPa", 1e-6,
+     pv.FIG11_MAX_PRINCIPAL_STRESS_PA, "principal_stress"),
+)
+
+
+def _api():
+    return require("slabtrack.stress.analysis", "stress_analysis", "stress_setup")
+
+
+def basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
+    """Track, shell recovery and modal basis with per-mode resultants, once per design (disk cache)."""
+    _, _, basis = _api().stress_setup(config, panel_state)
+    return str(basis.meta.get("cache_key", ""))
+
+
+def task_stress(config: SlabtrackConfig, seed: int, track_class: str = TRACK_CLASS, speed_kmh: float = SPEED_KMH,
+                panel_state: str = "uncracked") -> xr.Dataset:
+    """Per-point maxima of one passage (no VTK frames) plus the summary scalars as 0-d variables."""
+    f = _api().stress_analysis(config, track_class=track_class, speed=speed_kmh / 3.6, seed=int(seed),
+                               panel_state=panel_state, frames=0)
+    ds = f.to_dataset()
+    s = f.summary()
+    for k, v in s.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            ds[k] = float(v)
+        elif isinstance(v, list) and all(isinstance(x, (int, float)) for x in v):
+            ds[k] = (("xy",), np.asarray(v, dtype=float))
+    ds.attrs["stress_summary_json"] = json.dumps(s, default=str)
+    ds.attrs.pop("meta_json", None)
+    return ds
+
+
+task_stress.basis_task = "slabtrack.report.stress:basis_stress"
+task_stress.basis_options = ("panel_state",)
+task_stress.uses_seed = True
+
 
 def plan(ctx: ReportContext) -> list:
-    require("slabtrack.stress")
-    return []
+    _api()
+    require("slabtrack.fe.track3d", "build_track3d")
+    n = ctx.config.stress.realisations
+    return [ctx.run("stress", "slabtrack.report.stress:task_stress",
+                    options={"seed": ctx.plan.first_seed + i, "track_class": TRACK_CLASS, "speed_kmh": SPEED_KMH,
+                             "panel_state": "uncracked"}) for i in range(n)]
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
-    require("slabtrack.stress")
-    return Section(KEY, TITLE, PAPER_REF)
+    runs = plan(ctx)
+    data = results.require(runs)
+    sec = Section(KEY, TITLE, PAPER_REF)
+    sec.seeds = [int(r.options["seed"]) for r in runs]
+    cfg = ctx.config
+    first = data[0]
+    sec.notes.append(
+        f"{cfg.design.panel_class}, t1 = {cfg.design.t1:g} m, t2 = {cfg.design.t2:g} m, class {TRACK_CLASS}, "
+        f"{SPEED_KMH:g} km/h, uncracked; 3D model with {cfg.track.mesh.element_size:g} m shells, "
+        f"{cfg.track.layout.n_seats} rail seats; Figs 9–11 from realisation 1 (seed {sec.seeds[0]}).")
+
+    rows = []
+    for key, _, title, unit, scale, paper, _ in QUANTITIES:
+        rows.append(comparison_row(title.split(" — ")[1] + f" ({title.split(' — ')[0]})",
+                                   float(first[key]), paper, pv.STRESS_TOL, unit, scale))
+    sec.tables.append(Table("Figs 9–11 — maxima, ours vs paper", COMPARISON_COLUMNS, rows,
+                            notes="Target of issue 6: ±25 % (verification.md T1–T3 give ±15 %)."))
+
+    # Table 8
+    t8 = []
+    if len(data) >= 2:
+        for key, _, title, _unit, _scale, _, t8key in QUANTITIES:
+            v = np.array([float(d[key]) for d in data])
+            t8.append(comparison_row(title.split(" — ")[1], float(np.std(v, ddof=1) / np.mean(v)), pv.TABLE8[t8key],
+                                     pv.TABLE8_TOL))
+        sec.tables.append(Table(f"Table 8 — std/mean over {len(data)} realisations, ours vs paper",
+                                COMPARISON_COLUMNS, t8, notes="Sample std (ddof = 1) / mean, as Tables 6–7."))
+    per = [[int(r.options["seed"])] + [float(d[k]) * s for k, _, _, _, s, _, _ in QUANTITIES]
+           for r, d in zip(runs, data, strict=True)]
+    sec.tables.append(Table("Maxima per realisation (ours)", ["seed", "M_xx [kNm/m]", "M_yy [kNm/m]", "σ_I [MPa]"],
+                            per))
+
+    # maps (Figs 9-11)
+    panel = first["panel_id"].values >= 0
+    x, y = first["x"].values[panel], first["y"].values[panel]
+    fig, axes = new_figure(1, 3, 9.0, 2.2)
+    for ax, (_, var, title, unit, scale, _, _) in zip(axes[:, 0], QUANTITIES, strict=True):
+        v = first[var].values[panel] * scale
+        sc = ax.scatter(x, y, c=v, s=6, cmap="viridis")
+        fig.colorbar(sc, ax=ax, label=unit)
+        ax.set_title(f"{title} (max {np.max(v):.2f} {unit})", fontsize=9)
+        ax.set_ylabel("y [m]")
+    axes[-1, 0].set_xlabel("x along the track [m]")
+    sec.figures.append(figure_from_matplotlib(fig, "fig9_11_stress_maps", "Figs 9–11 — maxima over the passage",
+                                              "Panel points of the shell zone, realisation 1 (ours).", ctx.dpi))
+
+    # statements
+    mxx, myy = float(first["max_moment_longitudinal_Nm_per_m"]), float(first["max_moment_lateral_Nm_per_m"])
+    st = [statement_row("the lateral moment is the largest (M_yy > M_xx)", myy > mxx,
+                        f"{myy / 1e3:.2f} vs {mxx / 1e3:.2f} kNm/m")]
+    summ = json.loads(first.attrs.get("stress_summary_json", "{}"))
+    seat = cfg.track.layout.seat_spacing
+    for key, _, title, *_ in QUANTITIES:
+        d = summ.get(key.replace("max_", "distance_to_rail_seat_", 1).rsplit("_", 1)[0] + "_m")
+        if d is not None:
+            st.append(statement_row(f"{title.split(' — ')[1]} located under a rail seat",
+                                    bool(d[0] <= 0.25 * seat and d[1] <= 0.3),
+                                    f"distance to the nearest seat dx = {d[0]:.3f} m, dy = {d[1]:.3f} m"))
+    fl = require("slabtrack.codes.ec2", "f_ctm_fl").f_ctm_fl
+    f_fl = float(fl(cfg.materials.concrete_class(cfg.design.panel_class).f_ctm, cfg.design.t1))
+    s1 = float(first["max_principal_stress_Pa"])
+    st.append(statement_row("max principal stress well below f_ctm,fl (no crack initiation)", s1 < f_fl,
+                            f"{s1 / 1e6:.2f} MPa vs f_ctm,fl = {f_fl / 1e6:.2f} MPa"))
+    sec.tables.append(Table("Paper statements (§5.2, Figs 9–11)", STATEMENT_COLUMNS, st))
+    ctx.extra["moment_lateral_max_Nm_per_m"] = max(mxx, myy)
+    return sec

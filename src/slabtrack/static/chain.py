@@ -35,7 +35,7 @@ CHECK_NAMES: tuple[str, ...] = (
 SF_CAP = 99.0
 
 _N_X_DIRECT = 801
-_L_TABLE = np.geomspace(0.15, 40.0, 700)
+_L_TABLE = np.geomspace(0.15, 40.0, 3000)
 
 
 def _beam_extremes(P: Array, xj: Array, L: Array) -> tuple[Array, Array]:
@@ -48,6 +48,8 @@ def _beam_extremes(P: Array, xj: Array, L: Array) -> tuple[Array, Array]:
     for Pj, xjj in zip(P, xj, strict=True):  # loop over the few loads only; designs and x are vectorised
         M += Pj * en.zimmermann_mu((x - xjj) / L[:, None])
     M *= L[:, None] / 4.0
+    # exact values at the load points (the sagging maximum of a wheelset sits under the central seat)
+    Mj = L[:, None] / 4.0 * (en.zimmermann_mu((xj[None, :, None] - xj[None, None, :]) / L[:, None, None]) @ P)
     out = []
     for sign in (1.0, -1.0):
         i = np.clip(np.argmax(sign * M, axis=1), 1, _N_X_DIRECT - 2)
@@ -57,7 +59,7 @@ def _beam_extremes(P: Array, xj: Array, L: Array) -> tuple[Array, Array]:
         with np.errstate(divide="ignore", invalid="ignore"):
             d = np.where(denom != 0, 0.5 * (y0 - y2) / denom, 0.0)
         out.append(y1 - 0.25 * (y0 - y2) * d)
-    return out[0], out[1]
+    return np.maximum(out[0], Mj.max(axis=1)), np.minimum(out[1], Mj.min(axis=1))
 
 
 @lru_cache(maxsize=32)
@@ -122,7 +124,7 @@ def panel_strength(cfg: StaticConfig, cls: ConcreteClass) -> float:
     """Reference panel strength f of the fatigue rule (spec §6), Pa (size effect applied per design)."""
     basis = cfg.strength.panel_basis
     if basis == "f_ctm":
-        return cls.f_ctm
+        return cls.f_ctm_formula() if cfg.strength.use_formula_f_ctm else cls.f_ctm
     if basis == "f_ctk_005":
         return cls.f_ctk_005
     return cls.f_ctk_005 / cfg.strength.gamma_c

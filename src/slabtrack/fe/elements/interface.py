@@ -70,7 +70,7 @@ def slab_mat_blocks(
     out = []
     if kx:
         dofs = np.concatenate([_local(_U, 0), _local(_TY, 0), _local(_U, 1), _local(_TY, 1)])
-        c = np.stack([one, 0.5 * ta, -one, -0.5 * tb], axis=1)
+        c = np.stack([one, 0.5 * ta, -one, 0.5 * tb], axis=1)
         out.append((dofs, _kron_blocks(G, c, kx * one)))
     if ky:
         dofs = np.concatenate([_local(_V, 0), _local(_TX, 0), _local(_V, 1), _local(_TX, 1)])

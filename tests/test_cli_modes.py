@@ -1,0 +1,100 @@
+"""``slabtrack modes`` and ``slabtrack receptance`` (issue 4 CLI contract).
+
+References: the contract's JSON keys; the §9.3 regression values through the CLI (F9: 60.36 Hz damped,
+84 pairs below 1000 Hz); one-line errors with exit code 2 for bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from slabtrack.cli import main
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("SLABTRACK_CACHE_DIR", str(tmp_path / "cache"))
+
+
+def _run(capsys, args):
+    code = main(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_modes_json_contract_and_cache(capsys):
+    code, out, _ = _run(capsys, ["modes", "--model", "2d", "--regression", "--json"])
+    assert code == 0
+    d = json.loads(out)
+    for key in ("n_dofs", "n_modes", "frequencies_hz", "damping_ratios", "wall_time_s", "cache_hit"):
+        assert key in d
+    assert d["n_dofs"] == 636 and d["n_modes"] == 84 and d["cache_hit"] is False
+    f = d["frequencies_hz"]
+    assert len(f) == 50 and f == sorted(f)
+    assert len(d["damping_ratios"]) == 50
+    code, out, _ = _run(capsys, ["modes", "--model", "2d", "--regression", "--json"])
+    assert json.loads(out)["cache_hit"] is True
+
+
+def test_modes_2d_design_options(capsys, tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[track.layout]\nn_seats = 16\n")
+    code, out, _ = _run(
+        capsys, ["modes", "--config", str(cfg), "--model", "2d", "--panel-class", "C40/50", "--t1", "0.18",
+                 "--t2", "0.15", "--fmax", "500", "--json"],
+    )
+    assert code == 0
+    d = json.loads(out)
+    assert d["n_modes"] > 0 and max(d["frequencies_hz"]) < 500
+
+
+@pytest.mark.parametrize(
+    "args, field",
+    [
+        (["--element-size", "0"], "track.mesh.element_size"),
+        (["--element-size", "-0.1"], "track.mesh.element_size"),
+        (["--fmax", "0"], "modal.fmax"),
+        (["--fmax", "-5"], "modal.fmax"),
+        (["--panel-class", "C99/99"], "panel_class"),
+        (["--model", "4d"], "--model"),
+    ],
+)
+def test_modes_bad_input(capsys, args, field):
+    code, out, err = _run(capsys, ["modes", "--model", "2d", *args, "--json"] if "--model" not in args
+                          else ["modes", *args, "--json"])
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("error:") and field in err
+    assert "Traceback" not in err
+
+
+def test_modes_3d_element_larger_than_panel(capsys):
+    code, _, err = _run(capsys, ["modes", "--model", "3d", "--element-size", "3.0", "--json"])
+    assert code == 2 and "track.mesh.element_size" in err
+
+
+def test_modes_3d_memory_estimate(capsys):
+    """A mesh whose estimated memory exceeds the limit is refused before it is built."""
+    code, _, err = _run(capsys, ["modes", "--model", "3d", "--element-size", "0.01", "--json"])
+    assert code == 2 and "track.mesh.element_size" in err and err.count("\n") == 1
+
+
+def test_receptance_writes_csv_png(capsys, tmp_path):
+    out_dir = tmp_path / "rec"
+    code, out, _ = _run(capsys, ["receptance", "--out", str(out_dir), "--regression", "--x", "9.28",
+                                 "--n-freq", "8", "--f-min", "50", "--f-max", "1000", "--json"])
+    assert code == 0
+    d = json.loads(out)
+    lines = [ln for ln in open(d["csv"], encoding="utf-8").read().splitlines() if not ln.startswith("#")]
+    assert lines[0].startswith("f_hz,")
+    data = np.loadtxt(lines[1:], delimiter=",")
+    assert data.shape == (8, 9)
+    # modal (< 1000 Hz basis) and direct columns agree at 50 Hz within the truncation error (F8: 1.942e-8).
+    assert data[0, 5] == pytest.approx(1.942e-8, rel=1e-3)
+    assert (out_dir / "receptance.png").stat().st_size > 1000
+
+
+def test_receptance_bad_x(capsys, tmp_path):
+    code, _, err = _run(capsys, ["receptance", "--out", str(tmp_path), "--regression", "--x", "99"])
+    assert code == 2 and "--x" in err

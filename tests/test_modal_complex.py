@@ -1,0 +1,87 @@
+"""Complex modes of the non-proportionally damped track (spec dynamic_model.md §3, verification F9–F10).
+
+References: verification.md F9 (lowest damped eigenfrequency 60.36 Hz) and F10 (168 eigenvalues,
+84 pairs, below 1000 Hz, damping ratios 0.0058–0.155), both derived by two independent
+implementations; and the dense eigenvalues of the full 2n first-order state matrix (scipy.linalg.eig),
+independent of the projection on real modes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+
+from slabtrack.config.modal import ModalConfig
+from slabtrack.fe.track2d import build_regression_track2d
+from slabtrack.modal import modal_basis
+from slabtrack.modal.complex import complex_modes
+from slabtrack.modal.real import real_modes
+
+
+@pytest.fixture(scope="module")
+def track():
+    return build_regression_track2d()
+
+
+@pytest.fixture(scope="module")
+def all_modes(track, tmp_path_factory):
+    # Shared on-disk cache: the receptance tests reuse this basis instead of solving it again.
+    cache = tmp_path_factory.getbasetemp() / "modal-cache-2d"
+    return modal_basis(track, ModalConfig(all_modes=True, cache_dir=str(cache)), cache=True)
+
+
+def test_all_modes_equal_full_state_space():
+    """Projection on the complete real basis reproduces every eigenvalue of the 2n state matrix
+    (a small 6-bay track keeps the dense reference cheap)."""
+    from slabtrack.fe.track2d import BeamLayer, Support, build_beam_track
+
+    small = build_beam_track(
+        n_bays=6, seat_spacing=0.65, elements_per_bay=2, rail=BeamLayer("rail", 6.4e6, 250e6, 60.0, 0.24),
+        pad_k=34e6, pad_c=5.8e3, layers=[BeamLayer.rectangle("slab", 31e9, 0.15, 2400.0, 1.3, 0.26)],
+        interfaces=[], foundation=Support(130e6, 106.6e3),
+    )
+    K, C, M = (A.toarray() for A in (small.K, small.C, small.M))
+    n = K.shape[0]
+    S = np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(M, K), -la.solve(M, C)]])
+    ref = la.eigvals(S)
+    basis = modal_basis(small, ModalConfig(all_modes=True), cache=False)
+    lam = np.concatenate([basis.lam, np.conj(basis.lam[basis.weight == 2])])
+    assert lam.size == ref.size == 2 * n
+    assert np.allclose(np.sort(np.abs(lam)), np.sort(np.abs(ref)), rtol=1e-9)
+    assert np.allclose(np.sort(lam.imag), np.sort(ref.imag), rtol=1e-8, atol=1e-6 * np.abs(ref).max())
+    assert np.allclose(np.sort(lam.real), np.sort(ref.real), rtol=1e-8, atol=1e-8 * np.abs(ref).max())
+
+
+def test_f10_count_and_damping(all_modes):
+    """F10: 168 eigenvalues (84 pairs) below 1000 Hz; damping ratios 0.0058–0.155 (10⁻²)."""
+    below = all_modes.frequencies_hz < 1000
+    n_eig = int(np.sum(all_modes.weight[below]))
+    assert n_eig == 168
+    assert int(np.sum(below & (all_modes.weight == 2))) == 84
+    z = all_modes.damping_ratios[below]
+    assert z.min() == pytest.approx(0.0058, rel=1e-2)
+    assert z.max() == pytest.approx(0.155, rel=1e-2)
+
+
+@pytest.mark.parametrize("kind", ["all", "truncated"])
+def test_f9_lowest_damped_frequency(track, all_modes, kind):
+    """F9: lowest damped eigenfrequency Im λ/2π = 60.36 Hz (10⁻³), with all modes and with the
+    default basis (real modes to 1.5 × 1000 Hz, complex modes kept below 1000 Hz)."""
+    basis = all_modes if kind == "all" else modal_basis(track, ModalConfig(), cache=False)
+    fd = np.sort(basis.lam.imag[basis.weight == 2]) / (2 * np.pi)
+    assert fd[0] == pytest.approx(60.36, rel=1e-3)
+    if kind == "truncated":
+        assert basis.n_modes == 84 and basis.meta["n_eigenvalues_below_fmax"] == 168
+
+
+def test_normalisation_and_orthogonality(track):
+    """ψᵀA_tψ = φᵀCφ + 2λφᵀMφ = 1 (a_r = 1) and ψ_sᵀA_tψ_r = 0 for r ≠ s, in full coordinates."""
+    real = real_modes(track.K, track.M, 1500, method="dense")
+    cm = complex_modes(real, track.C, 1000)
+    phi = real.Phi @ cm.Z
+    lam = cm.lam
+    C, M = track.C, track.M
+    A = phi.T @ (C @ phi) + (lam[:, None] + lam[None, :]) * (phi.T @ (M @ phi))
+    assert np.allclose(np.diag(A), 1.0, atol=1e-9)
+    off = A - np.diag(np.diag(A))
+    assert np.abs(off).max() < 1e-8

@@ -1,0 +1,72 @@
+"""Real modes by spectrum slicing (spec dynamic_model.md §3, large models).
+
+References: LAPACK dense generalized eigensolver (scipy.linalg.eigh) on the same matrices —
+independent of the Lanczos/slicing code; Sylvester's law of inertia (dense eigenvalue counts)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+
+from slabtrack.errors import NumericalCheckError
+from slabtrack.fe.track2d import build_regression_track2d
+from slabtrack.modal.real import check_m_orthonormal, real_modes, sturm_count
+
+
+@pytest.fixture(scope="module")
+def track():
+    return build_regression_track2d()
+
+
+@pytest.fixture(scope="module")
+def dense_eigs(track):
+    return la.eigh(track.K.toarray(), track.M.toarray(), eigvals_only=True)
+
+
+@pytest.mark.parametrize("per_slice", [20, 45, 300])
+def test_sliced_equals_dense(track, dense_eigs, per_slice):
+    """All modes below 1500 Hz, several slices (one factorisation each), equal LAPACK to 10⁻⁹."""
+    lam_max = (2 * np.pi * 1500) ** 2
+    ref = dense_eigs[dense_eigs <= lam_max]
+    modes = real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=per_slice)
+    assert modes.n_modes == ref.size == modes.sturm_count
+    assert np.allclose(modes.omega2, ref, rtol=1e-9)
+    if per_slice == 20:
+        assert len(modes.meta["slices"]) >= 4
+    check_m_orthonormal(modes.Phi, track.M, tol=1e-8)
+    # Eigen-residual in the original problem.
+    R = track.K @ modes.Phi - (track.M @ modes.Phi) * modes.omega2
+    assert np.abs(R).max() <= 1e-6 * np.abs(track.K @ modes.Phi).max()
+
+
+@pytest.mark.parametrize("f", [50.0, 200.0, 1000.0, 3000.0])
+def test_sturm_count_is_inertia(track, dense_eigs, f):
+    """ν(σ) from the LDLᵀ/LU pivots equals the number of dense eigenvalues below σ."""
+    s = (2 * np.pi * f) ** 2
+    assert sturm_count(track.K, track.M, s) == int(np.sum(dense_eigs < s))
+
+
+def test_missed_slice_is_caught(track):
+    """Deliberately dropping one slice's modes must fail the inertia check."""
+    with pytest.raises(NumericalCheckError, match="Sturm"):
+        real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=20, _drop_slice=2)
+
+
+def test_orthonormality_check_catches_corruption(track):
+    modes = real_modes(track.K, track.M, 1000, method="dense")
+    check_m_orthonormal(modes.Phi, track.M)
+    bad = modes.Phi.copy()
+    bad[:, 3] *= 1.001
+    with pytest.raises(NumericalCheckError, match="orthonormality"):
+        check_m_orthonormal(bad, track.M)
+    # The probe-based estimate (large bases) catches it too.
+    with pytest.raises(NumericalCheckError):
+        check_m_orthonormal(bad, track.M, exact_limit=0)
+
+
+def test_dense_path_frequencies(track, dense_eigs):
+    """The dense path keeps exactly the modes ≤ f_max (LAPACK reference)."""
+    modes = real_modes(track.K, track.M, 1000, method="dense")
+    assert modes.n_modes == int(np.sum(dense_eigs <= (2 * np.pi * 1000) ** 2))
+    assert modes.frequencies_hz[-1] <= 1000

@@ -1,0 +1,67 @@
+"""Rail receptances (spec dynamic_model.md §3 checks; verification.md F7, F8).
+
+References: F7 — modal superposition with all modes equals the direct solve (K − ω²M + iωC)⁻¹
+(10⁻⁸); F8 — point receptance of the §9.3 track at x = 9.28 m, 1.942·10⁻⁸, 1.414·10⁻⁸,
+5.548·10⁻⁹, 8.114·10⁻¹⁰ m/N at 50/100/300/1000 Hz (two independent implementations, 10⁻³)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slabtrack.config.modal import ModalConfig
+from slabtrack.fe.track2d import build_regression_track2d
+from slabtrack.modal import modal_basis
+from slabtrack.modal.receptance import receptance_direct, receptance_modal, write_receptance
+
+F8_F = np.array([50.0, 100.0, 300.0, 1000.0])
+F8_H = np.array([1.942e-8, 1.414e-8, 5.548e-9, 8.114e-10])
+
+
+@pytest.fixture(scope="module")
+def track():
+    return build_regression_track2d()
+
+
+@pytest.fixture(scope="module")
+def all_modes(track, tmp_path_factory):
+    # Shared on-disk cache with test_modal_complex (same key): solved once per session.
+    cache = tmp_path_factory.getbasetemp() / "modal-cache-2d"
+    return modal_basis(track, ModalConfig(all_modes=True, cache_dir=str(cache)), cache=True)
+
+
+def test_f8_direct(track):
+    H = receptance_direct(track, 9.28, 9.28, F8_F)
+    assert np.abs(H) == pytest.approx(F8_H, rel=1e-3)
+
+
+@pytest.mark.parametrize("x_force", [9.28, 12.1])
+def test_f7_modal_equals_direct(track, all_modes, x_force):
+    """F7: point and transfer FRF, all 1272 complex modes vs direct solve, 10⁻⁸ relative."""
+    f = np.array([5.0, 50.0, 61.0, 300.0, 943.0, 1000.0, 2500.0])
+    Hd = receptance_direct(track, 9.28, x_force, f)
+    Hm = receptance_modal(all_modes, 9.28, x_force, f)
+    assert np.max(np.abs(Hm - Hd) / np.abs(Hd)) < 1e-8
+
+
+def test_f8_modal_all_modes(all_modes):
+    assert np.abs(receptance_modal(all_modes, 9.28, 9.28, F8_F)) == pytest.approx(F8_H, rel=1e-3)
+
+
+def test_static_correction_reduces_truncation_error(track):
+    """Residual flexibility (spec §3) makes the truncated basis match the direct solve at low frequency."""
+    f = np.array([10.0, 50.0, 100.0])
+    basis = modal_basis(track, ModalConfig(static_correction=True), cache=False)
+    Hd = receptance_direct(track, 9.28, 9.28, f)
+    e0 = np.abs(receptance_modal(basis, 9.28, 9.28, f) / Hd - 1)
+    e1 = np.abs(receptance_modal(basis, 9.28, 9.28, f, static_correction=True, model=track) / Hd - 1)
+    assert np.all(e1 < 0.05 * e0)
+    assert e1[0] < 1e-4
+
+
+def test_write_csv_png(tmp_path, track, all_modes):
+    f = np.geomspace(10, 1000, 12)
+    csv, png = write_receptance(tmp_path, f, {"modal": receptance_modal(all_modes, 9.28, 9.28, f)})
+    data = np.loadtxt(csv, delimiter=",", skiprows=1, comments="#")
+    assert data.shape == (12, 5)
+    assert png.stat().st_size > 1000
