@@ -118,6 +118,51 @@ for g in (45, 60, 75, 90):
                     "materials": {"roadbed": {"E": E * GPa, "f_flex": f * MPa}},
                 }
 
+# family "constructive minimum + fixed temperature difference (K) in the panel" (EN 1991-1-5 style ΔT_M)
+for dT in (8, 10, 12, 15, 18):
+    for E in (5, 10):
+        CANDIDATES[f"tmin18-dT{dT}-composite-Er{E}"] = {
+            "static": {"panel_min_thickness": 0.18,
+                       "temperature": {"load": "difference", "positive_difference": dT, "negative_difference": dT / 2,
+                                       "bradbury_stiffness": "composite"}},
+            "materials": {"roadbed": {"E": E * GPa}},
+        }
+
+# Q1 candidates, each on top of the default rule set (docs/static_method.md, table "Q1")
+CANDIDATES["Q1-default"] = {}
+CANDIDATES["Q1-default-no-min"] = {"static": {"panel_min_thickness": 0.0}}
+CANDIDATES["Q1a-panel-plate-k1"] = {"static": {"panel_min_thickness": 0.0, "slab": {"plate": "panel"}}}
+CANDIDATES["Q1a-panel-plate-k10"] = {"static": {"panel_min_thickness": 0.0,
+                                                "slab": {"plate": "panel", "support_factor": 10.0}}}
+CANDIDATES["Q1b-panel-T-layer-dT15"] = {"static": {"panel_min_thickness": 0.0,
+                                                   "temperature": {"bradbury_stiffness": "layer"}}}
+CANDIDATES["Q1b-panel-T-gradient"] = {"static": {"panel_min_thickness": 0.0, "temperature": {"load": "gradient"}}}
+CANDIDATES["Q1c-lateral-beff-a"] = {"static": {"panel_min_thickness": 0.0,
+                                               "lateral": {"effective_width": "seat_spacing"}}}
+CANDIDATES["Q1d-no-bond"] = {"static": {"panel_min_thickness": 0.0, "bond": "none"}}
+
+# sensitivities of the default rule set (Q2-Q5, Q8)
+SENS = {
+    "Er5": {"materials": {"roadbed": {"E": 5 * GPa}}},
+    "Er15": {"materials": {"roadbed": {"E": 15 * GPa}}},
+    "fr1.0": {"materials": {"roadbed": {"f_flex": 1.0 * MPa}}},
+    "fr2.5": {"materials": {"roadbed": {"f_flex": 2.5 * MPa}}},
+    "g10": {"static": {"load": {"g": 10.0}}},
+    "bogie": {"static": {"load": {"wheels": "bogie"}}},
+    "mid-span": {"static": {"load": {"wheel_position": "mid_span"}}},
+    "slab-off": {"static": {"slab": {"enabled": False}}},
+    "beff-a": {"static": {"lateral": {"effective_width": "seat_spacing"}}},
+    "T-gradient-0.09": {"static": {"temperature": {"load": "gradient"}}},
+    "T-layer-bradbury": {"static": {"temperature": {"bradbury_stiffness": "layer"}}},
+    "T-none": {"static": {"temperature": {"acts_on": "none"}}},
+    "size-effect": {"static": {"strength": {"panel_size_effect": True}}},
+    "fctk": {"static": {"strength": {"panel_basis": "f_ctk_005"}}},
+    "kp25": {"static": {"rail": {"pad_stiffness": 25e6}}},
+    "kp40": {"static": {"rail": {"pad_stiffness": 40e6}}},
+}
+for k, v in SENS.items():
+    CANDIDATES[f"S-{k}"] = v
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--match"]:
         sys.argv = [sys.argv[0]] + [n for n in CANDIDATES if sys.argv[2] in n]

@@ -93,3 +93,30 @@ def test_contact_study_writes_csv_and_png(small_config, tmp_path, capsys):
     # the same two phase sets, scaled to a larger SD, give a larger mean maximum (trend of Fig. 8)
     assert g["E"]["mean_max_ratio"] > g["A"]["mean_max_ratio"]
     assert g["A"]["paper_std_over_mean"] == 0.027
+
+
+def test_panel_states_use_rc_equivalent_thickness():
+    """Cracked panels enter the dynamic model with the RC model's equivalent thickness (verification
+    R32, C25/30: 0.1404 m short term with E_c, 0.1852 m long term with E_c,eff; 1e-3)."""
+    from slabtrack.config import load_config
+    from slabtrack.dynamics_studies import panel_properties
+
+    cfg = load_config()
+    E_s, t_s, _ = panel_properties(cfg, "cracked_short")
+    E_l, t_l, _ = panel_properties(cfg, "cracked_long")
+    assert t_s == pytest.approx(0.1404, rel=1e-3) and E_s == pytest.approx(31e9)
+    assert t_l == pytest.approx(0.1852, rel=1e-3) and E_l < E_s
+    assert panel_properties(cfg, "uncracked") == (None, None, None)
+
+
+def test_study_aggregation_definition():
+    """Tables 6–7 definition: std of the maxima (sample std, ddof 1) over their mean, per group;
+    Fig. 8: the mean of the maxima (hand computation)."""
+    from slabtrack.dynamics_studies import aggregate_contact_study
+
+    rows = [{"model": "2d", "panel_state": "uncracked", "speed_kmh": 250.0, "track_class": "C",
+             "max_ratio": m} for m in (1.2, 1.3, 1.4)]
+    g = aggregate_contact_study(rows).groups()[0]
+    assert g["mean_max_ratio"] == pytest.approx(1.3)
+    assert g["std_over_mean"] == pytest.approx(0.1 / 1.3)
+    assert g["paper_std_over_mean"] == 0.050

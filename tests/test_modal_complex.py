@@ -85,3 +85,17 @@ def test_normalisation_and_orthogonality(track):
     assert np.allclose(np.diag(A), 1.0, atol=1e-9)
     off = A - np.diag(np.diag(A))
     assert np.abs(off).max() < 1e-8
+
+
+def test_arnoldi_path_equals_dense(track):
+    """The shift-invert Arnoldi path (large bases) finds the same eigenvalues and shapes as the dense
+    LAPACK path (reference), with several imaginary shifts (20 eigenvalues per shift)."""
+    real = real_modes(track.K, track.M, 1500, method="dense")
+    d = complex_modes(real, track.C, 1000, method="dense")
+    a = complex_modes(real, track.C, 1000, method="arnoldi", per_shift=20)
+    assert a.lam.size == d.lam.size == 84 and a.n_below == d.n_below == 168
+    ia, idd = np.argsort(np.abs(a.lam)), np.argsort(np.abs(d.lam))
+    assert np.allclose(a.lam[ia], d.lam[idd], rtol=1e-9)
+    Za, Zd = a.Z[:, ia], d.Z[:, idd]
+    sign = np.sign((np.sum(Za * Zd, 0) / np.sum(Zd * Zd, 0)).real)  # ψ is defined up to ±
+    assert np.abs(Za - Zd * sign).max() < 1e-6 * np.abs(Zd).max()

@@ -24,12 +24,16 @@ def dense_eigs(track):
     return la.eigh(track.K.toarray(), track.M.toarray(), eigvals_only=True)
 
 
-@pytest.mark.parametrize("per_slice", [20, 45, 300])
-def test_sliced_equals_dense(track, dense_eigs, per_slice):
+@pytest.mark.parametrize(
+    "per_slice, lanczos, backend",
+    [(20, "arpack", "superlu"), (45, "arpack", "pardiso"), (40, "block", "auto"), (300, "block", "superlu")],
+)
+def test_sliced_equals_dense(track, dense_eigs, per_slice, lanczos, backend):
     """All modes below 1500 Hz, several slices (one factorisation each), equal LAPACK to 10⁻⁹."""
     lam_max = (2 * np.pi * 1500) ** 2
     ref = dense_eigs[dense_eigs <= lam_max]
-    modes = real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=per_slice)
+    modes = real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=per_slice, lanczos=lanczos,
+                       backend=backend)
     assert modes.n_modes == ref.size == modes.sturm_count
     assert np.allclose(modes.omega2, ref, rtol=1e-9)
     if per_slice == 20:
@@ -40,17 +44,20 @@ def test_sliced_equals_dense(track, dense_eigs, per_slice):
     assert np.abs(R).max() <= 1e-6 * np.abs(track.K @ modes.Phi).max()
 
 
+@pytest.mark.parametrize("backend", ["superlu", "pardiso"])
 @pytest.mark.parametrize("f", [50.0, 200.0, 1000.0, 3000.0])
-def test_sturm_count_is_inertia(track, dense_eigs, f):
+def test_sturm_count_is_inertia(track, dense_eigs, f, backend):
     """ν(σ) from the LDLᵀ/LU pivots equals the number of dense eigenvalues below σ."""
     s = (2 * np.pi * f) ** 2
-    assert sturm_count(track.K, track.M, s) == int(np.sum(dense_eigs < s))
+    assert sturm_count(track.K, track.M, s, backend) == int(np.sum(dense_eigs < s))
 
 
 def test_missed_slice_is_caught(track):
     """Deliberately dropping one slice's modes must fail the inertia check."""
     with pytest.raises(NumericalCheckError, match="Sturm"):
-        real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=20, _drop_slice=2)
+        real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=20, lanczos="arpack", _drop_slice=2)
+    with pytest.raises(NumericalCheckError, match="Sturm"):
+        real_modes(track.K, track.M, 1500, method="sparse", modes_per_slice=40, _drop_slice=1)
 
 
 def test_orthonormality_check_catches_corruption(track):

@@ -88,12 +88,25 @@ def test_temperature_switch_off_removes_temperature_stress():
 
 def test_restrained_temperature_stress_closed_form():
     """Spec §5.5: restrained plate with ΔT = g t1 over the panel: σ = E α ΔT / (2 (1 − ν))."""
-    cfg = load_config(None, {"static": {"temperature": {"model": "restrained"}}})
+    cfg = load_config(None, {"static": {"temperature": {"model": "restrained", "load": "gradient"}}})
     r = check_design(cfg)
     E1 = cfg.materials.concrete_class("C25/30").E_cm
     exp = E1 * 1e-5 * 90 * 0.19 / (2 * (1 - 0.15))
     assert r.temperature_stress_Pa["panel_bottom_longitudinal"] == pytest.approx(exp, rel=1e-9)
     assert r.temperature_stress_Pa["panel_top_longitudinal"] == pytest.approx(exp / 2, rel=1e-9)
+
+
+def test_bradbury_temperature_difference_closed_form():
+    """Spec §5.5 (Bradbury) with the default EN 1991-1-5-style ΔT = 15 K over the panel and the composite
+    radius of relative stiffness: σ = E α ΔT/2 (C_x + ν C_y)/(1 − ν²)."""
+    r = check_design(CFG)
+    E1 = CFG.materials.concrete_class("C25/30").E_cm
+    EI_u = en.composite_bending_stiffness(E1, 1.0, 0.19, 10e9, 1.0, 0.26)
+    ell = (EI_u / (1 - 0.15**2) / 100e6) ** 0.25
+    Cx = en.bradbury_coefficient(5.2 / (np.sqrt(8) * ell))
+    Cy = en.bradbury_coefficient(2.6 / (np.sqrt(8) * ell))
+    exp = E1 * 1e-5 * 15 / 2 * (Cx + 0.15 * Cy) / (1 - 0.15**2)
+    assert r.temperature_stress_Pa["panel_bottom_longitudinal"] == pytest.approx(exp, rel=1e-9)
 
 
 def test_unknown_class_and_bad_axle_load_raise():

@@ -50,7 +50,7 @@ def test_min_feasible_t2_is_the_boundary():
     t1 = np.array([0.18, 0.2, 0.25])
     t2 = min_feasible_t2(ch, names, t1, 2.6, 3.2, 1.2, tol=1e-6)
     for a, b in zip(t1, t2, strict=True):
-        sf = lambda x: min(float(ch.evaluate(a, x)[f"sf_{n}"]) for n in names)  # noqa: E731
+        sf = lambda x, a=a: min(float(ch.evaluate(a, x)[f"sf_{n}"]) for n in names)  # noqa: E731
         assert sf(b) >= 1.0
         if b > 1e-3:
             assert sf(b - 1e-4) < 1.0
@@ -72,12 +72,11 @@ def test_S10_c2530_lowest_and_eq3(optima):
 # roadbed thickness (and hence CO2) targets; the measured values are in the xfail reasons (strict, so a change
 # that fixes one is noticed).  See docs/static_method.md §Q2.
 _MISSES = {
-    ("C25/30", "t2"): "measured t2 = 22.4 cm vs 26 ± 2 cm",
-    ("C40/50", "t2"): "measured t2 = 18.5 cm vs 15 ± 2 cm",
-    ("C50/60", "t2"): "measured t2 = 16.1 cm vs 9 ± 2 cm",
-    ("C25/30", "co2"): "measured 127.0 kg/m vs 137 ± 3 % (-7.3 %)",
-    ("C40/50", "co2"): "measured 152.6 kg/m vs 147 ± 3 % (+3.8 %)",
-    ("C50/60", "co2"): "measured 161.6 kg/m vs 152 ± 3 % (+6.3 %)",
+    ("C25/30", "t2"): "measured t2 = 21.0 cm vs 26 ± 2 cm",
+    ("C40/50", "t2"): "measured t2 = 17.1 cm vs 15 ± 2 cm",
+    ("C50/60", "t2"): "measured t2 = 14.8 cm vs 9 ± 2 cm",
+    ("C25/30", "co2"): "measured 124.8 kg/m vs 137 ± 3 % (-8.9 %)",
+    ("C50/60", "co2"): "measured 159.6 kg/m vs 152 ± 3 % (+5.0 %)",
 }
 
 
@@ -129,7 +128,7 @@ def test_S24_no_panel_governing_check_drives_t1_to_scan_limit():
     assert d.t1_m <= cfg.static.optimise.t1_min + 1e-4
 
 
-@pytest.mark.xfail(strict=True, reason="measured: no-bond optimum C25/30 t1 = 18 cm, t2 = 52 cm (two layers), "
+@pytest.mark.xfail(strict=True, reason="measured: no-bond optimum C25/30 t1 = 18 cm, t2 = 50 cm (two layers), "
                    "not a single layer; see docs/static_method.md §S14")
 def test_S14_no_bond_converges_to_single_layer():
     """Paper §2 / S14 (qual.): with no bond the optimum is a single layer."""
@@ -138,8 +137,9 @@ def test_S14_no_bond_converges_to_single_layer():
 
 
 def test_single_layer_optimisation_variant():
-    """Paper §2.2 single-layer variant: t2 = 0, minimum passing t1 (all SF ≥ 1)."""
-    cfg = CFG.updated({"static": {"optimise": {"single_layer": True}}})
+    """Paper §2.2 single-layer variant: t2 = 0, minimum passing t1 (all SF ≥ 1).  With the default rule set
+    the unbonded-to-anything panel curls with Bradbury C ≈ 1, so it needs a thick section (search to 1.5 m)."""
+    cfg = CFG.updated({"static": {"optimise": {"single_layer": True, "t1_max": 1.5}}})
     d = optimise_class(cfg, "C25/30", 17000.0)
     assert d.feasible and d.t2_m == 0.0
     assert min(d.safety_factors.values()) >= 1.0

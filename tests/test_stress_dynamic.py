@@ -22,7 +22,7 @@ from slabtrack.interaction import RunGeometry, simulate_modal
 from slabtrack.irregularity import generate
 from slabtrack.modal import modal_basis
 from slabtrack.stress import superposition as sup
-from slabtrack.stress.recovery import shell_recovery, surface_stresses, principal_max
+from slabtrack.stress.recovery import principal_max, shell_recovery, surface_stresses
 from slabtrack.vehicle import build_bogie
 
 TINY = {"track": {"layout": {"n_seats": 12, "seats_per_panel": 4, "shell_panels": 1},
@@ -32,7 +32,7 @@ TINY = {"track": {"layout": {"n_seats": 12, "seats_per_panel": 4, "shell_panels"
 
 def _passage(cfg, model, basis):
     veh = build_bogie(cfg.vehicle)
-    geo = RunGeometry(speed=250 / 3.6, x_start=1.5, duration=0.06, time_step=2e-5, eta_stride=5)
+    geo = RunGeometry(speed=250 / 3.6, x_start=1.5, duration=0.04, time_step=2e-5, eta_stride=5)
     irr = generate(cfg.irregularity, seed=1, track_class="C", speed=geo.speed, n_rails=2, scale_range=(0.0, 7.8))
     return simulate_modal(basis, veh, irr, geo, rail_EI=cfg.track.rail.EI, rail_kappa_GA=cfg.track.rail.kappa_GA,
                           rail_y=[r.y for r in model.rails], backend="numpy")

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 import uuid
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -253,3 +254,14 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     for name, stat in first.items():
         assert after[name] == stat, f"{name} was rewritten"
     assert not list(runs_dir.glob(".*.tmp"))
+
+
+def test_examples_are_valid_and_quick_toml_is_the_quick_plan():
+    """examples/paper.toml is the built-in paper plan, examples/quick.toml the built-in --quick plan,
+    examples/sweep.toml expands to its 12 + 6 runs (2 classes × 2 speeds × 3 seeds; 3 classes × 2 t1)."""
+    root = TESTS_DIR.parent / "examples"
+    default = load_config(None)
+    assert load_config(root / "paper.toml").study.reproduce == default.study.reproduce
+    assert load_config(root / "quick.toml").study.reproduce == default.study.quick
+    runs = expand_study(load_config(root / "sweep.toml"))
+    assert sorted(Counter(r.sweep for r in runs).items()) == [("classes", 12), ("co2", 6)]

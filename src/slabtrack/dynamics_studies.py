@@ -284,6 +284,7 @@ class ContactStudy:
         fig, ax = plt.subplots(figsize=(6.5, 4.2))
         styles = {"uncracked": "-", "cracked_short": "--", "cracked_long": ":"}
         markers = {250.0: "o", 300.0: "s"}
+        colours = {250.0: "C0", 300.0: "C3"}
         for state in PANEL_STATES:
             for v in sorted({r["speed_kmh"] for r in g}):
                 rows = [r for r in g if r["panel_state"] == state and r["speed_kmh"] == v]
@@ -291,7 +292,7 @@ class ContactStudy:
                     continue
                 rows.sort(key=lambda r: r["track_class"])
                 ax.plot([r["track_class"] for r in rows], [r["mean_max_ratio"] for r in rows],
-                        linestyle=styles[state], marker=markers.get(v, "^"),
+                        linestyle=styles[state], marker=markers.get(v, "^"), color=colours.get(v),
                         label=f"{v:g} km/h, {state.replace('cracked_short', 'cracked st').replace('cracked_long', 'cracked lt')}")
         ax.axhline(DAF_EN16432, color="k", lw=1.0)
         ax.text(0.02, DAF_EN16432 + 0.005, "DAF 1.5 (EN 16432-2)", transform=ax.get_yaxis_transform())
@@ -315,13 +316,27 @@ def _csv(rows: list[dict[str, Any]]) -> str:
     cols = list(rows[0].keys())
     lines = [",".join(cols)]
     for r in rows:
-        lines.append(",".join("" if r[c] is None else (f"{r[c]:.6g}" if isinstance(r[c], float) else str(r[c]))
+        lines.append(",".join("" if r[c] is None else (f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]))
                               for c in cols))
     return "\n".join(lines) + "\n"
 
 
 def aggregate_contact_study(records: Iterable[dict[str, Any]]) -> ContactStudy:
+    """The study from the rows of :func:`contact_study_record` (e.g. gathered from dask tasks)."""
     return ContactStudy(list(records))
+
+
+def read_contact_study(path: str | Path) -> ContactStudy:
+    """Reload a study from its ``contact_study_runs.csv``."""
+    lines = Path(path).read_text().strip().splitlines()
+    cols = lines[0].split(",")
+    text = {"model", "panel_state", "track_class"}
+    ints = {"realisation", "seed", "n_modes"}
+    rows = []
+    for line in lines[1:]:
+        vals = line.split(",")
+        rows.append({c: (v if c in text else int(v) if c in ints else float(v)) for c, v in zip(cols, vals, strict=True)})
+    return ContactStudy(rows)
 
 
 def run_contact_study(

@@ -584,6 +584,8 @@ def list_runs(out_dir: str | Path) -> list[dict[str, Any]]:
             }
             for k, v in json.loads(attrs.get("params_json", "{}")).items():
                 row[k] = v if not isinstance(v, (dict, list)) else to_json(v)
+            for k, v in json.loads(attrs.get("options_json", "{}")).items():
+                row[f"option.{k}"] = v if not isinstance(v, (dict, list)) else to_json(v)
             row["seed"] = attrs.get("seed")
             row["wall_time_s"] = attrs.get("wall_time_s")
             row["slabtrack_version"] = attrs.get("slabtrack_version")

@@ -21,11 +21,12 @@ PAPER_TABLE5 = {
 
 _CONFIG_OPT = typer.Option(None, "--config", help="TOML config file (see docs/config_reference.md).")
 _JSON_OPT = typer.Option(False, "--json", help="Print one JSON document on stdout.")
+_OUT_OPT = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON with --json).")
 
 
-def _axle_kg(tonnes: float) -> float:
+def _axle_kg(tonnes: float, name: str = "--axle-load") -> float:
     if not (isinstance(tonnes, (int, float)) and math.isfinite(tonnes) and tonnes > 0):
-        raise SlabtrackInputError("--axle-load", f"must be a finite number of tonnes > 0, got {tonnes!r}")
+        raise SlabtrackInputError(name, f"axle load must be a finite number of tonnes > 0, got {tonnes!r}")
     return float(tonnes) * 1000.0
 
 
@@ -132,7 +133,7 @@ def optimise_cmd(
 
 
 def feasibility_map_cmd(
-    out: Path = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON)."),
+    out: Path = _OUT_OPT,
     axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
     points: int = typer.Option(200, "--points", help="Grid points per axis."),
     config: Path = _CONFIG_OPT,
@@ -164,7 +165,7 @@ def feasibility_map_cmd(
 
 
 def axle_load_study_cmd(
-    out: Path = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON)."),
+    out: Path = _OUT_OPT,
     min_load: float = typer.Option(15.0, "--min", help="Smallest axle load, tonnes."),
     max_load: float = typer.Option(30.0, "--max", help="Largest axle load, tonnes."),
     step: float = typer.Option(1.0, "--step", help="Axle-load step, tonnes."),
@@ -176,7 +177,7 @@ def axle_load_study_cmd(
 
     from slabtrack.static.studies import axle_load_study
 
-    lo, hi = _axle_kg(min_load), _axle_kg(max_load)
+    lo, hi = _axle_kg(min_load, "--min"), _axle_kg(max_load, "--max")
     if hi < lo:
         raise SlabtrackInputError("--max", "must not be below --min")
     if not (math.isfinite(step) and step > 0):

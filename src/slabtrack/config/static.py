@@ -79,12 +79,16 @@ class TemperatureModel(StrictModel):
     """Temperature gradients used as the lower stress of the fatigue rule (spec §5.5) [assumption]."""
 
     load: Literal["gradient", "difference"] = Field(
-        default="gradient",
-        description="'gradient': ΔT = g·t (K/m times the layer depth); 'difference': a fixed linear temperature "
-        "difference ΔT (K) across the layer, as the ΔT_M components of EN 1991-1-5 §6.1.4.1",
+        default="difference",
+        description="'difference': a fixed linear temperature difference ΔT (K) across the layer, as the ΔT_M "
+        "components of EN 1991-1-5 §6.1.4.1; 'gradient': ΔT = g·t (K/m times the layer depth)",
     )
-    positive_difference: float = Field(default=15.0, ge=0, description="top warmer, K (load='difference')")
-    negative_difference: float = Field(default=8.0, ge=0, description="top cooler, K (load='difference')")
+    positive_difference: float = Field(
+        default=15.0, ge=0, description="top warmer, K (EN 1991-1-5 Table 6.1, concrete slab, ΔT_M,heat)"
+    )
+    negative_difference: float = Field(
+        default=8.0, ge=0, description="top cooler, K (EN 1991-1-5 Table 6.1, concrete slab, ΔT_M,cool)"
+    )
     positive_gradient: float = Field(default=90.0, ge=0, description="top warmer, K/m (0.09 K/mm)")
     negative_gradient: float = Field(default=45.0, ge=0, description="top cooler, K/m (0.045 K/mm)")
     acts_on: Literal["none", "panel", "roadbed", "panel_and_roadbed", "composite"] = Field(
@@ -146,7 +150,7 @@ class OptimiseOptions(StrictModel):
     t1_max: float = Field(default=0.60, gt=0, description="upper end of the t1 search, m")
     t2_max: float = Field(default=1.20, gt=0, description="largest roadbed thickness considered, m")
     t1_scan_points: int = Field(default=111, ge=11, le=5001, description="coarse t1 scan (0.5 cm step)")
-    tolerance: float = Field(default=1.0e-5, gt=0, description="thickness tolerance of bisection/refine, m")
+    tolerance: float = Field(default=5.0e-5, gt=0, description="thickness tolerance of bisection/refine, m")
     single_layer: bool = Field(default=False, description="optimise the single-layer variant (t2 = 0)")
 
     @model_validator(mode="after")

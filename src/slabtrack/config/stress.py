@@ -52,9 +52,17 @@ class StressConfig(StrictModel):
         default=True, description="Fig. 12: keep c_f/k_f of [track.foundation] when k_f changes [assumption]"
     )
     study_element_size: float | None = Field(
-        default=0.22, gt=0,
+        default=0.26, gt=0,
         description="Fig. 12: shell element size of the thickness study, m; None: track.mesh.element_size "
         "(one modal basis per thickness and bed modulus) [assumption: cost]",
+    )
+    study_n_seats: int | None = Field(
+        default=72, ge=8,
+        description="Fig. 12: rail seats of the study model (None: track.layout.n_seats) [assumption: cost]",
+    )
+    study_shell_panels: int | None = Field(
+        default=3, ge=1,
+        description="Fig. 12: shell panels of the study model (None: track.layout.shell_panels) [assumption: cost]",
     )
     study_track_class: Literal["A", "B", "C", "D", "E"] = "C"
 

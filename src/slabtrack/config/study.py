@@ -126,6 +126,10 @@ class ReproduceConfig(StrictModel):
     config_overrides: dict[str, Any] = Field(
         default_factory=dict, description="nested config changes applied in this mode (e.g. a shorter track)"
     )
+    stress_overrides: dict[str, Any] = Field(
+        default_factory=dict,
+        description="further config changes for the 3D stress and thickness sections only (e.g. a lower fmax)",
+    )
 
     @field_validator("map_axle_loads_t", "axle_loads_t", "speeds_kmh")
     @classmethod
@@ -136,7 +140,7 @@ class ReproduceConfig(StrictModel):
             raise ValueError("all values must be > 0")
         return v
 
-    @field_validator("config_overrides")
+    @field_validator("config_overrides", "stress_overrides")
     @classmethod
     def _override_sections(cls, v: dict[str, Any]) -> dict[str, Any]:
         for key in v:

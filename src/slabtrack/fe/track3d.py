@@ -45,7 +45,7 @@ To recover shell stress resultants of reduced vectors φ (n_dofs[, n_modes]): q 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -65,33 +65,51 @@ TRACK3D_BUILDER_VERSION = 1
 # sparse accumulation (one COO build per system matrix)
 # ----------------------------------------------------------------------------------------------------
 
-@dataclass
 class _Coo:
-    n: int
-    rows: list[np.ndarray] = field(default_factory=list)
-    cols: list[np.ndarray] = field(default_factory=list)
-    vals: list[np.ndarray] = field(default_factory=list)
+    """COO accumulation directly in the reduced numbering (one build per system matrix).
+
+    Elements whose DOFs are all retained or fixed are mapped through ``red`` (full → reduced, −1 for
+    a fixed DOF, dropped); only the few elements touching an MPC slave are kept in full numbering
+    and reduced as Tᵀ K_s T (master–slave elimination, spec §2.3)."""
+
+    def __init__(self, n_red: int, red: np.ndarray, slave_mask: np.ndarray):
+        self.n = n_red
+        self.red = red.astype(np.int32)
+        self.slave = slave_mask
+        self.parts: dict[bool, tuple[list, list, list]] = {False: ([], [], []), True: ([], [], [])}
 
     def add(self, mats: np.ndarray, dofs: np.ndarray, scale: float = 1.0) -> None:
         """Stacked element matrices (n_el, m, m) on full DOFs (n_el, m)."""
         if mats.size == 0 or scale == 0.0:
             return
-        m = dofs.shape[1]
-        self.rows.append(np.broadcast_to(dofs[:, :, None], (dofs.shape[0], m, m)).astype(np.int32).ravel())
-        self.cols.append(np.broadcast_to(dofs[:, None, :], (dofs.shape[0], m, m)).astype(np.int32).ravel())
-        self.vals.append((mats * scale).ravel())
+        touches = self.slave[dofs].any(axis=1)
+        for full, sel in ((False, ~touches), (True, touches)):
+            if not sel.any():
+                continue
+            d = dofs[sel].astype(np.int32) if full else self.red[dofs[sel]]
+            n_el, m = d.shape
+            rows, cols, vals = self.parts[full]
+            rows.append(np.broadcast_to(d[:, :, None], (n_el, m, m)).ravel())
+            cols.append(np.broadcast_to(d[:, None, :], (n_el, m, m)).ravel())
+            vals.append((mats[sel] * scale).ravel())
 
-    def csr(self) -> sp.csr_matrix:
-        if not self.vals:
-            return sp.csr_matrix((self.n, self.n))
-        r = np.concatenate(self.rows)
-        c = np.concatenate(self.cols)
-        v = np.concatenate(self.vals)
-        self.rows.clear()
-        self.cols.clear()
-        self.vals.clear()
-        keep = v != 0.0
-        return sp.csr_matrix((v[keep], (r[keep], c[keep])), shape=(self.n, self.n))
+    def _build(self, full: bool, n: int) -> sp.csr_matrix:
+        rows, cols, vals = self.parts[full]
+        if not vals:
+            return sp.csr_matrix((n, n))
+        r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        rows.clear()
+        cols.clear()
+        vals.clear()
+        keep = (v != 0.0) & (r >= 0) & (c >= 0)
+        return sp.csr_matrix((v[keep], (r[keep], c[keep])), shape=(n, n))
+
+    def csr(self, T: sp.csr_matrix) -> sp.csr_matrix:
+        A = self._build(False, self.n)
+        S = self._build(True, T.shape[0])
+        if S.nnz:
+            A = A + (T.T @ S @ T)
+        return A.tocsr()
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -339,7 +357,46 @@ def build_track3d(
         rho_el = np.where(is_panel_el, p.rho_p, p.rho_r)
         xy_el = s_nodes_xy[s_elems]
 
-    Kc, Cc, Mc = _Coo(n_full), _Coo(n_full), _Coo(n_full)
+    # ---------------- constraints: rigid-section MPC roadbed shell edge → roadbed beam end, ends
+    slaves, masters, coefs = [], [], []
+    if has_shells:
+        road = meshes.roadbed
+        for side, x_b in (("x0", xs0), ("x1", xs1)):
+            seg = [s for s in road_segments if abs(bx[s[-1 if side == "x0" else 0]] - x_b) < tol]
+            if not seg:
+                continue
+            mnode = seg[0][-1 if side == "x0" else 0]
+            en = road.edge_nodes(side) + n_pn
+            y = s_nodes_xy[en, 1]
+            z = s_z[en] - bz[mnode]  # 0: the roadbed shell and beam share the mid-surface
+            sl, ma, co = rigid_section_mpc(s_node_dofs[en], y, z, beam_dofs[mnode])
+            slaves.append(sl)
+            masters.append(ma)
+            coefs.append(co)
+    fixed = []
+    end_nodes_beam = [] if bx.size == 0 else np.flatnonzero((bx < tol) | (bx > L - tol))
+    if clamped:
+        fixed.append(rail_dofs[:, [0, -1], :].ravel())
+        if len(end_nodes_beam):
+            fixed.append(beam_dofs[end_nodes_beam].ravel())
+    elif len(end_nodes_beam):
+        # free ends [assumption]: hold only the in-plane rigid-body motion (u, v, θz) of the roadbed
+        rb_end = [n for n in end_nodes_beam if bz[n] > 0]
+        fixed.append(beam_dofs[rb_end][:, [0, 1, 5]].ravel())
+    if has_shells and (xs0 < tol or xs1 > L - tol):
+        # the shell zone reaches a track end: clamp the roadbed shell edge there
+        road = meshes.roadbed
+        for side, x_b in (("x0", xs0), ("x1", xs1)):
+            if (side == "x0" and x_b < tol) or (side == "x1" and x_b > L - tol):
+                en = road.edge_nodes(side) + n_pn
+                fixed.append((s_node_dofs[en] if clamped else s_node_dofs[en][:, [0, 1]]).ravel())
+    T, retained = transformation_matrix(n_full, _cat(slaves), _cat(masters), _cat(coefs), _cat(fixed))
+    red = -np.ones(n_full, dtype=np.int64)
+    red[retained] = np.arange(retained.size)
+    slave_mask = np.zeros(n_full, dtype=bool)
+    slave_mask[_cat(slaves)] = True
+
+    Kc, Cc, Mc = (_Coo(retained.size, red, slave_mask) for _ in range(3))
     beta = trk.concrete_damping
 
     # rails: EI, κGA, m, m r² of spec §2.1
@@ -458,49 +515,10 @@ def build_track3d(
             Kc.add(Kp, dofs)
             Cc.add(Kp, dofs, c_s / k_s)
 
-    K = Kc.csr()
-    C = Cc.csr()
-    M = Mc.csr()
+    Kr_ = Kc.csr(T)
+    Cr_ = Cc.csr(T)
+    Mr_ = Mc.csr(T)
 
-    # ---------------- constraints: rigid-section MPC roadbed shell edge → roadbed beam end, ends
-    slaves, masters, coefs = [], [], []
-    if has_shells:
-        road = meshes.roadbed
-        for side, x_b in (("x0", xs0), ("x1", xs1)):
-            seg = [s for s in road_segments if abs(bx[s[-1 if side == "x0" else 0]] - x_b) < tol]
-            if not seg:
-                continue
-            mnode = seg[0][-1 if side == "x0" else 0]
-            en = road.edge_nodes(side) + n_pn
-            y = s_nodes_xy[en, 1]
-            z = s_z[en] - bz[mnode]  # 0: the roadbed shell and beam share the mid-surface
-            sl, ma, co = rigid_section_mpc(s_node_dofs[en], y, z, beam_dofs[mnode])
-            slaves.append(sl)
-            masters.append(ma)
-            coefs.append(co)
-    fixed = []
-    end_nodes_beam = [] if bx.size == 0 else np.flatnonzero((bx < tol) | (bx > L - tol))
-    if clamped:
-        fixed.append(rail_dofs[:, [0, -1], :].ravel())
-        if len(end_nodes_beam):
-            fixed.append(beam_dofs[end_nodes_beam].ravel())
-    elif len(end_nodes_beam):
-        # free ends [assumption]: hold only the in-plane rigid-body motion (u, v, θz) of the roadbed
-        rb_end = [n for n in end_nodes_beam if bz[n] > 0]
-        fixed.append(beam_dofs[rb_end][:, [0, 1, 5]].ravel())
-    if has_shells and (xs0 < tol or xs1 > L - tol):
-        # the shell zone reaches a track end: clamp the roadbed shell edge there
-        road = meshes.roadbed
-        for side, x_b in (("x0", xs0), ("x1", xs1)):
-            if (side == "x0" and x_b < tol) or (side == "x1" and x_b > L - tol):
-                en = road.edge_nodes(side) + n_pn
-                fixed.append((s_node_dofs[en] if clamped else s_node_dofs[en][:, [0, 1]]).ravel())
-    T, retained = transformation_matrix(n_full, _cat(slaves), _cat(masters), _cat(coefs), _cat(fixed))
-    Kr_ = (T.T @ K @ T).tocsr()
-    Cr_ = (T.T @ C @ T).tocsr()
-    Mr_ = (T.T @ M @ T).tocsr()
-    red = -np.ones(n_full, dtype=np.int64)
-    red[retained] = np.arange(retained.size)
     rails = tuple(
         RailLine(y=float(rail_y[r]), x=xr.copy(), w_dofs=red[rail_dofs[r, :, 0]], theta_dofs=red[rail_dofs[r, :, 1]])
         for r in range(2)

@@ -49,24 +49,39 @@ def project_damping(Phi: np.ndarray, C: sp.spmatrix) -> np.ndarray:
     return 0.5 * (Cr + Cr.T)
 
 
-def complex_modes(real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol: float = 1e-9) -> ComplexModes:
-    """Complex eigen-solution of the damped track projected on ``real`` (spec §3)."""
+def complex_modes(
+    real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol: float = 1e-9, method: str = "auto",
+    dense_max_modes: int = 1000, per_shift: int = 300,
+) -> ComplexModes:
+    """Complex eigen-solution of the damped track projected on ``real`` (spec §3).
+
+    ``method``: "dense" (LAPACK on the 2m state matrix, every eigenvalue), "arnoldi" (shift-invert
+    Arnoldi at imaginary shifts, only |λ| < ω_cut; see :func:`_arnoldi_eigs`), "auto" (dense for
+    m ≤ ``dense_max_modes`` or an infinite cutoff)."""
     m = real.n_modes
     if m == 0:
         return ComplexModes(np.zeros(0, complex), np.zeros(0), np.zeros((0, 0), complex), 0, 0)
     Cr = project_damping(real.Phi, C)
-    S = np.zeros((2 * m, 2 * m))
-    S[:m, m:] = np.eye(m)
-    S[m:, :m] = -np.diag(real.omega2)
-    S[m:, m:] = -Cr
-    lam, V = la.eig(S, overwrite_a=True, check_finite=False)
     w_cut = 2 * np.pi * float(f_max_hz)
+    use_dense = method == "dense" or (method == "auto" and (m <= dense_max_modes or not np.isfinite(w_cut)))
+    if use_dense:
+        S = np.zeros((2 * m, 2 * m))
+        S[:m, m:] = np.eye(m)
+        S[m:, :m] = -np.diag(real.omega2)
+        S[m:, m:] = -Cr
+        lam, V = la.eig(S, overwrite_a=True, check_finite=False)
+        X = V[:m]
+    else:
+        lam, X = _arnoldi_eigs(real.omega2, Cr, w_cut, per_shift)
     below = np.abs(lam) < w_cut
     n_below = int(np.count_nonzero(below))
     is_real = np.abs(lam.imag) <= imag_tol * np.maximum(np.abs(lam), 1.0)
     keep = below & ((lam.imag > 0) & ~is_real | is_real)
+    if not use_dense:
+        # Arnoldi returns only Im λ ≥ 0; count both members of each pair as the dense path does.
+        n_below = int(np.count_nonzero(below & ~is_real)) * 2 + int(np.count_nonzero(below & is_real))
     lam = lam[keep]
-    X = V[:m, keep]
+    X = X[:, keep]
     lam = np.where(is_real[keep], lam.real + 0j, lam)
     # Over-damped: make the vector real before normalising (a real mode has a real shape).
     if np.any(is_real[keep]):
@@ -82,6 +97,65 @@ def complex_modes(real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol:
     weight = np.where(is_real[keep], 1.0, 2.0)
     order = np.lexsort((lam.imag, np.abs(lam)))
     return ComplexModes(lam[order], weight[order], np.ascontiguousarray(Z[:, order]), 2 * m, n_below)
+
+
+def _arnoldi_eigs(omega2: np.ndarray, Cr: np.ndarray, w_cut: float, per_shift: int) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues |λ| < ω_cut, Im λ ≥ 0 of λ²x + λC_r x + Ω²x = 0 by shift-invert Arnoldi.
+
+    Shifts s_j = iω_j on the imaginary axis; ``(S − sI)⁻¹`` is applied through one complex LU of
+    Q(s) = s²I + sC_r + Ω² per shift.  Each run returns the k eigenvalues nearest s_j, so all
+    eigenvalues in the disk of radius ρ_j (distance of the farthest) are found.  Every eigenvalue
+    satisfies Re λ ≥ −‖C_r‖₂ (Rayleigh quotient of the quadratic, C_r ⪰ 0), so the disks must cover
+    the strip −‖C_r‖₂ ≤ Re λ ≤ 0, 0 ≤ Im λ ≤ ω_cut; this is checked and k grows until it holds.
+    Eigenvalues are assigned to the first disk that contains them (no duplicates)."""
+    m = omega2.size
+    a = float(sla.eigsh(Cr, k=1, which="LA", return_eigenvectors=False)[0]) if m > 2 else float(la.eigvalsh(Cr).max())
+    a = max(a, 0.0) * 1.001 + 1e-12 * w_cut
+    Cr_c = Cr.astype(complex)
+    lams: list[np.ndarray] = []
+    vecs: list[np.ndarray] = []
+    disks: list[tuple[float, float]] = []
+    covered = -np.inf  # the strip is covered for Im ≤ covered
+    omega = 1e-3 * w_cut
+    k = min(per_shift, m - 2)
+    for _ in range(20 * (m // max(per_shift, 1) + 2)):
+        s = 1j * omega
+        Q = Cr_c * s
+        Q[np.diag_indices(m)] += s * s + omega2
+        lu = la.lu_factor(Q, overwrite_a=True, check_finite=False)
+
+        def op(v: np.ndarray, s=s, lu=lu) -> np.ndarray:
+            u, w = v[:m], v[m:]
+            x = -la.lu_solve(lu, w + Cr_c @ u + s * u, check_finite=False)
+            return np.concatenate([x, u + s * x])
+
+        A = sla.LinearOperator((2 * m, 2 * m), matvec=op, dtype=complex)
+        for _attempt in range(8):
+            kk = int(min(k, 2 * m - 2))
+            mu, V = sla.eigs(A, k=kk, which="LM", ncv=int(min(2 * m, max(2 * kk + 1, kk + 40))), tol=1e-12)
+            lam = s + 1.0 / mu
+            rho = float(np.max(np.abs(lam - s))) * (1 - 1e-9)
+            half = np.sqrt(max(rho * rho - a * a, 0.0))
+            lo = omega - half
+            if rho > a and (lo <= max(covered, 0.0) or not np.isfinite(covered) and lo <= 0.0):
+                break
+            k = int(min(2 * m - 2, np.ceil(1.5 * kk) + 10))
+        else:
+            raise NumericalCheckError("complex modes", f"Arnoldi disk at {omega / 2 / np.pi:.1f} Hz cannot cover the strip")
+        inside = np.abs(lam - s) < rho
+        for c, r in disks:
+            inside &= np.abs(lam - 1j * c) >= r
+        inside &= lam.imag >= -1e-9 * np.abs(lam)
+        lams.append(lam[inside])
+        vecs.append(V[:m, inside])
+        disks.append((omega, rho))
+        covered = omega + half
+        if covered >= w_cut:
+            break
+        omega = covered + 0.9 * half
+    else:
+        raise NumericalCheckError("complex modes", "too many Arnoldi shifts")
+    return np.concatenate(lams), np.concatenate(vecs, axis=1)
 
 
 def static_modal_flexibility(phi: np.ndarray, lam: np.ndarray, weight: np.ndarray) -> np.ndarray:

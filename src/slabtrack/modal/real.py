@@ -59,6 +59,10 @@ class RealModes:
         return int(self.omega2.size)
 
 
+#: "auto" uses PARDISO (if installed) from this many DOFs on.
+PARDISO_MIN_DOFS = 20000
+
+
 def _pardiso_available() -> bool:
     try:
         import pypardiso  # noqa: F401
@@ -165,7 +169,9 @@ class ShiftFactor:
         self.sigma = float(sigma)
         A = (K - self.sigma * M).tocsc()
         fac = None
-        if backend in ("auto", "pardiso") and _pardiso_available():
+        # PARDISO pays off on large models only; its thread start-up dominates tiny solves.
+        use_pardiso = backend == "pardiso" or backend == "auto" and A.shape[0] >= PARDISO_MIN_DOFS
+        if use_pardiso and _pardiso_available():
             try:
                 fac = _PardisoFactor(A, self.sigma)
             except NumericalCheckError:
@@ -236,12 +242,15 @@ def real_modes(
     orth_tol: float = 1e-6,
     progress: Callable[[int], None] | None = None,
     progress_total: Callable[[int], None] | None = None,
+    backend: str = "auto",
+    lanczos: str = "block",
     _drop_slice: int | None = None,
 ) -> RealModes:
     """All undamped modes with frequency ≤ ``f_max_hz`` (spec §3: real basis up to 1.5–2 × f_cut).
 
     ``method``: "dense" (LAPACK, all of them), "sparse" (spectrum slicing), "auto" (dense for
-    n ≤ ``dense_max_dofs``).  ``progress(n)`` is called with the number of new modes accepted;
+    n ≤ ``dense_max_dofs``).  ``lanczos``: "block" (shift-invert block Lanczos with multi-RHS solves,
+    default) or "arpack" (scipy eigsh).  ``backend``: factorisation, "auto" | "pardiso" | "superlu".  ``progress(n)`` is called with the number of new modes accepted;
     ``progress_total(N)`` once with ν(λ_max).  ``_drop_slice`` discards one slice (tests of the
     completeness check only).  Raises :class:`NumericalCheckError` if a check fails."""
     K = sp.csc_matrix(K)
@@ -252,7 +261,9 @@ def real_modes(
     if method == "dense" or (method == "auto" and n <= dense_max_dofs):
         modes = _dense_modes(K, M, lam_max)
     elif method in ("sparse", "auto"):
-        modes = _sliced_modes(K, M, lam_max, modes_per_slice, tol, progress, progress_total, _drop_slice)
+        modes = _sliced_modes(
+            K, M, lam_max, modes_per_slice, tol, progress, progress_total, _drop_slice, backend, lanczos
+        )
     else:
         raise ValueError(f"unknown method {method!r}")
     err = check_m_orthonormal(modes.Phi, M, orth_tol)
@@ -278,16 +289,20 @@ def _sliced_modes(
     progress: Callable[[int], None] | None,
     progress_total: Callable[[int], None] | None,
     drop_slice: int | None,
+    backend: str = "auto",
+    lanczos: str = "block",
 ) -> RealModes:
     n = K.shape[0]
-    top = ShiftFactor(K, M, lam_max)
+    top = ShiftFactor(K, M, lam_max, backend)
     nu_total = top.nu
     top_nnz = top.nnz
-    del top  # free the factors before the Lanczos runs
+    top_backend = top.backend
+    top.free()  # free the factors before the Lanczos runs
+    del top
     if progress_total is not None:
         progress_total(nu_total)
-    vals: list[np.ndarray] = []
-    vecs: list[np.ndarray] = []
+    vals = np.empty(nu_total)
+    Phi = np.empty((n, nu_total))  # filled slice by slice (no concatenation copy at the end)
     found_below = 0  # modes accepted, all ≤ upper
     upper = -np.inf  # modes are complete (and accepted) up to here
     slices: list[dict[str, float]] = []
@@ -309,7 +324,10 @@ def _sliced_modes(
             if remaining <= 1.3 * per_slice or sigma >= lam_max:
                 # Last slice: shift mid-way in the gap to λ_max; the k nearest are exactly the gap.
                 sigma = 0.5 * (upper + lam_max)
-        fac = ShiftFactor(K, M, sigma)
+        t_fac = time.perf_counter()
+        fac = ShiftFactor(K, M, sigma, backend)
+        t_fac = time.perf_counter() - t_fac
+        t_lan = time.perf_counter()
         need_below = fac.nu - found_below  # eigenvalues in (upper, σ) still to find
         if j > 0:
             # below σ: need_below; above σ within the same distance: about as many (density ratio).
@@ -317,22 +335,12 @@ def _sliced_modes(
             if sigma > upper + 0.5 * (lam_max - upper) - 1e-12 * lam_max:
                 k = max(k, remaining + 5)
         k = int(min(max(k, 1), n - 2))
-        op = fac.operator()
-        for _attempt in range(6):
-            ncv = int(min(n - 1, max(2 * k + 1, k + 64)))
-            w, V = sla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, ncv=ncv)
-            order = np.argsort(w)
-            w, V = w[order], V[:, order]
-            r = float(np.max(np.abs(w - sigma)))
-            lo, hi = sigma - r * (1 - ε), sigma + r * (1 - ε)
-            if k >= n - 2:
-                lo, hi = -np.inf, np.inf
-            reaches = lo <= upper or j == 0
-            if reaches:
-                break
-            k = int(min(n - 2, math.ceil(1.5 * k) + 10))
+        if lanczos == "block":
+            w, V, r = _block_lanczos(K, M, fac, sigma, need_below, sigma - upper if j > 0 else None, k, tol)
+            lo, hi = sigma - r, sigma + r
         else:
-            raise NumericalCheckError("spectrum slicing", f"slice at σ = {sigma:.6g} did not reach the previous one")
+            w, V, lo, hi = _arpack_slice(K, M, fac, sigma, upper, k, tol, first=j == 0)
+        op = None
         hi = min(hi, lam_max)
         new = (w > upper) & (w <= hi)
         if j == 0:
@@ -347,16 +355,25 @@ def _sliced_modes(
                 f"{found_below + n_new_below} modes found below σ = {sigma:.6g} (f = "
                 f"{math.sqrt(max(sigma, 0)) / 2 / math.pi:.1f} Hz) but the inertia of K − σM counts {fac.nu}",
             )
-        slices.append({"sigma": sigma, "k": k, "nu": fac.nu, "n_new": int(new.sum()), "lu_nnz": fac.nnz})
+        slices.append({
+            "sigma": sigma, "f_hz": math.sqrt(max(sigma, 0.0)) / (2 * math.pi), "k": k, "nu": fac.nu,
+            "n_new": int(new.sum()), "factor_nnz": fac.nnz, "backend": fac.backend,
+            "time_factor_s": t_fac, "time_lanczos_s": time.perf_counter() - t_lan,
+        })
+        fac.free()
         del fac, op
-        if np.any(new):
-            vals.append(w[new])
-            vecs.append(V[:, new])
+        n_new = int(new.sum())
+        if found_below + n_new > nu_total:
+            raise NumericalCheckError("Sturm count", f"more modes found ({found_below + n_new}) than counted ({nu_total})")
+        if n_new:
+            vals[found_below : found_below + n_new] = w[new]
+            Phi[:, found_below : found_below + n_new] = V[:, new]
             wn = w[new]
             span = float(wn.max() - max(wn.min(), upper if np.isfinite(upper) else wn.min()))
             if wn.size > 1 and span > 0:
                 density = (wn.size - 1) / span
-        found_below += int(new.sum())
+        del V
+        found_below += n_new
         upper = hi if np.isfinite(hi) else lam_max
         if progress is not None:
             progress(int(new.sum()))
@@ -365,12 +382,121 @@ def _sliced_modes(
             raise NumericalCheckError("spectrum slicing", "too many slices (no progress)")
         if upper >= lam_max:
             break
-    omega2 = np.concatenate(vals) if vals else np.zeros(0)
-    Phi = np.concatenate(vecs, axis=1) if vecs else np.zeros((n, 0))
-    if omega2.size != nu_total:
+    if found_below != nu_total:
         raise NumericalCheckError(
-            "Sturm count", f"{omega2.size} modes found below λ_max but the inertia of K − λ_max M counts {nu_total}"
+            "Sturm count", f"{found_below} modes found below λ_max but the inertia of K − λ_max M counts {nu_total}"
         )
-    order = np.argsort(omega2)
-    meta = {"method": "sliced", "slices": slices, "lu_nnz_top": top_nnz}
-    return RealModes(omega2[order], np.ascontiguousarray(Phi[:, order]), lam_max, nu_total, meta=meta)
+    # Slices are accepted in ascending order of their intervals, so the modes are already sorted.
+    meta = {"method": "sliced", "lanczos": lanczos, "slices": slices, "factor_nnz_top": top_nnz, "backend": top_backend}
+    return RealModes(vals, Phi, lam_max, nu_total, meta=meta)
+
+
+def _arpack_slice(K, M, fac: ShiftFactor, sigma: float, upper: float, k: int, tol: float, first: bool):
+    """ARPACK (implicitly restarted Lanczos) k nearest eigenvalues of σ; k grows until the trusted
+    interval (σ − r, σ + r) reaches ``upper``."""
+    n = K.shape[0]
+    ε = 1e-9
+    op = fac.operator()
+    for _attempt in range(6):
+        ncv = int(min(n - 1, max(2 * k + 1, k + 64)))
+        w, V = sla.eigsh(K, k=k, M=M, sigma=sigma, which="LM", OPinv=op, tol=tol, ncv=ncv)
+        order = np.argsort(w)
+        w, V = w[order], V[:, order]
+        r = float(np.max(np.abs(w - sigma)))
+        lo, hi = sigma - r * (1 - ε), sigma + r * (1 - ε)
+        if k >= n - 2:
+            lo, hi = -np.inf, np.inf
+        if lo <= upper or first:
+            return w, V, lo, hi
+        k = int(min(n - 2, math.ceil(1.5 * k) + 10))
+    raise NumericalCheckError("spectrum slicing", f"slice at σ = {sigma:.6g} did not reach the previous one")
+
+
+def _m_orthonormalise(W: np.ndarray, M: sp.spmatrix, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Cholesky QR in the M inner product (twice); returns (Q, R) with W = Q R, QᵀMQ = I."""
+    R_total = np.eye(W.shape[1])
+    for _ in range(2):
+        G = W.T @ (M @ W)
+        G = 0.5 * (G + G.T)
+        try:
+            R = la.cholesky(G, lower=False)
+        except la.LinAlgError:
+            # (Near) rank deficiency: keep the well-conditioned directions, refill with random ones.
+            e, U = la.eigh(G)
+            bad = e <= 1e-12 * max(e.max(), 1e-300)
+            e[bad] = 1.0
+            W = (W @ U) / np.sqrt(e)
+            W[:, bad] = rng.standard_normal((W.shape[0], int(bad.sum())))
+            R = np.eye(W.shape[1])
+            continue
+        W = la.solve_triangular(R, W.T, trans="T", lower=False).T
+        R_total = R @ R_total
+    return W, R_total
+
+
+def _block_lanczos(
+    K: sp.spmatrix, M: sp.spmatrix, fac: ShiftFactor, sigma: float, need_below: int, reach: float | None,
+    k_hint: int, tol: float, block: int = 32, seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Shift-invert block Lanczos for the eigenvalues of K φ = λ M φ nearest σ, with full
+    reorthogonalisation in the M inner product and multi-RHS solves (BLAS-3 in the factorisation).
+
+    Operator (K − σM)⁻¹M (M-self-adjoint); Ritz values θ give λ = σ + 1/θ, residual ‖B s_last‖.
+    Runs until (i) ``need_below`` converged eigenvalues lie in (σ − reach, σ) — the exact number from
+    the inertia count —, and (ii) the trusted radius r (distance of the nearest unconverged Ritz
+    value, every converged one inside it) is ≥ ``reach`` (first slice: ≥ ``k_hint`` converged).
+    Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending."""
+    n = K.shape[0]
+    rng = np.random.default_rng(seed)
+    b = int(min(block, max(1, n // 4)))
+    target = max(k_hint, need_below + 10)
+    max_dim = int(min(n - b, max(3 * target + 4 * b, 8 * b)))
+    V = np.empty((n, max_dim + b))
+    Q, _ = _m_orthonormalise(rng.standard_normal((n, b)), M, rng)
+    V[:, :b] = Q
+    T = np.zeros((max_dim + b, max_dim + b))
+    dim = b  # columns of V
+    last_check = 0
+    result = None
+    while True:
+        Qj = V[:, dim - b : dim]
+        W = fac.solve(M @ Qj)
+        Vd = V[:, :dim]
+        H = Vd.T @ (M @ W)
+        W -= Vd @ H
+        H2 = Vd.T @ (M @ W)  # second Gram–Schmidt pass (full reorthogonalisation)
+        W -= Vd @ H2
+        H += H2
+        T[:dim, dim - b : dim] = H
+        T[dim - b : dim, :dim] = H.T
+        Qn, B = _m_orthonormalise(W, M, rng)
+        k_dim = dim  # Ritz space: V[:, :k_dim] whose images are known
+        check = k_dim >= min(target, max_dim) and (k_dim - last_check >= 4 * b or k_dim + b > max_dim)
+        if check or k_dim + b > max_dim:
+            last_check = k_dim
+            Tk = 0.5 * (T[:k_dim, :k_dim] + T[:k_dim, :k_dim].T)
+            theta, S = la.eigh(Tk)
+            res = np.linalg.norm(B @ S[k_dim - b : k_dim], axis=0)
+            with np.errstate(divide="ignore"):
+                lam = sigma + 1.0 / theta
+            conv = res <= tol * np.abs(theta) * 10 + 1e-14 * np.abs(theta).max()
+            dist = np.abs(lam - sigma)
+            r = float(np.min(dist[~conv])) if np.any(~conv) else np.inf
+            inside = conv & (dist < r)
+            lower = sigma - reach if reach is not None else -np.inf
+            n_below = int(np.count_nonzero(inside & (lam < sigma) & (lam > lower)))
+            ok = n_below >= need_below and (reach is None and inside.sum() >= min(k_hint, n) or
+                                            reach is not None and r >= reach)
+            if ok or k_dim + b > max_dim:
+                sel = np.flatnonzero(inside)
+                order = sel[np.argsort(lam[sel])]
+                Phi = V[:, :k_dim] @ S[:, order]
+                result = (lam[order], Phi, r * (1 - 1e-9) if np.isfinite(r) else float(np.max(dist[inside], initial=0.0)))
+                if ok:
+                    return result
+                # Krylov space full: grow and restart (rare: slices are sized from the density).
+                return _block_lanczos(K, M, fac, sigma, need_below, reach, int(1.6 * target), tol, block, seed + 1)
+        V[:, dim : dim + b] = Qn
+        T[dim : dim + b, dim - b : dim] = B
+        T[dim - b : dim, dim : dim + b] = B.T
+        dim += b

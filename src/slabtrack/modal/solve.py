@@ -95,7 +95,9 @@ def modal_basis(
     )
     t_real = time.perf_counter() - t0
     f_keep = float("inf") if cfg.all_modes else cfg.fmax
-    cm = complex_modes(real, model.C, f_keep)
+    cm = complex_modes(
+        real, model.C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice
+    )
     t_complex = time.perf_counter() - t0 - t_real
     real_shapes = np.ascontiguousarray(real.Phi[keep])
 

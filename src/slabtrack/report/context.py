@@ -26,6 +26,12 @@ class ReportContext:
     dpi: int = 110
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def stress_config(self) -> SlabtrackConfig:
+        """The config of the 3D stress and thickness sections (``plan.stress_overrides`` applied)."""
+        if not self.plan.stress_overrides:
+            return self.config
+        return self.config.updated(self.plan.stress_overrides)
+
     def run(self, sweep: str, task: str, params: dict[str, Any] | None = None,
             options: dict[str, Any] | None = None, base: SlabtrackConfig | None = None) -> RunSpec:
         """A run of ``task`` on the context config with dotted ``params`` changed."""

@@ -79,8 +79,9 @@ task_stress.uses_seed = True
 def plan(ctx: ReportContext) -> list:
     _api()
     require("slabtrack.fe.track3d", "build_track3d")
-    n = ctx.config.stress.realisations
-    return [ctx.run("stress", "slabtrack.report.stress:task_stress",
+    cfg = ctx.stress_config()
+    n = cfg.stress.realisations
+    return [ctx.run("stress", "slabtrack.report.stress:task_stress", base=cfg,
                     options={"seed": ctx.plan.first_seed + i, "track_class": TRACK_CLASS, "speed_kmh": SPEED_KMH,
                              "panel_state": "uncracked"}) for i in range(n)]
 
@@ -90,12 +91,13 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     data = results.require(runs)
     sec = Section(KEY, TITLE, PAPER_REF)
     sec.seeds = [int(r.options["seed"]) for r in runs]
-    cfg = ctx.config
+    cfg = ctx.stress_config()
     first = data[0]
     sec.notes.append(
         f"{cfg.design.panel_class}, t1 = {cfg.design.t1:g} m, t2 = {cfg.design.t2:g} m, class {TRACK_CLASS}, "
         f"{SPEED_KMH:g} km/h, uncracked; 3D model with {cfg.track.mesh.element_size:g} m shells, "
-        f"{cfg.track.layout.n_seats} rail seats; Figs 9–11 from realisation 1 (seed {sec.seeds[0]}).")
+        f"{cfg.track.layout.n_seats} rail seats, modes below {cfg.modal.fmax:g} Hz; Figs 9–11 from realisation 1 "
+        f"(seed {sec.seeds[0]}).")
 
     rows = []
     for key, _, title, unit, scale, paper, _ in QUANTITIES:

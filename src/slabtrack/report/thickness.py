@@ -44,9 +44,10 @@ task_point.uses_seed = True
 def plan(ctx: ReportContext) -> list:
     _api()
     require("slabtrack.fe.track3d", "build_track3d")
-    sc = ctx.config.stress
-    return [ctx.run("thickness", "slabtrack.report.thickness:task_point", options={"t1": float(t), "k_f": float(k)})
-            for k in sc.bed_moduli for t in sc.thicknesses]
+    cfg = ctx.stress_config()
+    sc = cfg.stress
+    return [ctx.run("thickness", "slabtrack.report.thickness:task_point", base=cfg,
+                    options={"t1": float(t), "k_f": float(k)}) for k in sc.bed_moduli for t in sc.thicknesses]
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
@@ -54,14 +55,16 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     runs = plan(ctx)
     data = results.require(runs)
     records = [{k: float(d[k]) for k in d.data_vars if d[k].ndim == 0} for d in data]
-    study = api.assemble_study(ctx.config, records)
+    cfg = ctx.stress_config()
+    study = api.assemble_study(cfg, records)
     sec = Section(KEY, TITLE, PAPER_REF)
     sec.seeds = [int(ctx.config.simulation.seed)]
-    sc = ctx.config.stress
+    sc = cfg.stress
     sec.notes.append(f"One passage per point: class {sc.study_track_class}, "
-                     f"{ctx.config.simulation.speed * 3.6:g} km/h, seed {ctx.config.simulation.seed}, "
-                     f"shell size {study.element_size_m or ctx.config.track.mesh.element_size:g} m, "
-                     f"t2 = {ctx.config.design.t2:g} m; bed moduli {[f'{k / 1e6:g}' for k in sc.bed_moduli]} MN/m³.")
+                     f"{cfg.simulation.speed * 3.6:g} km/h, seed {cfg.simulation.seed}, "
+                     f"shell size {study.element_size_m or cfg.track.mesh.element_size:g} m, "
+                     f"{cfg.track.layout.n_seats} rail seats, modes below {cfg.modal.fmax:g} Hz, "
+                     f"t2 = {cfg.design.t2:g} m; bed moduli {[f'{k / 1e6:g}' for k in sc.bed_moduli]} MN/m³.")
     rows = []
     for j, t in enumerate(study.thicknesses):
         rows.append([t * 100, study.f_ctm_fl[j] / 1e6] + [study.sigma1[i, j] / 1e6 for i in range(study.bed_moduli.size)])
@@ -79,7 +82,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         comparison_row(f"CO2 saving {study.t1_static * 100:g} cm → crack initiation",
                        study.co2_reduction_fraction_initiation, pv.CO2_SAVING_FRACTION, pv.CO2_SAVING_TOL, "%", 100),
     ]
-    co2_10 = require("slabtrack.stress.thickness", "co2_per_m").co2_per_m(ctx.config, 0.10)
+    co2_10 = require("slabtrack.stress.thickness", "co2_per_m").co2_per_m(cfg, 0.10)
     eq1 = 1.0 - co2_10 / study.co2_static
     comp.append(comparison_row("Eq. 1 check: CO2 saving 19 → 10 cm", eq1, pv.CO2_SAVING_EQ1_FRACTION,
                                pv.Tol(abs=0.001, label="±0.1 point"), "%", 100))

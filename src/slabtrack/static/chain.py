@@ -34,38 +34,53 @@ CHECK_NAMES: tuple[str, ...] = (
 #: SF reported for a check whose fibre is never in tension (it cannot govern).
 SF_CAP = 99.0
 
-_N_X_DIRECT = 801
-_L_TABLE = np.geomspace(0.15, 40.0, 3000)
+_N_X_DIRECT = 301
+_L_TABLE = np.geomspace(0.15, 40.0, 800)
+
+
+def _beam_moment_at(P: Array, xj: Array, L: Array, x: Array) -> Array:
+    """M(x) = L/4 Σ P_j μ(|x − x_j|/L) for x of shape (n_L, m) and L of shape (n_L,)."""
+    M = np.zeros_like(x)
+    for Pj, xjj in zip(P, xj, strict=True):  # loop over the few loads only; designs and x are vectorised
+        M += Pj * en.zimmermann_mu((x - xjj) / L[:, None])
+    return M * L[:, None] / 4.0
 
 
 def _beam_extremes(P: Array, xj: Array, L: Array) -> tuple[Array, Array]:
-    """(max sagging, min hogging) of M(x) = L/4 Σ P_j μ(|x − x_j|/L) over x, on a grid refined by a parabola."""
+    """(max sagging, min hogging) of M(x) over x (spec §5.2): a coarse x grid, then bracket shrinking with
+    exact evaluations (6 × factor 3), plus the exact values at the load points."""
     L = np.atleast_1d(np.asarray(L, dtype=float))
     lo, hi = xj.min() - 5.0 * L, xj.max() + 5.0 * L
     s = np.linspace(0.0, 1.0, _N_X_DIRECT)
     x = lo[:, None] + (hi - lo)[:, None] * s[None, :]
-    M = np.zeros_like(x)
-    for Pj, xjj in zip(P, xj, strict=True):  # loop over the few loads only; designs and x are vectorised
-        M += Pj * en.zimmermann_mu((x - xjj) / L[:, None])
-    M *= L[:, None] / 4.0
-    # exact values at the load points (the sagging maximum of a wheelset sits under the central seat)
-    Mj = L[:, None] / 4.0 * (en.zimmermann_mu((xj[None, :, None] - xj[None, None, :]) / L[:, None, None]) @ P)
+    M = _beam_moment_at(P, xj, L, x)
+    r = np.arange(L.size)
+    h = (hi - lo) / (_N_X_DIRECT - 1)
+    Mj = _beam_moment_at(P, xj, L, np.broadcast_to(xj, (L.size, xj.size)).copy())
     out = []
     for sign in (1.0, -1.0):
-        i = np.clip(np.argmax(sign * M, axis=1), 1, _N_X_DIRECT - 2)
-        r = np.arange(M.shape[0])
-        y0, y1, y2 = M[r, i - 1], M[r, i], M[r, i + 1]
-        denom = y0 - 2 * y1 + y2
-        with np.errstate(divide="ignore", invalid="ignore"):
-            d = np.where(denom != 0, 0.5 * (y0 - y2) / denom, 0.0)
-        out.append(y1 - 0.25 * (y0 - y2) * d)
-    return np.maximum(out[0], Mj.max(axis=1)), np.minimum(out[1], Mj.min(axis=1))
+        xc = x[r, np.argmax(sign * M, axis=1)]
+        best = (sign * M).max(axis=1)
+        half = h.copy()
+        for _ in range(6):
+            xs = xc[:, None] + half[:, None] * np.linspace(-1.0, 1.0, 7)[None, :]
+            Ms = sign * _beam_moment_at(P, xj, L, xs)
+            k = np.argmax(Ms, axis=1)
+            xc = xs[r, k]
+            best = np.maximum(best, Ms[r, k])
+            half = half / 3.0
+        out.append(sign * np.maximum(best, (sign * Mj).max(axis=1)))
+    return out[0], out[1]
 
 
 @lru_cache(maxsize=32)
-def _beam_table(P_key: tuple[float, ...], x_key: tuple[float, ...]) -> tuple[Array, Array]:
-    """M+ and M− per unit load scale on the log grid ``_L_TABLE`` (built once per load pattern)."""
-    return _beam_extremes(np.asarray(P_key), np.asarray(x_key), _L_TABLE)
+def _beam_table(P_key: tuple[float, ...], x_key: tuple[float, ...]):
+    """Cubic splines in ln L_s of M+ and M− per unit load scale (built once per load pattern)."""
+    from scipy.interpolate import CubicSpline
+
+    Mp, Mm = _beam_extremes(np.asarray(P_key), np.asarray(x_key), _L_TABLE)
+    lt = np.log(_L_TABLE)
+    return CubicSpline(lt, Mp), CubicSpline(lt, Mm)
 
 
 def _slab_neighbours(F: Array, dx: Array, dy: Array, ell: Array, nu: float) -> tuple[Array, Array]:
@@ -169,10 +184,9 @@ class StaticChain:
         if L_s.size == 0 or L_s.min() < _L_TABLE[0] or L_s.max() > _L_TABLE[-1]:
             Mp, Mm = _beam_extremes(np.asarray(P_key) * scale, np.asarray(x_key), L_s.ravel())
             return Mp.reshape(L_s.shape), Mm.reshape(L_s.shape)
-        Tp, Tm = _beam_table(P_key, x_key)
+        Sp, Sm = _beam_table(P_key, x_key)
         lg = np.log(L_s)
-        lt = np.log(_L_TABLE)
-        return scale * np.interp(lg, lt, Tp), scale * np.interp(lg, lt, Tm)
+        return scale * Sp(lg), scale * Sm(lg)
 
     def slab_neighbour_moments(self, ell: ArrayLike) -> tuple[Array, Array]:
         """Plate moments (m_xx, m_yy) at the most loaded seat from all other seat loads of the wheelset
@@ -184,7 +198,7 @@ class StaticChain:
         F = np.concatenate([ld.seat_loads, ld.seat_loads])
         dx = np.concatenate([ld.seat_x, ld.seat_x]) - ld.seat_x[ld.eval_seat]
         dy = np.concatenate([np.zeros(n), np.full(n, sg)])
-        keep = ~((np.arange(2 * n) == ld.eval_seat))
+        keep = ~(np.arange(2 * n) == ld.eval_seat)
         F, dx, dy = F[keep], dx[keep], dy[keep]
         scale = float(np.max(np.abs(F)))
         if ell.size == 0 or ell.min() < _L_TABLE[0] or ell.max() > _L_TABLE[-1]:

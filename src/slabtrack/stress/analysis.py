@@ -59,8 +59,8 @@ def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int
         track = build_track(config, panel_state, "3d")
         rec = shell_recovery(track, config.stress.points, tuple(config.stress.parts))
         dtype = np.dtype(config.stress.precision)
-        basis = modal_basis(track, config.modal, extras=rec.modal_extras(dtype),
-                            extras_key=f"{rec.extras_key}-{dtype.name}", progress=progress)
+        key = rec.extras_key if dtype == np.float32 else f"{rec.extras_key}-{dtype.name}"
+        basis = modal_basis(track, config.modal, extras=rec.modal_extras(dtype), extras_key=key, progress=progress)
         _SETUP.clear()  # one reference model in memory at a time (they are large)
         _SETUP[key] = (track, rec, basis)
     return _SETUP[key]
@@ -139,9 +139,19 @@ def stress_analysis(
     from slabtrack.dynamics_studies import run_passage
 
     t0 = time.perf_counter()
+    from slabtrack.dynamics_studies import PANEL_STATES
+    from slabtrack.irregularity import TRACK_CLASSES
+
     cls = config.irregularity.track_class if track_class is None else track_class
     v = config.simulation.speed if speed is None else speed
     s = config.simulation.seed if seed is None else seed
+    # validated before the (expensive) modal basis
+    if cls not in TRACK_CLASSES:
+        raise SlabtrackInputError("track_class", f"unknown track class {cls!r} (expected A–E)")
+    if not v > 0:
+        raise SlabtrackInputError("speed", f"must be > 0, got {v}")
+    if panel_state not in PANEL_STATES:
+        raise SlabtrackInputError("panel_state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
     track, rec, basis = stress_setup(config, panel_state)
     t_basis = time.perf_counter() - t0
     passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis))

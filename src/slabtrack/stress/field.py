@@ -52,18 +52,18 @@ class StressField:
         """Panel maxima (the paper's Figs. 9–11 numbers) with their locations; roadbed maxima too."""
         m = self.maxima
         out: dict[str, Any] = {}
-        for key, arr, tarr in (("max_moment_longitudinal_Nm_per_m", m.max_Mxx, m.t_max_Mxx),
-                               ("max_moment_lateral_Nm_per_m", m.max_Myy, m.t_max_Myy),
-                               ("max_principal_stress_Pa", m.max_sigma1, m.t_max_sigma1)):
+        for base, key, arr, tarr in (
+                ("moment_longitudinal", "max_moment_longitudinal_Nm_per_m", m.max_Mxx, m.t_max_Mxx),
+                ("moment_lateral", "max_moment_lateral_Nm_per_m", m.max_Myy, m.t_max_Myy),
+                ("principal_stress", "max_principal_stress_Pa", m.max_sigma1, m.t_max_sigma1)):
             i = self._argmax(arr)
             out[key] = float(arr[i])
-            out[key.replace("max_", "location_", 1).rsplit("_", 1)[0] + "_xy_m"] = [float(self.xyz[i, 0]),
-                                                                                  float(self.xyz[i, 1])]
-            out[key.replace("max_", "time_of_max_", 1).rsplit("_", 1)[0] + "_s"] = float(tarr[i])
+            out[f"location_{base}_xy_m"] = [float(self.xyz[i, 0]), float(self.xyz[i, 1])]
+            out[f"time_of_max_{base}_s"] = float(tarr[i])
             if self.seat_x is not None and self.rail_y is not None:
                 dx = float(np.min(np.abs(self.seat_x - self.xyz[i, 0])))
                 dy = float(np.min(np.abs(self.rail_y - self.xyz[i, 1])))
-                out[key.replace("max_", "distance_to_rail_seat_", 1).rsplit("_", 1)[0] + "_m"] = [dx, dy]
+                out[f"distance_to_rail_seat_{base}_xy_m"] = [dx, dy]
         out["min_moment_longitudinal_Nm_per_m"] = float(np.min(np.where(self.panel, m.min_Mxx, np.inf)))
         out["min_moment_lateral_Nm_per_m"] = float(np.min(np.where(self.panel, m.min_Myy, np.inf)))
         i = self._argmax(m.max_sigma1)

@@ -41,6 +41,13 @@ def study_config(config, t1: float, k_f: float):
         changes["track"]["foundation"]["damping"] = fnd.damping * float(k_f) / fnd.stiffness
     if sc.study_element_size is not None:
         changes["track"]["mesh"] = {"element_size": float(sc.study_element_size)}
+    layout = {}
+    if sc.study_n_seats is not None:
+        layout["n_seats"] = int(sc.study_n_seats)
+    if sc.study_shell_panels is not None:
+        layout["shell_panels"] = int(sc.study_shell_panels)
+    if layout:
+        changes["track"]["layout"] = layout
     return config.updated(changes)
 
 
