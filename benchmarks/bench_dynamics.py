@@ -89,12 +89,30 @@ def bench_2d() -> None:
               f"std {sn['std_contact_force_ratio']:.5f} [{tn:.2f} s]")
 
 
+def bench_2d_passage() -> None:
+    """A full passage of the default 2D model (78 m, modes < 1000 Hz) via ``run_passage``, basis cached."""
+    from slabtrack.config import load_config
+    from slabtrack.dynamics_studies import run_passage, track_and_basis
+
+    cfg = load_config()
+    t0 = time.perf_counter()
+    tb = track_and_basis(cfg, "uncracked", "2d")
+    t_basis = time.perf_counter() - t0
+    t0, c0 = time.perf_counter(), time.process_time()
+    p = run_passage(cfg, "C", 250 / 3.6, 1, "uncracked", "2d", track_basis=tb)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    print(f"2D default model passage: {tb[1].n_modes} modes, {p.t.size - 1} steps ({p.t[-1]:.3f} s): wall {wall:.2f} s, "
+          f"cpu {cpu:.2f} s (basis {'cache hit' if tb[1].meta.get('cache_hit') else 'computed'} {t_basis:.1f} s); "
+          f"F_max/P0 {p.summary()['max_contact_force_ratio']:.4f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--modes", type=int, default=1000)
     ap.add_argument("--skip-2d", action="store_true")
     args = ap.parse_args()
     bench_kernel(args.modes)
+    bench_2d_passage()
     if not args.skip_2d:
         bench_2d()
 

@@ -1,8 +1,16 @@
 """Exploration of the reconstruction questions Q1/Q2 of spec static_method.md §10 (not part of the tests).
 
 For each candidate rule set (overrides of the ``[static]``/``[materials]`` config) this prints the grid optimum
-(0.25 cm grid, widths at the lower bounds) per panel class at 17 t, the limiting check, and t1/t2 at 15 and
-30 t.  Run:  .venv/bin/python benchmarks/explore_static_rules.py [candidate-name ...]
+(0.25 cm grid, widths at the lower bounds) per panel class at 17 t, the two smallest SFs there, t1/t2 at 15 and
+30 t, and the worst normalised Table 5 error max(|Δt1|/1 cm, |Δt2|/2 cm, |ΔCO2|/3 %).
+
+Run one family (all candidates together take tens of minutes):
+    .venv/bin/python benchmarks/explore_static_rules.py --match Q1            # the Q1 candidates
+    .venv/bin/python benchmarks/explore_static_rules.py --no-trends --match S-  # sensitivities of the default
+    .venv/bin/python benchmarks/explore_static_rules.py NAME [NAME ...]
+The findings are summarised in docs/static_method.md §5.  The candidates below are defined as overrides of the
+current defaults, so families written before the default changed (e.g. "panel-bradbury-g*") now also inherit
+the constructive minimum unless they switch it off.
 """
 
 from __future__ import annotations

@@ -86,6 +86,8 @@ BAD = [
     (["check", "--t1", "0.19", "--t2", "-0.2"], "--t2"),
     (["check", "--t1", "0.19", "--t2", "x1"], "--t2"),
     (["check", "--t1", "0.19", "--t2", "0.26", "--w1", "-2"], "--w1"),
+    (["check", "--t1", "0.19", "--t2", "0.26", "--w1", "1.0"], "w1"),  # narrower than the seat-load spacing
+    (["check", "--t1", "0.19", "--t2", "0.26", "--w2", "2.0"], "w2"),  # roadbed narrower than the panel
     (["check", "--panel-class", "C99/99", "--t1", "0.19", "--t2", "0.26"], "--panel-class"),
     (["check", "--t1", "0.19", "--t2", "0.26", "--axle-load", "0"], "--axle-load"),
     (["check", "--t1", "0.19", "--t2", "0.26", "--axle-load", "-17"], "--axle-load"),
@@ -140,3 +142,14 @@ def test_config_overrides_method(capsys, tmp_path):
     code, out, _ = run(capsys, ["check", "--t1", "0.19", "--t2", "0.26", "--config", str(cfg), "--json"])
     d = json.loads(out)
     assert code == 0 and "panel_min_thickness" not in d["safety_factors"] and d["method_name"] == "no-min"
+
+
+def test_axle_load_default_comes_from_config(capsys, tmp_path):
+    """Without --axle-load the method's [static.load] axle_load applies; --axle-load (tonnes) overrides it."""
+    cfg = tmp_path / "a.toml"
+    cfg.write_text("[static.load]\naxle_load = 25000.0\n")
+    _, out, _ = run(capsys, ["check", "--t1", "0.19", "--t2", "0.26", "--config", str(cfg), "--json"])
+    assert json.loads(out)["axle_load_kg"] == 25000.0
+    _, out, _ = run(capsys, ["check", "--t1", "0.19", "--t2", "0.26", "--config", str(cfg), "--axle-load", "17",
+                             "--json"])
+    assert json.loads(out)["axle_load_kg"] == 17000.0

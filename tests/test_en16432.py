@@ -254,3 +254,46 @@ def test_size_effect_strength():
     """EN 1992-1-1 Eq. 3.23: f_ctm,fl = max((1.6 − h) f_ctm, f_ctm)."""
     assert en.size_effect_flexural_strength(2.6, 0.19) == pytest.approx(1.41 * 2.6)
     assert en.size_effect_flexural_strength(2.6, 0.8) == pytest.approx(2.6)
+
+
+def _lateral_fe(P, k, EI_in, EI_out, half_s, half_w1, half_w2, n_el=1600):
+    """Independent reference: free-free Hermite beam elements on Winkler springs (consistent foundation
+    matrix), stiffness EI_in for |y| ≤ w1/2 and EI_out beyond, loads P at ±s/2 (nodes placed there)."""
+    y = np.unique(np.round(np.concatenate([np.linspace(-half_w2, half_w2, n_el + 1),
+                                           [-half_s, half_s, -half_w1, half_w1]]), 12))
+    n = y.size
+    K = np.zeros((2 * n, 2 * n))
+    for e in range(n - 1):
+        L = y[e + 1] - y[e]
+        EI = EI_in if abs(0.5 * (y[e] + y[e + 1])) <= half_w1 else EI_out
+        kb = EI / L**3 * np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L**2, -6 * L, 2 * L**2],
+                                   [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L**2, -6 * L, 4 * L**2]])
+        kf = k * L / 420 * np.array([[156, 22 * L, 54, -13 * L], [22 * L, 4 * L**2, 13 * L, -3 * L**2],
+                                     [54, 13 * L, 156, -22 * L], [-13 * L, -3 * L**2, -22 * L, 4 * L**2]])
+        d = [2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3]
+        K[np.ix_(d, d)] += kb + kf
+    f = np.zeros(2 * n)
+    for yl in (-half_s, half_s):
+        f[2 * int(np.argmin(np.abs(y - yl)))] = P
+    u = np.linalg.solve(K, f)
+
+    def moment_at(yp):  # sagging moment −EI w'' at the start of the element right of node yp
+        e = int(np.argmin(np.abs(y - yp)))
+        L = y[e + 1] - y[e]
+        EI = EI_in if abs(0.5 * (y[e] + y[e + 1])) <= half_w1 else EI_out
+        w1, t1, w2, t2 = u[2 * e:2 * e + 4]
+        curv = (-6 * w1 - 4 * L * t1 + 6 * w2 - 2 * L * t2) / L**2
+        return -EI * curv
+
+    return moment_at(half_s), moment_at(0.0)
+
+
+def test_lateral_beam_matches_independent_fe():
+    """Spec §5.4 lateral model: the exact transfer-matrix solution (composite over w1, roadbed alone outside,
+    free ends) against an independent Hermite-element beam built here (1600+ elements), 1 %."""
+    P, k = 48.6e3 / 1.5, 100e6
+    EI_in, EI_out = 120e6 / 1.0, 10e9 * 0.15**3 / 12
+    M_load, M_c = en.lateral_beam_moments(np.array(P), np.array(k), np.array(EI_in), np.array(EI_out), 0.75, 1.3, 1.6)
+    fe_load, fe_c = _lateral_fe(P, k, EI_in, EI_out, 0.75, 1.3, 1.6)
+    assert rel(float(M_load), fe_load) < 1e-2
+    assert abs(float(M_c) - fe_c) < 1e-2 * abs(fe_load)

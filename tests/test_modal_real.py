@@ -11,7 +11,9 @@ import scipy.linalg as la
 
 from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.track2d import build_regression_track2d
-from slabtrack.modal.real import check_m_orthonormal, real_modes, sturm_count
+from slabtrack.modal.real import _pardiso_available, check_m_orthonormal, real_modes, sturm_count
+
+needs_pardiso = pytest.mark.skipif(not _pardiso_available(), reason="pypardiso (MKL) not installed")
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +28,12 @@ def dense_eigs(track):
 
 @pytest.mark.parametrize(
     "per_slice, lanczos, backend",
-    [(20, "arpack", "superlu"), (45, "arpack", "pardiso"), (40, "block", "auto"), (300, "block", "superlu")],
+    [
+        (20, "arpack", "superlu"),
+        (45, "arpack", "auto"),
+        pytest.param(40, "block", "pardiso", marks=needs_pardiso),
+        (300, "block", "superlu"),
+    ],
 )
 def test_sliced_equals_dense(track, dense_eigs, per_slice, lanczos, backend):
     """All modes below 1500 Hz, several slices (one factorisation each), equal LAPACK to 10⁻⁹."""
@@ -44,7 +51,7 @@ def test_sliced_equals_dense(track, dense_eigs, per_slice, lanczos, backend):
     assert np.abs(R).max() <= 1e-6 * np.abs(track.K @ modes.Phi).max()
 
 
-@pytest.mark.parametrize("backend", ["superlu", "pardiso"])
+@pytest.mark.parametrize("backend", ["superlu", pytest.param("pardiso", marks=needs_pardiso)])
 @pytest.mark.parametrize("f", [50.0, 200.0, 1000.0, 3000.0])
 def test_sturm_count_is_inertia(track, dense_eigs, f, backend):
     """ν(σ) from the LDLᵀ/LU pivots equals the number of dense eigenvalues below σ."""

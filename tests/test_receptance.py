@@ -65,3 +65,37 @@ def test_write_csv_png(tmp_path, track, all_modes):
     data = np.loadtxt(csv, delimiter=",", skiprows=1, comments="#")
     assert data.shape == (12, 5)
     assert png.stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_2d_and_3d_receptance_trends():
+    """Cross-check between models (issue 4): the 2D beam variant (half track, one rail) and the 3D
+    shell model (0.22 m mesh, both rails loaded in phase) give rail receptances at a seat in the shell
+    zone of the same size (within a factor 1.6) and the same trend: falling from 50 to 300 Hz, with
+    the rail-on-pad behaviour dominating above a few hundred Hz.  Direct solves, no modal truncation."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as sla
+
+    from slabtrack.config import load_config
+    from slabtrack.fe.track2d import build_track2d
+    from slabtrack.fe.track3d import build_track3d
+    from slabtrack.modal.receptance import rail_point_vector
+
+    cfg = load_config(None, {"track": {"mesh": {"element_size": 0.22}}})
+    m2 = build_track2d(cfg)
+    m3 = build_track3d(cfg)
+    x = (60 + 0.5) * 0.65  # a seat at the track centre (shell zone of the 3D model)
+    f = np.array([50.0, 100.0, 300.0])
+    H2 = np.abs(receptance_direct(m2, x, x, f))
+    n0 = rail_point_vector(m3, x, 0)
+    n1 = rail_point_vector(m3, x, 1)
+    load = (n0 + n1).toarray().ravel().astype(complex)
+    H3 = []
+    for fr in f:
+        w = 2 * np.pi * fr
+        A = sp.csc_matrix(m3.K - w * w * m3.M + 1j * w * m3.C)
+        u = sla.splu(A).solve(load)
+        H3.append(abs((n0 @ u)[0]))
+    H3 = np.array(H3)
+    assert np.all(H3 / H2 > 1 / 1.6) and np.all(H3 / H2 < 1.6), (H2, H3)
+    assert H2[0] > H2[2] and H3[0] > H3[2]

@@ -31,7 +31,7 @@ import xarray as xr
 
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import TrackModel
+from slabtrack.fe.model import RailLine, TrackModel
 from slabtrack.interaction_kernels import (
     HAVE_NUMBA,
     foh_coefficients,
@@ -263,6 +263,28 @@ def _G_at(shapes: np.ndarray, rails: np.ndarray, i0: np.ndarray, N: np.ndarray) 
             + N[:, 2, None] * sh1[:, 0] + N[:, 3, None] * sh1[:, 1])
 
 
+def _residual_at_contacts(basis: ModalBasis, rails_dofs, rails: np.ndarray, enode: np.ndarray,
+                          Nw: np.ndarray) -> np.ndarray:
+    """R_jk(t) = N_j R_res N_kᵀ: the residual flexibility of the truncated modes between the contacts."""
+    if basis.residual_flexibility is None or basis.residual_dofs is None:
+        raise SlabtrackInputError("modal.static_correction", "the modal basis has no residual flexibility")
+    if rails_dofs is None:
+        raise SlabtrackInputError("rails_dofs", "the static correction needs the rail DOF maps (TrackModel.rails)")
+    pos = -np.ones(int(max(basis.residual_dofs.max(), max(int(np.max(r.w_dofs)) for r in rails_dofs))) + 2, dtype=np.int64)
+    pos[basis.residual_dofs] = np.arange(basis.residual_dofs.size)
+    ns, nc = enode.shape
+    idx = np.empty((ns, nc, 4), dtype=np.int64)
+    for j in range(nc):
+        rl = rails_dofs[int(rails[j])]
+        e = enode[:, j]
+        d = np.stack([rl.w_dofs[e], rl.theta_dofs[e], rl.w_dofs[e + 1], rl.theta_dofs[e + 1]], axis=1)
+        idx[:, j] = np.where(d >= 0, pos[np.maximum(d, 0)], -1)
+    N = np.where(idx >= 0, Nw, 0.0)
+    R = basis.residual_flexibility
+    Rg = R[np.maximum(idx, 0)[:, :, :, None, None], np.maximum(idx, 0)[:, None, None, :, :]]  # (ns, nc, 4, nc, 4)
+    return np.einsum("sja,sjakb,skb->sjk", N, Rg, N)
+
+
 def _vehicle_newmark(vehicle: VehicleModel, h: float) -> np.ndarray:
     Keff = vehicle.K + (2.0 / h) * vehicle.C + (4.0 / h**2) * vehicle.M
     return np.linalg.inv(Keff)
@@ -286,8 +308,14 @@ def simulate_modal(
     n_chunks: int = 20,
     inputs: dict | None = None,
     seed: int | None = None,
+    static_correction: bool = False,
+    rails_dofs: tuple[RailLine, ...] | None = None,
 ) -> Passage:
     """Vehicle passage over the modal track (spec §6.3), see the module docstring.
+
+    ``static_correction``: add the quasi-static flexibility of the truncated modes at the contacts
+    (spec §3, option, default off as in the paper), from ``basis.residual_flexibility`` at
+    ``basis.residual_dofs``; ``rails_dofs`` (the ``TrackModel.rails``) maps rail nodes to those DOFs.
 
     ``rail_EI``, ``rail_kappa_GA`` give Φ of the rail elements for the contact interpolation;
     ``rail_y`` the lateral rail positions (to map left/right wheels; default: one rail per shape set).
@@ -313,7 +341,10 @@ def simulate_modal(
     E, a1, a2 = foh_coefficients(lam, h)
     # static equilibrium with the truncated static flexibility at t = 0
     G0 = _G_at(shapes, rails, enode[0], Nw[0])
-    flex = ((G0 * (wgt / -lam)) @ G0.T).real
+    Rres = np.zeros((enode.shape[0], vehicle.n_contacts, vehicle.n_contacts))
+    if static_correction:
+        Rres = _residual_at_contacts(basis, rails_dofs, rails, enode, Nw)
+    flex = ((G0 * (wgt / -lam)) @ G0.T).real + Rres[0]
     x0, F0, _ = static_equilibrium(vehicle, flex, r[0])
     eta0 = -(F0 @ G0) / lam
     Keff_inv = _vehicle_newmark(vehicle, h)
@@ -333,7 +364,8 @@ def simulate_modal(
     while start < ns:
         stop = min(ns, start + per)
         sl = slice(start, stop + 1)
-        out = loop(E, a1, a2, wgt, shapes, enode[sl], Nw[sl], rails, np.ascontiguousarray(r[sl]), Keff_inv,
+        out = loop(E, a1, a2, wgt, shapes, enode[sl], Nw[sl], rails, np.ascontiguousarray(r[sl]),
+                   np.ascontiguousarray(Rres[sl]), Keff_inv,
                    vehicle.M, vehicle.C, vehicle.f_ext, vehicle.H, float(vehicle.hertz_constant), h,
                    eta, xv, v, acc, stride, NEWTON_TOL, NEWTON_MAXIT)
         Fc, _dc, wc, xc, etac, nf, eta, v, acc = out

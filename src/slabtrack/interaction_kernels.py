@@ -138,11 +138,13 @@ def _build_G(G, shapes, enode, Nw, rail_of, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Keff_inv, M, C, fext, H, c_h, h,
+def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff_inv, M, C, fext, H, c_h, h,
                        eta0, x0, v0, acc0, stride, tol, maxit):  # pragma: no cover - compiled
     """Compiled time loop; see the module docstring.  Shapes: E, a1, a2, wgt (nm,); shapes
     (n_rails, n_nodes, 2, nm) complex; enode (ns+1, nc) int; Nw (ns+1, nc, 4); rail_of (nc,) int;
-    r (ns+1, nc); vehicle matrices (nv, nv); H (nc, nv).  Returns F, δ, w (ns+1, nc), x_v (ns+1, nv),
+    r (ns+1, nc); Rres (ns+1, nc, nc) the static correction of the truncated modes at the contacts
+    (quasi-static flexibility added to the track compliance; zeros for none); vehicle matrices (nv, nv);
+    H (nc, nv).  Returns F, δ, w (ns+1, nc), x_v (ns+1, nv),
     η every ``stride`` steps, the number of steps whose Newton did not converge, and the final η, ẋ, ẍ
     (so that a long run can be done in chunks)."""
     ns = r.shape[0] - 1
@@ -174,7 +176,13 @@ def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Keff_inv, 
         for m in range(nm):
             s += wgt[m] * (G[j, m] * eta[m]).real
         w_out[0, j] = s
+    # the static correction needs F_0, which needs w: one Newton solve at t = 0
     hx = H @ x
+    d0 = hx - w_out[0] - r[0]
+    delta, F0, _ = _contact_newton(d0, Rres[0].copy(), c_h, d0.copy(), tol, maxit)
+    for j in range(nc):
+        for k in range(nc):
+            w_out[0, j] += Rres[0, j, k] * F0[k]
     for j in range(nc):
         dl = hx[j] - w_out[0, j] - r[0, j]
         d_out[0, j] = dl
@@ -204,8 +212,8 @@ def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Keff_inv, 
                 s2 = 0.0
                 for m in range(nm):
                     s2 += wgt[m] * (a2[m] * G[j, m] * G[k, m]).real
-                At[j, k] = s2
-                At[k, j] = s2
+                At[j, k] = s2 + Rres[n + 1, j, k]
+                At[k, j] = s2 + Rres[n + 1, k, j]
         rhs = fext + M @ (c4 * x + (2.0 * c2) * v + a) + C @ (c2 * x + v)
         xs = Keff_inv @ rhs
         hs = H @ xs
@@ -254,7 +262,7 @@ def _contact_newton_np(d, A, c_h, delta0, tol, maxit):
     return delta, c_h * dp * np.sqrt(dp), maxit + 1
 
 
-def passage_loop_numpy(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Keff_inv, M, C, fext, H, c_h, h,
+def passage_loop_numpy(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff_inv, M, C, fext, H, c_h, h,
                        eta0, x0, v0, acc0, stride, tol, maxit):
     """Same algorithm and outputs as :func:`passage_loop_numba`, vectorised over the modes."""
     ns, nc = r.shape[0] - 1, r.shape[1]
@@ -279,6 +287,9 @@ def passage_loop_numpy(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Keff_inv, 
     x, v, a = x0.copy(), v0.copy(), acc0.copy()
     G = build_G(0)
     w_out[0] = (wgt * (G * eta).real).sum(axis=1)
+    d0 = H @ x - w_out[0] - r[0]
+    _, F0, _ = _contact_newton_np(d0, Rres[0], c_h, d0.copy(), tol, maxit)
+    w_out[0] = w_out[0] + Rres[0] @ F0
     d_out[0] = H @ x - w_out[0] - r[0]
     F_out[0] = c_h * np.maximum(d_out[0], 0) ** 1.5
     x_out[0] = x
@@ -291,7 +302,7 @@ def passage_loop_numpy(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Keff_inv, 
         G = build_G(n + 1)
         ep = E * eta + a1 * u
         wpred = (wgt * (G * ep).real).sum(axis=1)
-        At = ((G * (wgt * a2)) @ G.T).real
+        At = ((G * (wgt * a2)) @ G.T).real + Rres[n + 1]
         xs = Keff_inv @ (fext + M @ (c4 * x + 2 * c2 * v + a) + C @ (c2 * x + v))
         dvec = H @ xs - wpred - r[n + 1]
         delta, F, its = _contact_newton_np(dvec, Av + At, c_h, delta, tol, maxit)

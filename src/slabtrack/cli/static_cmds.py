@@ -24,6 +24,12 @@ _JSON_OPT = typer.Option(False, "--json", help="Print one JSON document on stdou
 _OUT_OPT = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON with --json).")
 
 
+def _short(name: str) -> str:
+    """Compact check name for tables: panel_bottom_longitudinal -> panel bot. long."""
+    return (name.replace("_longitudinal", " long.").replace("_lateral", " lat.").replace("_bottom", " bot.")
+            .replace("_top", " top").replace("panel_min_thickness", "min. t1"))
+
+
 def _axle_kg(tonnes: float, name: str = "--axle-load") -> float:
     if not (isinstance(tonnes, (int, float)) and math.isfinite(tonnes) and tonnes > 0):
         raise SlabtrackInputError(name, f"axle load must be a finite number of tonnes > 0, got {tonnes!r}")
@@ -50,7 +56,7 @@ def check_cmd(
     t2: float = typer.Option(None, "--t2", help="Roadbed thickness, m (use --single-layer for none)."),
     w1: float = typer.Option(None, "--w1", help="Panel width, m (default 2.6)."),
     w2: float = typer.Option(None, "--w2", help="Roadbed width, m (default 3.2)."),
-    axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
+    axle_load: float = typer.Option(None, "--axle-load", help="Axle load, tonnes (default: [static.load], 17 t)."),
     single_layer: bool = typer.Option(False, "--single-layer", help="Single-layer variant (no roadbed)."),
     config: Path = _CONFIG_OPT,
     json_out: bool = _JSON_OPT,
@@ -58,7 +64,8 @@ def check_cmd(
     """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2."""
     from slabtrack.static.check import check_design
 
-    axle = _axle_kg(axle_load)
+    if axle_load is not None:
+        _axle_kg(axle_load)
     given = {"--t1": _positive("--t1", t1), "--t2": _positive("--t2", t2), "--w1": _positive("--w1", w1),
              "--w2": _positive("--w2", w2)}
     cfg = config_from_options(config)
@@ -69,18 +76,19 @@ def check_cmd(
         design_changes["t2"] = 0.0
     cfg = cfg.updated({"design": design_changes}) if design_changes else cfg
     cfg.materials.concrete_class(cfg.design.panel_class, field="--panel-class")
+    axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
     res = check_design(cfg, axle_load_kg=axle)
     if json_out:
         emit_json(res.to_dict())
         return
     d = cfg.design
     tab = Table(title=f"Static check {d.panel_class}, t1 = {d.t1 * 100:.1f} cm, t2 = {d.t2 * 100:.1f} cm, "
-                f"w = {d.w1:g}/{d.w2:g} m, {axle / 1000:g} t  [{res.method_name}]")
-    for col in ("check", "traffic σ [MPa]", "temperature σ [MPa]", "limit [MPa]", "SF", ""):
+                f"w = {d.w1:g}/{d.w2:g} m, {axle / 1000:g} t  [{res.method_name}]; stresses in MPa")
+    for col in ("check", "traffic σ", "temp. σ", "limit", "SF", ""):
         tab.add_column(col, justify="right" if col not in ("check", "") else "left")
     for name, sf in res.safety_factors.items():
         tab.add_row(
-            name,
+            _short(name),
             f"{res.traffic_stress_Pa.get(name, float('nan')) / 1e6:.3f}",
             f"{res.temperature_stress_Pa.get(name, float('nan')) / 1e6:.3f}",
             f"{res.strength_limit_Pa.get(name, float('nan')) / 1e6:.3f}",
@@ -93,25 +101,26 @@ def check_cmd(
 
 
 def optimise_cmd(
-    axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
+    axle_load: float = typer.Option(None, "--axle-load", help="Axle load, tonnes (default: [static.load], 17 t)."),
     config: Path = _CONFIG_OPT,
     json_out: bool = _JSON_OPT,
 ) -> None:
     """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours."""
     from slabtrack.static.optimise import best_design, optimise_classes
 
-    axle = _axle_kg(axle_load)
+    if axle_load is not None:
+        _axle_kg(axle_load)
     cfg = config_from_options(config)
+    axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
     designs = optimise_classes(cfg, axle)
     if json_out:
         keys = ("concrete_class", "co2_kg_per_m", "t1_m", "w1_m", "t2_m", "w2_m", "limiting")
         emit_json([{k: d.to_dict()[k] for k in keys} | {"near_active": list(d.near_active)} for d in designs])
         return
-    tab = Table(title=f"CO2-optimal slab track at {axle / 1000:g} t  [{cfg.static.method_name}]"
-                + ("  (paper Table 5 is for 17 t)" if abs(axle - 17000) > 1e-6 else ""))
-    for col in ("class", "CO2 [kg/m]", "t1 [cm]", "w1 [m]", "t2 [cm]", "w2 [m]", "active checks",
-                "paper CO2", "paper t1", "paper t2"):
-        tab.add_column(col, justify="left" if col in ("class", "active checks") else "right")
+    tab = Table(title=f"CO2-optimal slab track at {axle / 1000:g} t, method {cfg.static.method_name}"
+                + (" (paper Table 5 is for 17 t)" if abs(axle - 17000) > 1e-6 else ""))
+    for col in ("class", "CO2 kg/m", "t1 cm", "w1 m", "t2 cm", "w2 m", "paper CO2", "paper t1", "paper t2"):
+        tab.add_column(col, justify="left" if col == "class" else "right")
     for d in designs:
         p = PAPER_TABLE5.get(d.concrete_class)
         tab.add_row(
@@ -121,10 +130,12 @@ def optimise_cmd(
             f"{d.w1_m:.2f}",
             f"{d.t2_m * 100:.1f}",
             f"{d.w2_m:.2f}",
-            ", ".join(d.near_active) or d.limiting,
             *((f"{p[0]:.0f}", f"{p[1]:.0f}", f"{p[3]:.0f}") if p else ("-", "-", "-")),
         )
     console.print(tab)
+    for d in designs:
+        console.print(f"  {d.concrete_class} active checks: " + (" + ".join(_short(n) for n in d.near_active)
+                                                               or _short(d.limiting)))
     try:
         b = best_design(designs)
         console.print(f"f_opt (Eq. 3): {b.concrete_class}, {b.co2_kg_per_m:.1f} kg CO2/m")
@@ -134,7 +145,7 @@ def optimise_cmd(
 
 def feasibility_map_cmd(
     out: Path = _OUT_OPT,
-    axle_load: float = typer.Option(17.0, "--axle-load", help="Axle load, tonnes."),
+    axle_load: float = typer.Option(None, "--axle-load", help="Axle load, tonnes (default: [static.load], 17 t)."),
     points: int = typer.Option(200, "--points", help="Grid points per axis."),
     config: Path = _CONFIG_OPT,
     json_out: bool = _JSON_OPT,
@@ -142,11 +153,13 @@ def feasibility_map_cmd(
     """Paper Fig. 6: pass/fail map in (t1, t2) per panel class with boundaries, kinks and optima."""
     from slabtrack.static.studies import feasibility_map
 
-    axle = _axle_kg(axle_load)
+    if axle_load is not None:
+        _axle_kg(axle_load)
     if points < 2 or points > 2000:
         raise SlabtrackInputError("--points", f"must be between 2 and 2000, got {points}")
     out = _out_dir(out)
     cfg = config_from_options(config)
+    axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
     fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
     stem = f"fig6_feasibility_{axle / 1000:g}t"
     files = [fm.plot(out / f"{stem}.png"), fm.to_csv(out / f"{stem}.csv")]

@@ -37,16 +37,28 @@ class ComplexModes:
     n_below: int  # eigenvalues (both members of pairs) with |λ|/2π < f_max
 
 
-def project_damping(Phi: np.ndarray, C: sp.spmatrix) -> np.ndarray:
-    """``ΦᵀCΦ`` using only the DOFs where C has entries (C acts on the resilient layers only)."""
+def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256) -> np.ndarray:
+    """``ΦᵀCΦ`` using only the DOFs where C has entries (C acts on the resilient layers only).
+
+    Column blocks of ``C Φ`` (n × ``block`` at a time) and only the upper block triangle are formed,
+    so the extra memory is O(n·block) and the flops n·m²/2 (BLAS-3)."""
     C = sp.csr_matrix(C)
+    m = Phi.shape[1]
     rows = np.flatnonzero(np.diff(C.indptr))
-    if rows.size == 0:
-        return np.zeros((Phi.shape[1], Phi.shape[1]))
-    Cs = C[rows][:, rows]
-    P = Phi[rows]
-    Cr = P.T @ (Cs @ P)
-    return 0.5 * (Cr + Cr.T)
+    out = np.zeros((m, m))
+    if rows.size == 0 or m == 0:
+        return out
+    if rows.size < 0.7 * Phi.shape[0]:
+        P = Phi[rows]  # a smaller copy pays off
+        Cs = C[rows][:, rows]
+    else:
+        P, Cs = Phi, C
+    for j0 in range(0, m, block):
+        j1 = min(m, j0 + block)
+        Y = Cs @ P[:, j0:j1]
+        out[:j1, j0:j1] = P[:, :j1].T @ Y
+    upper = np.triu(out)
+    return upper + np.triu(out, 1).T
 
 
 def complex_modes(

@@ -308,7 +308,6 @@ def _sliced_modes(
     slices: list[dict[str, float]] = []
     density = None
     j = 0
-    ε = 1e-9
     while found_below < nu_total:
         remaining = nu_total - found_below
         if j == 0:

@@ -26,12 +26,13 @@ from slabtrack.modal.basis import ModalBasis
 
 def _rail_EI_kGA(model_or_basis) -> tuple[float, float]:
     if isinstance(model_or_basis, TrackModel):
-        r = model_or_basis.parts.get("rail", {})
-        EI, kGA = r.get("EI"), r.get("kappa_GA")
+        from slabtrack.modal.solve import rail_properties
+
+        EI, kGA = rail_properties(model_or_basis)
     else:
         EI, kGA = model_or_basis.meta.get("rail_EI"), model_or_basis.meta.get("rail_kappa_GA")
     if EI is None or kGA is None:
-        raise ValueError("rail EI and kappa_GA are not recorded (model.parts['rail'] / basis.meta)")
+        raise ValueError("rail EI and kappa_GA are not recorded (model.parts['rail'], inputs['track'] or basis.meta)")
     return float(EI), float(kGA)
 
 

@@ -23,6 +23,17 @@ def rail_dofs(model: TrackModel) -> np.ndarray:
     return np.unique(d[d >= 0])
 
 
+def rail_properties(model: TrackModel) -> tuple[float | None, float | None]:
+    """(EI, κGA) of the rail, from ``parts["rail"]`` (2D builders) or ``inputs["track"]["rail"]``."""
+    r = model.parts.get("rail") if isinstance(model.parts.get("rail"), dict) else None
+    if r and r.get("EI") is not None:
+        return float(r["EI"]), float(r["kappa_GA"])
+    t = model.inputs.get("track", {}).get("rail", {}) if isinstance(model.inputs.get("track"), dict) else {}
+    if t.get("EI") is not None:
+        return float(t["EI"]), float(t["kappa_GA"])
+    return None, None
+
+
 def _rail_shapes(model: TrackModel, phi_of: Callable[[np.ndarray], np.ndarray], n_modes: int) -> np.ndarray:
     """(n_rails, n_nodes, 2, n_modes) complex φ at (w, θ); eliminated DOFs are zero."""
     n_nodes = model.rails[0].x.size
@@ -124,8 +135,8 @@ def modal_basis(
         "time_real_s": t_real,
         "time_complex_s": t_complex,
         "wall_time_s": time.perf_counter() - t0,
-        "rail_EI": model.parts.get("rail", {}).get("EI"),
-        "rail_kappa_GA": model.parts.get("rail", {}).get("kappa_GA"),
+        "rail_EI": rail_properties(model)[0],
+        "rail_kappa_GA": rail_properties(model)[1],
         "cache_key": key,
         "static_correction": cfg.static_correction,
     }

@@ -74,13 +74,20 @@ def _beam_extremes(P: Array, xj: Array, L: Array) -> tuple[Array, Array]:
 
 
 @lru_cache(maxsize=32)
-def _beam_table(P_key: tuple[float, ...], x_key: tuple[float, ...]):
-    """Cubic splines in ln L_s of M+ and M− per unit load scale (built once per load pattern)."""
-    from scipy.interpolate import CubicSpline
+def _beam_table(P_key: tuple[float, ...], x_key: tuple[float, ...]) -> tuple[Array, Array]:
+    """M+ and M− per unit load scale on the uniform ln-L grid ``_L_TABLE`` (built once per load pattern)."""
+    return _beam_extremes(np.asarray(P_key), np.asarray(x_key), _L_TABLE)
 
-    Mp, Mm = _beam_extremes(np.asarray(P_key), np.asarray(x_key), _L_TABLE)
-    lt = np.log(_L_TABLE)
-    return CubicSpline(lt, Mp), CubicSpline(lt, Mm)
+
+def _interp_cubic(lg: Array, table: Array) -> Array:
+    """Catmull-Rom cubic interpolation of ``table`` (on the uniform grid ln ``_L_TABLE``) at ln L = ``lg``."""
+    lt0 = np.log(_L_TABLE[0])
+    h = (np.log(_L_TABLE[-1]) - lt0) / (_L_TABLE.size - 1)
+    u = (lg - lt0) / h
+    i = np.clip(np.floor(u).astype(int), 1, _L_TABLE.size - 3)
+    t = u - i
+    p0, p1, p2, p3 = table[i - 1], table[i], table[i + 1], table[i + 2]
+    return p1 + 0.5 * t * (p2 - p0 + t * (2 * p0 - 5 * p1 + 4 * p2 - p3 + t * (3 * (p1 - p2) + p3 - p0)))
 
 
 def _slab_neighbours(F: Array, dx: Array, dy: Array, ell: Array, nu: float) -> tuple[Array, Array]:
@@ -181,12 +188,12 @@ class StaticChain:
         """(M+, M−) of the longitudinal beam for characteristic lengths L_s (spec §5.2), N·m."""
         L_s = np.asarray(L_s, dtype=float)
         P_key, x_key, scale = self._beam_key
-        if L_s.size == 0 or L_s.min() < _L_TABLE[0] or L_s.max() > _L_TABLE[-1]:
+        if L_s.size == 0 or L_s.min() < _L_TABLE[1] or L_s.max() > _L_TABLE[-2]:
             Mp, Mm = _beam_extremes(np.asarray(P_key) * scale, np.asarray(x_key), L_s.ravel())
             return Mp.reshape(L_s.shape), Mm.reshape(L_s.shape)
-        Sp, Sm = _beam_table(P_key, x_key)
+        Tp, Tm = _beam_table(P_key, x_key)
         lg = np.log(L_s)
-        return scale * Sp(lg), scale * Sm(lg)
+        return scale * _interp_cubic(lg, Tp), scale * _interp_cubic(lg, Tm)
 
     def slab_neighbour_moments(self, ell: ArrayLike) -> tuple[Array, Array]:
         """Plate moments (m_xx, m_yy) at the most loaded seat from all other seat loads of the wheelset
@@ -291,8 +298,10 @@ class StaticChain:
             EI_in = EI_u
             EI_out = np.where(single, EI_in, E2 * np.maximum(t2s, 1e-9) ** 3 / 12.0)
             half_out = np.where(single, w1 / 2.0, w2 / 2.0)
-            if np.any(w1 / 2.0 < sg / 2.0) or np.any(half_out < w1 / 2.0):
-                raise SlabtrackInputError("design.w1", "widths must satisfy s_g ≤ w1 ≤ w2")
+            if np.any(w1 < sg):
+                raise SlabtrackInputError("design.w1", f"panel width must be at least the rail-seat spacing {sg:g} m")
+            if np.any(half_out < w1 / 2.0):
+                raise SlabtrackInputError("design.w2", "roadbed width must not be smaller than the panel width")
             M_load, M_c = en.lateral_beam_moments(ld.F_max / bw, k, EI_in, EI_out, sg / 2.0, w1 / 2.0, half_out)
             out.update(M_lat_load=M_load, M_lat_centre=M_c)
             lb_rb = en.fibre_stress(M_load, zr2_u, 0.0, E2, EI_in)

@@ -53,12 +53,14 @@ class OptimalDesign:
     near_active: tuple[str, ...] = field(default_factory=tuple)
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain dict; quantities of an infeasible class are ``None`` (valid JSON, no NaN)."""
+        num = lambda v: float(v) if np.isfinite(v) else None  # noqa: E731
         return {
             "concrete_class": self.concrete_class,
-            "co2_kg_per_m": self.co2_kg_per_m,
-            "t1_m": self.t1_m,
+            "co2_kg_per_m": num(self.co2_kg_per_m),
+            "t1_m": num(self.t1_m),
             "w1_m": self.w1_m,
-            "t2_m": self.t2_m,
+            "t2_m": num(self.t2_m),
             "w2_m": self.w2_m,
             "limiting": self.limiting,
             "near_active": list(self.near_active),
@@ -234,6 +236,6 @@ def width_penalty_check(
     base = optimise_class(config, panel_class, axle_load_kg)
     out = {"base": base.co2_kg_per_m}
     for dw in increments:
-        out[f"w1+{dw:g}"] = optimise_class(config, panel_class, axle_load_kg, W_LOWER[0] + dw, W_LOWER[1] + dw).co2_kg_per_m
+        out[f"w1w2+{dw:g}"] = optimise_class(config, panel_class, axle_load_kg, W_LOWER[0] + dw, W_LOWER[1] + dw).co2_kg_per_m
         out[f"w2+{dw:g}"] = optimise_class(config, panel_class, axle_load_kg, W_LOWER[0], W_LOWER[1] + dw).co2_kg_per_m
     return out
