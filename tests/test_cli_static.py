@@ -75,7 +75,8 @@ def test_feasibility_map_and_study_write_files(capsys, tmp_path):
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["fig7_axle_load_study.csv",
                                                                    "fig7_axle_load_study.png"]
     rows = (tmp_path / "s" / "fig7_axle_load_study.csv").read_text().splitlines()
-    assert len(rows) == 2 + 3 * 2  # comment + header + 3 classes × 2 loads
+    assert len(rows) == 3 + 3 * 2  # 2 comment lines (title, provenance) + header + 3 classes × 2 loads
+    assert rows[1].startswith("# provenance:") and "slabtrack_version" in rows[1]
 
 
 BAD = [

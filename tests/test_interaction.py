@@ -38,7 +38,9 @@ def reg_track():
 
 @pytest.fixture(scope="module")
 def reg_basis_1000(reg_track, tmp_path_factory):
-    return modal_basis(reg_track, ModalConfig(fmax=1000.0, cache_dir=str(tmp_path_factory.mktemp("modal"))))
+    # with the residual flexibility of the truncated modes (used only by the static-correction test)
+    return modal_basis(reg_track, ModalConfig(fmax=1000.0, static_correction=True,
+                                              cache_dir=str(tmp_path_factory.mktemp("modal"))))
 
 
 @pytest.fixture(scope="module")
@@ -73,6 +75,30 @@ def test_v12_modes_below_1000hz(reg_basis_1000, vehicle_2d):
     assert s["std_contact_force_ratio"] == pytest.approx(0.1159, rel=1e-3)
     assert p.contact_force[0] == pytest.approx([83.876e3, 83.876e3], rel=1e-4)
     assert p.eta.shape == (p.t[:: reg_geometry().eta_stride].size, 84)
+
+
+def test_v13_static_correction_1000hz(reg_track, reg_basis_1000, vehicle_2d):
+    """V13: modes < 1000 Hz + static correction of the truncated modes at the contacts → 1.3615 / 0.1177
+    (spec §9.3, one implementation; 2e-3)."""
+    p = simulate_modal(reg_basis_1000, vehicle_2d, REG_IRR, reg_geometry(1e-5), static_correction=True,
+                       rails_dofs=reg_track.rails, **RAIL)
+    s = p.summary()
+    assert s["max_contact_force_ratio"] == pytest.approx(1.3615, rel=2e-3)
+    assert s["std_contact_force_ratio"] == pytest.approx(0.1177, rel=2e-3)
+    assert p.contact_force[0] == pytest.approx([83.876e3, 83.876e3], rel=1e-4)
+
+
+@pytest.mark.slow
+def test_v13_modes_below_2000hz(reg_track, vehicle_2d, tmp_path):
+    """V13: modes < 2000 Hz → 1.3436 / 0.1153; with the static correction 1.3804 / 0.1181 (2e-3)."""
+    basis = modal_basis(reg_track, ModalConfig(fmax=2000.0, static_correction=True, cache_dir=str(tmp_path)))
+    geo = reg_geometry(1e-5)
+    s = simulate_modal(basis, vehicle_2d, REG_IRR, geo, **RAIL).summary()
+    assert s["max_contact_force_ratio"] == pytest.approx(1.3436, rel=2e-3)
+    assert s["std_contact_force_ratio"] == pytest.approx(0.1153, rel=2e-3)
+    s = simulate_modal(basis, vehicle_2d, REG_IRR, geo, static_correction=True, rails_dofs=reg_track.rails, **RAIL).summary()
+    assert s["max_contact_force_ratio"] == pytest.approx(1.3804, rel=2e-3)
+    assert s["std_contact_force_ratio"] == pytest.approx(0.1181, rel=2e-3)
 
 
 @pytest.mark.slow

@@ -202,7 +202,8 @@ def run_passage(
     }
     return simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
                           rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
-                          progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed))
+                          progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
+                          static_correction=config.modal.static_correction, rails_dofs=track.rails)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -47,7 +47,7 @@ def register(app: typer.Typer) -> None:
 
     @app.command("study")
     def study_cmd(
-        config: Annotated[Path, typer.Option("--config", help="TOML file with [[study.sweeps]].")],
+        config: Annotated[Path, typer.Option("--config", help="TOML file with study.sweeps tables.")],
         out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: study.output_dir).")] = None,
         scheduler: Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")] = None,
         serial: Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")] = False,
@@ -123,7 +123,7 @@ def register(app: typer.Typer) -> None:
     def reproduce_cmd(
         out: Annotated[Path, typer.Option("--out", help="Output folder (report, figures, run files).")],
         config: Annotated[Path | None, typer.Option("--config", help="TOML config (default: the built-in paper case = examples/paper.toml).")] = None,
-        quick: Annotated[bool, typer.Option("--quick", help="Reduced plan ([study.quick]): ≤ 10 min on 2 cores.")] = False,
+        quick: Annotated[bool, typer.Option("--quick", help="Reduced plan (the study.quick table): ≤ 10 min on 2 cores.")] = False,
         scheduler: Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")] = None,
         serial: Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")] = False,
         json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,

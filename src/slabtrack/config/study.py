@@ -164,7 +164,11 @@ def _quick_plan() -> ReproduceConfig:
         element_size=0.22,
         config_overrides={
             "track": {"layout": {"n_seats": 72, "shell_panels": 3}},
-            "stress": {"realisations": 3, "thicknesses": [0.08, 0.10, 0.12, 0.19], "bed_moduli": [100e6]},
+            "stress": {"realisations": 3, "thicknesses": [0.08, 0.12, 0.19], "bed_moduli": [100e6]},
+        },
+        stress_overrides={
+            "track": {"layout": {"n_seats": 48, "shell_panels": 2}},
+            "modal": {"fmax": 400.0, "real_mode_factor": 1.25},
         },
     )
 

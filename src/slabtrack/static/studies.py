@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError, require_positive
 from slabtrack.io.atomic import write_atomic, write_text_atomic
-from slabtrack.io.results import provenance
+from slabtrack.io.results import provenance, to_json
 from slabtrack.materials import PAPER_PANEL_CLASSES
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks
@@ -31,6 +31,13 @@ MAP_T1 = (0.05, 0.40)
 MAP_T2 = (0.0, 0.60)
 #: Fig. 7 axle loads, kg.
 FIG7_AXLE_LOADS_KG = tuple(float(a) * 1000.0 for a in range(15, 31))
+
+
+def _save(fig, path: str | Path, inputs: dict[str, Any]) -> Path:
+    """Save a figure atomically; PNG files carry the provenance JSON in their metadata."""
+    fmt = Path(path).suffix.lstrip(".").lower() or "png"
+    meta = {"Description": to_json(provenance(inputs))} if fmt == "png" else None
+    return write_atomic(path, lambda p: fig.savefig(p, format=fmt, dpi=120, metadata=meta))
 
 
 @dataclass(frozen=True)
@@ -109,6 +116,7 @@ class FeasibilityMap:
         """Long table: class, t1, t2, min SF, passed, limiting check (one row per grid point)."""
         buf = io.StringIO()
         buf.write(f"# Fig. 6 pass/fail map, axle load {self.axle_load_kg:g} kg, method {self.method_name}\n")
+        buf.write(f"# provenance: {to_json(provenance(self.inputs))}\n")
         w = csv.writer(buf)
         w.writerow(["panel_class", "t1_m", "t2_m", "min_sf", "passed", "limiting"])
         names = np.array(self.check_names)
@@ -143,7 +151,7 @@ class FeasibilityMap:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        out = write_atomic(path, lambda p: fig.savefig(p, format=Path(path).suffix.lstrip(".") or "png", dpi=120))
+        out = _save(fig, path, self.inputs)
         plt.close(fig)
         return out
 
@@ -231,6 +239,7 @@ class AxleLoadStudy:
     def to_csv(self, path: str | Path) -> Path:
         buf = io.StringIO()
         buf.write(f"# Fig. 7 axle-load study, method {self.method_name}\n")
+        buf.write(f"# provenance: {to_json(provenance(self.inputs))}\n")
         w = csv.writer(buf)
         w.writerow(["axle_load_t", "panel_class", "t1_m", "w1_m", "t2_m", "w2_m", "co2_kg_per_m", "limiting"])
         for c in self.classes:
@@ -263,7 +272,7 @@ class AxleLoadStudy:
         for a in (a1, a2):
             a.grid(alpha=0.3)
         fig.tight_layout()
-        out = write_atomic(path, lambda p: fig.savefig(p, format=Path(path).suffix.lstrip(".") or "png", dpi=120))
+        out = _save(fig, path, self.inputs)
         plt.close(fig)
         return out
 
