@@ -7,12 +7,13 @@ import json
 import platform
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
-
-import xarray as xr
+from typing import TYPE_CHECKING, Any
 
 from slabtrack import __version__
 from slabtrack.io.atomic import atomic_path
+
+if TYPE_CHECKING:  # xarray is heavy to import; the CLI only needs it when it writes results
+    import xarray as xr
 
 
 def provenance(inputs: Any = None, seed: int | None = None, **extra: Any) -> dict[str, str | int]:
@@ -68,5 +69,7 @@ def write_netcdf(dataset: xr.Dataset, target: str | Path) -> Path:
 
 def read_netcdf(path: str | Path) -> xr.Dataset:
     """Load a results file fully into memory (the file is closed on return)."""
+    import xarray as xr
+
     with xr.open_dataset(path) as ds:
         return ds.load()
