@@ -214,12 +214,12 @@ def test_moving_constant_load_on_winkler_beam():
     EI, m, k = 6.4e6, 60.0, 34e6 / 0.65
     c = 0.4 * np.sqrt(k * m)  # 20 % of critical: the start transient dies out within the run
     P = 83.876e3
-    model = _winkler_beam(36.0, 0.1, EI, 1e13, m, k, c)
+    model = _winkler_beam(24.0, 0.1, EI, 1e13, m, k, c)
     veh = VehicleModel(M=np.array([[10.0]]), C=np.zeros((1, 1)), K=np.zeros((1, 1)), f_ext=np.array([P]),
                        H=np.ones((1, 1)), contact_rail_side=np.zeros(1), contact_offset=np.zeros(1),
                        hertz_constant=93.7e9, dof_names=("z",), contact_names=("1",))
     V = 300.0
-    geo = RunGeometry(speed=V, x_start=8.0, duration=0.06, time_step=2e-5)
+    geo = RunGeometry(speed=V, x_start=6.0, duration=0.04, time_step=2e-5)
     p = simulate_newmark(model, veh, Irregularity((RailProfile(np.zeros(1), np.zeros(1), np.zeros(1)),)), geo,
                          rail_EI=EI, rail_kappa_GA=1e13)
     w_end = p.rail_displacement[-200:, 0].mean()

@@ -60,3 +60,28 @@ def test_corrupt_file_is_a_miss(tmp_path):
     b = modal_basis(m, opts)
     assert b.meta["cache_hit"] is False
     assert modal_basis(m, opts).meta["cache_hit"] is True
+
+
+def test_keep_dofs_extras_hook_and_cache(tmp_path):
+    """``keep_dofs`` rows of Φ and the ``extras`` hook output are kept and cached; ``shapes_at`` gives
+    Φ[dofs] Z, which for rail DOFs equals ``rail_shapes`` (consistency of the two stored forms)."""
+    opts = ModalConfig(cache_dir=str(tmp_path), fmax=400.0)
+    m = build_track2d(_cfg())
+    panel_w = m.parts["beams"]["panel"]["w_dofs"][5:9]
+    calls = []
+
+    def hook(real):
+        calls.append(1)
+        return {"omega2_copy": real.omega2.copy()}
+
+    b1 = modal_basis(m, opts, keep_dofs=panel_w, extras=hook, extras_key="test-hook-v1")
+    rail = m.rails[0]
+    assert np.allclose(b1.shapes_at(rail.w_dofs[3:6]), b1.rail_shapes[0, 3:6, 0, :])
+    assert b1.shapes_at(panel_w).shape == (4, b1.n_modes)
+    assert np.allclose(np.sqrt(b1.extras["omega2_copy"]) / (2 * np.pi), b1.real_frequencies_hz)
+    b2 = modal_basis(m, opts, keep_dofs=panel_w, extras=hook, extras_key="test-hook-v1")
+    assert b2.meta["cache_hit"] is True and len(calls) == 1
+    assert np.array_equal(b2.extras["omega2_copy"], b1.extras["omega2_copy"])
+    # Another hook key is another basis.
+    b3 = modal_basis(m, opts, keep_dofs=panel_w, extras=hook, extras_key="test-hook-v2")
+    assert b3.meta["cache_hit"] is False

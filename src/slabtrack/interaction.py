@@ -412,6 +412,16 @@ def _contact_operator(model: TrackModel, rails: np.ndarray, nodes: np.ndarray, N
     return sp.csr_matrix((vals, (rows, cols)), shape=(nc, model.n_dofs))
 
 
+class _BRows:
+    """The contact operator B (w at contact j = B_j q) as gathered indices and weights."""
+
+    def __init__(self, N: np.ndarray, idx: np.ndarray):
+        self.N, self.idx = N, idx
+
+    def __matmul__(self, v: np.ndarray) -> np.ndarray:
+        return np.einsum("ja,ja...->j...", self.N, v[self.idx])
+
+
 def simulate_newmark(
     model: TrackModel,
     vehicle: VehicleModel,
@@ -464,18 +474,31 @@ def simulate_newmark(
     F_out[0], w_out[0], x_out[0] = F, B0 @ q, xv
     ch = vehicle.hertz_constant
     n_fail = 0
-    from slabtrack.interaction_kernels import _contact_newton_np
+    from slabtrack.interaction_kernels import _contact_newton, _contact_newton_np
 
+    newton = _contact_newton if HAVE_NUMBA else _contact_newton_np
+
+    def predictor(q, vq, aq):
+        return lu.solve(M @ (c4 * q + 2 * c2 * vq + aq) + C @ (c2 * q + vq))
+
+    # per step: the 4 rail DOFs under each contact and their N_w weights (0 where eliminated)
+    idx = np.empty(nodes.shape[:2] + (4,), dtype=np.int64)
+    for j in range(nc):
+        rl = model.rails[int(rails[j])]
+        e0, e1 = nodes[:, j, 0], nodes[:, j, 1]
+        idx[:, j] = np.stack([rl.w_dofs[e0], rl.theta_dofs[e0], rl.w_dofs[e1], rl.theta_dofs[e1]], axis=1)
+    Nz = np.where(idx >= 0, Nw, 0.0)
+    zcol = np.where(idx >= 0, col_of[np.maximum(idx, 0)], 0)
+    idx = np.maximum(idx, 0)
     for n in range(ns):
-        B = _contact_operator(model, rails, nodes[n + 1], Nw[n + 1])
-        Bd = B.toarray()
-        cols = np.nonzero(np.any(Bd != 0, axis=0))[0]
-        Zc = Z[:, col_of[cols]] @ Bd[:, cols].T  # (n_dofs, nc): Keff⁻¹ Bᵀ
-        qs = lu.solve(M @ (c4 * q + 2 * c2 * vq + aq) + C @ (c2 * q + vq))
+        N1, i1 = Nz[n + 1], idx[n + 1]
+        Zc = np.einsum("dja,ja->dj", Z[:, zcol[n + 1]], N1)  # (n_dofs, nc): Keff⁻¹ Bᵀ
+        B = _BRows(N1, i1)
+        qs = predictor(q, vq, aq)
         At = B @ Zc
         xs = Keff_inv @ (vehicle.f_ext + vehicle.M @ (c4 * xv + 2 * c2 * vv + av) + vehicle.C @ (c2 * xv + vv))
         d = vehicle.H @ xs - B @ qs - r[n + 1]
-        delta, F, its = _contact_newton_np(d, Av + At, ch, delta, NEWTON_TOL, NEWTON_MAXIT)
+        delta, F, its = newton(d, Av + At, ch, delta, NEWTON_TOL, NEWTON_MAXIT)
         n_fail += its > NEWTON_MAXIT
         qn = qs + Zc @ F
         an = c4 * (qn - q) - 2 * c2 * vq - aq

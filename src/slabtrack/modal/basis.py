@@ -38,8 +38,10 @@ class ModalBasis:
         """Complex φ at reduced ``dofs`` (each must be in ``real_dofs``): Φ[dofs] Z, (n, n_modes)."""
         if self.real_dofs is None or self.real_shapes is None or self.projection is None:
             raise ValueError("this basis keeps no real shapes")
-        pos = {int(d): i for i, d in enumerate(self.real_dofs)}
-        idx = np.array([pos[int(d)] for d in np.asarray(dofs).ravel()], dtype=np.int64)
+        d = np.asarray(dofs, dtype=np.int64).ravel()
+        idx = np.searchsorted(self.real_dofs, d)  # real_dofs is sorted and unique
+        if np.any(idx >= self.real_dofs.size) or np.any(self.real_dofs[np.minimum(idx, self.real_dofs.size - 1)] != d):
+            raise ValueError("some DOFs are not in real_dofs (pass them as keep_dofs to modal_basis)")
         return self.real_shapes[idx] @ self.projection
 
     @property

@@ -435,7 +435,7 @@ def _m_orthonormalise(W: np.ndarray, M: sp.spmatrix, rng: np.random.Generator) -
 
 def _block_lanczos(
     K: sp.spmatrix, M: sp.spmatrix, fac: ShiftFactor, sigma: float, need_below: int, reach: float | None,
-    k_hint: int, tol: float, block: int = 32, seed: int = 0,
+    k_hint: int, tol: float, block: int = 32, seed: int = 0, depth: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Shift-invert block Lanczos for the eigenvalues of K φ = λ M φ nearest σ, with full
     reorthogonalisation in the M inner product and multi-RHS solves (BLAS-3 in the factorisation).
@@ -491,10 +491,12 @@ def _block_lanczos(
                 order = sel[np.argsort(lam[sel])]
                 Phi = V[:, :k_dim] @ S[:, order]
                 result = (lam[order], Phi, r * (1 - 1e-9) if np.isfinite(r) else float(np.max(dist[inside], initial=0.0)))
-                if ok:
-                    return result
+                if ok or depth >= 3 or max_dim >= n - b:
+                    return result  # not ok: the caller's Sturm check reports the shortfall
                 # Krylov space full: grow and restart (rare: slices are sized from the density).
-                return _block_lanczos(K, M, fac, sigma, need_below, reach, int(1.6 * target), tol, block, seed + 1)
+                return _block_lanczos(
+                    K, M, fac, sigma, need_below, reach, int(1.6 * target), tol, block, seed + 1, depth + 1
+                )
         V[:, dim : dim + b] = Qn
         T[dim : dim + b, dim - b : dim] = B
         T[dim - b : dim, dim : dim + b] = B.T
