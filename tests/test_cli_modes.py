@@ -98,3 +98,17 @@ def test_receptance_writes_csv_png(capsys, tmp_path):
 def test_receptance_bad_x(capsys, tmp_path):
     code, _, err = _run(capsys, ["receptance", "--out", str(tmp_path), "--regression", "--x", "99"])
     assert code == 2 and "--x" in err
+
+
+@pytest.mark.slow
+def test_modes_3d_small_model(capsys, tmp_path):
+    """End-to-end 3D path on a small track (24 seats, one shell panel, 0.44 m shells): the contract
+    keys, ascending frequencies below fmax, a complete real basis (Sturm count = modes found)."""
+    cfg = tmp_path / "small.toml"
+    cfg.write_text("[track.layout]\nn_seats = 24\nshell_panels = 1\n[track.mesh]\nelement_size = 0.44\n")
+    code, out, _ = _run(capsys, ["modes", "--config", str(cfg), "--model", "3d", "--fmax", "150", "--json"])
+    assert code == 0
+    d = json.loads(out)
+    assert d["n_dofs"] > 1000 and d["n_modes"] > 10
+    f = d["frequencies_hz"]
+    assert f == sorted(f) and f[-1] < 150

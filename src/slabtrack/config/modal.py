@@ -25,4 +25,4 @@ class ModalConfig(StrictModel):
     complex_dense_max_modes: int = Field(
         default=1000, ge=1, description="complex step: dense LAPACK eig up to this many real modes, else Arnoldi"
     )
-    lanczos_tol: float = Field(default=1e-10, gt=0, lt=1e-3, description="ARPACK relative tolerance")
+    lanczos_tol: float = Field(default=1e-8, gt=0, lt=1e-3, description="ARPACK relative tolerance")

@@ -183,13 +183,17 @@ def static_flexibility(K: sp.spmatrix, dofs: np.ndarray, block: int = 256) -> np
     """Columns of K⁻¹ at ``dofs``, restricted to ``dofs`` (one factorisation, block solves)."""
     dofs = np.asarray(dofs, dtype=np.int64)
     n = K.shape[0]
-    lu = sla.splu(sp.csc_matrix(K), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    from slabtrack.modal.real import ShiftFactor
+
+    K = sp.csc_matrix(K)
+    fac = ShiftFactor(K, sp.csc_matrix(K.shape), 0.0)  # PARDISO (large models) or SuperLU
     out = np.empty((dofs.size, dofs.size))
     for s in range(0, dofs.size, block):
         cols = dofs[s : s + block]
         B = np.zeros((n, cols.size))
         B[cols, np.arange(cols.size)] = 1.0
-        out[:, s : s + block] = lu.solve(B)[dofs]
+        out[:, s : s + block] = fac.solve(B)[dofs]
+    fac.free()
     return 0.5 * (out + out.T)
 
 

@@ -102,15 +102,24 @@ class _PardisoFactor:
 
     backend = "pardiso"
 
+    _template = None  # one PyPardisoSolver: its constructor searches the file system for mkl_rt
+
     def __init__(self, A: sp.spmatrix, sigma: float):
+        import copy
+
         from pypardiso.pardiso_wrapper import PyPardisoSolver
 
+        if _PardisoFactor._template is None:
+            _PardisoFactor._template = PyPardisoSolver(mtype=-2)
         U = sp.triu(A, format="csr")
         U.sort_indices()
         self._U = U
         self._ia = (U.indptr + 1).astype(np.int32)
         self._ja = (U.indices + 1).astype(np.int32)
-        self._s = PyPardisoSolver(mtype=-2)
+        self._s = copy.copy(_PardisoFactor._template)
+        self._s.pt = np.zeros_like(self._s.pt)  # a fresh PARDISO handle and parameters
+        self._s.iparm = np.zeros_like(self._s.iparm)
+        self._s.perm = np.zeros(0, dtype=np.int32)
         self._call(12, np.zeros((U.shape[0], 1)))
         if int(self._s.get_iparm(14)) > 0:
             n_pert = int(self._s.get_iparm(14))
@@ -450,6 +459,7 @@ def _block_lanczos(
     b = int(min(block, max(1, n // 4)))
     target = max(k_hint, need_below + 10)
     max_dim = int(min(n - b, max(3 * target + 4 * b, 8 * b)))
+    first_check = int(min(max_dim, target))
     V = np.empty((n, max_dim + b))
     Q, _ = _m_orthonormalise(rng.standard_normal((n, b)), M, rng)
     V[:, :b] = Q
@@ -470,7 +480,7 @@ def _block_lanczos(
         T[dim - b : dim, :dim] = H.T
         Qn, B = _m_orthonormalise(W, M, rng)
         k_dim = dim  # Ritz space: V[:, :k_dim] whose images are known
-        check = k_dim >= min(target, max_dim) and (k_dim - last_check >= 4 * b or k_dim + b > max_dim)
+        check = k_dim >= first_check and (k_dim - last_check >= 4 * b or k_dim + b > max_dim)
         if check or k_dim + b > max_dim:
             last_check = k_dim
             Tk = 0.5 * (T[:k_dim, :k_dim] + T[:k_dim, :k_dim].T)
@@ -484,6 +494,8 @@ def _block_lanczos(
             inside = conv & (dist < r)
             lower = sigma - reach if reach is not None else -np.inf
             n_below = int(np.count_nonzero(inside & (lam < sigma) & (lam > lower)))
+            # The exact count below σ and the reach to the previous slice must hold (first slice:
+            # k_hint converged modes).
             ok = n_below >= need_below and (reach is None and inside.sum() >= min(k_hint, n) or
                                             reach is not None and r >= reach)
             if ok or k_dim + b > max_dim:

@@ -90,6 +90,7 @@ def figure_from_matplotlib(fig: Any, name: str, title: str, caption: str = "", d
     import matplotlib.pyplot as plt
 
     buf = io.BytesIO()
+    fig.tight_layout()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return Figure(name=re.sub(r"[^A-Za-z0-9_.-]+", "_", name), title=title, png=buf.getvalue(), caption=caption)

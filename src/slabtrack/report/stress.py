@@ -123,7 +123,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     # maps (Figs 9-11)
     panel = first["panel_id"].values >= 0
     x, y = first["x"].values[panel], first["y"].values[panel]
-    fig, axes = new_figure(1, 3, 9.0, 2.2)
+    fig, axes = new_figure(1, 3, 9.0, 2.6)
     for ax, (_, var, title, unit, scale, _, _) in zip(axes[:, 0], QUANTITIES, strict=True):
         v = first[var].values[panel] * scale
         sc = ax.scatter(x, y, c=v, s=6, cmap="viridis")
