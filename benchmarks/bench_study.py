@@ -41,12 +41,87 @@ def _cpu() -> tuple[float, float]:
     return s.ru_utime + s.ru_stime, c.ru_utime + c.ru_stime
 
 
+def _serial_only(out: str, runs_file: str) -> None:
+    """Child process: the serial study (its own session), prints wall and CPU seconds as JSON."""
+    import json
+
+    from slabtrack.study import RunSpec
+
+    runs = [RunSpec(**r) for r in json.loads(Path(runs_file).read_text())]
+    basis_simulate(load_config(None, runs[0].config))  # warm process, as in the in-process mode
+    t0, c0 = time.perf_counter(), _cpu()
+    res = run_study(runs, out, executor="serial")
+    c1 = _cpu()
+    assert res.ok, res.failed
+    print(json.dumps({"wall": time.perf_counter() - t0, "cpu": (c1[0] - c0[0]) + (c1[1] - c0[1]),
+                      "per_run": sum(res.run_times_s.values()) / len(runs)}))
+
+
+def isolated(runs, tmp: Path, workers: int) -> dict[str, float]:
+    """Serial study, Dask scheduler and each worker in their own session (own scheduling group).
+
+    The kernel's autogroup scheduler shares the CPU per session: on a machine busy with other
+    sessions, processes started from one session share one fair share, so in-process workers cannot
+    show their parallelism.  Separate sessions give each process one share — the proportions of an
+    idle machine (serial: one core; two workers: two cores).  This also exercises the
+    ``scheduler_address`` path (an existing cluster)."""
+    import json
+    import subprocess
+    import sys
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+    runs_file = tmp / "runs.json"
+    runs_file.write_text(json.dumps([r.to_dict() for r in runs]))
+    out = subprocess.run([sys.executable, __file__, "--serial-only", str(tmp / "iso_serial"), str(runs_file)],
+                         capture_output=True, text=True, env=env, start_new_session=True, check=True)
+    ser = json.loads(out.stdout.strip().splitlines()[-1])
+    sched_file = tmp / "scheduler.json"
+    dask_exe = str(Path(sys.executable).with_name("dask"))
+    procs = [subprocess.Popen([dask_exe, "scheduler", "--scheduler-file", str(sched_file), "--port", "0",
+                               "--dashboard-address", ":0"], env=env, start_new_session=True,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 60
+        while not sched_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        address = json.loads(sched_file.read_text())["address"]
+        for _ in range(workers):
+            procs.append(subprocess.Popen([dask_exe, "worker", address, "--nthreads", "1", "--nworkers", "1",
+                                           "--no-dashboard"], env=env, start_new_session=True,
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        with Client(address) as c:
+            c.wait_for_workers(workers, timeout=120)
+        t0 = time.perf_counter()
+        cold = run_study(runs, tmp / "iso_cold", executor="dask", scheduler_address=address)
+        t_cold = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        warm = run_study(runs, tmp / "iso_warm", executor="dask", scheduler_address=address)
+        t_warm = time.perf_counter() - t0
+        assert cold.ok and warm.ok, (cold.failed, warm.failed)
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    return {"serial": ser["wall"], "serial_cpu": ser["cpu"], "cold": t_cold, "warm": t_warm}
+
+
 def main(argv: list[str] | None = None) -> None:
+    argv = list(argv if argv is not None else [])
+    if argv[:1] == ["--serial-only"]:
+        _serial_only(argv[1], argv[2])
+        return
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=50)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--speed", type=float, default=250.0, help="km/h")
     ap.add_argument("--time-step", type=float, default=1.0e-5, help="s (1e-5: the convergence-study step)")
+    ap.add_argument("--no-isolated", action="store_true", help="skip the separate-session measurement")
     args = ap.parse_args(argv if argv is not None else [])
     tmp = Path(tempfile.mkdtemp(prefix="bench_study_"))
     try:
@@ -98,6 +173,15 @@ def main(argv: list[str] | None = None) -> None:
         print(f"  speed-up, warm workers:               {t_serial / t_warm:8.2f}×")
         print(f"  load average (1 min) before / after dask / after serial: {load0:.1f} / {load1:.1f} / {load2:.1f}"
               f" on {os.cpu_count()} CPUs")
+        if not args.no_isolated:
+            iso = isolated(runs, tmp, args.workers)
+            print("  each process in its own session (scheduling group; see isolated()):")
+            print(f"    serial:                             {iso['serial']:8.1f} s wall, {iso['serial_cpu']:7.1f} s CPU")
+            print(f"    dask scheduler + {args.workers} workers, cold:     {iso['cold']:8.1f} s wall")
+            print(f"    dask scheduler + {args.workers} workers, warm:     {iso['warm']:8.1f} s wall")
+            print(f"    speed-up cold / warm:               {iso['serial'] / iso['cold']:8.2f}× / "
+                  f"{iso['serial'] / iso['warm']:.2f}×   (target ≥ 1.7×)")
+            print(f"    load average (1 min) now: {os.getloadavg()[0]:.1f}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

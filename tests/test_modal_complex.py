@@ -94,6 +94,7 @@ def test_arnoldi_path_equals_dense(track):
     d = complex_modes(real, track.C, 1000, method="dense")
     a = complex_modes(real, track.C, 1000, method="arnoldi", per_shift=20)
     assert a.lam.size == d.lam.size == 84 and a.n_below == d.n_below == 168
+    assert a.info["complete"] and a.info["n_shifts"] > 1
     ia, idd = np.argsort(np.abs(a.lam)), np.argsort(np.abs(d.lam))
     assert np.allclose(a.lam[ia], d.lam[idd], rtol=1e-9)
     Za, Zd = a.Z[:, ia], d.Z[:, idd]

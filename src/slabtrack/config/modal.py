@@ -23,6 +23,10 @@ class ModalConfig(StrictModel):
     dense_max_dofs: int = Field(default=2000, ge=1, description="auto: dense eigensolver up to this many DOFs")
     modes_per_slice: int = Field(default=300, ge=10, description="Lanczos modes per spectrum slice")
     complex_dense_max_modes: int = Field(
-        default=1000, ge=1, description="complex step: dense LAPACK eig up to this many real modes, else Arnoldi"
+        default=2000, ge=1, description="complex step: dense LAPACK eig up to this many real modes, else Arnoldi"
+    )
+    complex_coverage_damping: float = Field(
+        default=0.3, gt=0, le=1.0,
+        description="Arnoldi path: strip depth searched, as a fraction of ω_cut (≈ max damping ratio) [assumption]",
     )
     lanczos_tol: float = Field(default=1e-8, gt=0, lt=1e-3, description="ARPACK relative tolerance")

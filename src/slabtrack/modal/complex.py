@@ -35,6 +35,7 @@ class ComplexModes:
     Z: np.ndarray  # (n_real, n_modes) complex, φ_r = Φ Z[:, r]
     n_all: int  # eigenvalues of the reduced problem (2 n_real)
     n_below: int  # eigenvalues (both members of pairs) with |λ|/2π < f_max
+    info: dict | None = None  # solver details (Arnoldi: shifts, coverage depth, completeness)
 
 
 def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256) -> np.ndarray:
@@ -63,7 +64,7 @@ def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256) -> np.nda
 
 def complex_modes(
     real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol: float = 1e-9, method: str = "auto",
-    dense_max_modes: int = 1000, per_shift: int = 300,
+    dense_max_modes: int = 2000, per_shift: int = 300, coverage_damping: float = 0.3,
 ) -> ComplexModes:
     """Complex eigen-solution of the damped track projected on ``real`` (spec §3).
 
@@ -83,8 +84,9 @@ def complex_modes(
         S[m:, m:] = -Cr
         lam, V = la.eig(S, overwrite_a=True, check_finite=False)
         X = V[:m]
+        info = {"method": "dense", "complete": True}
     else:
-        lam, X = _arnoldi_eigs(real.omega2, Cr, w_cut, per_shift)
+        lam, X, info = _arnoldi_eigs(real.omega2, Cr, w_cut, per_shift, coverage_damping)
     below = np.abs(lam) < w_cut
     n_below = int(np.count_nonzero(below))
     is_real = np.abs(lam.imag) <= imag_tol * np.maximum(np.abs(lam), 1.0)
@@ -108,10 +110,12 @@ def complex_modes(
     Z = X / np.sqrt(a)
     weight = np.where(is_real[keep], 1.0, 2.0)
     order = np.lexsort((lam.imag, np.abs(lam)))
-    return ComplexModes(lam[order], weight[order], np.ascontiguousarray(Z[:, order]), 2 * m, n_below)
+    return ComplexModes(lam[order], weight[order], np.ascontiguousarray(Z[:, order]), 2 * m, n_below, info)
 
 
-def _arnoldi_eigs(omega2: np.ndarray, Cr: np.ndarray, w_cut: float, per_shift: int) -> tuple[np.ndarray, np.ndarray]:
+def _arnoldi_eigs(
+    omega2: np.ndarray, Cr: np.ndarray, w_cut: float, per_shift: int, coverage_damping: float = 0.3
+) -> tuple[np.ndarray, np.ndarray, dict]:
     """Eigenvalues |λ| < ω_cut, Im λ ≥ 0 of λ²x + λC_r x + Ω²x = 0 by shift-invert Arnoldi.
 
     Shifts s_j = iω_j on the imaginary axis; ``(S − sI)⁻¹`` is applied through one complex LU of
@@ -119,10 +123,15 @@ def _arnoldi_eigs(omega2: np.ndarray, Cr: np.ndarray, w_cut: float, per_shift: i
     eigenvalues in the disk of radius ρ_j (distance of the farthest) are found.  Every eigenvalue
     satisfies Re λ ≥ −‖C_r‖₂ (Rayleigh quotient of the quadratic, C_r ⪰ 0), so the disks must cover
     the strip −‖C_r‖₂ ≤ Re λ ≤ 0, 0 ≤ Im λ ≤ ω_cut; this is checked and k grows until it holds.
-    Eigenvalues are assigned to the first disk that contains them (no duplicates)."""
+    Eigenvalues are assigned to the first disk that contains them (no duplicates).
+
+    The strip depth is capped at ``coverage_damping`` · ω_cut [assumption, default 0.3]: if
+    ‖C_r‖₂ is larger, eigenvalues with Re λ below the cap (damping ratio above ≈ the cap) are not
+    searched, and ``info["complete"]`` is False."""
     m = omega2.size
-    a = float(sla.eigsh(Cr, k=1, which="LA", return_eigenvectors=False)[0]) if m > 2 else float(la.eigvalsh(Cr).max())
-    a = max(a, 0.0) * 1.001 + 1e-12 * w_cut
+    c_norm = float(sla.eigsh(Cr, k=1, which="LA", return_eigenvectors=False)[0]) if m > 2 else float(la.eigvalsh(Cr).max())
+    c_norm = max(c_norm, 0.0) * 1.001 + 1e-12 * w_cut
+    a = min(c_norm, coverage_damping * w_cut)
     Cr_c = Cr.astype(complex)
     lams: list[np.ndarray] = []
     vecs: list[np.ndarray] = []
@@ -167,7 +176,9 @@ def _arnoldi_eigs(omega2: np.ndarray, Cr: np.ndarray, w_cut: float, per_shift: i
         omega = covered + 0.9 * half
     else:
         raise NumericalCheckError("complex modes", "too many Arnoldi shifts")
-    return np.concatenate(lams), np.concatenate(vecs, axis=1)
+    info = {"method": "arnoldi", "n_shifts": len(disks), "coverage_depth": a, "norm_Cr": c_norm,
+            "complete": bool(a >= c_norm)}
+    return np.concatenate(lams), np.concatenate(vecs, axis=1), info
 
 
 def static_modal_flexibility(phi: np.ndarray, lam: np.ndarray, weight: np.ndarray) -> np.ndarray:

@@ -52,6 +52,7 @@ def _options(cfg: ModalConfig) -> dict[str, Any]:
         "static_correction": cfg.static_correction,
         "method": cfg.method,
         "all_modes": cfg.all_modes,
+        "complex_coverage_damping": cfg.complex_coverage_damping,
     }
 
 
@@ -107,7 +108,8 @@ def modal_basis(
     t_real = time.perf_counter() - t0
     f_keep = float("inf") if cfg.all_modes else cfg.fmax
     cm = complex_modes(
-        real, model.C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice
+        real, model.C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
+        coverage_damping=cfg.complex_coverage_damping,
     )
     t_complex = time.perf_counter() - t0 - t_real
     real_shapes = np.ascontiguousarray(real.Phi[keep])
@@ -130,6 +132,7 @@ def modal_basis(
         "sturm_count": real.sturm_count,
         "n_eigenvalues_below_fmax": cm.n_below,
         "real_method": real.meta.get("method"),
+        "complex_solver": cm.info,
         "slices": real.meta.get("slices", []),
         "orthonormality_error": real.meta.get("orthonormality_error"),
         "time_real_s": t_real,
