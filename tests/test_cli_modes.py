@@ -13,6 +13,15 @@ import pytest
 from slabtrack.cli import main
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _one_blas_thread():
+    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
+    from slabtrack.modal._blas import blas_threads
+
+    with blas_threads(1):
+        yield
+
+
 @pytest.fixture(autouse=True)
 def _cache(tmp_path, monkeypatch):
     monkeypatch.setenv("SLABTRACK_CACHE_DIR", str(tmp_path / "cache"))

@@ -18,6 +18,15 @@ from slabtrack.modal.complex import complex_modes
 from slabtrack.modal.real import real_modes
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _one_blas_thread():
+    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
+    from slabtrack.modal._blas import blas_threads
+
+    with blas_threads(1):
+        yield
+
+
 @pytest.fixture(scope="module")
 def track():
     return build_regression_track2d()

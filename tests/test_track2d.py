@@ -14,6 +14,15 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.track2d import build_regression_track2d, build_track2d
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _one_blas_thread():
+    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
+    from slabtrack.modal._blas import blas_threads
+
+    with blas_threads(1):
+        yield
+
+
 def test_regression_track_layout():
     """§9.3: 40 bays × 0.65 m, 4 elements per bay, seats at (j + ½)·0.65 m, 636 free DOFs."""
     m = build_regression_track2d()
