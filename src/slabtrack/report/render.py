@@ -134,4 +134,6 @@ def write_report(
                 write_atomic(fig_dir / f"{f.name}.png", lambda p, data=f.png: p.write_bytes(data))
         files.append(write_text_atomic(out_dir / "report.md", to_markdown(title, sections, metadata, "figures")))
     files.append(write_text_atomic(out_dir / "metadata.json", json.dumps(metadata, indent=1, default=str)))
+    for f in [*files, *(out_dir / "figures").glob("*.png")]:
+        f.chmod(0o644)  # temp files are created private; the report is meant to be shared
     return files
