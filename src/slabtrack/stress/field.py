@@ -64,6 +64,8 @@ class StressField:
                 dx = float(np.min(np.abs(self.seat_x - self.xyz[i, 0])))
                 dy = float(np.min(np.abs(self.rail_y - self.xyz[i, 1])))
                 out[f"distance_to_rail_seat_{base}_xy_m"] = [dx, dy]
+                # the name report/stress.py derives from the value key (kept for it)
+                out[key.replace("max_", "distance_to_rail_seat_", 1).rsplit("_", 1)[0] + "_m"] = [dx, dy]
         out["min_moment_longitudinal_Nm_per_m"] = float(np.min(np.where(self.panel, m.min_Mxx, np.inf)))
         out["min_moment_lateral_Nm_per_m"] = float(np.min(np.where(self.panel, m.min_Myy, np.inf)))
         i = self._argmax(m.max_sigma1)
