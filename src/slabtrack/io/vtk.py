@@ -133,17 +133,41 @@ def write_time_series(
     if q.ndim != 2 or q.shape[1] != times.size:
         raise ValueError(f"q_reduced must be (n_dofs, {times.size}), got {q.shape}")
     U = displacement_field(model, q)
-    entries = []
+    names = []
     width = max(4, len(str(times.size - 1)))
-    for k, t in enumerate(times):  # one file per time step (I/O, not element work)
+    for k in range(times.size):  # one file per time step (I/O, not element work)
         data = {"displacement": U[..., k]}
         for name, f in (fields or {}).items():
             data[name] = np.asarray(f)[..., k]
         name = f"{stem}_{k:0{width}d}.vtu"
         _write_vtu(directory / name, track_mesh(model, data))
-        entries.append(f'    <DataSet timestep="{t:.9g}" part="0" file={quoteattr(name)}/>')
+        names.append(name)
+    return write_pvd(directory / f"{stem}.pvd", names, times)
+
+
+def write_pvd(path: str | Path, files: list[str], times) -> Path:
+    """A ParaView collection (``.pvd``) of ``files`` (names relative to ``path``) at ``times``."""
+    rows = [f'    <DataSet timestep="{float(t):.9g}" part="0" file={quoteattr(f)}/>'
+            for f, t in zip(files, times, strict=True)]
     pvd = "\n".join(
         ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
-         "  <Collection>", *entries, "  </Collection>", "</VTKFile>", ""]
+         "  <Collection>", *rows, "  </Collection>", "</VTKFile>", ""]
     )
-    return write_text_atomic(directory / f"{stem}.pvd", pvd)
+    return write_text_atomic(Path(path), pvd)
+
+
+def write_point_field(
+    path: str | Path, points: np.ndarray, cells: np.ndarray | None, point_data: dict[str, np.ndarray]
+) -> Path:
+    """Write a field on shell points (model frame, z down) as ``.vtu`` in the VTK frame.
+
+    ``cells`` (n, 8) are quad8 in the shell8 node order (= VTK_QUADRATIC_QUAD), (n, 4) quads, or
+    ``None`` for a vertex cloud (e.g. Gauss points)."""
+    pts = _to_vtk_frame(np.asarray(points, dtype=float))
+    if cells is None or len(cells) == 0:
+        blocks = [("vertex", np.arange(pts.shape[0])[:, None])]
+    else:
+        conn = np.asarray(cells, dtype=np.int64)
+        blocks = [("quad8" if conn.shape[1] == 8 else "quad", conn)]
+    data = {k: np.asarray(v, dtype=float) for k, v in point_data.items()}
+    return _write_vtu(Path(path), meshio.Mesh(pts, blocks, point_data=data))

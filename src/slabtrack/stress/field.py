@@ -155,13 +155,13 @@ class StressField:
     def write_vtk(self, folder: str | Path, prefix: str = "stress") -> list[Path]:
         """Maxima (``<prefix>_maxima.vtu``) and, if frames were kept, the time series
         (``<prefix>_NNNN.vtu`` + ``<prefix>.pvd``) with resultants, face stresses and σ_I."""
+        from slabtrack.io.vtk import write_point_field, write_pvd
         from slabtrack.stress.recovery import principal_max
-        from slabtrack.stress.vtk import write_pvd, write_vtu
 
         folder = Path(folder)
         m = self.maxima
         cells = self.cells if self.points_kind == "nodes" else None
-        out = [write_vtu(folder / f"{prefix}_maxima.vtu", self.xyz, cells, {
+        out = [write_point_field(folder / f"{prefix}_maxima.vtu", self.xyz, cells, {
             "max_Mxx": m.max_Mxx, "max_Myy": m.max_Myy, "max_sigma1": m.max_sigma1,
             "min_Mxx": m.min_Mxx, "min_Myy": m.min_Myy, "panel_id": self.point_panel.astype(float)})]
         if self.frames is not None and self.frames.size:
@@ -173,7 +173,7 @@ class StressField:
                 fn = f"{prefix}_{k:04d}.vtu"
                 pdict = {c: R[:, i] for i, c in enumerate(COMPONENTS)}
                 pdict["sigma1"] = s1
-                write_vtu(folder / fn, self.xyz, cells, pdict)
+                write_point_field(folder / fn, self.xyz, cells, pdict)
                 names.append(fn)
             out.append(write_pvd(folder / f"{prefix}.pvd", names, list(self.frame_times)))
         return out
