@@ -8,7 +8,7 @@ Two modes:
   the reference size without its (hours-long) modal basis;
 * ``--element-size H``: the real chain on a cached modal basis of that mesh (builds it if missing).
 
-Prints each figure the issue names; results go to benchmarks/results_stress.md by hand.
+Prints each figure the issue names; results go to benchmarks/RESULTS.md by hand.
 """
 
 from __future__ import annotations

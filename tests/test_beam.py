@@ -21,14 +21,7 @@ from slabtrack.fe.elements.beam import (
     weighted_shape_gram,
 )
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 EI, KGA, M_R, MR2 = 6.4e6, 250e6, 60.0, 0.24  # rail, paper Section 3 (F2)
 

@@ -12,14 +12,7 @@ import pytest
 
 from slabtrack.cli import main
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 
 @pytest.fixture(autouse=True)

@@ -12,14 +12,7 @@ from slabtrack.config.modal import ModalConfig
 from slabtrack.fe.track2d import build_track2d
 from slabtrack.modal import modal_basis
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 
 def _cfg(**track):

@@ -17,14 +17,7 @@ from slabtrack.modal import modal_basis
 from slabtrack.modal.complex import complex_modes
 from slabtrack.modal.real import real_modes
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 
 @pytest.fixture(scope="module")

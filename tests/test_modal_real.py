@@ -13,14 +13,7 @@ from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.track2d import build_regression_track2d
 from slabtrack.modal.real import _pardiso_available, check_m_orthonormal, real_modes, sturm_count
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 needs_pardiso = pytest.mark.skipif(not _pardiso_available(), reason="pypardiso (MKL) not installed")
 

@@ -14,14 +14,7 @@ from slabtrack.fe.track2d import build_regression_track2d
 from slabtrack.modal import modal_basis
 from slabtrack.modal.receptance import receptance_direct, receptance_modal, write_receptance
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 F8_F = np.array([50.0, 100.0, 300.0, 1000.0])
 F8_H = np.array([1.942e-8, 1.414e-8, 5.548e-9, 8.114e-10])

@@ -13,14 +13,7 @@ from slabtrack.config import load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.track2d import build_regression_track2d, build_track2d
 
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    """Single-threaded BLAS for this module (shared machine: threaded BLAS thrashes; restored after)."""
-    from slabtrack.modal._blas import blas_threads
-
-    with blas_threads(1):
-        yield
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
 
 
 def test_regression_track_layout():

@@ -2,7 +2,7 @@
 
 On a shared, oversubscribed machine threaded BLAS thrashes: dense LAPACK calls of the modal code
 (eigh, eig, GEMM in the block Lanczos) ran 5–17× slower with the default threads than with one
-(benchmarks/results_modal.md).  ``OPENBLAS_NUM_THREADS`` only works before numpy is imported; this
+(benchmarks/RESULTS.md).  ``OPENBLAS_NUM_THREADS`` only works before numpy is imported; this
 sets (and restores) the count of the already loaded libraries."""
 
 from __future__ import annotations
