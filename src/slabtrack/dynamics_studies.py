@@ -28,6 +28,7 @@ import numpy as np
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.io.atomic import write_text_atomic
+from slabtrack.io.figures import save_png
 from slabtrack.irregularity import TRACK_CLASSES, generate
 from slabtrack.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 
@@ -279,7 +280,6 @@ class ContactStudy:
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        from slabtrack.io.atomic import atomic_path
 
         g = self.groups()
         fig, ax = plt.subplots(figsize=(6.5, 4.2))
@@ -303,12 +303,7 @@ class ContactStudy:
         ax.set_title(f"Fig. 8 reproduction ({', '.join(models)} model)")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = Path(path)
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=130)
-        plt.close(fig)
-        return path
+        return save_png(fig, path, dpi=130)
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:

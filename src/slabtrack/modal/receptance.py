@@ -20,7 +20,8 @@ import scipy.sparse.linalg as sla
 
 from slabtrack.fe.elements.beam import rail_point_weights
 from slabtrack.fe.model import TrackModel
-from slabtrack.io.atomic import atomic_path, write_text_atomic
+from slabtrack.io.atomic import write_text_atomic
+from slabtrack.io.figures import save_png
 from slabtrack.modal.basis import ModalBasis
 
 
@@ -137,9 +138,4 @@ def write_receptance(
     ax1.grid(True, which="both", alpha=0.3)
     ax2.grid(True, which="both", alpha=0.3)
     ax1.legend(fontsize=8)
-    fig.tight_layout()
-    png_path = out / "receptance.png"
-    with atomic_path(png_path) as tmp:
-        fig.savefig(tmp, format="png", dpi=120)
-    plt.close(fig)
-    return csv_path, png_path
+    return csv_path, save_png(fig, out / "receptance.png")

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from slabtrack.io.atomic import atomic_path
+from slabtrack.io.figures import save_png
 from slabtrack.io.results import provenance, write_netcdf
 from slabtrack.stress.recovery import COMPONENTS, surface_stresses
 from slabtrack.stress.superposition import Maxima
@@ -144,12 +144,7 @@ class StressField:
             ax.set_xlabel("x along the track, m")
             ax.set_ylabel("y, m")
             ax.set_aspect("equal")
-            fig.tight_layout()
-            p = folder / f"fig{9 + i}_{name}.png"
-            with atomic_path(p) as tmp:
-                fig.savefig(tmp, format="png", dpi=120)
-            plt.close(fig)
-            paths.append(p)
+            paths.append(save_png(fig, folder / f"fig{9 + i}_{name}.png"))
         return paths
 
     def write_vtk(self, folder: str | Path, prefix: str = "stress") -> list[Path]:

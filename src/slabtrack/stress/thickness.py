@@ -27,7 +27,8 @@ import numpy as np
 
 from slabtrack.codes.co2 import concrete_co2_per_m
 from slabtrack.codes.ec2 import f_ctm_fl
-from slabtrack.io.atomic import atomic_path, write_text_atomic
+from slabtrack.io.atomic import write_text_atomic
+from slabtrack.io.figures import save_png
 
 
 def study_config(config, t1: float, k_f: float):
@@ -155,12 +156,7 @@ class ThicknessStudy:
         ax.set_title("Fig. 12 reproduction")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = Path(path)
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format="png", dpi=130)
-        plt.close(fig)
-        return path
+        return save_png(fig, path, dpi=130)
 
 
 def assemble_study(config, records: Iterable[dict[str, float]]) -> ThicknessStudy:
