@@ -13,15 +13,7 @@ from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import check_design
 from slabtrack.static.optimise import optimise_classes
 from slabtrack.static.studies import axle_load_study, feasibility_map
-
-
-def _best(fn, repeat: int = 5) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+from timing import best_time
 
 
 def main() -> None:
@@ -30,16 +22,16 @@ def main() -> None:
     ch = StaticChain(cfg.static, cfg.materials, "C25/30", 17000.0)
     check_design(cfg, chain=ch)
     print(f"first design check incl. chain set-up (tables of M(L_s), slab kernel): {time.perf_counter() - t:.3f} s")
-    print(f"one design check (warm chain): {_best(lambda: check_design(cfg, chain=ch), 50) * 1e3:.3f} ms (target <= 2 ms)")
+    print(f"one design check (warm chain): {best_time(lambda: check_design(cfg, chain=ch), 50) * 1e3:.3f} ms (target <= 2 ms)")
     print(f"one design check incl. StaticChain construction: "
-          f"{_best(lambda: check_design(cfg), 20) * 1e3:.3f} ms")
-    t3 = _best(lambda: optimise_classes(cfg, 17000.0), 3)
+          f"{best_time(lambda: check_design(cfg), 20) * 1e3:.3f} ms")
+    t3 = best_time(lambda: optimise_classes(cfg, 17000.0), 3)
     print(f"3-class optimisation (17 t): {t3:.3f} s (target <= 5 s)")
-    tm = _best(lambda: feasibility_map(cfg, 17000.0, classes=("C25/30",), with_optima=False), 3)
+    tm = best_time(lambda: feasibility_map(cfg, 17000.0, classes=("C25/30",), with_optima=False), 3)
     print(f"200 x 200 pass/fail map, one class: {tm:.3f} s (target <= 20 s)")
-    tm3 = _best(lambda: feasibility_map(cfg, 17000.0), 1)
+    tm3 = best_time(lambda: feasibility_map(cfg, 17000.0), 1)
     print(f"200 x 200 maps, 3 classes incl. their optima: {tm3:.3f} s")
-    t7 = _best(lambda: axle_load_study(cfg), 1)
+    t7 = best_time(lambda: axle_load_study(cfg), 1)
     print(f"Fig. 7 axle-load study, 16 loads x 3 classes: {t7:.3f} s")
 
 
