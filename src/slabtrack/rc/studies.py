@@ -17,8 +17,6 @@ configurations and states is an [assumption], spec §8).
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -27,6 +25,7 @@ import numpy as np
 
 from slabtrack.io.atomic import write_atomic, write_text_atomic
 from slabtrack.io.results import provenance
+from slabtrack.io.tables import write_csv
 from slabtrack.rc.check import evaluate
 from slabtrack.rc.fatigue import swt_max_stress_limit
 from slabtrack.rc.materials import panel_materials
@@ -307,15 +306,6 @@ def plot_fig17(results: dict[str, list[MinSteelResult]], config=None):
 # --------------------------------------------------------------------------------------------------
 
 
-def _write_csv(path: Path, header: list[str], rows) -> Path:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(header)
-    for row in rows:
-        w.writerow(["" if v is None or (isinstance(v, float) and not np.isfinite(v)) else (f"{v:.10g}" if isinstance(v, float) else v) for v in row])
-    return write_text_atomic(path, buf.getvalue())
-
-
 def _save(fig, path: Path) -> Path:
     return write_atomic(path, lambda p: fig.savefig(p, dpi=120, format="png"))
 
@@ -328,7 +318,7 @@ def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None
     paths: list[Path] = []
 
     t9 = table9(config)
-    paths.append(_write_csv(out / "table9.csv", list(asdict(t9[0]).keys()), [list(asdict(r).values()) for r in t9]))
+    paths.append(write_csv(out / "table9.csv", list(asdict(t9[0]).keys()), [list(asdict(r).values()) for r in t9]))
 
     cs = cover_study(config, M)
     rows13 = [
@@ -337,9 +327,9 @@ def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None
         for i, name in enumerate(cs.classes)
         for j, c in enumerate(cs.covers)
     ]
-    paths.append(_write_csv(out / "fig13_steel_stress_vs_cover.csv", ["cover_m", "panel_class", "case", "steel_stress_Pa", "crack_width_m"], [r for r in rows13]))
+    paths.append(write_csv(out / "fig13_steel_stress_vs_cover.csv", ["cover_m", "panel_class", "case", "steel_stress_Pa", "crack_width_m"], [r for r in rows13]))
     paths.append(
-        _write_csv(
+        write_csv(
             out / "fig14_crack_width_vs_cover.csv",
             ["cover_m", "panel_class", "case", "crack_width_m", "crack_width_limit_m"],
             [(r[0], r[1], r[2], r[4], cs.crack_width_limit) for r in rows13 if r[2] != "state1_short_none"],
@@ -354,14 +344,14 @@ def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None
         for j, phi in enumerate(rs.bar_diameters)
     ]
     paths.append(
-        _write_csv(
+        write_csv(
             out / "fig15_steel_stress_vs_ratio.csv",
             ["restraint", "spacing_m", "bar_diameter_m", "steel_ratio", "steel_stress_Pa", "fatigue_stress_line_Pa"],
             [(*r[:5], rs.fatigue_stress_line) for r in rows15],
         )
     )
     paths.append(
-        _write_csv(
+        write_csv(
             out / "fig16_crack_width_vs_ratio.csv",
             ["restraint", "spacing_m", "bar_diameter_m", "steel_ratio", "crack_width_m", "crack_width_limit_m"],
             [(*r[:4], r[5], rs.crack_width_limit) for r in rows15],
@@ -370,7 +360,7 @@ def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None
 
     ms = min_steel_study(config, M)
     fields = list(MinSteelResult.__dataclass_fields__)
-    paths.append(_write_csv(out / "fig17_min_steel.csv", fields, [list(r.to_dict().values()) for k in ("none", "full") for r in ms[k]]))
+    paths.append(write_csv(out / "fig17_min_steel.csv", fields, [list(r.to_dict().values()) for k in ("none", "full") for r in ms[k]]))
 
     if plots:
         for name, fig in (

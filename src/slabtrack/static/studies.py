@@ -6,8 +6,6 @@ written atomically and carry the provenance (inputs, package version) of :mod:`s
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,8 +15,9 @@ from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError, require_positive
-from slabtrack.io.atomic import write_atomic, write_text_atomic
+from slabtrack.io.atomic import write_atomic
 from slabtrack.io.results import provenance, to_json
+from slabtrack.io.tables import write_csv
 from slabtrack.materials import PAPER_PANEL_CLASSES
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks
@@ -114,19 +113,21 @@ class FeasibilityMap:
 
     def to_csv(self, path: str | Path) -> Path:
         """Long table: class, t1, t2, min SF, passed, limiting check (one row per grid point)."""
-        buf = io.StringIO()
-        buf.write(f"# Fig. 6 pass/fail map, axle load {self.axle_load_kg:g} kg, method {self.method_name}\n")
-        buf.write(f"# provenance: {to_json(provenance(self.inputs))}\n")
-        w = csv.writer(buf)
-        w.writerow(["panel_class", "t1_m", "t2_m", "min_sf", "passed", "limiting"])
         names = np.array(self.check_names)
-        for c, cls in enumerate(self.classes):
-            T1, T2 = np.meshgrid(self.t1, self.t2, indexing="ij")
-            sf = self.min_sf[c].ravel()
-            lim = names[self.limiting_index[c].ravel()]
-            for a, b, s, n in zip(T1.ravel(), T2.ravel(), sf, lim, strict=True):
-                w.writerow([cls, f"{a:.6g}", f"{b:.6g}", f"{s:.6g}", int(s >= 1.0), n])
-        return write_text_atomic(path, buf.getvalue())
+        T1, T2 = np.meshgrid(self.t1, self.t2, indexing="ij")
+
+        def rows():
+            for c, cls in enumerate(self.classes):
+                sf = self.min_sf[c].ravel()
+                lim = names[self.limiting_index[c].ravel()]
+                for a, b, s, n in zip(T1.ravel(), T2.ravel(), sf, lim, strict=True):
+                    yield [cls, f"{a:.6g}", f"{b:.6g}", f"{s:.6g}", int(s >= 1.0), n]
+
+        return write_csv(
+            path, ["panel_class", "t1_m", "t2_m", "min_sf", "passed", "limiting"], rows(),
+            comments=[f"Fig. 6 pass/fail map, axle load {self.axle_load_kg:g} kg, method {self.method_name}",
+                      f"provenance: {to_json(provenance(self.inputs))}"],
+        )
 
     def plot(self, path: str | Path) -> Path:
         """Boundaries min SF = 1 per class, shaded fail region, optima and kinks marked (paper Fig. 6)."""
@@ -237,16 +238,15 @@ class AxleLoadStudy:
         }
 
     def to_csv(self, path: str | Path) -> Path:
-        buf = io.StringIO()
-        buf.write(f"# Fig. 7 axle-load study, method {self.method_name}\n")
-        buf.write(f"# provenance: {to_json(provenance(self.inputs))}\n")
-        w = csv.writer(buf)
-        w.writerow(["axle_load_t", "panel_class", "t1_m", "w1_m", "t2_m", "w2_m", "co2_kg_per_m", "limiting"])
-        for c in self.classes:
-            for a, d in zip(self.axle_loads_kg, self.designs[c], strict=True):
-                w.writerow([f"{a / 1000:g}", c, f"{d.t1_m:.6g}", f"{d.w1_m:g}", f"{d.t2_m:.6g}", f"{d.w2_m:g}",
-                            f"{d.co2_kg_per_m:.6g}", "+".join(d.near_active) or d.limiting])
-        return write_text_atomic(path, buf.getvalue())
+        rows = (
+            [f"{a / 1000:g}", c, f"{d.t1_m:.6g}", f"{d.w1_m:g}", f"{d.t2_m:.6g}", f"{d.w2_m:g}",
+             f"{d.co2_kg_per_m:.6g}", "+".join(d.near_active) or d.limiting]
+            for c in self.classes for a, d in zip(self.axle_loads_kg, self.designs[c], strict=True)
+        )
+        return write_csv(
+            path, ["axle_load_t", "panel_class", "t1_m", "w1_m", "t2_m", "w2_m", "co2_kg_per_m", "limiting"], rows,
+            comments=[f"Fig. 7 axle-load study, method {self.method_name}", f"provenance: {to_json(provenance(self.inputs))}"],
+        )
 
     def plot(self, path: str | Path) -> Path:
         import matplotlib
