@@ -62,18 +62,21 @@ def test_modal_superposition_matches_direct_integration(tiny):
     assert np.abs(Rd[..., 3]).max() > 1e3
 
 
-def test_maxima_equal_history_maxima(tiny):
-    """Blocked, vectorised maxima = brute-force maxima of the whole history (float64, no window)."""
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_maxima_equal_history_maxima(tiny, backend):
+    """Blocked maxima (fused numba kernel and NumPy reduction) = brute-force maxima of the whole
+    history (float64, no window)."""
     cfg, model, rec, basis, passage, _ = tiny
     R = sup.superpose_history(basis, passage)  # (n_t, n_pts, 6)
-    mx = sup.superpose_maxima(rec, basis, passage, window_margin=None, dtype=np.float64, chunk=37)
+    mx = sup.superpose_maxima(rec, basis, passage, window_margin=None, dtype=np.float64, chunk=37,
+                              backend=backend)
     np.testing.assert_allclose(mx.max_Mxx, R[..., 3].max(axis=0), rtol=1e-10, atol=1e-6)
     np.testing.assert_allclose(mx.min_Myy, R[..., 4].min(axis=0), rtol=1e-10, atol=1e-6)
     s = surface_stresses(np.moveaxis(R, 0, 2), rec.thickness)  # (n_pts, 2, 3, n_t)
     s1 = np.maximum(principal_max(*s[:, 0].transpose(1, 0, 2)), principal_max(*s[:, 1].transpose(1, 0, 2)))
     np.testing.assert_allclose(mx.max_sigma1, s1.max(axis=1), rtol=1e-10, atol=1e-3)
     # float32 arithmetic and the 3 m time window change the global maxima by < 10⁻⁴
-    m32 = sup.superpose_maxima(rec, basis, passage, window_margin=3.0, dtype=np.float32)
+    m32 = sup.superpose_maxima(rec, basis, passage, window_margin=3.0, dtype=np.float32, backend=backend)
     for a, b in ((m32.max_Mxx, mx.max_Mxx), (m32.max_sigma1, mx.max_sigma1)):
         assert a.max() == pytest.approx(b.max(), rel=1e-4)
     # the time of the maximum is a sample time

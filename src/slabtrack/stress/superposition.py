@@ -132,11 +132,51 @@ class Maxima:
     flops: float
 
 
-def _groups(recovery: ShellRecovery, panel_length: float, x0: float) -> np.ndarray:
-    """Group id per point: the panel for panel points, x-bins of one panel length for the roadbed."""
+#: Default x-extent (m) of the window groups of :func:`superpose_maxima` (one rail-seat spacing).
+WINDOW_BIN = 0.65
+
+
+def _groups(recovery: ShellRecovery, panel_length: float, x0: float, window_bin: float | None = None) -> np.ndarray:
+    """Group id per point: the panel for panel points, x-bins of one panel length for the roadbed;
+    with ``window_bin`` each of these is split further into x-bins of that length."""
     x = recovery.xyz[:, 0]
     rb = np.floor((x - x0) / panel_length + 1e-9).astype(np.int64)
-    return np.where(recovery.point_panel >= 0, recovery.point_panel, 10_000 + rb)
+    g = np.where(recovery.point_panel >= 0, recovery.point_panel, 10_000 + rb)
+    if window_bin is not None:
+        sb = np.floor((x - x0) / window_bin + 1e-9).astype(np.int64)
+        g = np.unique(np.stack([g, sb], axis=1), axis=0, return_inverse=True)[1].ravel()
+    return g
+
+
+def _reduce_numpy(R, rows, tt, t_inv, t_inv2, out, targ, face) -> None:
+    """The original vectorised reduction (backend "numpy"; float32 temporaries for float32 R)."""
+    for name, comp in (("Mxx", 3), ("Myy", 4)):
+        v = R[:, comp]
+        j = np.argmax(v, axis=1)
+        vmax = v[np.arange(rows.size), j]
+        better = vmax > out[f"max_{name}"][rows]
+        out[f"max_{name}"][rows[better]] = vmax[better]
+        targ[name][rows[better]] = tt[j[better]]
+        vmin = v.min(axis=1)
+        out[f"min_{name}"][rows] = np.minimum(out[f"min_{name}"][rows], vmin)
+    N = R[:, 0:3] * t_inv[:, :, None]
+    M = R[:, 3:6] * t_inv2[:, :, None]
+    best = None
+    for fi, sgn in ((0, -1.0), (1, 1.0)):
+        s3 = N + sgn * M
+        p = principal_max(s3[:, 0], s3[:, 1], s3[:, 2])
+        j = np.argmax(p, axis=1)
+        pm = p[np.arange(rows.size), j]
+        if best is None:
+            best = (pm, j, np.zeros(rows.size, dtype=np.int8))
+        else:
+            up = pm > best[0]
+            best = (np.where(up, pm, best[0]), np.where(up, j, best[1]), np.where(up, np.int8(fi), best[2]))
+    pm, j, fc = best
+    better = pm > out["max_sigma1"][rows]
+    out["max_sigma1"][rows[better]] = pm[better]
+    targ["sigma1"][rows[better]] = tt[j[better]]
+    face[rows[better]] = fc[better]
 
 
 def superpose_maxima(
@@ -148,19 +188,34 @@ def superpose_maxima(
     chunk: int = 512,
     dtype: Any = np.float32,
     window_margin: float | None = 3.0,
+    window_bin: float | None = WINDOW_BIN,
     correction: tuple[np.ndarray, np.ndarray] | None = None,
     panel_length: float = 5.2,
     x0: float = 0.0,
+    backend: str = "numba",
     progress: Callable[[int], None] | None = None,
 ) -> Maxima:
     """Maxima over the saved steps of M_xx, M_yy and σ_I (both faces) at every output point.
 
     ``correction``: (R_res (n_pts, 6, n_rd), f (n_rd, n_t)) of the static correction, appended to
-    the modal operator as extra columns.  ``window_margin``: a point is evaluated only at the steps
-    when a contact lies within that distance of its group (panel or roadbed bin); None: all steps."""
+    the modal operator as extra columns.
+
+    Time window [assumption]: with ``window_margin`` (m) the points are evaluated in groups — the
+    panel (roadbed: x-bins of one panel length), split into x-bins of ``window_bin`` m (None: whole
+    panels) — and a group only at the steps when a contact lies within ``window_margin`` of the
+    group's x-extent.  Every point is thus evaluated at least at every step with a wheel within
+    ``window_margin`` of the point.  ``window_margin=None``: every point at every saved step (exact).
+
+    ``backend``: "numba" (fused one-pass reduction, :func:`slabtrack.stress._kernels.reduce_block`)
+    or "numpy" (the original vectorised reduction; reference and benchmark baseline)."""
+    from slabtrack.stress._kernels import HAVE_NUMBA, reduce_block
+
+    if backend not in ("numba", "numpy"):
+        raise ValueError(f"backend must be 'numba' or 'numpy', got {backend!r}")
     S = basis.extras.get(EXTRAS_NAME)
     if S is None or S.shape[0] != recovery.n_points:
         raise NumericalCheckError("modal basis", "the basis holds no stress resultants for this recovery")
+    fused = backend == "numba" and HAVE_NUMBA
     idx = passage_samples(passage, stride)
     eta = passage.eta[::stride]
     X = modal_coordinates(basis, eta, dtype)
@@ -171,7 +226,7 @@ def superpose_maxima(
         Sop = np.concatenate([Sop.astype(dtype), R_res.astype(dtype)], axis=2)
         X = np.concatenate([X, f.astype(dtype)], axis=0)
     n_t = X.shape[1]
-    g = _groups(recovery, panel_length, x0)
+    g = _groups(recovery, panel_length, x0, None if window_margin is None else window_bin)
     xc = passage.contact_x[idx]  # (n_t, n_c)
     order = np.argsort(g, kind="stable")
     bounds = np.flatnonzero(np.diff(g[order])) + 1
@@ -192,42 +247,22 @@ def superpose_maxima(
             times = t_all[near]
         if times.size == 0:
             continue
+        contiguous = times[-1] - times[0] + 1 == times.size
         Sg = np.ascontiguousarray(Sop[rows].reshape(rows.size * N_COMP, n_cols), dtype=dtype)
-        t_inv2 = (6.0 / recovery.thickness[rows] ** 2)[:, None].astype(dtype)
-        t_inv = (1.0 / recovery.thickness[rows])[:, None].astype(dtype)
+        t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
+        t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
         for s in range(0, times.size, chunk):
             tt = times[s : s + chunk]
-            R = (Sg @ X[:, tt]).reshape(rows.size, N_COMP, tt.size)
+            Xt = X[:, tt[0] : tt[-1] + 1] if contiguous else X[:, tt]
+            R = Sg @ Xt
             flops += 2.0 * Sg.shape[0] * n_cols * tt.size
             steps += tt.size
-            for name, comp in (("Mxx", 3), ("Myy", 4)):
-                v = R[:, comp]
-                j = np.argmax(v, axis=1)
-                vmax = v[np.arange(rows.size), j]
-                better = vmax > out[f"max_{name}"][rows]
-                out[f"max_{name}"][rows[better]] = vmax[better]
-                targ[name][rows[better]] = tt[j[better]]
-                vmin = v.min(axis=1)
-                out[f"min_{name}"][rows] = np.minimum(out[f"min_{name}"][rows], vmin)
-            N = R[:, 0:3] * t_inv[:, :, None]
-            M = R[:, 3:6] * t_inv2[:, :, None]
-            best = None
-            for fi, sgn in ((0, -1.0), (1, 1.0)):
-                s3 = N + sgn * M
-                p = principal_max(s3[:, 0], s3[:, 1], s3[:, 2])
-                j = np.argmax(p, axis=1)
-                pm = p[np.arange(rows.size), j]
-                if best is None:
-                    best = (pm, j, np.zeros(rows.size, dtype=np.int8))
-                else:
-                    up = pm > best[0]
-                    best = (np.where(up, pm, best[0]), np.where(up, j, best[1]),
-                            np.where(up, np.int8(fi), best[2]))
-            pm, j, fc = best
-            better = pm > out["max_sigma1"][rows]
-            out["max_sigma1"][rows[better]] = pm[better]
-            targ["sigma1"][rows[better]] = tt[j[better]]
-            face[rows[better]] = fc[better]
+            if fused:
+                reduce_block(R, rows, t_inv, t_inv2, tt, out["max_Mxx"], out["min_Mxx"], targ["Mxx"],
+                             out["max_Myy"], out["min_Myy"], targ["Myy"], out["max_sigma1"], targ["sigma1"], face)
+            else:
+                _reduce_numpy(R.reshape(rows.size, N_COMP, tt.size), rows, tt, t_inv[:, None], t_inv2[:, None],
+                              out, targ, face)
             if progress is not None:
                 progress(tt.size)
     t_s = passage.t[idx]

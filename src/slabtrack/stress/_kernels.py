@@ -1,0 +1,97 @@
+"""Fused reduction of one block of stress resultants to the running maxima over time (numba).
+
+:func:`reduce_block` reads a block R (n_p·6 × n_t) of resultants (N_xx, N_yy, N_xy, M_xx, M_yy, M_xy
+per point, rows in that order) once and updates, in place, the running max / min of M_xx and M_yy,
+the max principal stress σ_I over both faces and the step index of every maximum.  It replaces the
+≈ 30 vectorised NumPy passes (with float32 temporaries) of the original reduction by one pass with
+float64 arithmetic; the tie rule is the same (the first step wins, the top face wins at equal σ_I).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:  # numba is a hard dependency, but keep the package importable without it
+    from numba import njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover
+    HAVE_NUMBA = False
+
+    def njit(*args, **kwargs):  # type: ignore[no-redef]
+        def deco(f):
+            return f
+
+        return deco if not args or not callable(args[0]) else args[0]
+
+
+@njit(cache=True, nogil=True)
+def reduce_block(R, rows, t_inv, t_inv6, steps, max_mxx, min_mxx, arg_mxx, max_myy, min_myy, arg_myy,
+                 max_s1, arg_s1, face):  # pragma: no cover - compiled
+    """Update the running maxima of the points ``rows`` with the block R (len(rows)·6, len(steps)).
+
+    ``t_inv`` = 1/t, ``t_inv6`` = 6/t² per row point; ``steps`` the global step index of each column.
+    σ = N/t ∓ 6M/t² (top −, bottom +), σ_I = (σ_x+σ_y)/2 + √(((σ_x−σ_y)/2)² + τ_xy²)."""
+    n_t = steps.size
+    for p in range(rows.size):
+        g = rows[p]
+        b = 6 * p
+        a = np.float64(t_inv[p])
+        c = np.float64(t_inv6[p])
+        bx = max_mxx[g]
+        ax = arg_mxx[g]
+        lx = min_mxx[g]
+        by = max_myy[g]
+        ay = arg_myy[g]
+        ly = min_myy[g]
+        bs = max_s1[g]
+        as_ = arg_s1[g]
+        fs = face[g]
+        for j in range(n_t):
+            mxx = np.float64(R[b + 3, j])
+            myy = np.float64(R[b + 4, j])
+            if mxx > bx:
+                bx = mxx
+                ax = steps[j]
+            if mxx < lx:
+                lx = mxx
+            if myy > by:
+                by = myy
+                ay = steps[j]
+            if myy < ly:
+                ly = myy
+            sx = np.float64(R[b, j]) * a
+            sy = np.float64(R[b + 1, j]) * a
+            txy = np.float64(R[b + 2, j]) * a
+            mx = mxx * c
+            my = myy * c
+            mt = np.float64(R[b + 5, j]) * c
+            x1 = sx - mx
+            y1 = sy - my
+            t1 = txy - mt
+            d1 = 0.5 * (x1 - y1)
+            p1 = 0.5 * (x1 + y1) + math.sqrt(d1 * d1 + t1 * t1)
+            if p1 > bs:
+                bs = p1
+                as_ = steps[j]
+                fs = 0
+            x2 = sx + mx
+            y2 = sy + my
+            t2 = txy + mt
+            d2 = 0.5 * (x2 - y2)
+            p2 = 0.5 * (x2 + y2) + math.sqrt(d2 * d2 + t2 * t2)
+            if p2 > bs:
+                bs = p2
+                as_ = steps[j]
+                fs = 1
+        max_mxx[g] = bx
+        arg_mxx[g] = ax
+        min_mxx[g] = lx
+        max_myy[g] = by
+        arg_myy[g] = ay
+        min_myy[g] = ly
+        max_s1[g] = bs
+        arg_s1[g] = as_
+        face[g] = fs
