@@ -7,7 +7,10 @@ Figures printed:
 * 2D: the spec §9.3 regression passage, modal (< 1000 Hz) and full-FE Newmark, with F_max/P_0;
 * time-step convergence of the regression case (h = 4, 2, 1, 0.5 ·10⁻⁵ s).
 
-Run: ``.venv/bin/python benchmarks/bench_dynamics.py [--modes 1000] [--skip-2d]``.
+* ``--element-size-3d H``: one passage over the real 3D model of mesh H (its cached modal basis,
+  the one ``slabtrack stress`` uses; computed first if missing).
+
+Run: ``.venv/bin/python benchmarks/bench_dynamics.py [--modes 1000] [--skip-2d] [--element-size-3d 0.11]``.
 """
 
 from __future__ import annotations
@@ -106,12 +109,39 @@ def bench_2d_passage() -> None:
           f"F_max/P0 {p.summary()['max_contact_force_ratio']:.4f}")
 
 
+def bench_3d_passage(element_size: float) -> None:
+    """One passage (class C, 250 km/h, seed 1) over the real 3D model of ``element_size`` via
+    ``run_passage``; the basis is the stress model's (``stress_setup``: same cache entry as
+    ``slabtrack stress``), computed first if it is not cached.  The time excludes the basis."""
+    from slabtrack.config import load_config
+    from slabtrack.dynamics_studies import run_passage
+    from slabtrack.stress.analysis import stress_setup
+
+    cfg = load_config(None, {"track": {"mesh": {"element_size": element_size}}})
+    t0 = time.perf_counter()
+    track, _rec, basis = stress_setup(cfg)
+    t_basis = time.perf_counter() - t0
+    run_passage(cfg, "C", 250 / 3.6, 1, "uncracked", "3d", track_basis=(track, basis))  # warm-up (compile)
+    t0, c0 = time.perf_counter(), time.process_time()
+    p = run_passage(cfg, "C", 250 / 3.6, 1, "uncracked", "3d", track_basis=(track, basis))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    s = p.summary()
+    print(f"3D passage, {element_size} m mesh ({track.n_dofs} DOFs): {basis.n_modes} complex modes "
+          f"({basis.meta.get('n_real')} real, {basis.meta.get('real_method')}), {p.t.size - 1} steps ({p.t[-1]:.3f} s): "
+          f"wall {wall:.2f} s, cpu {cpu:.2f} s (basis {'cache hit' if basis.meta.get('cache_hit') else 'computed'} "
+          f"{t_basis:.1f} s); F_max/P0 {s['max_contact_force_ratio']:.4f}, std/P0 {s['std_contact_force_ratio']:.4f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--modes", type=int, default=1000)
     ap.add_argument("--skip-2d", action="store_true")
+    ap.add_argument("--element-size-3d", type=float, default=None,
+                    help="also time a passage over the real 3D model of this mesh (cached basis)")
     args = ap.parse_args()
     bench_kernel(args.modes)
+    if args.element_size_3d is not None:
+        bench_3d_passage(args.element_size_3d)
     bench_2d_passage()
     if not args.skip_2d:
         bench_2d()

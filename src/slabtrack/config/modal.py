@@ -14,8 +14,18 @@ class ModalConfig(StrictModel):
     real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax")
     static_correction: bool = Field(default=False, description="residual flexibility of truncated modes")
     cache_dir: str | None = Field(default=None, description="modal-basis cache folder; None: ~/.cache/slabtrack")
-    method: Literal["auto", "dense", "sparse"] = Field(
-        default="auto", description="real modes: dense LAPACK, sparse spectrum slicing, or auto by size"
+    method: Literal["auto", "dense", "sparse", "cms"] = Field(
+        default="auto",
+        description="real modes: dense LAPACK, sparse spectrum slicing of the whole model, Craig–Bampton "
+        "component mode synthesis (3D tracks, cut at the panel joints), or auto by size",
+    )
+    cms_min_dofs: int = Field(
+        default=100_000, ge=1, description="auto: component mode synthesis for 3D tracks from this many DOFs"
+    )
+    cms_mode_factor: float = Field(
+        default=3.0, ge=1.2, le=6.0,
+        description="CMS: fixed-interface substructure modes up to this × fmax; frequency error at fmax "
+        "≈ 1.4 % (2×), 0.4 % (3×), 0.15 % (4×) on the test track [assumption]",
     )
     all_modes: bool = Field(
         default=False, description="dense path only: keep every mode (no truncation; small models)"
@@ -23,7 +33,7 @@ class ModalConfig(StrictModel):
     dense_max_dofs: int = Field(default=2000, ge=1, description="auto: dense eigensolver up to this many DOFs")
     modes_per_slice: int = Field(default=300, ge=10, description="Lanczos modes per spectrum slice")
     complex_dense_max_modes: int = Field(
-        default=2000, ge=1, description="complex step: dense LAPACK eig up to this many real modes, else Arnoldi"
+        default=4000, ge=1, description="complex step: dense LAPACK eig up to this many real modes, else Arnoldi"
     )
     complex_coverage_damping: float = Field(
         default=0.3, gt=0, le=1.0,

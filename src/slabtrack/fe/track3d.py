@@ -34,8 +34,9 @@ rails 2 DOFs/node (w, θ; θ with the sign of dw/dx), beams 6 DOFs/node (u, v, w
 * ``"rails"`` — ``x`` (n_rn,), ``y`` (2,), ``node_dofs`` (2, n_rn, 2) full DOFs of (w, θ).
 * ``"pads"`` — ``seat_x`` (n_seats,), ``in_shell`` (n_seats,) bool, ``offsets`` (n_springs, 2).
 * ``"layout"`` — dict: ``length``, ``panel_length``, ``seat_spacing``, ``n_panels``, ``shell_x``
-  (x0, x1), ``shell_panel_ids`` (list).
-* ``"n_full_dofs"`` int; ``"retained"`` (n_dofs,) full DOF number of each reduced DOF.
+  (x0, x1), ``shell_panel_ids`` (list), ``panel_x0`` (list, panel start positions).
+* ``"n_full_dofs"`` int; ``"retained"`` (n_dofs,) full DOF number of each reduced DOF;
+  ``"dof_x"`` (n_dofs,) x of the node of each reduced DOF (substructuring, ``modal.cms``).
 * ``"sizes"`` — dict of counts (DOFs per part, elements) and the memory estimate used.
 
 To recover shell stress resultants of reduced vectors φ (n_dofs[, n_modes]): q = T φ, then
@@ -524,8 +525,15 @@ def build_track3d(
         for r in range(2)
     )
 
+    full_x = np.empty(n_full)
+    full_x[rail_dofs] = xr[None, :, None]
+    if n_bn:
+        full_x[beam_dofs] = bx[:, None]
+    if has_shells:
+        full_x[s_node_dofs] = s_nodes_xy[:, :1]
     parts: dict = {
         "n_full_dofs": n_full,
+        "dof_x": full_x[retained],
         "retained": retained,
         "rails": {"x": xr, "y": rail_y, "node_dofs": rail_dofs},
         "beams": {
@@ -543,6 +551,7 @@ def build_track3d(
             "n_panels": lay.n_panels,
             "shell_x": (xs0, xs1),
             "shell_panel_ids": [int(i) for i in np.flatnonzero(is_shell_panel)],
+            "panel_x0": [float(x) for x in lay.panel_x0],
         },
     }
     if has_shells:

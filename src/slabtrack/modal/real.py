@@ -62,6 +62,9 @@ class RealModes:
 #: "auto" uses PARDISO (if installed) from this many DOFs on.
 PARDISO_MIN_DOFS = 20000
 
+#: Block size of the shift-invert block Lanczos (multi-RHS solves per step).
+LANCZOS_BLOCK = 32
+
 
 def _pardiso_available() -> bool:
     try:
@@ -444,7 +447,7 @@ def _m_orthonormalise(W: np.ndarray, M: sp.spmatrix, rng: np.random.Generator) -
 
 def _block_lanczos(
     K: sp.spmatrix, M: sp.spmatrix, fac: ShiftFactor, sigma: float, need_below: int, reach: float | None,
-    k_hint: int, tol: float, block: int = 32, seed: int = 0, depth: int = 0,
+    k_hint: int, tol: float, block: int | None = None, seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Shift-invert block Lanczos for the eigenvalues of K φ = λ M φ nearest σ, with full
     reorthogonalisation in the M inner product and multi-RHS solves (BLAS-3 in the factorisation).
@@ -456,8 +459,11 @@ def _block_lanczos(
     Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending."""
     n = K.shape[0]
     rng = np.random.default_rng(seed)
-    b = int(min(block, max(1, n // 4)))
     target = max(k_hint, need_below + 10)
+    if block is None:
+        # Small slices converge in fewer solves with a narrower block (higher Krylov degree per solve).
+        block = int(np.clip(target // 10, 8, LANCZOS_BLOCK))
+    b = int(min(block, max(1, n // 4)))
     max_dim = int(min(n - b, max(3 * target + 4 * b, 8 * b)))
     first_check = int(min(max_dim, target))
     V = np.empty((n, max_dim + b))
@@ -466,7 +472,7 @@ def _block_lanczos(
     T = np.zeros((max_dim + b, max_dim + b))
     dim = b  # columns of V
     last_check = 0
-    result = None
+    grown = 0
     while True:
         Qj = V[:, dim - b : dim]
         W = fac.solve(M @ Qj)
@@ -498,17 +504,24 @@ def _block_lanczos(
             # k_hint converged modes).
             ok = n_below >= need_below and (reach is None and inside.sum() >= min(k_hint, n) or
                                             reach is not None and r >= reach)
-            if ok or k_dim + b > max_dim:
+            full = k_dim + b > max_dim
+            if ok or full and (grown >= 3 or max_dim >= n - b):
                 sel = np.flatnonzero(inside)
                 order = sel[np.argsort(lam[sel])]
                 Phi = V[:, :k_dim] @ S[:, order]
-                result = (lam[order], Phi, r * (1 - 1e-9) if np.isfinite(r) else float(np.max(dist[inside], initial=0.0)))
-                if ok or depth >= 3 or max_dim >= n - b:
-                    return result  # not ok: the caller's Sturm check reports the shortfall
-                # Krylov space full: grow and restart (rare: slices are sized from the density).
-                return _block_lanczos(
-                    K, M, fac, sigma, need_below, reach, int(1.6 * target), tol, block, seed + 1, depth + 1
-                )
+                # not ok: the caller's Sturm check reports the shortfall
+                return lam[order], Phi, r * (1 - 1e-9) if np.isfinite(r) else float(np.max(dist[inside], initial=0.0))
+            if full:
+                # Krylov space full (rare: slices are sized from the density): grow it and go on,
+                # keeping the basis built so far.
+                grown += 1
+                max_dim = int(min(n - b, 1.6 * max_dim))
+                V2 = np.empty((n, max_dim + b))
+                V2[:, :dim] = V[:, :dim]
+                T2 = np.zeros((max_dim + b, max_dim + b))
+                T2[:dim, :dim] = T[:dim, :dim]
+                V, T = V2, T2
+                del V2, T2
         V[:, dim : dim + b] = Qn
         T[dim : dim + b, dim - b : dim] = B
         T[dim - b : dim, dim : dim + b] = B.T

@@ -10,9 +10,11 @@ from typing import Any
 import numpy as np
 
 from slabtrack.config.modal import ModalConfig
+from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_key, load_basis, save_basis
+from slabtrack.modal.cms import cms_modes, track_cuts
 from slabtrack.modal.complex import complex_modes, residual_flexibility
 from slabtrack.modal.real import RealModes, real_modes
 
@@ -45,8 +47,21 @@ def _rail_shapes(model: TrackModel, phi_of: Callable[[np.ndarray], np.ndarray], 
     return out
 
 
-def _options(cfg: ModalConfig) -> dict[str, Any]:
-    return {
+def real_method(model: TrackModel, cfg: ModalConfig) -> str:
+    """The real-mode method ``modal_basis`` uses: ``cfg.method``, with "auto" resolved to "cms" for
+    3D tracks (substructure positions known) of at least ``cfg.cms_min_dofs`` DOFs."""
+    if cfg.all_modes:
+        return "dense"
+    has_cuts = isinstance(model.parts, dict) and "dof_x" in model.parts and "layout" in model.parts
+    if cfg.method == "cms" and not has_cuts:
+        raise SlabtrackInputError("modal.method", "'cms' needs a 3D track model (panel joints to cut at)")
+    if cfg.method == "auto" and has_cuts and model.n_dofs >= cfg.cms_min_dofs:
+        return "cms"
+    return cfg.method
+
+
+def _options(cfg: ModalConfig, method: str) -> dict[str, Any]:
+    opts = {
         "fmax": cfg.fmax,
         "real_mode_factor": cfg.real_mode_factor,
         "static_correction": cfg.static_correction,
@@ -54,6 +69,9 @@ def _options(cfg: ModalConfig) -> dict[str, Any]:
         "all_modes": cfg.all_modes,
         "complex_coverage_damping": cfg.complex_coverage_damping,
     }
+    if method == "cms":  # a Ritz basis: a different basis from the exact one
+        opts |= {"method": "cms", "cms_mode_factor": cfg.cms_mode_factor}
+    return opts
 
 
 def modal_basis(
@@ -89,7 +107,8 @@ def modal_basis(
     keep = rail_dofs(model)
     if keep_dofs is not None:
         keep = np.unique(np.concatenate([keep, np.asarray(keep_dofs, dtype=np.int64).ravel()]))
-    options = _options(cfg) | {"extras_key": extras_key}
+    method = real_method(model, cfg)
+    options = _options(cfg, method) | {"extras_key": extras_key}
     key = cache_key(model, options, keep)
     t0 = time.perf_counter()
     if cache:
@@ -99,12 +118,18 @@ def modal_basis(
             return _replace(hit, meta=meta)
 
     f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
-    method = "dense" if cfg.all_modes else cfg.method
-    real = real_modes(
-        model.K, model.M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
-        modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
-        progress_total=progress_total,
-    )
+    if method == "cms":
+        real = cms_modes(
+            model.K, model.M, model.parts["dof_x"], track_cuts(model.parts), f_real, cfg.fmax,
+            sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
+            tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total,
+        )
+    else:
+        real = real_modes(
+            model.K, model.M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
+            modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
+            progress_total=progress_total,
+        )
     t_real = time.perf_counter() - t0
     f_keep = float("inf") if cfg.all_modes else cfg.fmax
     cm = complex_modes(
@@ -132,6 +157,7 @@ def modal_basis(
         "sturm_count": real.sturm_count,
         "n_eigenvalues_below_fmax": cm.n_below,
         "real_method": real.meta.get("method"),
+        "cms": {k: v for k, v in real.meta.items() if k != "reduced_slices"} if method == "cms" else None,
         "complex_solver": cm.info,
         "slices": real.meta.get("slices", []),
         "orthonormality_error": real.meta.get("orthonormality_error"),

@@ -1,0 +1,345 @@
+"""Real modes of long track models by Craig–Bampton component mode synthesis (CMS).
+
+Why: the 3D reference track (≈2·10⁵ DOFs) has ≈3.5·10³ modes below 1.5 × 1000 Hz.  Global
+shift-invert Lanczos needs ≈2.5 solves with the full factor per mode (≈0.09 s each on the project
+machine), i.e. ≥ 15 min.  The track is a long strip whose panels are joined only by the roadbed and
+the rails, so cutting it across at the panel joints leaves small interfaces, and the substructures
+between joints are translated copies of each other: their modes are computed once.
+
+Method (Craig & Bampton 1968; one level of the AMLS idea, Bennighof & Lehoucq 2004):
+
+1. **Partition.**  DOFs are grouped by the x of their node (``cuts``: ascending positions).  The
+   interface Γ is a vertex separator of the sparsity graph of K + M: for every pair of adjacent groups
+   the smaller of the two sets of endpoints of the crossing couplings is moved to Γ, so interior DOFs
+   of different groups never couple.
+2. **Substructures.**  For each group s with interior DOFs I_s: fixed-interface modes
+   ``K_ss Φ_s = M_ss Φ_s diag(μ_s)`` for μ ≤ (2π ``sub_f_max_hz``)² (spectrum slicing with its
+   own Sturm check, :func:`slabtrack.modal.real.real_modes`) and the static constraint modes
+   ``Ψ_s = −K_ss⁻¹ K_sΓ``.  Groups whose K_ss, M_ss, K_sΓ, M_sΓ are equal (up to round-off) to an
+   earlier group's reuse its Φ_s, μ_s and Ψ_s.
+3. **Reduced model.**  ``q = T [η; q_Γ]`` with ``q_I_s = Φ_s η_s + Ψ_s q_Γ``.  Then
+   ``TᵀKT = diag(μ) ⊕ K̂_ΓΓ`` (no η–Γ coupling: CB property) and ``TᵀMT`` = I on η with the coupling
+   blocks ``Φ_sᵀ(M_ss Ψ_s + M_sΓ)``.  Its modes up to f_max are Ritz pairs of the full problem
+   (eigenvalues are upper bounds), computed again by spectrum slicing, and expanded, Φ = T X.
+4. **Checks.**  ΦᵀMΦ = I holds by construction (checked by the caller).  Completeness: the number of
+   Ritz values below (2π f_check)² must equal the Sturm count ν of the *full* K − λM there (one
+   factorisation) — up to a tolerance: Ritz values are upper bounds, so a mode just below f_check may
+   be represented just above it; the check requires ν(f_check) Ritz values below f_check·(1 + tol).
+   Accuracy: relative residuals ‖Kφ − λMφ‖/‖Kφ‖ of a sample of modes are reported in ``meta``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+
+from slabtrack.errors import NumericalCheckError
+from slabtrack.modal.real import RealModes, ShiftFactor, _pardiso_available, real_modes
+
+
+@dataclass
+class _Component:
+    interior: np.ndarray  # reduced DOF numbers of the interior
+    gamma: np.ndarray  # positions in the interface list Γ of the interface DOFs it couples to
+    mu: np.ndarray  # fixed-interface eigenvalues
+    Phi: np.ndarray  # (n_s, m_s) fixed-interface modes (M_ss-orthonormal)
+    Psi: np.ndarray  # (n_s, |γ|) constraint modes
+    K_hat: np.ndarray  # (|γ|, |γ|) contribution to K̂_ΓΓ
+    M_hat: np.ndarray  # (|γ|, |γ|) contribution to M̂_ΓΓ
+    M_eta_gamma: np.ndarray  # (m_s, |γ|)
+    reused_from: int | None = None
+    time_s: float = 0.0
+
+
+def interface_mask(pattern: sp.spmatrix, group: np.ndarray) -> np.ndarray:
+    """Vertex separator of the symmetric sparsity ``pattern`` between the DOF groups ``group``.
+
+    For couplings between adjacent groups (g, g+1) the smaller endpoint set is marked; couplings that
+    skip a group mark both endpoints.  No unmarked DOF then couples to an unmarked DOF of another
+    group."""
+    coo = sp.coo_matrix(pattern)
+    i, j = coo.row, coo.col
+    gi, gj = group[i], group[j]
+    mask = np.zeros(group.size, dtype=bool)
+    far = np.abs(gi - gj) > 1
+    mask[i[far]] = True
+    mask[j[far]] = True
+    adj = gj == gi + 1  # each symmetric pair once
+    for g in np.unique(gi[adj]):
+        sel = adj & (gi == g)
+        left, right = np.unique(i[sel]), np.unique(j[sel])
+        mask[left if left.size <= right.size else right] = True
+    return mask
+
+
+def _same(a: sp.spmatrix, b: sp.spmatrix, rtol: float = 1e-10) -> bool:
+    """Equal up to round-off (the sparsity patterns may differ by explicit zeros)."""
+    if a.shape != b.shape:
+        return False
+    scale = max(float(abs(a).max()), 1e-300)
+    d = abs(sp.csr_matrix(a) - sp.csr_matrix(b))
+    return bool(d.nnz == 0 or d.max() <= rtol * scale)
+
+
+def cms_modes(
+    K: sp.spmatrix,
+    M: sp.spmatrix,
+    dof_x: np.ndarray,
+    cuts: np.ndarray,
+    f_max_hz: float,
+    f_check_hz: float,
+    *,
+    sub_f_max_hz: float | None = None,
+    check_tolerance: float = 0.01,
+    dense_reduced_max: int = 16000,
+    sub_dense_max: int = 4000,
+    modes_per_slice: int = 300,
+    tol: float = 1e-10,
+    residual_sample: int = 48,
+    progress: Callable[[int], None] | None = None,
+    progress_total: Callable[[int], None] | None = None,
+) -> RealModes:
+    """Ritz approximations of all modes with f ≤ ``f_max_hz`` by Craig–Bampton CMS (module doc).
+
+    ``f_check_hz`` ≤ ``f_max_hz``: the frequency of interest (the complex cutoff); the completeness
+    check (Sturm count of the full model) is made there and the returned ``lambda_max`` /
+    ``sturm_count`` refer to it.  ``sub_f_max_hz``: cutoff of the fixed-interface substructure modes
+    (default 2 × ``f_check_hz``).  Completeness: at least ν(f_check) Ritz values must lie below
+    f_check·(1 + ``check_tolerance``), else :class:`NumericalCheckError` (raise ``sub_f_max_hz``)."""
+    t0 = time.perf_counter()
+    K = sp.csr_matrix(K)
+    M = sp.csr_matrix(M)
+    n = K.shape[0]
+    if dof_x.shape != (n,):
+        raise ValueError("dof_x must give one x per DOF")
+    if not (0 < f_check_hz <= f_max_hz):
+        raise ValueError("need 0 < f_check_hz ≤ f_max_hz")
+    lam_max = (2 * math.pi * f_max_hz) ** 2
+    lam_check = (2 * math.pi * f_check_hz) ** 2
+    f_sub = 2.0 * f_check_hz if sub_f_max_hz is None else float(sub_f_max_hz)
+    cuts = np.sort(np.asarray(cuts, dtype=float))
+    # Nodes exactly on a cut belong to the group to its right (one side for every part of the mesh).
+    group = np.searchsorted(cuts, dof_x + 1e-9 * max(1.0, float(np.ptp(dof_x))), side="left")
+    pattern = (abs(K) + abs(M)).tocsr()
+    iface = interface_mask(pattern, group)
+    G = np.flatnonzero(iface)
+    nG = G.size
+    pos = -np.ones(n, dtype=np.int64)
+    pos[G] = np.arange(nG)
+
+    K_cols_G = K[:, G].tocsr()
+    M_cols_G = M[:, G].tocsr()
+    comps: list[_Component] = []
+    keys: list[tuple[sp.spmatrix, ...]] = []
+    for g in np.unique(group):
+        ts = time.perf_counter()
+        interior = np.flatnonzero((group == g) & ~iface)
+        if interior.size == 0:
+            continue
+        Kss = K[interior][:, interior].tocsc()
+        Mss = M[interior][:, interior].tocsc()
+        KsG_all = K_cols_G[interior]
+        MsG_all = M_cols_G[interior]
+        gamma = np.unique(np.concatenate([KsG_all.indices, MsG_all.indices]))
+        KsG = KsG_all[:, gamma].tocsc()
+        MsG = MsG_all[:, gamma].tocsc()
+        key = (Kss, Mss, KsG, MsG)
+        src = next((k for k, other in enumerate(keys)
+                    if all(_same(a, b) for a, b in zip(key, other, strict=True))), None)
+        keys.append(key)
+        if src is not None:
+            c = comps[src]
+            comps.append(_Component(interior, gamma, c.mu, c.Phi, c.Psi, c.K_hat, c.M_hat, c.M_eta_gamma,
+                                    reused_from=src, time_s=time.perf_counter() - ts))
+            continue
+        sub = real_modes(Kss, Mss, f_sub, modes_per_slice=modes_per_slice, tol=tol, orth_tol=1e-6,
+                         dense_max_dofs=sub_dense_max)
+        fac = ShiftFactor(Kss, Mss, 0.0)  # K_ss is definite: the interface is held
+        Psi = -np.asarray(fac.solve(np.asarray(KsG.toarray())))
+        if Psi.ndim == 1:
+            Psi = Psi[:, None]
+        fac.free()
+        MPsi = Mss @ Psi
+        K_hat = np.asarray(KsG.T @ Psi)  # K_Γs Ψ (plus K_ΓΓ later)
+        K_hat = 0.5 * (K_hat + K_hat.T)
+        MsG_d = np.asarray(MsG.toarray())
+        cross = Psi.T @ MsG_d
+        M_hat = Psi.T @ MPsi + cross + cross.T
+        M_eta_gamma = sub.Phi.T @ (MPsi + MsG_d)
+        comps.append(_Component(interior, gamma, sub.omega2, sub.Phi, Psi, K_hat, M_hat, M_eta_gamma,
+                                time_s=time.perf_counter() - ts))
+
+    # ---- reduced model: [η_1, …, η_S, q_Γ]
+    m_sub = np.array([c.mu.size for c in comps], dtype=np.int64)
+    eta_off = np.concatenate([[0], np.cumsum(m_sub)])
+    n_eta = int(eta_off[-1])
+    N = n_eta + nG
+    Kgg = np.asarray(K[G][:, G].toarray())
+    Mgg = np.asarray(M[G][:, G].toarray())
+    for c in comps:
+        ix = np.ix_(c.gamma, c.gamma)
+        Kgg[ix] += c.K_hat
+        Mgg[ix] += c.M_hat
+    Kgg = 0.5 * (Kgg + Kgg.T)
+    Mgg = 0.5 * (Mgg + Mgg.T)
+    mu = np.concatenate([c.mu for c in comps])
+    t_sub = time.perf_counter() - t0
+    if N <= dense_reduced_max:
+        omega2, X = _reduced_modes_dense(mu, comps, eta_off, Kgg, Mgg, lam_max)
+        red_slices: list = []
+    else:
+        Kr, Mr = _reduced_sparse(mu, comps, eta_off, Kgg, Mgg)
+        backend = "pardiso" if _pardiso_available() else "auto"
+        red = real_modes(Kr, Mr, f_max_hz, modes_per_slice=modes_per_slice, tol=tol, backend=backend,
+                         progress=progress, progress_total=progress_total, orth_tol=1e-6)
+        omega2, X = red.omega2, red.Phi
+        red_slices = red.meta.get("slices", [])
+        del Kr, Mr
+    del Kgg, Mgg
+    t_red = time.perf_counter() - t0 - t_sub
+
+    # ---- expansion Φ = T X
+    m = X.shape[1]
+    Phi = np.empty((n, m))
+    Phi[G] = X[n_eta:]
+    for k, c in enumerate(comps):
+        Phi[c.interior] = c.Phi @ X[eta_off[k] : eta_off[k + 1]] + c.Psi @ X[n_eta + c.gamma]
+    del X
+    t_exp = time.perf_counter() - t0 - t_sub - t_red
+
+    # ---- completeness at f_check: Sturm count of the full model
+    fac = ShiftFactor(K, M, lam_check)
+    nu_check = fac.nu
+    fac.free()
+    # Ritz values are upper bounds (k-th Ritz value ≥ k-th eigenvalue), so "no missed mode" means:
+    # at least ν(f_check) Ritz values lie below f_check·(1 + check_tolerance).
+    n_check = int(np.count_nonzero(omega2 < lam_check * (1.0 + check_tolerance) ** 2))
+    n_strict = int(np.count_nonzero(omega2 < lam_check))
+    if n_check < nu_check:
+        raise NumericalCheckError(
+            "Sturm count",
+            f"CMS found {n_check} modes below {f_check_hz * (1 + check_tolerance):.6g} Hz but the inertia of "
+            f"the full K − λM counts {nu_check} below {f_check_hz:.6g} Hz; raise modal.cms_mode_factor "
+            f"(substructure modes now up to {f_sub:.6g} Hz)",
+        )
+    residuals = _relative_residuals(K, M, Phi, omega2, lam_check, residual_sample)
+    meta: dict[str, Any] = {
+        "method": "cms",
+        "n_substructures": len(comps),
+        "n_computed_substructures": sum(c.reused_from is None for c in comps),
+        "substructure_modes": m_sub.tolist(),
+        "substructure_dofs": [int(c.interior.size) for c in comps],
+        "n_interface_dofs": int(nG),
+        "n_reduced_dofs": int(N),
+        "f_substructure_hz": f_sub,
+        "f_check_hz": f_check_hz,
+        "sturm_count_check": nu_check,
+        "ritz_count_below_check": n_strict,
+        "check_tolerance": check_tolerance,
+        "ritz_count_max": int(omega2.size),
+        "reduced_solver": "dense" if N <= dense_reduced_max else "sliced",
+        "residual_max_below_check": float(residuals.max(initial=0.0)),
+        "time_substructures_s": t_sub,
+        "time_reduced_s": t_red,
+        "time_expansion_s": t_exp,
+        "reduced_slices": red_slices,
+    }
+    return RealModes(omega2, Phi, lam_check, nu_check, meta=meta)
+
+
+def _reduced_sparse(
+    mu: np.ndarray, comps: list[_Component], eta_off: np.ndarray, Kgg: np.ndarray, Mgg: np.ndarray
+) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """The Craig–Bampton K_r, M_r as sparse matrices (reduced models too large for the dense path)."""
+    n_eta = mu.size
+    N = n_eta + Kgg.shape[0]
+    rows, cols, vals = [np.arange(n_eta)], [np.arange(n_eta)], [mu]
+    mrows, mcols, mvals = [np.arange(n_eta)], [np.arange(n_eta)], [np.ones(n_eta)]
+    for k, c in enumerate(comps):
+        r = np.repeat(eta_off[k] + np.arange(c.mu.size), c.gamma.size)
+        q = np.tile(n_eta + c.gamma, c.mu.size)
+        v = c.M_eta_gamma.ravel()
+        mrows += [r, q]
+        mcols += [q, r]
+        mvals += [v, v]
+    for A, rr, cc, vv in ((Kgg, rows, cols, vals), (Mgg, mrows, mcols, mvals)):
+        gi, gj = np.nonzero(A)
+        rr.append(n_eta + gi)
+        cc.append(n_eta + gj)
+        vv.append(A[gi, gj])
+    Kr = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(N, N))
+    Mr = sp.csr_matrix((np.concatenate(mvals), (np.concatenate(mrows), np.concatenate(mcols))), shape=(N, N))
+    return Kr, Mr
+
+
+def _reduced_modes_dense(
+    mu: np.ndarray, comps: list[_Component], eta_off: np.ndarray, Kgg: np.ndarray, Mgg: np.ndarray,
+    lam_max: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenpairs ≤ ``lam_max`` of the Craig–Bampton model, dense, using its structure.
+
+    With K_r = diag(μ) ⊕ K̂ and M_r = [[I, B], [Bᵀ, M̂]], the Cholesky factor of M_r is
+    L = [[I, 0], [Bᵀ, L_g]] with L_g L_gᵀ = M̂ − BᵀB (n_Γ × n_Γ), so the standard form
+    A = L⁻¹ K_r L⁻ᵀ costs only n_η·n_Γ² (E = B L_g⁻ᵀ):
+    A_ηη = diag(μ), A_ηΓ = −diag(μ) E, A_ΓΓ = Eᵀ diag(μ) E + L_g⁻¹ K̂ L_g⁻ᵀ.
+    Then LAPACK ``syevr`` for the eigenvalues ≤ λ_max, and X = L⁻ᵀ Y."""
+    n_eta = mu.size
+    nG = Kgg.shape[0]
+    B = np.zeros((n_eta, nG))
+    for k, c in enumerate(comps):
+        B[eta_off[k] : eta_off[k + 1], c.gamma] += c.M_eta_gamma
+    S = Mgg - B.T @ B
+    Lg = la.cholesky(0.5 * (S + S.T), lower=True)
+    E = la.solve_triangular(Lg, B.T, lower=True).T  # B L_g⁻ᵀ
+    Kt = la.solve_triangular(Lg, la.solve_triangular(Lg, Kgg, lower=True).T, lower=True)  # L_g⁻¹ K̂ L_g⁻ᵀ
+    N = n_eta + nG
+    A = np.empty((N, N))
+    A[:n_eta, :n_eta] = 0.0
+    A[np.arange(n_eta), np.arange(n_eta)] = mu
+    muE = mu[:, None] * E
+    A[:n_eta, n_eta:] = -muE
+    A[n_eta:, :n_eta] = -muE.T
+    AGG = E.T @ muE + Kt
+    A[n_eta:, n_eta:] = 0.5 * (AGG + AGG.T)
+    del B, S, muE, AGG, Kt
+    w, Y = la.eigh(A, subset_by_value=(-np.inf, lam_max), driver="evr", overwrite_a=True, check_finite=False)
+    del A
+    X = np.empty_like(Y)
+    X[n_eta:] = la.solve_triangular(Lg, Y[n_eta:], lower=True, trans="T")  # L_g⁻ᵀ Y_Γ
+    X[:n_eta] = Y[:n_eta] - E @ Y[n_eta:]  # Y_η − B X_Γ
+    return w, X
+
+
+def _relative_residuals(
+    K: sp.spmatrix, M: sp.spmatrix, Phi: np.ndarray, lam: np.ndarray, lam_check: float, sample: int
+) -> np.ndarray:
+    """‖D(Kφ − λMφ)‖/‖DKφ‖ for ``sample`` modes below ``lam_check`` (evenly spread, always the top
+    one), D = diag(K)^(-1/2): the Jacobi scaling makes translations and rotations comparable."""
+    below = np.flatnonzero(lam < lam_check)
+    if below.size == 0 or sample <= 0:
+        return np.zeros(0)
+    pick = np.unique(np.linspace(0, below.size - 1, min(sample, below.size)).round().astype(int))
+    idx = below[pick]
+    P = Phi[:, idx]
+    D = 1.0 / np.sqrt(np.maximum(np.abs(K.diagonal()), 1e-300))[:, None]
+    KP = D * (K @ P)
+    R = KP - D * (M @ P) * lam[idx]
+    return np.linalg.norm(R, axis=0) / np.maximum(np.linalg.norm(KP, axis=0), 1e-300)
+
+
+def track_cuts(parts: dict) -> np.ndarray:
+    """Cut positions of a ``track3d`` model: every panel joint of the shell zone, its two ends
+    included (the beam zones are one substructure each)."""
+    lay = parts["layout"]
+    x0s = np.asarray(lay["panel_x0"], dtype=float)
+    xs0, xs1 = lay["shell_x"]
+    joints = np.concatenate([x0s, [x0s[-1] + lay["panel_length"]]])
+    tol = 1e-6
+    return joints[(joints >= xs0 - tol) & (joints <= xs1 + tol)]
