@@ -92,3 +92,15 @@ def test_thickness_study_bad_config_key(tmp_path, capsys):
     p.write_text("[stress]\nthicknesses = [0.1, 0.1]\n")
     assert main(["thickness-study", "--config", str(p), "--json"]) == 2
     assert "stress.thicknesses" in capsys.readouterr().err
+
+
+def test_stress_setup_is_memoised(tiny_config):
+    """The (track, recovery, basis) triple is built once per process and configuration (the
+    reference basis is several GB; Table 8 re-enters the setup once per realisation)."""
+    from slabtrack.config import load_config
+    from slabtrack.stress.analysis import stress_setup
+
+    cfg = load_config(tiny_config)
+    first = stress_setup(cfg)
+    assert stress_setup(cfg) is first
+    assert first[2].meta["cache_hit"] is False

@@ -49,11 +49,11 @@ class _Component:
     interior: np.ndarray  # reduced DOF numbers of the interior
     gamma: np.ndarray  # positions in the interface list Γ of the interface DOFs it couples to
     mu: np.ndarray  # fixed-interface eigenvalues
-    Phi: np.ndarray  # (n_s, m_s) fixed-interface modes (M_ss-orthonormal)
-    Psi: np.ndarray  # (n_s, |γ|) constraint modes
+    Phi: np.ndarray | None  # (n_s, m_s) fixed-interface modes (M_ss-orthonormal); None once expanded
+    Psi: np.ndarray | None  # (n_s, |γ|) constraint modes
     K_hat: np.ndarray  # (|γ|, |γ|) contribution to K̂_ΓΓ
     M_hat: np.ndarray  # (|γ|, |γ|) contribution to M̂_ΓΓ
-    M_eta_gamma: np.ndarray  # (m_s, |γ|)
+    M_eta_gamma: np.ndarray | None  # (m_s, |γ|)
     reused_from: int | None = None
     time_s: float = 0.0
 
@@ -176,6 +176,8 @@ def cms_modes(
         comps.append(_Component(interior, gamma, sub.omega2, sub.Phi, Psi, K_hat, M_hat, M_eta_gamma,
                                 time_s=time.perf_counter() - ts))
 
+    del keys, K_cols_G, M_cols_G
+
     # ---- reduced model: [η_1, …, η_S, q_Γ]
     m_sub = np.array([c.mu.size for c in comps], dtype=np.int64)
     eta_off = np.concatenate([[0], np.cumsum(m_sub)])
@@ -211,6 +213,9 @@ def cms_modes(
     Phi[G] = X[n_eta:]
     for k, c in enumerate(comps):
         Phi[c.interior] = c.Phi @ X[eta_off[k] : eta_off[k + 1]] + c.Psi @ X[n_eta + c.gamma]
+        # Drop this component's reference: a substructure's modes are freed once every copy that
+        # reuses them is expanded (peak memory: Φ plus the substructures not yet expanded).
+        c.Phi = c.Psi = c.M_eta_gamma = None
     del X
     t_exp = time.perf_counter() - t0 - t_sub - t_red
 

@@ -59,8 +59,9 @@ def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int
         track = build_track(config, panel_state, "3d")
         rec = shell_recovery(track, config.stress.points, tuple(config.stress.parts))
         dtype = np.dtype(config.stress.precision)
-        key = rec.extras_key if dtype == np.float32 else f"{rec.extras_key}-{dtype.name}"
-        basis = modal_basis(track, config.modal, extras=rec.modal_extras(dtype), extras_key=key, progress=progress)
+        extras_key = rec.extras_key if dtype == np.float32 else f"{rec.extras_key}-{dtype.name}"
+        basis = modal_basis(track, config.modal, extras=rec.modal_extras(dtype), extras_key=extras_key,
+                            progress=progress)
         _SETUP.clear()  # one reference model in memory at a time (they are large)
         _SETUP[key] = (track, rec, basis)
     return _SETUP[key]
