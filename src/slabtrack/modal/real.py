@@ -130,6 +130,12 @@ class _PardisoFactor:
             raise NumericalCheckError("sturm count", f"PARDISO perturbed {n_pert} pivots at σ = {sigma:.6g}")
         self.nu = int(self._s.get_iparm(23))
         self.nnz = int(self._s.get_iparm(18))
+        # Solve phase: keep the defaults PARDISO filled in, but no iterative refinement (the default
+        # two steps per solve cost ≈ 3 solves, for a residual of 10⁻¹² instead of ≈ 10⁻¹⁰ — far
+        # below the Lanczos tolerance) and the parallel forward/backward substitution.
+        self._s.iparm[0] = 1
+        self._s.iparm[7] = 0
+        self._s.iparm[24] = 1
 
     def _call(self, phase: int, b: np.ndarray) -> np.ndarray:
         import ctypes
