@@ -21,7 +21,8 @@ Method (Craig & Bampton 1968; one level of the AMLS idea, Bennighof & Lehoucq 20
    ``TᵀKT = diag(μ) ⊕ K̂_ΓΓ`` (no η–Γ coupling: CB property) and ``TᵀMT`` = I on η with the coupling
    blocks ``Φ_sᵀ(M_ss Ψ_s + M_sΓ)``.  Its modes up to f_max are Ritz pairs of the full problem
    (eigenvalues are upper bounds), computed again by spectrum slicing, and expanded, Φ = T X.
-4. **Checks.**  ΦᵀMΦ = I holds by construction (checked by the caller).  Completeness: the number of
+4. **Checks.**  ΦᵀMΦ = I holds by construction (each substructure basis gets a Rayleigh–Ritz step
+   that makes it exactly M_ss-orthonormal with diagonal K_ss projection; checked at the end).  Completeness: the number of
    Ritz values below (2π f_check)² must equal the Sturm count ν of the *full* K − λM there (one
    factorisation) — up to a tolerance: Ritz values are upper bounds, so a mode just below f_check may
    be represented just above it; the check requires ν(f_check) Ritz values below f_check·(1 + tol).
@@ -41,7 +42,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from slabtrack.errors import NumericalCheckError
-from slabtrack.modal.real import RealModes, ShiftFactor, _pardiso_available, real_modes
+from slabtrack.modal.real import RealModes, ShiftFactor, _pardiso_available, check_m_orthonormal, real_modes
 
 
 @dataclass
@@ -159,8 +160,11 @@ def cms_modes(
             comps.append(_Component(interior, gamma, c.mu, c.Phi, c.Psi, c.K_hat, c.M_hat, c.M_eta_gamma,
                                     reused_from=src, time_s=time.perf_counter() - ts))
             continue
-        sub = real_modes(Kss, Mss, f_sub, modes_per_slice=modes_per_slice, tol=tol, orth_tol=1e-6,
+        # The loose check here is a sanity check only: the Rayleigh–Ritz step below makes the
+        # substructure basis exactly M_ss-orthonormal, which the reduced model assumes (M_ηη = I).
+        sub = real_modes(Kss, Mss, f_sub, modes_per_slice=modes_per_slice, tol=tol, orth_tol=1e-3,
                          dense_max_dofs=sub_dense_max)
+        mu_s, Phi_s = _rayleigh_ritz(Kss, Mss, sub.Phi)
         fac = ShiftFactor(Kss, Mss, 0.0)  # K_ss is definite: the interface is held
         Psi = -np.asarray(fac.solve(np.asarray(KsG.toarray())))
         if Psi.ndim == 1:
@@ -172,8 +176,8 @@ def cms_modes(
         MsG_d = np.asarray(MsG.toarray())
         cross = Psi.T @ MsG_d
         M_hat = Psi.T @ MPsi + cross + cross.T
-        M_eta_gamma = sub.Phi.T @ (MPsi + MsG_d)
-        comps.append(_Component(interior, gamma, sub.omega2, sub.Phi, Psi, K_hat, M_hat, M_eta_gamma,
+        M_eta_gamma = Phi_s.T @ (MPsi + MsG_d)
+        comps.append(_Component(interior, gamma, mu_s, Phi_s, Psi, K_hat, M_hat, M_eta_gamma,
                                 time_s=time.perf_counter() - ts))
 
     del keys, K_cols_G, M_cols_G
@@ -234,6 +238,7 @@ def cms_modes(
             f"the full K − λM counts {nu_check} below {f_check_hz:.6g} Hz; raise modal.cms_mode_factor "
             f"(substructure modes now up to {f_sub:.6g} Hz)",
         )
+    orth_err = check_m_orthonormal(Phi, M, 1e-6)
     residuals = _relative_residuals(K, M, Phi, omega2, lam_check, residual_sample)
     meta: dict[str, Any] = {
         "method": "cms",
@@ -247,6 +252,7 @@ def cms_modes(
         "f_check_hz": f_check_hz,
         "sturm_count_check": nu_check,
         "ritz_count_below_check": n_strict,
+        "orthonormality_error": orth_err,
         "check_tolerance": check_tolerance,
         "ritz_count_max": int(omega2.size),
         "reduced_solver": "dense" if N <= dense_reduced_max else "sliced",
@@ -257,6 +263,17 @@ def cms_modes(
         "reduced_slices": red_slices,
     }
     return RealModes(omega2, Phi, lam_check, nu_check, meta=meta)
+
+
+def _rayleigh_ritz(K: sp.spmatrix, M: sp.spmatrix, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rayleigh–Ritz on span(V): (μ, Φ) with ΦᵀMΦ = I and ΦᵀKΦ = diag(μ) to round-off (spectrum
+    slicing leaves ≈ 10⁻⁹ cross products between modes of different slices)."""
+    G = V.T @ (M @ V)
+    R = la.cholesky(0.5 * (G + G.T), lower=False)
+    W = la.solve_triangular(R, V.T, trans="T", lower=False).T  # V R⁻¹
+    H = W.T @ (K @ W)
+    mu, Q = la.eigh(0.5 * (H + H.T))
+    return mu, W @ Q
 
 
 def _reduced_sparse(

@@ -322,6 +322,7 @@ def _sliced_modes(
     vals = np.empty(nu_total)
     Phi = np.empty((n, nu_total))  # filled slice by slice (no concatenation copy at the end)
     found_below = 0  # modes accepted, all ≤ upper
+    prev_start = 0  # first column of the previous slice's modes in Phi
     upper = -np.inf  # modes are complete (and accepted) up to here
     slices: list[dict[str, float]] = []
     density = None
@@ -384,7 +385,18 @@ def _sliced_modes(
             raise NumericalCheckError("Sturm count", f"more modes found ({found_below + n_new}) than counted ({nu_total})")
         if n_new:
             vals[found_below : found_below + n_new] = w[new]
-            Phi[:, found_below : found_below + n_new] = V[:, new]
+            Vn = V[:, new]
+            if prev_start < found_below:
+                # Modes of adjacent slices come from different factorisations: their cross products
+                # are ≈ solve error / relative gap (≈ 10⁻⁹), largest next to the shared boundary.
+                # One M-orthogonalisation against the previous slice removes them (non-adjacent
+                # slices are far apart in λ; ΦᵀMΦ = I is checked at the end).
+                P = Phi[:, prev_start:found_below]
+                Vn = Vn - P @ (P.T @ (M @ Vn))
+                Vn, _ = _m_orthonormalise(Vn, M, np.random.default_rng(j))
+            Phi[:, found_below : found_below + n_new] = Vn
+            del Vn
+            prev_start = found_below
             wn = w[new]
             span = float(wn.max() - max(wn.min(), upper if np.isfinite(upper) else wn.min()))
             if wn.size > 1 and span > 0:
