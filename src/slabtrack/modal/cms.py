@@ -200,6 +200,10 @@ def cms_modes(
     if N <= dense_reduced_max:
         omega2, X = _reduced_modes_dense(mu, comps, eta_off, Kgg, Mgg, lam_max)
         red_slices: list = []
+        if progress_total is not None:
+            progress_total(int(omega2.size))
+        if progress is not None:
+            progress(int(omega2.size))
     else:
         Kr, Mr = _reduced_sparse(mu, comps, eta_off, Kgg, Mgg)
         backend = "pardiso" if _pardiso_available() else "auto"
