@@ -128,3 +128,15 @@ def test_cms_needs_a_3d_track():
     m2 = build_track2d(cfg)
     with pytest.raises(SlabtrackInputError, match="modal.method"):
         real_method(m2, cfg.modal)
+
+
+def test_sparse_reduced_solve_equals_dense(track, cms_by_factor):
+    """The two solvers of the same Craig–Bampton reduced model (structured dense syevr, and spectrum
+    slicing of the sparse K_r, M_r used above ``dense_reduced_max``) give the same Ritz values."""
+    _, m = track
+    sparse = cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
+                       sub_f_max_hz=4.0 * F_CHECK, dense_reduced_max=0)
+    dense = cms_by_factor[4.0]
+    assert sparse.meta["reduced_solver"] == "sliced" and dense.meta["reduced_solver"] == "dense"
+    assert sparse.n_modes == dense.n_modes
+    np.testing.assert_allclose(sparse.omega2, dense.omega2, rtol=1e-8)

@@ -25,18 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-try:  # numba is a hard dependency, but keep the package importable without it
-    from numba import njit
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover
-    HAVE_NUMBA = False
-
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def deco(f):
-            return f
-
-        return deco if not args or not callable(args[0]) else args[0]
+from slabtrack._numba import HAVE_NUMBA, njit  # noqa: F401  (HAVE_NUMBA re-exported)
 
 
 def foh_coefficients(lam: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -13,18 +13,14 @@ import math
 
 import numpy as np
 
-try:  # numba is a hard dependency, but keep the package importable without it
-    from numba import njit
+from slabtrack._numba import HAVE_NUMBA, njit  # noqa: F401  (HAVE_NUMBA re-exported)
 
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover
-    HAVE_NUMBA = False
 
-    def njit(*args, **kwargs):  # type: ignore[no-redef]
-        def deco(f):
-            return f
-
-        return deco if not args or not callable(args[0]) else args[0]
+@njit(cache=True, nogil=True, inline="always")
+def _principal_max(sx, sy, txy):  # pragma: no cover - compiled
+    """σ_I = (σ_x+σ_y)/2 + √(((σ_x−σ_y)/2)² + τ_xy²)."""
+    d = 0.5 * (sx - sy)
+    return 0.5 * (sx + sy) + math.sqrt(d * d + txy * txy)
 
 
 @njit(cache=True, nogil=True)
@@ -68,20 +64,12 @@ def reduce_block(R, rows, t_inv, t_inv6, steps, max_mxx, min_mxx, arg_mxx, max_m
             mx = mxx * c
             my = myy * c
             mt = np.float64(R[b + 5, j]) * c
-            x1 = sx - mx
-            y1 = sy - my
-            t1 = txy - mt
-            d1 = 0.5 * (x1 - y1)
-            p1 = 0.5 * (x1 + y1) + math.sqrt(d1 * d1 + t1 * t1)
+            p1 = _principal_max(sx - mx, sy - my, txy - mt)  # top face
             if p1 > bs:
                 bs = p1
                 as_ = steps[j]
                 fs = 0
-            x2 = sx + mx
-            y2 = sy + my
-            t2 = txy + mt
-            d2 = 0.5 * (x2 - y2)
-            p2 = 0.5 * (x2 + y2) + math.sqrt(d2 * d2 + t2 * t2)
+            p2 = _principal_max(sx + mx, sy + my, txy + mt)  # bottom face
             if p2 > bs:
                 bs = p2
                 as_ = steps[j]
