@@ -7,7 +7,10 @@ References:
   and the Craig–Bampton error below the frequency of interest decreases as the fixed-interface
   modes reach further above it (Craig & Bampton 1968); with them up to 4× it is ≤ 0.3 % here;
 * the vertex-separator property of the interface: no stiffness or mass couples interior DOFs of
-  different substructures.
+  different substructures;
+* for the reduced-space solver (Schur-complement shift factors + spectrum slicing): the structured
+  dense solve of the same reduced model, the dense K_r, M_r (LAPACK solve, eigenvalue counts) and
+  the inertia of the dense K_r − σM_r.
 """
 
 from __future__ import annotations
@@ -21,11 +24,21 @@ from slabtrack.config import load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.track2d import build_track2d
 from slabtrack.fe.track3d import build_track3d
-from slabtrack.modal.cms import cms_modes, interface_mask, track_cuts
+from slabtrack.modal.cms import (
+    _craig_bampton,
+    _reduced_modes_dense,
+    _reduced_modes_sliced,
+    _SchurShiftFactor,
+    cms_modes,
+    interface_mask,
+    track_cuts,
+)
 from slabtrack.modal.real import check_m_orthonormal
 from slabtrack.modal.solve import modal_basis, real_method
 
 F_CHECK = 300.0
+
+pytestmark = pytest.mark.usefixtures("one_blas_thread")  # as the other modal tests (shared machine)
 
 
 @pytest.fixture(scope="module")
@@ -130,13 +143,100 @@ def test_cms_needs_a_3d_track():
         real_method(m2, cfg.modal)
 
 
-def test_sparse_reduced_solve_equals_dense(track, cms_by_factor):
-    """The two solvers of the same Craig–Bampton reduced model (structured dense syevr, and spectrum
-    slicing of the sparse K_r, M_r used above ``dense_reduced_max``) give the same Ritz values."""
+def _cluster_cosines(lam: np.ndarray, C: np.ndarray, gap: float = 1e-6) -> np.ndarray:
+    """Cosines of the principal angles between the two bases, per cluster of (nearly) equal
+    eigenvalues (C = XᵀM Y of two M-orthonormal bases ordered by eigenvalue): all ≈ 1 iff every
+    eigenspace is the same."""
+    cut = np.flatnonzero(np.diff(lam) > gap * np.abs(lam[1:])) + 1
+    return np.concatenate([la.svdvals(C[np.ix_(b, b)]) for b in np.split(np.arange(lam.size), cut)])
+
+
+def test_sliced_reduced_solve_equals_dense(track, cms_by_factor):
+    """Reference: the structured dense syevr solve of the same Craig–Bampton reduced model (used up to
+    ``dense_reduced_max``).  The spectrum slicing with Schur-complement factors (above it) gives the
+    same Ritz values (10⁻⁹), the same number, and the same Ritz vectors (principal angles)."""
     _, m = track
-    sparse = cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
-                       sub_f_max_hz=4.0 * F_CHECK, dense_reduced_max=0)
+    sliced = cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
+                       sub_f_max_hz=4.0 * F_CHECK, dense_reduced_max=0, modes_per_slice=60)
     dense = cms_by_factor[4.0]
-    assert sparse.meta["reduced_solver"] == "sliced" and dense.meta["reduced_solver"] == "dense"
-    assert sparse.n_modes == dense.n_modes
-    np.testing.assert_allclose(sparse.omega2, dense.omega2, rtol=1e-8)
+    assert sliced.meta["reduced_solver"] == "sliced" and dense.meta["reduced_solver"] == "dense"
+    assert len(sliced.meta["reduced_slices"]) >= 3  # several shifts, each with its Sturm check
+    assert all(s["backend"] == "schur-ldl" for s in sliced.meta["reduced_slices"])
+    assert sliced.n_modes == dense.n_modes
+    np.testing.assert_allclose(sliced.omega2, dense.omega2, rtol=1e-9)
+    cos = _cluster_cosines(dense.omega2, sliced.Phi.T @ (m.M @ dense.Phi))
+    assert np.min(cos) > 1 - 1e-8
+    assert check_m_orthonormal(sliced.Phi, m.M, 1e-8) < 1e-8
+
+
+# ---- the reduced-space solver on its own (reduced model of the small track, substructure modes up to
+# 2 × F_CHECK to keep the fixture cheap)
+
+
+@pytest.fixture(scope="module")
+def reduced(track):
+    _, m = track
+    red, _ = _craig_bampton(sp.csr_matrix(m.K), sp.csr_matrix(m.M), m.parts["dof_x"], track_cuts(m.parts),
+                            2.0 * F_CHECK, sub_dense_max=4000, modes_per_slice=300, tol=1e-10)
+    Kr, Mr = red.dense()
+    return red, Kr, Mr, la.eigh(Kr, Mr, eigvals_only=True)
+
+
+def _shifts(red, lam):
+    """Shifts for the factor tests: below 0, between eigenvalues, at λ_max, and right next to
+    substructure eigenvalues μ (where plain elimination of η loses digits)."""
+    lam_max = (2 * np.pi * 1.5 * F_CHECK) ** 2
+    mid = 0.5 * (lam[99] + lam[100])
+    return [-1e-3 * lam_max, mid, lam_max, red.mu[30] * (1 + 1e-10), red.mu[60] * (1 - 1e-6)]
+
+
+def test_reduced_mass_operator_equals_dense(reduced):
+    """Reference: the dense M_r assembled from the blocks."""
+    red, _, Mr, _ = reduced
+    X = np.random.default_rng(1).standard_normal((red.shape[0], 7))
+    Mop = red.mass()
+    assert Mop.shape == Mr.shape
+    np.testing.assert_allclose(Mop @ X, Mr @ X, rtol=0, atol=1e-12 * np.abs(Mr).max())
+    np.testing.assert_allclose(Mop @ X[:, 0], Mr @ X[:, 0], rtol=0, atol=1e-12 * np.abs(Mr).max())
+
+
+@pytest.mark.parametrize("close_rtol", [1e-2, 0.0])
+def test_schur_inertia_equals_eigenvalue_count(reduced, close_rtol):
+    """Reference: the number of generalised eigenvalues of the dense (K_r, M_r) below σ (LAPACK), and
+    the inertia of the dense K_r − σM_r.  Haynsworth additivity holds with and without kept η."""
+    red, Kr, Mr, lam = reduced
+    for sigma in _shifts(red, lam):
+        fac = _SchurShiftFactor(red, sigma, close_rtol=close_rtol)
+        assert fac.nu == int(np.sum(lam < sigma)) == int(np.sum(la.eigvalsh(Kr - sigma * Mr) < 0)), sigma
+        fac.free()
+
+
+def test_schur_solve_equals_dense_solve(reduced):
+    """Reference: LAPACK ``solve`` of the dense K_r − σM_r.  Next to a substructure eigenvalue the η
+    with μ ≈ σ are kept in the factorised block (``n_kept`` > 0), which keeps the solve accurate."""
+    red, Kr, Mr, lam = reduced
+    b = np.random.default_rng(2).standard_normal((red.shape[0], 5))
+    for sigma in _shifts(red, lam):
+        fac = _SchurShiftFactor(red, sigma)
+        x_ref = np.linalg.solve(Kr - sigma * Mr, b)
+        x = fac.solve(b)
+        assert np.linalg.norm(x - x_ref) <= 1e-10 * np.linalg.norm(x_ref), sigma
+        assert np.linalg.norm(fac.solve(b[:, 0]) - x[:, 0]) <= 1e-12 * np.linalg.norm(x[:, 0])  # one RHS
+    assert _SchurShiftFactor(red, red.mu[30] * (1 + 1e-10)).n_kept > 0
+
+
+@pytest.mark.parametrize("form", ["standard", "pencil"])
+def test_reduced_sliced_modes_equal_dense(reduced, form):
+    """Reference: :func:`_reduced_modes_dense` (structured standard form + syevr) on the same reduced
+    model.  Several slices (small ``modes_per_slice``), both forms of the sliced solver (standard form
+    with the structured Cholesky factor of M_r, and the pencil with M_r by blocks): eigenvalues 10⁻⁹,
+    count, X M_r-orthonormal, same eigenspaces."""
+    red, _, Mr, _ = reduced
+    lam_max = (2 * np.pi * 1.5 * F_CHECK) ** 2
+    wd, Xd = _reduced_modes_dense(red, lam_max)
+    ws, Xs, slices = _reduced_modes_sliced(red, lam_max, modes_per_slice=40, tol=1e-10, form=form)
+    assert len(slices) >= 3
+    assert ws.size == wd.size
+    np.testing.assert_allclose(ws, wd, rtol=1e-9)
+    np.testing.assert_allclose(Xs.T @ Mr @ Xs, np.eye(ws.size), rtol=0, atol=1e-8)
+    assert np.min(_cluster_cosines(wd, Xs.T @ Mr @ Xd)) > 1 - 1e-8

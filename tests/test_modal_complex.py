@@ -14,7 +14,7 @@ import scipy.linalg as la
 from slabtrack.config.modal import ModalConfig
 from slabtrack.fe.track2d import build_regression_track2d
 from slabtrack.modal import modal_basis
-from slabtrack.modal.complex import complex_modes
+from slabtrack.modal.complex import complex_modes, decoupled_blocks
 from slabtrack.modal.real import real_modes
 
 pytestmark = pytest.mark.usefixtures("one_blas_thread")
@@ -102,3 +102,55 @@ def test_arnoldi_path_equals_dense(track):
     Za, Zd = a.Z[:, ia], d.Z[:, idd]
     sign = np.sign((np.sum(Za * Zd, 0) / np.sum(Zd * Zd, 0)).real)  # ψ is defined up to ±
     assert np.abs(Za - Zd * sign).max() < 1e-6 * np.abs(Zd).max()
+
+
+def test_decoupled_blocks_recovers_a_hidden_block_structure():
+    """Reference: a C_r built as a random permutation of two dense PSD blocks plus an undamped mode;
+    the blocks are recovered exactly, and a coupling above the tolerance joins them."""
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((5, 5))
+    B = rng.standard_normal((4, 4))
+    C = la.block_diag(A @ A.T, B @ B.T, np.zeros((1, 1)))
+    perm = rng.permutation(10)
+    Cp = C[np.ix_(perm, perm)]
+    labels, dropped = decoupled_blocks(Cp, 1e-6)
+    assert dropped == 0.0
+    groups = {frozenset(perm[labels == b].tolist()) for b in range(labels.max() + 1)}
+    assert groups == {frozenset(range(5)), frozenset(range(5, 9)), frozenset({9})}
+    assert np.bincount(labels)[0] == 5  # largest block first
+    weak = C.copy()
+    weak[0, 5] = weak[5, 0] = 1e-9 * np.sqrt(C[0, 0] * C[5, 5])
+    lab_w, drop_w = decoupled_blocks(weak, 1e-6)
+    assert lab_w.max() == 2 and drop_w == pytest.approx(1e-9, rel=1e-6)
+    lab_s, _ = decoupled_blocks(weak, 1e-10)
+    assert lab_s.max() == 1  # the coupling above the tolerance joins the two damped blocks
+
+
+def test_block_solve_of_symmetric_3d_track_equals_full_state_space():
+    """The 3D track is mirror-symmetric about its centre line, so C does not couple symmetric and
+    antisymmetric modes: the complex step splits into (at least) two blocks.  Reference: every
+    eigenvalue of the full 2n first-order state matrix of K, C, M (scipy.linalg.eig), no projection."""
+    from slabtrack.config import load_config
+    from slabtrack.fe.track3d import build_track3d
+
+    cfg = load_config(None, {"track": {"layout": {"n_seats": 9, "seats_per_panel": 3, "shell_panels": 1},
+                                       "mesh": {"element_size": 0.6}}})
+    model = build_track3d(cfg)  # 918 DOFs: the 2n state matrix stays cheap
+    K, C, M = (A.toarray() for A in (model.K, model.C, model.M))
+    n = K.shape[0]
+    real = real_modes(model.K, model.M, np.inf, method="dense")
+    assert real.n_modes == n
+    cm = complex_modes(real, model.C, np.inf)
+    info = cm.info
+    assert info["n_blocks"] >= 2 and info["largest_blocks"][0] < 0.6 * n  # split, not peeled off
+    assert info["dropped_coupling"] < 1e-6
+    S = np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(M, K), -la.solve(M, C)]])
+    ref = la.eigvals(S)
+    lam = np.concatenate([cm.lam, np.conj(cm.lam[cm.weight == 2])])
+    assert lam.size == ref.size == 2 * n
+    scale = np.abs(ref).max()
+    assert np.allclose(np.sort(np.abs(lam)), np.sort(np.abs(ref)), rtol=1e-8, atol=1e-10 * scale)
+    assert np.allclose(np.sort(lam.imag), np.sort(ref.imag), rtol=1e-8, atol=1e-8 * scale)
+    undivided = complex_modes(real, model.C, np.inf, decouple_tol=0.0)
+    assert undivided.info["n_blocks"] == 1
+    assert np.allclose(np.sort(np.abs(undivided.lam)), np.sort(np.abs(cm.lam)), rtol=1e-9)

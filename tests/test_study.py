@@ -80,6 +80,45 @@ def failing_task(config):
     return {"value": 1.0}
 
 
+def install_load_counters():
+    """Count, in this process, the track builds and modal-basis calls of the simulate task (idempotent;
+    run in Dask workers with ``client.run``); returns the counts so far."""
+    import slabtrack.dynamics_studies as dyn
+    import slabtrack.modal.solve as solve
+
+    if getattr(dyn, "_test_load_counts", None) is None:
+        counts = {"build_track": 0, "modal_basis": 0}
+        build, basis = dyn.build_track, solve.modal_basis
+
+        def counted_build(*args, **kwargs):
+            counts["build_track"] += 1
+            return build(*args, **kwargs)
+
+        def counted_basis(*args, **kwargs):
+            counts["modal_basis"] += 1
+            return basis(*args, **kwargs)
+
+        dyn.build_track, solve.modal_basis = counted_build, counted_basis
+        dyn._test_load_counts = counts
+    return dict(dyn._test_load_counts)
+
+
+def worker_settings():
+    """Thread counts and monitoring settings seen by a worker of ``local_cluster``."""
+    import dask
+    import numba
+
+    from slabtrack.modal._blas import _libraries
+
+    return {
+        "env": {v: os.environ.get(v) for v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
+                                               "NUMBA_NUM_THREADS")},
+        "openblas": [int(getattr(lib, get)()) for lib, _, get in _libraries()],
+        "numba": numba.config.NUMBA_NUM_THREADS,
+        "profile": dask.config.get("distributed.worker.profile.enabled"),
+    }
+
+
 # --------------------------------------------------------------------------------------- helpers
 def _config(sweeps, **study):
     return load_config(None, {"study": {"sweeps": sweeps, **study}})
@@ -212,6 +251,100 @@ def test_dask_local_cluster_path(tmp_path):
     for r in runs[:4]:
         want = r.config["design"]["t1"] + r.config["irregularity"]["n_components"]
         assert float(read_netcdf(res.path(r))["value"]) == pytest.approx(want)
+
+
+def _small_2d(cache):
+    """A 24-seat 2D track (small basis, quick passages) for tests of the simulate task."""
+    return load_config(None, {"track": {"layout": {"n_seats": 24, "shell_panels": 1}},
+                              "modal": {"cache_dir": str(cache)}, "simulation": {"model": "2d", "run_in": 3.0}})
+
+
+def test_run_key_and_name_hash_the_config_once(monkeypatch):
+    """RunSpec.key / .name (a hash of the whole config) are memoised per RunSpec: one hash however often
+    the paths, manifest and task keys ask for them."""
+    import slabtrack.study as study
+
+    calls = []
+    real = study._hash
+    monkeypatch.setattr(study, "_hash", lambda obj, n=10: calls.append(n) or real(obj, n))
+    run = make_run(load_config(None), "s", "co2", {"design.t1": 0.18})
+    assert len({run.name for _ in range(5)} | {run.key for _ in range(5)}) == 2
+    assert len(calls) == 1
+    assert run.name.endswith(run.key) and make_run(load_config(None), "s", "co2", {"design.t1": 0.18}).name == run.name
+
+
+def test_results_are_written_with_local_locks_while_a_client_is_active():
+    """With a distributed Client alive in the process xarray would take a *distributed* lock for every
+    netCDF operation (a scheduler round trip each); the study writes its own files with local locks."""
+    from distributed import Client
+    from xarray.backends.locks import get_dask_scheduler
+
+    from slabtrack.study import _local_write_locks
+
+    with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None):
+        assert get_dask_scheduler() == "distributed"
+        with _local_write_locks():
+            assert get_dask_scheduler() != "distributed"
+        assert get_dask_scheduler() == "distributed"
+
+
+def test_track_and_basis_built_once_per_process_serial(tmp_path, monkeypatch):
+    """Serial simulate study: one track build and one modal-basis call for the basis task and all runs
+    (counted, not timed); a second study in the same process builds nothing."""
+    import slabtrack.dynamics_studies as dyn
+    import slabtrack.modal.solve as solve
+
+    counts = Counter()
+    build, basis = dyn.build_track, solve.modal_basis
+    monkeypatch.setattr(dyn, "build_track", lambda *a, **k: counts.update(["build_track"]) or build(*a, **k))
+    monkeypatch.setattr(solve, "modal_basis", lambda *a, **k: counts.update(["modal_basis"]) or basis(*a, **k))
+    cfg = _small_2d(tmp_path / "cache")
+    runs = [make_run(cfg, "s", "simulate", {"simulation.seed": s}) for s in (1, 2, 3)]
+    res = run_study(runs, tmp_path / "a", executor="serial")
+    assert res.ok and res.bases_computed == 1 and len(res.computed) == 3
+    assert set(res.run_cpu_s) == set(res.computed) and all(v > 0 for v in res.run_cpu_s.values())
+    assert counts == {"build_track": 1, "modal_basis": 1}
+    more = [make_run(cfg, "s", "simulate", {"simulation.seed": s}) for s in (4, 5)]
+    assert run_study(more, tmp_path / "b", executor="serial").ok
+    assert counts == {"build_track": 1, "modal_basis": 1}
+
+
+def test_dask_workers_single_threaded_and_load_the_basis_once(tmp_path):
+    """local_cluster (the cluster run_study starts): one BLAS/OpenMP/numba thread per worker, profiler
+    off.  A simulate study on it: every worker builds the track / loads the basis at most once, a second
+    study on the now warm workers loads nothing, and the results equal the serial ones."""
+    from distributed import Client
+
+    from slabtrack.study import local_cluster
+
+    cfg = _small_2d(tmp_path / "cache")
+    runs = [make_run(cfg, "s", "simulate", {"simulation.seed": s, "irregularity.track_class": c})
+            for s in (1, 2) for c in ("A", "E")]
+    with local_cluster(2, 1) as cluster, Client(cluster, set_as_default=False) as client:
+        for w in client.run(worker_settings).values():
+            want = {v: os.environ.get(v, "1") for v in w["env"]}  # a variable set by the user wins
+            assert w["env"] == want, w
+            assert set(w["openblas"]) <= {int(want["OPENBLAS_NUM_THREADS"])}, w
+            assert w["numba"] == int(want["NUMBA_NUM_THREADS"]) and w["profile"] is False, w
+        client.run(install_load_counters)
+        res = run_study(runs, tmp_path / "dask", executor="dask", scheduler_address=cluster.scheduler_address)
+        assert res.ok and len(res.computed) == 4 and res.bases_computed == 1
+        assert set(res.run_cpu_s) == set(res.computed)
+        first = client.run(install_load_counters)
+        assert all(c["build_track"] <= 1 and c["modal_basis"] <= 1 for c in first.values()), first
+        assert sum(c["modal_basis"] for c in first.values()) >= 1
+        more = [make_run(cfg, "s", "simulate", {"simulation.seed": s}) for s in (3, 4, 5)]
+        again = run_study(more, tmp_path / "dask2", executor="dask", scheduler_address=cluster.scheduler_address)
+        assert again.ok and len(again.computed) == 3
+        second = client.run(install_load_counters)
+        for w, c in second.items():
+            if first[w]["modal_basis"]:  # a worker that had loaded the basis re-used it
+                assert c == first[w], (w, first, second)
+            assert c["build_track"] <= 1 and c["modal_basis"] <= 1, second
+    serial = run_study(runs[:1], tmp_path / "serial", executor="serial")
+    a, b = read_netcdf(serial.path(runs[0])), read_netcdf(res.path(runs[0]))
+    assert float(a["max_contact_force_ratio"]) == float(b["max_contact_force_ratio"])
+    assert a.attrs["run_name"] == b.attrs["run_name"] == runs[0].name and b.attrs["run_key"] == runs[0].key
 
 
 def test_killed_study_resumes_without_recomputing(tmp_path):

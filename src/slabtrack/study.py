@@ -10,21 +10,28 @@ stored as one netCDF file; resumable.
 * Runs whose task needs a modal basis are grouped by the hash of the inputs that define the track model;
   one basis task per group runs first (it fills the on-disk modal cache) and the group's runs depend on it,
   so every basis is computed once even on many workers.
-* Dask: by default an in-process ``LocalCluster`` (``n_workers`` processes, 1 thread each); with
+* Dask: by default an in-process ``LocalCluster`` (:func:`local_cluster`: ``n_workers`` processes, 1
+  thread each, BLAS/numba single-threaded, the cluster's monitoring callbacks slowed down); with
   ``scheduler_address`` the same runs go to an existing cluster unchanged (workers must share the output
   and modal-cache folders' file system only for the modal cache — results are written by this process).
 * Tasks are module-level functions named by string (``"package.module:function"`` or a built-in short
-  name), so only strings and plain dicts cross process boundaries.
+  name), so only strings and plain dicts cross process boundaries.  A worker returns the task's raw
+  output and its provenance attributes (a few kB); this process turns them into the Dataset and writes
+  the file.  Per worker process the track model and modal basis are built / loaded once (memoised by
+  the tasks: :func:`slabtrack.dynamics_studies.track_and_basis`, ``stress_setup``), so a warm cluster
+  re-uses them.
 
 A task has the signature ``task(config: SlabtrackConfig, **options) -> xr.Dataset | dict[str, float]``.
 Optional attributes on the function: ``basis_task`` (name of the task computing the shared basis,
 signature ``basis(config, **basis_options) -> Any``), ``basis_options`` (names of the run options that
-select the basis, e.g. the panel state; they enter the basis key) and ``uses_seed`` (record
-``simulation.seed`` in the results).
+select the basis, e.g. the panel state; they enter the basis key), ``uses_seed`` (record
+``simulation.seed`` in the results) and ``imports`` (modules a Dask worker imports ahead of the first
+run, while the basis is being computed).
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib
 import itertools
@@ -32,8 +39,10 @@ import json
 import logging
 import re
 import time
-from collections.abc import Callable, Iterable, Sequence
+import uuid
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -73,12 +82,14 @@ class RunSpec:
     config: dict[str, Any]
     options: dict[str, Any] = field(default_factory=dict)
 
-    @property
+    # key and name hash the whole config (≈1 ms each) and are asked for many times per run (paths,
+    # manifest, task keys): computed once per RunSpec (the fields are not to be mutated).
+    @cached_property
     def key(self) -> str:
         """Short content hash of task, options and the resolved config."""
         return _hash({"task": self.task, "options": self.options, "config": _hashable_config(self.config)})
 
-    @property
+    @cached_property
     def name(self) -> str:
         """Readable, filesystem-safe, unique: ``<sweep>__<param>-<value>__...__<hash>``."""
         parts = [_safe(self.sweep)]
@@ -243,35 +254,62 @@ def basis_key(config: dict[str, Any], options: dict[str, Any] | None = None) -> 
     return _hash(part, 16)
 
 
+def _check_dependencies(dependencies: Sequence[Any]) -> None:
+    for dep in dependencies:
+        if isinstance(dep, dict) and dep.get("error"):
+            raise RuntimeError(f"basis: {dep['error']}")
+
+
+def _run_task(run: dict[str, Any], name: str | None = None, key: str | None = None
+              ) -> tuple[Any, dict[str, Any], float, float]:
+    """Run one task: (raw output, provenance attributes, wall time, CPU time of this thread)."""
+    spec = RunSpec(**run)
+    fn = resolve_task(spec.task)
+    cfg = validate_model(SlabtrackConfig, spec.config)
+    t0, c0 = time.perf_counter(), time.thread_time()
+    out = fn(cfg, **spec.options)
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    uses_seed = getattr(fn, "uses_seed", False) or "simulation.seed" in spec.params
+    attrs = provenance(
+        inputs=spec.config,
+        seed=cfg.simulation.seed if uses_seed else None,
+        run_name=name or spec.name,
+        run_key=key or spec.key,
+        sweep=spec.sweep,
+        task=spec.task,
+        params_json=to_json(spec.params),
+        options_json=to_json(spec.options),
+        wall_time_s=float(wall),
+    )
+    return out, attrs, wall, cpu
+
+
+def _to_dataset(out: Any, attrs: dict[str, Any]) -> xr.Dataset:
+    ds = as_dataset(out)
+    ds.attrs.update(attrs)
+    return ds
+
+
 def execute_run(run: dict[str, Any], *_dependencies: Any) -> tuple[xr.Dataset, float]:
     """Run one task (in a worker or in-process); returns the dataset with provenance and the wall time.
 
     ``_dependencies`` (e.g. the basis future's token) only order the execution."""
-    for dep in _dependencies:
-        if isinstance(dep, dict) and dep.get("error"):
-            raise RuntimeError(f"basis: {dep['error']}")
-    spec = RunSpec(**run)
-    fn = resolve_task(spec.task)
-    cfg = validate_model(SlabtrackConfig, spec.config)
-    t0 = time.perf_counter()
-    out = fn(cfg, **spec.options)
-    wall = time.perf_counter() - t0
-    ds = as_dataset(out)
-    uses_seed = getattr(fn, "uses_seed", False) or "simulation.seed" in spec.params
-    ds.attrs.update(
-        provenance(
-            inputs=spec.config,
-            seed=cfg.simulation.seed if uses_seed else None,
-            run_name=spec.name,
-            run_key=spec.key,
-            sweep=spec.sweep,
-            task=spec.task,
-            params_json=to_json(spec.params),
-            options_json=to_json(spec.options),
-            wall_time_s=float(wall),
-        )
-    )
-    return ds, wall
+    _check_dependencies(_dependencies)
+    out, attrs, wall, _ = _run_task(run)
+    return _to_dataset(out, attrs), wall
+
+
+def _execute_run_remote(run: dict[str, Any], name: str, key: str, *_dependencies: Any
+                        ) -> tuple[Any, dict[str, Any], float, float]:
+    """:func:`execute_run` on a Dask worker: returns the raw output (a dict of arrays, or a Dataset)
+    and the attributes; the client builds the Dataset.  Name and key come from the client (no
+    re-hashing of the config), and the worker never creates an xarray object for a dict output
+    (xarray's first Variable imports dask.array, ≈0.5 s per fresh worker)."""
+    _check_dependencies(_dependencies)
+    out, attrs, wall, cpu = _run_task(run, name, key)
+    if not isinstance(out, (xr.Dataset, dict)):  # as as_dataset would, before trying to ship it back
+        raise TypeError(f"a task must return an xarray.Dataset or a dict, got {type(out).__name__}")
+    return out, attrs, wall, cpu
 
 
 def execute_basis(task: str, config: dict[str, Any], options: dict[str, Any] | None = None, *_dependencies: Any) -> Any:
@@ -287,6 +325,21 @@ def execute_basis(task: str, config: dict[str, Any], options: dict[str, Any] | N
         return {"error": _describe(err), "wall_time_s": time.perf_counter() - t0}
     return {"token": token if isinstance(token, (str, int, float, type(None))) else str(type(token)),
             "wall_time_s": time.perf_counter() - t0}
+
+
+def _warm_up(tasks: Sequence[str]) -> int:
+    """Import the modules of ``tasks`` (their module and the ``imports`` attribute) in this worker; run
+    ahead of the first run while the basis is computed elsewhere.  Returns how many modules."""
+    n = 0
+    for name in tasks:
+        try:
+            fn = resolve_task(name)
+            for module in getattr(fn, "imports", ()):
+                importlib.import_module(module)
+                n += 1
+        except Exception:  # noqa: BLE001 — a warm-up failure shows up (properly) in the run itself
+            pass
+    return n
 
 
 def as_dataset(out: Any) -> xr.Dataset:
@@ -318,6 +371,8 @@ class StudyResult:
     wall_time_s: float = 0.0
     run_times_s: dict[str, float] = field(default_factory=dict)
     executor: str = "serial"
+    #: CPU seconds of each computed run's task (the thread that ran it; excludes executor overhead).
+    run_cpu_s: dict[str, float] = field(default_factory=dict)
 
     def path(self, run: RunSpec | str) -> Path:
         name = run if isinstance(run, str) else run.name
@@ -401,10 +456,28 @@ def _group_of(run: RunSpec) -> str | None:
     return None if task is None else f"{task}|{basis_key(run.config, basis_options_of(run))}"
 
 
-def _store(result: StudyResult, run: RunSpec, ds: xr.Dataset, wall: float) -> None:
-    write_netcdf(ds, run_path(result.out_dir, run))
+@contextlib.contextmanager
+def _local_write_locks() -> Iterator[None]:
+    """xarray picks its netCDF write lock from the active dask scheduler: with a ``distributed.Client``
+    alive in this process every lock operation of a write is a round trip to the scheduler (≈60 ms CPU
+    and 0.1–0.25 s wall per file measured, instead of 5 ms).  Each run is written to its own temporary
+    file by this process only, so the in-process locks are the right ones."""
+    try:
+        import dask
+    except ImportError:  # pragma: no cover — xarray then uses threading locks anyway
+        yield
+        return
+    with dask.config.set(scheduler="synchronous"):
+        yield
+
+
+def _store(result: StudyResult, run: RunSpec, ds: xr.Dataset, wall: float, cpu: float | None = None) -> None:
+    with _local_write_locks():
+        write_netcdf(ds, run_path(result.out_dir, run))
     result.computed.append(run.name)
     result.run_times_s[run.name] = float(wall)
+    if cpu is not None:
+        result.run_cpu_s[run.name] = float(cpu)
 
 
 def _run_serial(pending, groups, result: StudyResult, progress) -> None:
@@ -426,8 +499,8 @@ def _run_serial(pending, groups, result: StudyResult, progress) -> None:
             result.failed[run.name] = f"basis: {basis_errors[group]}"
         else:
             try:
-                ds, wall = execute_run(run.to_dict())
-                _store(result, run, ds, wall)
+                out, attrs, wall, cpu = _run_task(run.to_dict(), run.name, run.key)
+                _store(result, run, _to_dataset(out, attrs), wall, cpu)
             except SlabtrackInputError:
                 raise
             except Exception as err:  # noqa: BLE001
@@ -436,28 +509,77 @@ def _run_serial(pending, groups, result: StudyResult, progress) -> None:
             progress(1)
 
 
+#: Dask settings of :func:`local_cluster`.  The defaults poll several times a second in every process
+#: (worker profiler every 10 ms, event-loop tick every 20 ms, system and memory monitors): measured
+#: ≈0.12 CPU-s per second of wall time for a 2-worker cluster sitting idle, ≈0.015 with these — on 2
+#: cores that was ≈6 % of the machine taken from the runs.  Work stealing stays on.
+QUIET_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.tick.limit": "30s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.system-monitor.disk": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any) -> Any:
+    """The ``distributed.LocalCluster`` :func:`run_study` starts: ``n_workers`` processes ×
+    ``threads_per_worker`` threads, single-threaded BLAS/OpenMP/numba in every worker (no
+    oversubscription of the cores by the workers' own thread pools), no dashboard, quiet monitoring
+    (:data:`QUIET_CLUSTER_CONFIG`).  ``kwargs`` go to ``LocalCluster``."""
+    import dask
+    from distributed import LocalCluster
+
+    # BLAS/OpenMP must be limited before numpy loads (distributed's default pre-spawn-environ already
+    # does, and sets them in this process too); numba only reads NUMBA_NUM_THREADS when imported, which
+    # a worker does after its environment is set, so it need not leak into this process.  A variable
+    # already set in the environment wins (distributed's rule).
+    pre_spawn = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        pre_spawn.setdefault(var, 1)
+    environ = {"NUMBA_NUM_THREADS": 1, **(dask.config.get("distributed.nanny.environ", default={}) or {})}
+    options: dict[str, Any] = {"n_workers": n_workers, "threads_per_worker": threads_per_worker,
+                               "processes": True, "dashboard_address": None, "silence_logs": logging.ERROR}
+    with dask.config.set({**QUIET_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ": pre_spawn,
+                          "distributed.nanny.environ": environ}):
+        return LocalCluster(**{**options, **kwargs})
+
+
+def _submit_warm_up(client: Any, pending: Sequence[RunSpec]) -> list[Any]:
+    """One warm-up task per worker (imports of the tasks' modules), ahead of everything else: the
+    workers not computing the basis would otherwise sit idle until it is done and only then import."""
+    tasks = sorted({r.task for r in pending} | {t for r in pending if (t := basis_task_of(r)) is not None})
+    if not any(getattr(resolve_task(t), "imports", ()) for t in tasks):
+        return []
+    try:
+        workers = list(client.scheduler_info()["workers"])
+    except Exception:  # noqa: BLE001 — warm-up is an optimisation only
+        return []
+    return [client.submit(_warm_up, tasks, key=f"warm-up-{i}-{uuid.uuid4().hex[:8]}", workers=[w],
+                          allow_other_workers=False, pure=False, priority=100)
+            for i, w in enumerate(workers)]
+
+
 def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, address,
               max_parallel_bases: int | None = None) -> None:
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     cluster = None
+    # set_as_default=False: do not hijack the caller's default client (nor make xarray use
+    # distributed locks for our writes, see _local_write_locks)
     if address is None:
-        cluster = LocalCluster(
-            n_workers=n_workers,
-            threads_per_worker=threads_per_worker,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
-        client = Client(cluster)
+        cluster = local_cluster(n_workers, threads_per_worker)
+        client = Client(cluster, set_as_default=False)
         result.executor = f"dask LocalCluster ({n_workers} workers × {threads_per_worker} thread)"
     else:
         try:
-            client = Client(address, timeout="20s")
+            client = Client(address, timeout="20s", set_as_default=False)
         except OSError as err:
             raise SlabtrackInputError("study.scheduler_address", f"cannot connect to {address}: {err}") from None
         result.executor = f"dask scheduler {address}"
     try:
+        _warm_up_futures = _submit_warm_up(client, pending)  # held until the end (a released future may be cancelled)
         basis_futures: dict[str, Any] = {}
         order: list[Any] = []
         for g, (task, cfg, opts) in groups.items():
@@ -470,18 +592,19 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
         futures = {}
         for run in pending:
             deps = [basis_futures[g]] if (g := _group_of(run)) is not None else []
-            fut = client.submit(execute_run, run.to_dict(), *deps, key=f"run-{run.name}", pure=False)
+            fut = client.submit(_execute_run_remote, run.to_dict(), run.name, run.key, *deps,
+                                key=f"run-{run.name}", pure=False)
             futures[fut] = run
         basis_set = set(order)
-        for fut in as_completed(list(futures) + order):
+        for fut in as_completed(list(futures) + order, loop=client.loop):
             if fut in basis_set:
                 if progress is not None:
                     progress(1)
                 continue
-            run = futures[fut]
+            run = futures.pop(fut)
             try:
-                ds, wall = fut.result()
-                _store(result, run, ds, wall)
+                out, attrs, wall, cpu = fut.result()
+                _store(result, run, _to_dataset(out, attrs), wall, cpu)
             except SlabtrackInputError:
                 raise
             except Exception as err:  # noqa: BLE001
@@ -666,6 +789,8 @@ def task_simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> di
 task_simulate.basis_task = "slabtrack.study:basis_simulate"
 task_simulate.basis_options = ("panel_state",)
 task_simulate.uses_seed = True
+task_simulate.imports = ("slabtrack.dynamics_studies",)
+basis_simulate.imports = task_simulate.imports
 
 
 def task_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> dict[str, float]:
@@ -686,3 +811,5 @@ def basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str
 task_stress.basis_task = "slabtrack.study:basis_stress"
 task_stress.basis_options = ("panel_state",)
 task_stress.uses_seed = True
+task_stress.imports = ("slabtrack.dynamics_studies", "slabtrack.stress.analysis")
+basis_stress.imports = task_stress.imports

@@ -20,7 +20,9 @@ class ModalConfig(StrictModel):
         "component mode synthesis (3D tracks, cut at the panel joints), or auto by size",
     )
     cms_min_dofs: int = Field(
-        default=100_000, ge=1, description="auto: component mode synthesis for 3D tracks from this many DOFs"
+        default=20_000, ge=1,
+        description="auto: component mode synthesis for 3D tracks from this many DOFs (the 0.26 m study "
+        "model of Fig. 12 has 24 666)",
     )
     cms_mode_factor: float = Field(
         default=3.0, ge=1.2, le=6.0,
@@ -33,7 +35,15 @@ class ModalConfig(StrictModel):
     dense_max_dofs: int = Field(default=2000, ge=1, description="auto: dense eigensolver up to this many DOFs")
     modes_per_slice: int = Field(default=300, ge=10, description="Lanczos modes per spectrum slice")
     complex_dense_max_modes: int = Field(
-        default=4000, ge=1, description="complex step: dense LAPACK eig up to this many real modes, else Arnoldi"
+        default=4000, ge=1,
+        description="complex step: dense LAPACK eig while the largest decoupled block has at most this many "
+        "real modes, else Arnoldi",
+    )
+    complex_decouple_tol: float = Field(
+        default=1e-6, ge=0, lt=1e-2,
+        description="complex step: real modes whose damping coupling |C_ij|/√(C_ii C_jj) is below this are "
+        "solved in separate blocks (the mirror-symmetric 3D track splits in two, 4× faster; 0: one block) "
+        "[assumption]",
     )
     complex_coverage_damping: float = Field(
         default=0.3, gt=0, le=1.0,

@@ -11,6 +11,13 @@ Kept: |λ|/2π < f_max.  One eigenvalue of each conjugate pair (Im λ > 0) is st
 real (over-damped) eigenvalues with weight 1 (``slabtrack.modal.basis``).  When the real basis is
 complete (the dense path), the result is the exact complex modal decomposition of the full model.
 
+Decoupling: ``C_r`` and Ω² often split into independent blocks — the 3D track is mirror-symmetric
+about its centre line, so symmetric and antisymmetric real modes are not coupled by C (φ_sᵀCφ_a = 0).
+The modes are grouped into the connected components of the coupling graph (|C_r,ij| > ``decouple_tol``
+· √(C_r,ii C_r,jj)) and each component's state matrix is solved on its own: exact up to the dropped
+entries (reported in ``info``; ≈ 6·10⁻⁸ relative at the 0.22 m mesh, eigenvalue error ≈ 10⁻¹² vs the
+undivided solve) and 4× cheaper for two halves.
+
 Static correction [assumption, default off]: residual flexibility of the dropped modes at chosen
 DOFs, ``R = K⁻¹ − (−Σ_kept φφᵀ/λ)`` (both members of each pair), spec §3.
 """
@@ -22,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as sla
 
 from slabtrack.errors import NumericalCheckError
@@ -62,29 +70,77 @@ def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256) -> np.nda
     return upper + np.triu(out, 1).T
 
 
+def decoupled_blocks(Cr: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, float]:
+    """Group modes into independent blocks of the damping coupling (module doc, "Decoupling").
+
+    Returns (labels, dropped): ``labels[i]`` is the block of mode i (connected components of the
+    graph |C_ij| > tol·√(C_ii C_jj), largest block first) and ``dropped`` the largest relative
+    coupling |C_ij|/√(C_ii C_jj) between different blocks, i.e. what the block solve neglects.
+    Undamped modes (C_ii = 0, so the whole row is 0 since C_r ⪰ 0) are blocks of their own."""
+    m = Cr.shape[0]
+    d = np.sqrt(np.maximum(np.diag(Cr), 0.0))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(d > 0, 1.0 / d, 0.0)
+    rel = np.abs(Cr) * inv[:, None] * inv[None, :]
+    np.fill_diagonal(rel, 0.0)
+    _n, labels = csgraph.connected_components(sp.csr_matrix(rel > tol), directed=False)
+    sizes = np.bincount(labels)
+    rank = np.empty_like(sizes)
+    rank[np.argsort(-sizes, kind="stable")] = np.arange(sizes.size)
+    labels = rank[labels]
+    across = labels[:, None] != labels[None, :]
+    dropped = float(rel[across].max(initial=0.0)) if m > 1 else 0.0
+    return labels, dropped
+
+
+def _dense_blocks(omega2: np.ndarray, Cr: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every eigenpair of λ²x + λC_r x + Ω²x = 0, one LAPACK ``eig`` of the state matrix
+    [[0, I], [−Ω², −C_b]] per block; x is zero outside its block."""
+    m = omega2.size
+    lams, cols = [], []
+    for b in range(int(labels.max()) + 1 if m else 0):
+        idx = np.flatnonzero(labels == b)
+        k = idx.size
+        S = np.zeros((2 * k, 2 * k))
+        S[:k, k:] = np.eye(k)
+        S[k:, :k] = -np.diag(omega2[idx])
+        S[k:, k:] = -Cr[np.ix_(idx, idx)]
+        lam, V = la.eig(S, overwrite_a=True, check_finite=False)
+        X = np.zeros((m, 2 * k), dtype=complex)
+        X[idx] = V[:k]
+        lams.append(lam)
+        cols.append(X)
+    return np.concatenate(lams), np.concatenate(cols, axis=1)
+
+
 def complex_modes(
     real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol: float = 1e-9, method: str = "auto",
     dense_max_modes: int = 2000, per_shift: int = 300, coverage_damping: float = 0.3,
+    decouple_tol: float = 1e-6,
 ) -> ComplexModes:
     """Complex eigen-solution of the damped track projected on ``real`` (spec §3).
 
-    ``method``: "dense" (LAPACK on the 2m state matrix, every eigenvalue), "arnoldi" (shift-invert
-    Arnoldi at imaginary shifts, only |λ| < ω_cut; see :func:`_arnoldi_eigs`), "auto" (dense for
-    m ≤ ``dense_max_modes`` or an infinite cutoff)."""
+    ``method``: "dense" (LAPACK on the state matrix of each decoupled block, every eigenvalue),
+    "arnoldi" (shift-invert Arnoldi at imaginary shifts, only |λ| < ω_cut; see
+    :func:`_arnoldi_eigs`), "auto" (dense when the largest block has ≤ ``dense_max_modes`` modes or
+    the cutoff is infinite).  ``decouple_tol``: see :func:`decoupled_blocks`; 0 solves one block."""
     m = real.n_modes
     if m == 0:
         return ComplexModes(np.zeros(0, complex), np.zeros(0), np.zeros((0, 0), complex), 0, 0)
     Cr = project_damping(real.Phi, C)
     w_cut = 2 * np.pi * float(f_max_hz)
-    use_dense = method == "dense" or (method == "auto" and (m <= dense_max_modes or not np.isfinite(w_cut)))
+    if decouple_tol > 0:
+        labels, dropped = decoupled_blocks(Cr, decouple_tol)
+    else:
+        labels, dropped = np.zeros(m, dtype=np.int64), 0.0
+    sizes = np.bincount(labels)
+    use_dense = method == "dense" or (
+        method == "auto" and (int(sizes.max()) <= dense_max_modes or not np.isfinite(w_cut))
+    )
     if use_dense:
-        S = np.zeros((2 * m, 2 * m))
-        S[:m, m:] = np.eye(m)
-        S[m:, :m] = -np.diag(real.omega2)
-        S[m:, m:] = -Cr
-        lam, V = la.eig(S, overwrite_a=True, check_finite=False)
-        X = V[:m]
-        info = {"method": "dense", "complete": True}
+        lam, X = _dense_blocks(real.omega2, Cr, labels)
+        info = {"method": "dense", "complete": True, "n_blocks": int(sizes.size),
+                "largest_blocks": sizes[:4].tolist(), "dropped_coupling": dropped}
     else:
         lam, X, info = _arnoldi_eigs(real.omega2, Cr, w_cut, per_shift, coverage_damping)
     below = np.abs(lam) < w_cut
@@ -104,7 +160,7 @@ def complex_modes(
         idx = np.argmax(np.abs(for_real), axis=0)
         phase = for_real[idx, np.arange(rk.size)] / np.abs(for_real[idx, np.arange(rk.size)])
         X[:, rk] = (for_real / phase).real
-    a = np.einsum("ir,ij,jr->r", X, Cr, X) + 2 * lam * np.einsum("ir,ir->r", X, X)
+    a = np.einsum("ir,ir->r", X, Cr @ X) + 2 * lam * np.einsum("ir,ir->r", X, X)
     if np.any(np.abs(a) < 1e-300):
         raise NumericalCheckError("complex-mode normalisation", "ψᵀA_tψ vanishes (defective eigenvalue)")
     Z = X / np.sqrt(a)

@@ -227,9 +227,10 @@ def sturm_count(K: sp.spmatrix, M: sp.spmatrix, sigma: float, backend: str = "au
 
 
 def check_m_orthonormal(
-    Phi: np.ndarray, M: sp.spmatrix, tol: float = 1e-6, exact_limit: float = 2e10, seed: int = 0
+    Phi: np.ndarray, M: Any, tol: float = 1e-6, exact_limit: float = 2e10, seed: int = 0
 ) -> float:
-    """Check ``ΦᵀMΦ = I``; returns the (estimated) Frobenius norm of ``ΦᵀMΦ − I``.
+    """Check ``ΦᵀMΦ = I``; returns the (estimated) Frobenius norm of ``ΦᵀMΦ − I``.  ``M``: a matrix or
+    any operator with ``M @ X``.
 
     Exact when n·m² ≤ ``exact_limit`` flops, else estimated from 8 Gaussian probes z:
     E‖(G − I)z‖² = ‖G − I‖_F².  Raises :class:`NumericalCheckError` above ``tol``."""
@@ -299,8 +300,8 @@ def _dense_modes(K: sp.csc_matrix, M: sp.csc_matrix, lam_max: float) -> RealMode
 
 
 def _sliced_modes(
-    K: sp.csc_matrix,
-    M: sp.csc_matrix,
+    K: sp.csc_matrix | None,
+    M: Any,
     lam_max: float,
     per_slice: int,
     tol: float,
@@ -309,9 +310,22 @@ def _sliced_modes(
     drop_slice: int | None,
     backend: str = "auto",
     lanczos: str = "block",
+    factor: Callable[[float], Any] | None = None,
 ) -> RealModes:
-    n = K.shape[0]
-    top = ShiftFactor(K, M, lam_max, backend)
+    """Spectrum slicing of K φ = λ M φ up to ``lam_max`` (module doc).
+
+    ``factor(σ)``: the factorisation of K − σM used for the Sturm count and the shift-invert
+    solves, an object with ``solve(b)`` (multi-RHS), ``nu``, ``nnz``, ``backend`` and ``free()``;
+    default :class:`ShiftFactor` of the sparse K, M.  With a ``factor`` the block Lanczos only needs
+    ``M @ X`` and ``M.shape`` (e.g. a structured operator, :mod:`slabtrack.modal.cms`) and K may be
+    None; the ARPACK variant needs the matrices."""
+    n = M.shape[0]
+    if factor is not None and lanczos != "block":
+        raise ValueError("a factor factory needs lanczos='block'")
+    if factor is None and K is None:
+        raise ValueError("K is needed without a factor factory")
+    make = factor if factor is not None else lambda s: ShiftFactor(K, M, s, backend)
+    top = make(lam_max)
     nu_total = top.nu
     top_nnz = top.nnz
     top_backend = top.backend
@@ -343,7 +357,7 @@ def _sliced_modes(
                 # Last slice: shift mid-way in the gap to λ_max; the k nearest are exactly the gap.
                 sigma = 0.5 * (upper + lam_max)
         t_fac = time.perf_counter()
-        fac = ShiftFactor(K, M, sigma, backend)
+        fac = make(sigma)
         t_fac = time.perf_counter() - t_fac
         t_lan = time.perf_counter()
         need_below = fac.nu - found_below  # eigenvalues in (upper, σ) still to find
@@ -441,7 +455,7 @@ def _arpack_slice(K, M, fac: ShiftFactor, sigma: float, upper: float, k: int, to
     raise NumericalCheckError("spectrum slicing", f"slice at σ = {sigma:.6g} did not reach the previous one")
 
 
-def _m_orthonormalise(W: np.ndarray, M: sp.spmatrix, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _m_orthonormalise(W: np.ndarray, M: Any, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Cholesky QR in the M inner product (twice); returns (Q, R) with W = Q R, QᵀMQ = I."""
     R_total = np.eye(W.shape[1])
     for _ in range(2):
@@ -464,7 +478,7 @@ def _m_orthonormalise(W: np.ndarray, M: sp.spmatrix, rng: np.random.Generator) -
 
 
 def _block_lanczos(
-    K: sp.spmatrix, M: sp.spmatrix, fac: ShiftFactor, sigma: float, need_below: int, reach: float | None,
+    K: sp.spmatrix | None, M: Any, fac: Any, sigma: float, need_below: int, reach: float | None,
     k_hint: int, tol: float, block: int | None = None, seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Shift-invert block Lanczos for the eigenvalues of K φ = λ M φ nearest σ, with full
@@ -474,8 +488,9 @@ def _block_lanczos(
     Runs until (i) ``need_below`` converged eigenvalues lie in (σ − reach, σ) — the exact number from
     the inertia count —, and (ii) the trusted radius r (distance of the nearest unconverged Ritz
     value, every converged one inside it) is ≥ ``reach`` (first slice: ≥ ``k_hint`` converged).
-    Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending."""
-    n = K.shape[0]
+    Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending.  Only ``M @ X``,
+    ``M.shape`` and ``fac.solve`` are used (K is not needed: the operator is (K − σM)⁻¹M)."""
+    n = M.shape[0]
     rng = np.random.default_rng(seed)
     target = max(k_hint, need_below + 10)
     if block is None:

@@ -69,6 +69,9 @@ def _options(cfg: ModalConfig, method: str) -> dict[str, Any]:
         "all_modes": cfg.all_modes,
         "complex_coverage_damping": cfg.complex_coverage_damping,
     }
+    if cfg.complex_decouple_tol != ModalConfig.model_fields["complex_decouple_tol"].default:
+        # The default split drops only round-off couplings (≈10⁻¹² in λ), so it keeps the cache key.
+        opts["complex_decouple_tol"] = cfg.complex_decouple_tol
     if method == "cms":  # a Ritz basis: a different basis from the exact one
         opts |= {"method": "cms", "cms_mode_factor": cfg.cms_mode_factor}
     return opts
@@ -134,7 +137,7 @@ def modal_basis(
     f_keep = float("inf") if cfg.all_modes else cfg.fmax
     cm = complex_modes(
         real, model.C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
-        coverage_damping=cfg.complex_coverage_damping,
+        coverage_damping=cfg.complex_coverage_damping, decouple_tol=cfg.complex_decouple_tol,
     )
     t_complex = time.perf_counter() - t0 - t_real
     real_shapes = np.ascontiguousarray(real.Phi[keep])
