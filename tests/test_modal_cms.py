@@ -169,6 +169,34 @@ def test_sliced_reduced_solve_equals_dense(track, cms_by_factor):
     assert check_m_orthonormal(sliced.Phi, m.M, 1e-8) < 1e-8
 
 
+def test_sliced_cms_modes_keep_the_mirror_symmetry_split(track, cms_by_factor):
+    """The 3D track is mirror-symmetric about its centre line, so the damping projected on pure
+    symmetric/antisymmetric real modes splits into blocks (slabtrack.modal.complex.decoupled_blocks).
+    Reference: the block structure of C_r with the dense reduced solve (machine-precision vectors).
+    The sliced solve with a loose Lanczos tolerance (10⁻⁶) gives the same blocks, and its final
+    Rayleigh–Ritz step makes ΦᵀKΦ diagonal and ΦᵀMΦ = I to round-off (without that step both are off
+    by ≈ 7·10⁻¹² / 10⁻¹¹ here, measured; with it ≈ 10⁻¹³ / 10⁻¹⁴).  On this small track the vectors do not mix
+    even without the step; at the reference the split was lost (benchmarks/RESULTS.md)."""
+    from slabtrack.modal.complex import decoupled_blocks, project_damping
+
+    _, m = track
+    sliced = cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
+                       sub_f_max_hz=4.0 * F_CHECK, dense_reduced_max=0, modes_per_slice=60, tol=1e-6)
+    dense = cms_by_factor[4.0]
+    blocks = {}
+    for name, modes in (("dense", dense), ("sliced", sliced)):
+        labels, dropped = decoupled_blocks(project_damping(modes.Phi, m.C), 1e-6)
+        blocks[name] = np.bincount(labels)
+        assert dropped < 1e-6
+    assert blocks["dense"].size >= 2
+    np.testing.assert_array_equal(np.sort(blocks["sliced"]), np.sort(blocks["dense"]))
+    H = sliced.Phi.T @ (m.K @ sliced.Phi)
+    off = H - np.diag(np.diag(H))
+    assert np.abs(off).max() < 1e-12 * np.abs(np.diag(H)).max()
+    G = sliced.Phi.T @ (m.M @ sliced.Phi)
+    assert np.abs(G - np.eye(G.shape[0])).max() < 1e-12
+
+
 # ---- the reduced-space solver on its own (reduced model of the small track, substructure modes up to
 # 2 × F_CHECK to keep the fixture cheap)
 

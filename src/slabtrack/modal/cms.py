@@ -604,8 +604,28 @@ def _reduced_modes_sliced(
         modes = _sliced_modes(None, _Identity(red.shape[0]), lam_max, modes_per_slice, tol, progress,
                               progress_total, None, factor=lambda s: _StandardShiftFactor(chol, s))
         X = chol.solve_Lt(modes.Phi)
+    omega2, X = _reduced_rayleigh_ritz(red, X, Mr @ X)
     check_m_orthonormal(X, Mr, 1e-6)
-    return modes.omega2, X, modes.meta["slices"]
+    return omega2, X, modes.meta["slices"]
+
+
+def _reduced_rayleigh_ritz(red: _ReducedModel, X: np.ndarray, MX: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One Rayleigh–Ritz step of (K_r, M_r) on span(X) (dense m × m pencil, n·m² work).
+
+    Why: slices come from different shifts and Lanczos runs, so the vectors of close eigenvalues in
+    different slices, or far from their shift, are mixed at the solver tolerance.  The eigenvalues are
+    fine, but mixed vectors of a mirror-symmetric/antisymmetric pair break the symmetry the complex
+    step splits on (:func:`slabtrack.modal.complex.decoupled_blocks`).  Ritz vectors of the whole
+    (nearly invariant) subspace separate such pairs and make XᵀM_rX = I, XᵀK_rX = diag to round-off."""
+    ne = red.n_eta
+    KX = np.empty_like(X)
+    KX[:ne] = red.mu[:, None] * X[:ne]
+    KX[ne:] = red.Kgg @ X[ne:]
+    H = X.T @ KX
+    G = X.T @ MX
+    del KX
+    w, Q = la.eigh(0.5 * (H + H.T), 0.5 * (G + G.T), driver="gvd", check_finite=False)
+    return w, X @ Q
 
 
 def _reduced_modes_dense(red: _ReducedModel, lam_max: float) -> tuple[np.ndarray, np.ndarray]:
