@@ -143,7 +143,7 @@ def test_block_solve_of_symmetric_3d_track_equals_full_state_space():
     cm = complex_modes(real, model.C, np.inf)
     info = cm.info
     assert info["n_blocks"] >= 2 and info["largest_blocks"][0] < 0.6 * n  # split, not peeled off
-    assert info["dropped_coupling"] < 1e-6
+    assert info["dropped_coupling"] <= 1e-5  # the default complex_decouple_tol
     S = np.block([[np.zeros((n, n)), np.eye(n)], [-la.solve(M, K), -la.solve(M, C)]])
     ref = la.eigvals(S)
     lam = np.concatenate([cm.lam, np.conj(cm.lam[cm.weight == 2])])
@@ -154,3 +154,37 @@ def test_block_solve_of_symmetric_3d_track_equals_full_state_space():
     undivided = complex_modes(real, model.C, np.inf, decouple_tol=0.0)
     assert undivided.info["n_blocks"] == 1
     assert np.allclose(np.sort(np.abs(undivided.lam)), np.sort(np.abs(cm.lam)), rtol=1e-9)
+
+
+def test_dropped_coupling_moves_eigenvalues_by_less_than_the_tolerance():
+    """Error bound of the block solve [derivation in docs/modal.md]: dropping cross-block couplings
+    |E_ij| ≤ ε√(C_ii C_jj) moves each eigenvalue by ≲ ε·ζ_max·|λ| (first order vanishes for a mode
+    inside one block; a near-degenerate cross pair moves by ≈ E_ij/2).  Reference: the undivided
+    LAPACK solve of the same perturbed projected problem (all modes of a small 3D track, cross-block
+    couplings of relative size ε = 10⁻⁵ added at random)."""
+    from slabtrack.config import load_config
+    from slabtrack.fe.track3d import build_track3d
+    from slabtrack.modal.complex import _dense_blocks, project_damping
+
+    cfg = load_config(None, {"track": {"layout": {"n_seats": 9, "seats_per_panel": 3, "shell_panels": 1},
+                                       "mesh": {"element_size": 0.6}}})
+    model = build_track3d(cfg)
+    real = real_modes(model.K, model.M, 3000.0, method="dense")
+    Cr = project_damping(real.Phi, model.C)
+    labels, _ = decoupled_blocks(Cr, 1e-6)
+    eps = 1e-5
+    d = np.sqrt(np.diag(Cr))
+    rng = np.random.default_rng(7)
+    E = rng.uniform(-1.0, 1.0, Cr.shape) * eps * np.outer(d, d)
+    E = np.triu(E, 1)
+    E = (E + E.T) * (labels[:, None] != labels[None, :])
+    Cp = Cr + E
+    lab_p, dropped = decoupled_blocks(Cp, 10 * eps)
+    np.testing.assert_array_equal(lab_p, labels)  # the weak couplings are cut, nothing else
+    assert eps / 2 < dropped <= eps
+    lam_b, _ = _dense_blocks(real.omega2, Cp, lab_p)
+    lam_u, _ = _dense_blocks(real.omega2, Cp, np.zeros_like(lab_p))
+    order_b, order_u = np.lexsort((lam_b.imag, lam_b.real)), np.lexsort((lam_u.imag, lam_u.real))
+    rel = np.abs(lam_b[order_b] - lam_u[order_u]) / np.abs(lam_u[order_u])
+    zeta_max = float(np.max(-lam_u.real / np.abs(lam_u)))
+    assert rel.max() <= eps * max(zeta_max, 1e-3)

@@ -40,7 +40,7 @@ class ModalConfig(StrictModel):
         "real modes, else Arnoldi",
     )
     complex_decouple_tol: float = Field(
-        default=1e-6, ge=0, lt=1e-2,
+        default=1e-5, ge=0, lt=1e-2,
         description="complex step: real modes whose damping coupling |C_ij|/√(C_ii C_jj) is below this are "
         "solved in separate blocks (the mirror-symmetric 3D track splits in two, 4× faster; 0: one block) "
         "[assumption]",

@@ -16,7 +16,10 @@ about its centre line, so symmetric and antisymmetric real modes are not coupled
 The modes are grouped into the connected components of the coupling graph (|C_r,ij| > ``decouple_tol``
 · √(C_r,ii C_r,jj)) and each component's state matrix is solved on its own: exact up to the dropped
 entries (reported in ``info``; ≈ 6·10⁻⁸ relative at the 0.22 m mesh, eigenvalue error ≈ 10⁻¹² vs the
-undivided solve) and 4× cheaper for two halves.
+undivided solve) and 4× cheaper for two halves.  Dropping couplings ≤ ε moves an eigenvalue by
+≲ ε·ζ_max·|λ| (first order only for near-degenerate cross pairs, else ε²; measured 3·10⁻⁹ at
+ε = 10⁻⁵ on a small track), far below the truncation error of the real basis; the default ε = 10⁻⁵
+clears the ≈ 10⁻⁶ mixing of close symmetric/antisymmetric pairs left by the iterative real solvers.
 
 Static correction [assumption, default off]: residual flexibility of the dropped modes at chosen
 DOFs, ``R = K⁻¹ − (−Σ_kept φφᵀ/λ)`` (both members of each pair), spec §3.
@@ -70,7 +73,7 @@ def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256) -> np.nda
     return upper + np.triu(out, 1).T
 
 
-def decoupled_blocks(Cr: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, float]:
+def decoupled_blocks(Cr: np.ndarray, tol: float = 1e-5) -> tuple[np.ndarray, float]:
     """Group modes into independent blocks of the damping coupling (module doc, "Decoupling").
 
     Returns (labels, dropped): ``labels[i]`` is the block of mode i (connected components of the
@@ -116,7 +119,7 @@ def _dense_blocks(omega2: np.ndarray, Cr: np.ndarray, labels: np.ndarray) -> tup
 def complex_modes(
     real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol: float = 1e-9, method: str = "auto",
     dense_max_modes: int = 2000, per_shift: int = 300, coverage_damping: float = 0.3,
-    decouple_tol: float = 1e-6,
+    decouple_tol: float = 1e-5,
 ) -> ComplexModes:
     """Complex eigen-solution of the damped track projected on ``real`` (spec §3).
 
