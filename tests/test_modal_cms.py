@@ -268,3 +268,27 @@ def test_reduced_sliced_modes_equal_dense(reduced, form):
     np.testing.assert_allclose(ws, wd, rtol=1e-9)
     np.testing.assert_allclose(Xs.T @ Mr @ Xs, np.eye(ws.size), rtol=0, atol=1e-8)
     assert np.min(_cluster_cosines(wd, Xs.T @ Mr @ Xd)) > 1 - 1e-8
+
+
+def test_blocked_expansion_equals_whole_width_formula(track):
+    """Reference: the Craig–Bampton transformation written out, Φ_Γ = X_Γ and
+    Φ_s = Φ_s,η X_η + Ψ_s X_Γs per substructure, at full width.  The memory-saving expansion works
+    in column blocks (a tiny block size forces many) and must give the same Φ."""
+    from slabtrack.modal.cms import _expand
+
+    _, m = track
+    K, M = sp.csr_matrix(m.K), sp.csr_matrix(m.M)
+
+    def reduced_model():
+        return _craig_bampton(K, M, m.parts["dof_x"], track_cuts(m.parts), 2.0 * F_CHECK,
+                              sub_dense_max=4000, modes_per_slice=300, tol=1e-10)
+
+    red, G = reduced_model()
+    X = np.random.default_rng(3).standard_normal((red.shape[0], 37))
+    ref = np.zeros((K.shape[0], X.shape[1]))
+    ref[G] = X[red.n_eta:]
+    for k, c in enumerate(red.comps):
+        ref[c.interior] = c.Phi @ X[red.eta_off[k]:red.eta_off[k + 1]] + c.Psi @ X[red.n_eta + c.gamma]
+    blocked = _expand(K.shape[0], G, red, X, block_bytes=8 * 50 * 5)  # ~5 columns per block
+    np.testing.assert_allclose(blocked, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    assert all(c.Phi is None and c.Psi is None for c in red.comps)  # bases released as it goes

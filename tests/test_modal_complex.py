@@ -188,3 +188,18 @@ def test_dropped_coupling_moves_eigenvalues_by_less_than_the_tolerance():
     rel = np.abs(lam_b[order_b] - lam_u[order_u]) / np.abs(lam_u[order_u])
     zeta_max = float(np.max(-lam_u.real / np.abs(lam_u)))
     assert rel.max() <= eps * max(zeta_max, 1e-3)
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_blocked_damping_projection_equals_dense(track, order):
+    """Reference: the dense product Φᵀ C Φ (numpy, C as a full matrix).  A tiny buffer size forces
+    many row blocks, and an F-ordered Φ must not change the result."""
+    from slabtrack.modal.complex import project_damping
+
+    C = track.C
+    n = C.shape[0]
+    Phi = np.asarray(np.random.default_rng(5).standard_normal((n, 23)), order=order)
+    ref = Phi.T @ (C.toarray() @ Phi)
+    got = project_damping(Phi, C, block=4, block_bytes=8 * 23 * 7)  # 7 rows per block
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    np.testing.assert_array_equal(got, got.T)

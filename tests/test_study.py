@@ -398,3 +398,24 @@ def test_examples_are_valid_and_quick_toml_is_the_quick_plan():
     assert load_config(root / "quick.toml").study.reproduce == default.study.quick
     runs = expand_study(load_config(root / "sweep.toml"))
     assert sorted(Counter(r.sweep for r in runs).items()) == [("classes", 12), ("co2", 6)]
+
+
+def test_basis_groups_follow_the_sections_the_basis_depends_on():
+    """A cracked panel's basis depends on the RC model (``rc``) and the stress basis also on
+    ``stress`` (its recovery points enter the cached extras); an uncracked passage depends on
+    neither.  Runs that differ there get their own basis task, the others share one."""
+    from slabtrack.study import _group_of
+
+    base = load_config(None)
+
+    def groups(task, state, changes):
+        return {_group_of(make_run(base, "g", task, {**c, "simulation.seed": 1}, options={"panel_state": state}))
+                for c in changes}
+
+    rc = [{"rc.equivalent_mass": v} for v in ("follows_thickness", "keep_mass")]
+    assert len(groups("simulate", "uncracked", rc)) == 1
+    assert len(groups("simulate", "cracked_long", rc)) == 2
+    assert len(groups("stress", "cracked_long", rc)) == 2
+    pts = [{"stress.points": v} for v in ("gauss", "nodes")]
+    assert len(groups("stress", "uncracked", pts)) == 2
+    assert len(groups("simulate", "uncracked", pts)) == 1

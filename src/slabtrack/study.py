@@ -63,7 +63,8 @@ BUILTIN_TASKS: dict[str, str] = {
     "stress": "slabtrack.study:task_stress",
 }
 
-#: Config sections that define the dynamic track model and therefore its modal basis.
+#: Config sections that define the dynamic track model and therefore its modal basis (a task adds
+#: its own with a ``basis_sections(options)`` attribute, e.g. ``rc`` for a cracked panel).
 BASIS_SECTIONS = ("design", "materials", "track", "modal")
 
 RUNS_FOLDER = "runs"
@@ -245,10 +246,18 @@ def basis_options_of(run: RunSpec) -> dict[str, Any]:
     return {k: run.options[k] for k in names if k in run.options}
 
 
-def basis_key(config: dict[str, Any], options: dict[str, Any] | None = None) -> str:
+def basis_sections_of(run: RunSpec) -> tuple[str, ...]:
+    """Config sections the run's basis depends on: :data:`BASIS_SECTIONS` plus the task's
+    ``basis_sections(options)`` (so runs that differ there get separate basis tasks)."""
+    extra = getattr(resolve_task(run.task), "basis_sections", None)
+    return BASIS_SECTIONS + (tuple(extra(basis_options_of(run))) if extra is not None else ())
+
+
+def basis_key(config: dict[str, Any], options: dict[str, Any] | None = None,
+              sections: Sequence[str] = BASIS_SECTIONS) -> str:
     """Hash of the inputs that define the track model (and hence its modal basis)."""
     hashable = _hashable_config(config)
-    part: dict[str, Any] = {k: hashable.get(k) for k in BASIS_SECTIONS}
+    part: dict[str, Any] = {k: hashable.get(k) for k in sections}
     part["model"] = config.get("simulation", {}).get("model")
     part["options"] = options or {}
     return _hash(part, 16)
@@ -453,7 +462,7 @@ def _basis_groups(pending: Sequence[RunSpec]) -> dict[str, tuple[str, dict[str, 
 
 def _group_of(run: RunSpec) -> str | None:
     task = basis_task_of(run)
-    return None if task is None else f"{task}|{basis_key(run.config, basis_options_of(run))}"
+    return None if task is None else f"{task}|{basis_key(run.config, basis_options_of(run), basis_sections_of(run))}"
 
 
 @contextlib.contextmanager
@@ -786,8 +795,14 @@ def task_simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> di
     return out
 
 
+def _cracked_panel_sections(options: dict[str, Any]) -> tuple[str, ...]:
+    """A cracked panel's stiffness comes from the RC model (``rc`` section); an uncracked one's not."""
+    return () if options.get("panel_state", "uncracked") == "uncracked" else ("rc",)
+
+
 task_simulate.basis_task = "slabtrack.study:basis_simulate"
 task_simulate.basis_options = ("panel_state",)
+task_simulate.basis_sections = _cracked_panel_sections
 task_simulate.uses_seed = True
 task_simulate.imports = ("slabtrack.dynamics_studies",)
 basis_simulate.imports = task_simulate.imports
@@ -810,6 +825,7 @@ def basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str
 
 task_stress.basis_task = "slabtrack.study:basis_stress"
 task_stress.basis_options = ("panel_state",)
+task_stress.basis_sections = lambda options: ("stress",) + _cracked_panel_sections(options)
 task_stress.uses_seed = True
 task_stress.imports = ("slabtrack.dynamics_studies", "slabtrack.stress.analysis")
 basis_stress.imports = task_stress.imports

@@ -160,22 +160,14 @@ def cms_modes(
     red.Kgg = red.Mgg = None  # the expansion below needs the substructure bases only
     t_red = time.perf_counter() - t0 - t_sub
 
-    # ---- expansion Φ = T X
-    m = X.shape[1]
-    Phi = np.empty((n, m))
-    Phi[G] = X[n_eta:]
-    for k, c in enumerate(comps):
-        Phi[c.interior] = c.Phi @ X[eta_off[k] : eta_off[k + 1]] + c.Psi @ X[n_eta + c.gamma]
-        # Drop this component's reference: a substructure's modes are freed once every copy that
-        # reuses them is expanded (peak memory: Φ plus the substructures not yet expanded).
-        c.Phi = c.Psi = c.M_eta_gamma = None
-    del X
-    t_exp = time.perf_counter() - t0 - t_sub - t_red
-
-    # ---- completeness at f_check: Sturm count of the full model
+    # ---- completeness at f_check: Sturm count of the full model.  Factorised before the expansion so
+    # that the factor (≈ 1–2 GB at the reference mesh) never coexists with the full Φ (peak memory).
+    ts = time.perf_counter()
     fac = ShiftFactor(K, M, lam_check)
     nu_check = fac.nu
     fac.free()
+    del fac
+    t_sturm = time.perf_counter() - ts
     # Ritz values are upper bounds (k-th Ritz value ≥ k-th eigenvalue), so "no missed mode" means:
     # at least ν(f_check) Ritz values lie below f_check·(1 + check_tolerance).
     n_check = int(np.count_nonzero(omega2 < lam_check * (1.0 + check_tolerance) ** 2))
@@ -187,6 +179,13 @@ def cms_modes(
             f"the full K − λM counts {nu_check} below {f_check_hz:.6g} Hz; raise modal.cms_mode_factor "
             f"(substructure modes now up to {f_sub:.6g} Hz)",
         )
+
+    # ---- expansion Φ = T X
+    ts = time.perf_counter()
+    Phi = _expand(n, G, red, X)
+    del X
+    t_exp = time.perf_counter() - ts
+
     orth_err = check_m_orthonormal(Phi, M, 1e-6)
     residuals = _relative_residuals(K, M, Phi, omega2, lam_check, residual_sample)
     meta: dict[str, Any] = {
@@ -209,6 +208,7 @@ def cms_modes(
         "time_substructures_s": t_sub,
         "time_reduced_s": t_red,
         "time_expansion_s": t_exp,
+        "time_sturm_s": t_sturm,
         "reduced_slices": red_slices,
     }
     return RealModes(omega2, Phi, lam_check, nu_check, meta=meta)
@@ -287,6 +287,30 @@ def _craig_bampton(
     Mgg = 0.5 * (Mgg + Mgg.T)
     mu = np.concatenate([c.mu for c in comps])
     return _ReducedModel(mu, comps, eta_off, Kgg, Mgg), G
+
+
+def _expand(n: int, G: np.ndarray, red: _ReducedModel, X: np.ndarray, block_bytes: int = 1 << 27) -> np.ndarray:
+    """Full-space Ritz vectors Φ = T X (T: the Craig–Bampton transformation), n × m.
+
+    Written column block by column block (each product ≤ ``block_bytes``): a whole-width
+    ``c.Phi @ X_η + c.Psi @ X_Γ`` would hold three n_s × m temporaries next to Φ (≈ 3 GB for a
+    panel substructure of the reference mesh).  Each component's bases are dropped once it is
+    expanded, so a substructure's modes are freed when every copy that reuses them is done."""
+    comps, eta_off, n_eta = red.comps, red.eta_off, red.n_eta
+    m = X.shape[1]
+    Phi = np.empty((n, m))
+    Phi[G] = X[n_eta:]
+    for k, c in enumerate(comps):
+        X_eta = X[eta_off[k] : eta_off[k + 1]]
+        X_gamma = X[n_eta + c.gamma]
+        step = max(1, min(m, block_bytes // (8 * max(1, c.interior.size))))
+        for j0 in range(0, m, step):
+            j1 = min(m, j0 + step)
+            block = c.Phi @ X_eta[:, j0:j1]
+            block += c.Psi @ X_gamma[:, j0:j1]
+            Phi[c.interior, j0:j1] = block
+        c.Phi = c.Psi = c.M_eta_gamma = None
+    return Phi
 
 
 def _rayleigh_ritz(K: sp.spmatrix, M: sp.spmatrix, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -49,26 +49,32 @@ class ComplexModes:
     info: dict | None = None  # solver details (Arnoldi: shifts, coverage depth, completeness)
 
 
-def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256) -> np.ndarray:
+def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256, block_bytes: int = 1 << 27) -> np.ndarray:
     """``ΦᵀCΦ`` using only the DOFs where C has entries (C acts on the resilient layers only).
 
-    Column blocks of ``C Φ`` (n × ``block`` at a time) and only the upper block triangle are formed,
-    so the extra memory is O(n·block) and the flops n·m²/2 (BLAS-3)."""
+    ΦᵀCΦ = Σ_b Φ[R_b]ᵀ (C[R_b, :] Φ) over blocks R_b of the rows R where C has entries.  A block holds
+    three row buffers of about ``block_bytes`` each, never a copy of all of Φ[R] (about half of Φ
+    for the 3D track, which used to set the peak memory of the modal basis).  Within a block only the upper block triangle is formed
+    (column blocks of ``block``), so the flops are |R|·m² (BLAS-3)."""
     C = sp.csr_matrix(C)
     m = Phi.shape[1]
     rows = np.flatnonzero(np.diff(C.indptr))
     out = np.zeros((m, m))
     if rows.size == 0 or m == 0:
         return out
-    if rows.size < 0.7 * Phi.shape[0]:
-        P = Phi[rows]  # a smaller copy pays off
-        Cs = C[rows][:, rows]
-    else:
-        P, Cs = Phi, C
-    for j0 in range(0, m, block):
-        j1 = min(m, j0 + block)
-        Y = Cs @ P[:, j0:j1]
-        out[:j1, j0:j1] = P[:, :j1].T @ Y
+    n_rows = max(1, block_bytes // (8 * m))
+    for r0 in range(0, rows.size, n_rows):
+        rb = rows[r0 : r0 + n_rows]
+        Cb = C[rb]
+        cols = np.unique(Cb.indices)
+        # Φ[cols] is a C-ordered copy, so the sparse product never copies Φ itself (scipy ravels
+        # a non-C-contiguous dense operand).
+        W = Cb[:, cols] @ Phi[cols]
+        P = Phi[rb]
+        for j0 in range(0, m, block):
+            j1 = min(m, j0 + block)
+            out[:j1, j0:j1] += P[:, :j1].T @ W[:, j0:j1]
+        del P, W, Cb
     upper = np.triu(out)
     return upper + np.triu(out, 1).T
 
