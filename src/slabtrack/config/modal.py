@@ -35,9 +35,9 @@ class ModalConfig(StrictModel):
     dense_max_dofs: int = Field(default=2000, ge=1, description="auto: dense eigensolver up to this many DOFs")
     modes_per_slice: int = Field(default=300, ge=10, description="Lanczos modes per spectrum slice")
     complex_dense_max_modes: int = Field(
-        default=4000, ge=1,
+        default=5000, ge=1,
         description="complex step: dense LAPACK eig while the largest decoupled block has at most this many "
-        "real modes, else Arnoldi",
+        "real modes, else Arnoldi (dense is exact and, up to here, far faster; it needs ≈ 5·(2m)²·8 B)",
     )
     complex_decouple_tol: float = Field(
         default=1e-5, ge=0, lt=1e-2,

@@ -94,8 +94,9 @@ def modal_basis(
     :func:`slabtrack.modal.real.real_modes`, with Sturm and M-orthonormality checks) → projected
     complex modes (:func:`slabtrack.modal.complex.complex_modes`, a_r = 1) → rail shapes.
 
-    Memory: the full real basis Φ (n_dofs × n_real, ~2.3·10⁵ × 2000 × 8 B ≈ 3.7 GB for the 3D
-    reference model) lives only during the call.  The basis keeps Φ at the rail DOFs plus
+    Memory: the full real basis Φ (n_dofs × n_real, 201 774 × 3 529 × 8 B ≈ 5.7 GB for the 3D
+    reference model) lives only during the call, and nothing else of its size is held next to it
+    (the CMS expansion and the damping projection work in blocks; docs/modal.md, "Memory").  The basis keeps Φ at the rail DOFs plus
     ``keep_dofs`` (``real_dofs``/``real_shapes``) and the projection ``Z`` (n_real × n_modes), so a
     complex shape anywhere in ``real_dofs`` is ``real_shapes[rows] @ projection``
     (:meth:`ModalBasis.shapes_at`).  Per-mode data that needs the whole Φ (e.g. shell stress
