@@ -419,3 +419,13 @@ def test_basis_groups_follow_the_sections_the_basis_depends_on():
     pts = [{"stress.points": v} for v in ("gauss", "nodes")]
     assert len(groups("stress", "uncracked", pts)) == 2
     assert len(groups("simulate", "uncracked", pts)) == 1
+
+
+def test_run_key_ignores_execution_only_modal_fields():
+    """Where the modal cache lives and which complex solver runs do not change a result, so they
+    must not rename (and so invalidate) completed runs; a result-changing modal field must."""
+    base = load_config(None)
+    key = make_run(base, "k", "co2").key
+    assert make_run(base.updated({"modal": {"cache_dir": "/elsewhere"}}), "k", "co2").key == key
+    assert make_run(base.updated({"modal": {"complex_dense_max_modes": 123}}), "k", "co2").key == key
+    assert make_run(base.updated({"modal": {"fmax": 900.0}}), "k", "co2").key != key

@@ -50,6 +50,7 @@ import numpy as np
 import xarray as xr
 
 from slabtrack.config import SlabtrackConfig, validate_model
+from slabtrack.config.modal import EXECUTION_ONLY_FIELDS
 from slabtrack.config.study import SweepConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.io.atomic import write_text_atomic
@@ -113,11 +114,10 @@ class RunSpec:
 
 
 def _hashable_config(config: dict[str, Any]) -> dict[str, Any]:
-    """The config without fields that do not change a result (where the modal cache lives)."""
+    """The config without fields that do not change a result (where the modal cache lives, which
+    complex solver runs: ``config.modal.EXECUTION_ONLY_FIELDS``)."""
     out = {k: v for k, v in config.items() if k != "study"}
-    modal = dict(out.get("modal", {}))
-    modal.pop("cache_dir", None)
-    out["modal"] = modal
+    out["modal"] = {k: v for k, v in out.get("modal", {}).items() if k not in EXECUTION_ONLY_FIELDS}
     return out
 
 

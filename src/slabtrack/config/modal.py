@@ -8,6 +8,11 @@ from pydantic import Field
 
 from slabtrack.config.base import StrictModel
 
+#: Fields that choose where or how a basis is computed but not its result (the dense and the
+#: Arnoldi complex solvers return the same eigenpairs): left out of study run keys, so changing
+#: them does not invalidate completed runs.
+EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes")
+
 
 class ModalConfig(StrictModel):
     fmax: float = Field(default=1000.0, gt=0, description="keep complex modes with |λ|/2π below this, Hz")
