@@ -321,6 +321,8 @@ def test_dask_workers_single_threaded_and_load_the_basis_once(tmp_path):
     runs = [make_run(cfg, "s", "simulate", {"simulation.seed": s, "irregularity.track_class": c})
             for s in (1, 2) for c in ("A", "E")]
     with local_cluster(2, 1) as cluster, Client(cluster, set_as_default=False) as client:
+        # no per-worker memory limit (a 0.11 m cracked-panel basis needs ≈ 10 GiB in one worker)
+        assert all(w["memory_limit"] in (0, None) for w in client.scheduler_info()["workers"].values())
         for w in client.run(worker_settings).values():
             want = {v: os.environ.get(v, "1") for v in w["env"]}  # a variable set by the user wins
             assert w["env"] == want, w

@@ -536,7 +536,7 @@ def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any
     """The ``distributed.LocalCluster`` :func:`run_study` starts: ``n_workers`` processes ×
     ``threads_per_worker`` threads, single-threaded BLAS/OpenMP/numba in every worker (no
     oversubscription of the cores by the workers' own thread pools), no dashboard, quiet monitoring
-    (:data:`QUIET_CLUSTER_CONFIG`).  ``kwargs`` go to ``LocalCluster``."""
+    (:data:`QUIET_CLUSTER_CONFIG`), no per-worker memory limit.  ``kwargs`` go to ``LocalCluster``."""
     import dask
     from distributed import LocalCluster
 
@@ -548,8 +548,11 @@ def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         pre_spawn.setdefault(var, 1)
     environ = {"NUMBA_NUM_THREADS": 1, **(dask.config.get("distributed.nanny.environ", default={}) or {})}
+    # No per-worker memory limit: the default (machine memory / n_workers, terminate at 95 %) killed
+    # the worker computing a 0.11 m cracked-panel basis (≈ 10 GiB) and the retry started it afresh.
     options: dict[str, Any] = {"n_workers": n_workers, "threads_per_worker": threads_per_worker,
-                               "processes": True, "dashboard_address": None, "silence_logs": logging.ERROR}
+                               "processes": True, "dashboard_address": None, "silence_logs": logging.ERROR,
+                               "memory_limit": 0}
     with dask.config.set({**QUIET_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ": pre_spawn,
                           "distributed.nanny.environ": environ}):
         return LocalCluster(**{**options, **kwargs})
