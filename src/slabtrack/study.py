@@ -826,9 +826,14 @@ def basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str
     return str(basis.meta.get("cache_key", ""))
 
 
+def _stress_basis_sections(options: dict[str, Any]) -> tuple[str, ...]:
+    """The stress basis also stores per-mode resultants at the ``stress`` section's points."""
+    return ("stress",) + _cracked_panel_sections(options)
+
+
 task_stress.basis_task = "slabtrack.study:basis_stress"
 task_stress.basis_options = ("panel_state",)
-task_stress.basis_sections = lambda options: ("stress",) + _cracked_panel_sections(options)
+task_stress.basis_sections = _stress_basis_sections
 task_stress.uses_seed = True
 task_stress.imports = ("slabtrack.dynamics_studies", "slabtrack.stress.analysis")
 basis_stress.imports = task_stress.imports

@@ -52,10 +52,10 @@ class ComplexModes:
 def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256, block_bytes: int = 1 << 27) -> np.ndarray:
     """``ΦᵀCΦ`` using only the DOFs where C has entries (C acts on the resilient layers only).
 
-    ΦᵀCΦ = Σ_b Φ[R_b]ᵀ (C[R_b, :] Φ) over blocks R_b of the rows R where C has entries.  A block holds
-    three row buffers of about ``block_bytes`` each, never a copy of all of Φ[R] (about half of Φ
-    for the 3D track, which used to set the peak memory of the modal basis).  Within a block only the upper block triangle is formed
-    (column blocks of ``block``), so the flops are |R|·m² (BLAS-3)."""
+    ΦᵀCΦ = Σ_b Φ[R_b]ᵀ (C[R_b, :] Φ) over blocks R_b of the rows R where C has entries.  A block
+    holds three row buffers of about ``block_bytes`` each, never a copy of all of Φ[R] (about half
+    of Φ for the 3D track, which used to set the peak memory of the modal basis).  Within a block
+    only the upper block triangle is formed (column blocks of ``block``): |R|·m² flops (BLAS-3)."""
     C = sp.csr_matrix(C)
     m = Phi.shape[1]
     rows = np.flatnonzero(np.diff(C.indptr))

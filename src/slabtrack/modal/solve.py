@@ -96,9 +96,10 @@ def modal_basis(
 
     Memory: the full real basis Φ (n_dofs × n_real, 201 774 × 3 529 × 8 B ≈ 5.7 GB for the 3D
     reference model) lives only during the call, and nothing else of its size is held next to it
-    (the CMS expansion and the damping projection work in blocks; docs/modal.md, "Memory").  The basis keeps Φ at the rail DOFs plus
-    ``keep_dofs`` (``real_dofs``/``real_shapes``) and the projection ``Z`` (n_real × n_modes), so a
-    complex shape anywhere in ``real_dofs`` is ``real_shapes[rows] @ projection``
+    (the CMS expansion and the damping projection work in blocks; docs/modal.md, "Memory").  The
+    basis keeps Φ at the rail DOFs plus ``keep_dofs`` (``real_dofs``/``real_shapes``) and the
+    projection ``Z`` (n_real × n_modes), so a complex shape anywhere in ``real_dofs`` is
+    ``real_shapes[rows] @ projection``
     (:meth:`ModalBasis.shapes_at`).  Per-mode data that needs the whole Φ (e.g. shell stress
     resultants for stress recovery) is computed by the ``extras`` hook, which receives the
     :class:`RealModes` and returns named arrays stored in ``ModalBasis.extras`` (and in the cache;
