@@ -116,9 +116,11 @@ def test_cms_modes_are_m_orthonormal_ritz_vectors(track, cms):
 def test_modal_basis_cms_receptance_matches_sparse(track):
     """The complex basis from CMS real modes gives the same rail receptance as the exact basis."""
     cfg, m = track
-    opts = {"fmax": F_CHECK, "method": "cms", "cms_mode_factor": 4.0}
+    # the whole model at once, cut at the panel joints only (the symmetric, finer-cut default is
+    # tested in test_modal_symmetry.py)
+    opts = {"fmax": F_CHECK, "method": "cms", "cms_mode_factor": 4.0, "symmetry": "off", "cms_cuts_per_panel": 1}
     mc = cfg.updated({"modal": opts}).modal
-    ms = cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse"}}).modal
+    ms = cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse", "symmetry": "off"}}).modal
     assert real_method(m, mc) == "cms"
     bc = modal_basis(m, mc, cache=False)
     bs = modal_basis(m, ms, cache=False)

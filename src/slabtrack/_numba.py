@@ -4,7 +4,7 @@ stays importable without it (``njit`` is then the identity and callers take thei
 from __future__ import annotations
 
 try:
-    from numba import njit
+    from numba import njit, prange
 
     HAVE_NUMBA = True
 except ImportError:  # pragma: no cover
@@ -16,4 +16,6 @@ except ImportError:  # pragma: no cover
 
         return deco if not args or not callable(args[0]) else args[0]
 
-__all__ = ["HAVE_NUMBA", "njit"]
+    prange = range
+
+__all__ = ["HAVE_NUMBA", "njit", "prange"]

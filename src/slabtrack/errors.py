@@ -16,6 +16,9 @@ class SlabtrackInputError(ValueError):
         self.message = message
         super().__init__(f"{field}: {message}")
 
+    def __reduce__(self):  # picklable (raised in worker processes, re-raised in the parent)
+        return (type(self), (self.field, self.message))
+
 
 class NumericalCheckError(RuntimeError):
     """A numerical self-check failed; ``quantity`` names what was checked."""
@@ -24,6 +27,9 @@ class NumericalCheckError(RuntimeError):
         self.quantity = quantity
         self.message = message
         super().__init__(f"numerical check failed for {quantity}: {message}")
+
+    def __reduce__(self):
+        return (type(self), (self.quantity, self.message))
 
 
 def require_positive(field: str, value: float) -> float:

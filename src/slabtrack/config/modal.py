@@ -11,7 +11,7 @@ from slabtrack.config.base import StrictModel
 #: Fields that choose where or how a basis is computed but not its result (the dense and the
 #: Arnoldi complex solvers return the same eigenpairs): left out of study run keys, so changing
 #: them does not invalidate completed runs.
-EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes")
+EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes", "workers")
 
 
 class ModalConfig(StrictModel):
@@ -24,10 +24,27 @@ class ModalConfig(StrictModel):
         description="real modes: dense LAPACK, sparse spectrum slicing of the whole model, Craig–Bampton "
         "component mode synthesis (3D tracks, cut at the panel joints), or auto by size",
     )
+    symmetry: Literal["auto", "off"] = Field(
+        default="auto",
+        description="auto: solve the real modes of a mirror-symmetric 3D track one parity subspace at a time "
+        "(y → −y and x → L − x, each used only if K, M and C are checked invariant; ≈ 4× less work, and the "
+        "complex step splits exactly by parity); off: the whole model at once",
+    )
+    workers: int | None = Field(
+        default=None, ge=1,
+        description="processes for the parity classes of a symmetric solve (None: the usable cores; 1 inside "
+        "Dask or multiprocessing workers, which may not fork)",
+    )
     cms_min_dofs: int = Field(
         default=20_000, ge=1,
         description="auto: component mode synthesis for 3D tracks from this many DOFs (the 0.26 m study "
         "model of Fig. 12 has 24 666)",
+    )
+    cms_cuts_per_panel: int = Field(
+        default=1, ge=1, le=8,
+        description="CMS: substructures per shell panel (cut at the joints and at equal spacing between). "
+        "Smaller substructures are solved faster but the Ritz error grows: 0.22 m track, modes < 1000 Hz, "
+        "max error 0.12 % (1) vs 0.16 % (2), basis 53 s vs 47 s (benchmarks/RESULTS.md)",
     )
     cms_mode_factor: float = Field(
         default=3.0, ge=1.2, le=6.0,
@@ -47,8 +64,9 @@ class ModalConfig(StrictModel):
     complex_decouple_tol: float = Field(
         default=1e-5, ge=0, lt=1e-2,
         description="complex step: real modes whose damping coupling |C_ij|/√(C_ii C_jj) is below this are "
-        "solved in separate blocks (the mirror-symmetric 3D track splits in two, 4× faster; 0: one block) "
-        "[assumption]",
+        "solved in separate blocks (within each parity class when modal.symmetry applies, which already splits "
+        "the symmetric 3D track in four; with symmetry off the track splits in two, 4× faster; 0: one block "
+        "per class) [assumption]",
     )
     complex_coverage_damping: float = Field(
         default=0.3, gt=0, le=1.0,

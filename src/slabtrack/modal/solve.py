@@ -15,8 +15,10 @@ from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_key, load_basis, save_basis
 from slabtrack.modal.cms import cms_modes, track_cuts
-from slabtrack.modal.complex import complex_modes, residual_flexibility
+from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
+from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.real import RealModes, real_modes
+from slabtrack.modal.symmetric import class_workers, symmetric_real_modes, verified_symmetries
 
 
 def rail_dofs(model: TrackModel) -> np.ndarray:
@@ -60,7 +62,16 @@ def real_method(model: TrackModel, cfg: ModalConfig) -> str:
     return cfg.method
 
 
-def _options(cfg: ModalConfig, method: str) -> dict[str, Any]:
+def model_symmetries(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutation]:
+    """The reflections of a 3D track that leave K, M and C invariant (``slabtrack.fe.symmetry``);
+    none with ``modal.symmetry = "off"``, for 2D models, or when a check fails."""
+    if cfg.symmetry == "off" or not isinstance(model.parts, dict):
+        return []
+    candidates = track3d_reflections(model.parts, model.n_dofs)
+    return verified_symmetries(candidates, [model.K, model.M, model.C])
+
+
+def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | None = None) -> dict[str, Any]:
     opts = {
         "fmax": cfg.fmax,
         "real_mode_factor": cfg.real_mode_factor,
@@ -74,6 +85,10 @@ def _options(cfg: ModalConfig, method: str) -> dict[str, Any]:
         opts["complex_decouple_tol"] = cfg.complex_decouple_tol
     if method == "cms":  # a Ritz basis: a different basis from the exact one
         opts |= {"method": "cms", "cms_mode_factor": cfg.cms_mode_factor}
+        if cfg.cms_cuts_per_panel != 1:
+            opts["cms_cuts_per_panel"] = cfg.cms_cuts_per_panel
+    if symmetry:  # per-class CMS substructures give a different Ritz basis
+        opts["symmetry"] = [g.name for g in symmetry]
     return opts
 
 
@@ -113,7 +128,8 @@ def modal_basis(
     if keep_dofs is not None:
         keep = np.unique(np.concatenate([keep, np.asarray(keep_dofs, dtype=np.int64).ravel()]))
     method = real_method(model, cfg)
-    options = _options(cfg, method) | {"extras_key": extras_key}
+    symmetry = model_symmetries(model, cfg)
+    options = _options(cfg, method, symmetry) | {"extras_key": extras_key}
     key = cache_key(model, options, keep)
     t0 = time.perf_counter()
     if cache:
@@ -123,24 +139,47 @@ def modal_basis(
             return _replace(hit, meta=meta)
 
     f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
-    if method == "cms":
-        real = cms_modes(
-            model.K, model.M, model.parts["dof_x"], track_cuts(model.parts), f_real, cfg.fmax,
-            sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
-            tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total,
-        )
-    else:
-        real = real_modes(
-            model.K, model.M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
+
+    def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
+        if method == "cms":
+            return cms_modes(
+                K, M, dof_x, track_cuts(model.parts, cfg.cms_cuts_per_panel), f_real, cfg.fmax,
+                sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
+                tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total,
+            )
+        return real_modes(
+            K, M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
             modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
             progress_total=progress_total,
         )
-    t_real = time.perf_counter() - t0
+
     f_keep = float("inf") if cfg.all_modes else cfg.fmax
-    cm = complex_modes(
-        real, model.C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
-        coverage_damping=cfg.complex_coverage_damping, decouple_tol=cfg.complex_decouple_tol,
-    )
+
+    def complex_step(real: RealModes, C: Any = None, projection: np.ndarray | None = None) -> ComplexModes:
+        return complex_modes(
+            real, C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
+            coverage_damping=cfg.complex_coverage_damping, decouple_tol=cfg.complex_decouple_tol,
+            damping_projection=projection,
+        )
+
+    dof_x = model.parts.get("dof_x") if isinstance(model.parts, dict) else None
+    if symmetry:
+        # the complex step runs per parity class, where the class was solved (module doc of
+        # slabtrack.modal.symmetric): C couples no two classes, so this is the same decomposition
+        workers = class_workers(cfg.workers, 2 ** len(symmetry))
+        real, per_class = symmetric_real_modes(
+            model.K, model.M, symmetry, dof_x, solve, project=model.C,
+            after=lambda r, Cr: complex_step(r, projection=Cr), workers=workers, progress=progress,
+        )
+        # wall time of the class stage (real modes and, inside it, each class's complex step; the
+        # per-class seconds of both are in meta["symmetry"]["classes"])
+        t_real = float(real.meta["time_symmetric_s"])
+        cm = merge_complex_modes(per_class, real.n_modes)
+        del per_class
+    else:
+        real = solve(model.K, model.M, dof_x, progress, progress_total)
+        t_real = time.perf_counter() - t0
+        cm = complex_step(real, model.C)
     t_complex = time.perf_counter() - t0 - t_real
     real_shapes = np.ascontiguousarray(real.Phi[keep])
 
@@ -162,7 +201,8 @@ def modal_basis(
         "sturm_count": real.sturm_count,
         "n_eigenvalues_below_fmax": cm.n_below,
         "real_method": real.meta.get("method"),
-        "cms": {k: v for k, v in real.meta.items() if k != "reduced_slices"} if method == "cms" else None,
+        "cms": _cms_meta(real.meta) if method == "cms" else None,
+        "symmetry": _symmetry_meta(real.meta) if symmetry else None,
         "complex_solver": cm.info,
         "slices": real.meta.get("slices", []),
         "orthonormality_error": real.meta.get("orthonormality_error"),
@@ -182,6 +222,32 @@ def modal_basis(
     if cache:
         save_basis(basis, key, cfg.cache_dir)
     return _replace(basis, meta=meta | {"cache_hit": False})
+
+
+def _cms_meta(meta: dict[str, Any]) -> dict[str, Any]:
+    """CMS figures of the whole model; for a symmetric solve the sums (counts, times) over the parity
+    classes, the per-class records being in ``meta["symmetry"]``."""
+    strip = ("reduced_slices", "parity_class", "classes", "slices")
+    if "classes" not in meta:
+        return {k: v for k, v in meta.items() if k not in strip}
+    per = [rec["meta"] for rec in meta["classes"]]
+    summed = ("n_substructures", "n_computed_substructures", "n_interface_dofs", "n_reduced_dofs",
+              "sturm_count_check", "ritz_count_below_check", "ritz_count_max", "time_substructures_s",
+              "time_reduced_s", "time_expansion_s", "time_sturm_s")
+    out: dict[str, Any] = {k: sum(p[k] for p in per) for k in summed if all(k in p for p in per)}
+    out["residual_max_below_check"] = max((p.get("residual_max_below_check", 0.0) for p in per), default=0.0)
+    out["orthonormality_error"] = meta.get("orthonormality_error")
+    out["method"] = "cms"
+    return out
+
+
+def _symmetry_meta(meta: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "reflections": meta["symmetry"],
+        "classes": [{k: v for k, v in rec.items() if k != "meta"}
+                    | {"reduced_solver": rec["meta"].get("reduced_solver")} for rec in meta["classes"]],
+        "time_s": meta.get("time_symmetric_s"),
+    }
 
 
 def _replace(basis: ModalBasis, **changes: Any) -> ModalBasis:

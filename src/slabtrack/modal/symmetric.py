@@ -1,0 +1,231 @@
+"""Real modes of a mirror-symmetric model, one parity subspace at a time.
+
+Why: with the y → −y and x → L − x reflections of the 3D track (``slabtrack.fe.symmetry``), K and
+M are block diagonal in the parity basis [V₁ … V₄]: four independent models of ≈ n/4 DOFs, each
+holding ≈ m/4 of the modes.  Solving them one by one costs ≈ 1/4 of the whole (substructure and
+Lanczos work grow faster than n), and every mode comes out of exactly one parity — so the damping
+couples only modes of the same class and the complex step splits into four blocks by construction
+(≈ 1/16 of one dense solve), independent of any decoupling threshold.
+
+The full modes are ``Φ = V_χ Φ_χ``; ΦᵀMΦ = I holds because the V_χ are orthonormal and mutually
+orthogonal and each Φ_χ is M_χ-orthonormal.  Completeness: K − λM is congruent to the block
+diagonal ⊕ (K_χ − λM_χ), so its inertia is the sum of the classes' (each class solver checks its
+own Sturm count) and ``sturm_count`` is that sum.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from slabtrack._numba import HAVE_NUMBA, njit, prange
+from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of, parity_classes
+from slabtrack.modal._blas import blas_threads
+from slabtrack.modal.complex import project_damping
+from slabtrack.modal.real import RealModes, check_m_orthonormal
+
+ClassSolver = Callable[[sp.csr_matrix, sp.csr_matrix, np.ndarray], RealModes]
+
+
+def verified_symmetries(candidates: list[SignedPermutation], matrices: list[sp.spmatrix],
+                        rtol: float = 1e-9) -> list[SignedPermutation]:
+    """The candidates that leave every matrix invariant (``fe.symmetry.is_symmetry_of``), and that
+    commute with the ones kept before them (the parity construction needs an abelian group)."""
+    kept: list[SignedPermutation] = []
+    for g in candidates:
+        if not all(is_symmetry_of(g, A, rtol) for A in matrices):
+            continue
+        if all(_commute(g, h) for h in kept):
+            kept.append(g)
+    return kept
+
+
+def _commute(g: SignedPermutation, h: SignedPermutation) -> bool:
+    a, b = g.compose(h), h.compose(g)
+    return bool(np.array_equal(a.perm, b.perm) and np.array_equal(a.sign, b.sign))
+
+
+def symmetric_real_modes(
+    K: sp.spmatrix, M: sp.spmatrix, generators: list[SignedPermutation], dof_x: np.ndarray,
+    solve: ClassSolver, *, project: sp.spmatrix | None = None,
+    after: Callable[[RealModes, np.ndarray | None], Any] | None = None, workers: int = 1,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[RealModes, list[tuple[Any, np.ndarray]] | None]:
+    """Real modes of (K, M) from the parity subspaces of ``generators`` (module doc).
+
+    ``solve(K_χ, M_χ, dof_x_χ)`` returns the class modes (any real-mode method).  The modes are in
+    ascending order with ``meta["parity_class"]`` (class index of each mode), ``meta["classes"]``
+    (name, DOFs, modes, wall time and the solver's own meta per class) and ``meta["method"]`` of
+    the class solver.
+
+    ``project`` (e.g. the damping C, invariant under the group) is projected per class,
+    Φ_χᵀ C_χ Φ_χ in the ≈ n/4-DOF class space (the blocks between classes are zero), and
+    ``after(class_modes, projection)`` (e.g. the complex step) runs on each class where it was
+    solved; then the second return value lists (output, positions of the class's modes in the
+    returned basis) per class, else it is None.
+
+    ``workers`` > 1: the classes are solved in that many forked processes with one BLAS thread
+    each (:func:`class_workers`).  Why processes: SciPy's LAPACK eigensolvers hold the GIL, and the
+    dense eigensolvers that dominate a class solve gain only ≈ 1.3× from a second BLAS thread, while
+    two classes side by side gain ≈ 2×.  ``progress(n)`` is called with each class's mode count as
+    it finishes."""
+    t0 = time.perf_counter()
+    K = sp.csr_matrix(K)
+    M = sp.csr_matrix(M)
+    n = K.shape[0]
+    classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
+    jobs = [_ClassJob(cls, K, M, project, solve, after) for cls in classes]
+    # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance)
+    order_jobs = sorted(range(len(jobs)), key=lambda k: -jobs[k].cls.n_dofs)
+    solutions: list[_ClassSolution | None] = [None] * len(jobs)
+    for k, sol in _run_jobs(jobs, order_jobs, workers):
+        solutions[k] = sol
+        if progress is not None:
+            progress(sol.omega2.size)
+    records = [sol.record for sol in solutions]
+    lam_max = min(sol.lambda_max for sol in solutions)
+    omega2 = np.concatenate([sol.omega2 for sol in solutions])
+    label = np.concatenate([np.full(sol.omega2.size, k, dtype=np.int64) for k, sol in enumerate(solutions)])
+    order = np.argsort(omega2, kind="stable")
+    position = np.empty_like(order)
+    position[order] = np.arange(order.size)
+    Phi = np.empty((n, omega2.size))
+    start = 0
+    outputs = []
+    for k in range(len(solutions)):
+        sol = solutions[k]
+        solutions[k] = None  # each class basis is freed once it is scattered (peak memory)
+        m_c = sol.omega2.size
+        rows = position[start : start + m_c]
+        scatter_modes(Phi, rows, classes[k].basis, sol.Phi)
+        start += m_c
+        outputs.append((sol.output, rows))
+        del sol
+    orth_err = check_m_orthonormal(Phi, M, 1e-6)
+    first = records[0]["meta"] if records else {}
+    meta: dict[str, Any] = {
+        "method": first.get("method"),
+        "symmetry": [g.name for g in generators],
+        "parity_class": label[order],
+        "classes": records,
+        "workers": int(workers),
+        "orthonormality_error": orth_err,
+        "slices": [s for rec in records for s in rec["meta"].get("slices", [])],
+        "time_symmetric_s": time.perf_counter() - t0,
+    }
+    real = RealModes(omega2[order], Phi, lam_max, int(sum(rec["sturm_count"] for rec in records)), meta=meta)
+    return real, (outputs if after is not None else None)
+
+
+@dataclass
+class _ClassJob:
+    cls: ParityClass
+    K: sp.csr_matrix
+    M: sp.csr_matrix
+    project: sp.spmatrix | None
+    solve: ClassSolver
+    after: Callable[[RealModes, np.ndarray | None], Any] | None
+
+    def run(self) -> _ClassSolution:
+        ts = time.perf_counter()
+        V = self.cls.basis
+        Kc = (V.T @ self.K @ V).tocsr()
+        Mc = (V.T @ self.M @ V).tocsr()
+        r = self.solve(0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T), self.cls.dof_x)
+        projected = None
+        if self.project is not None:
+            Ac = (V.T @ self.project @ V).tocsr()
+            projected = project_damping(r.Phi, 0.5 * (Ac + Ac.T))
+        ta = time.perf_counter()
+        output = self.after(r, projected) if self.after is not None else None
+        te = time.perf_counter()
+        record = {"name": self.cls.name, "n_dofs": self.cls.n_dofs, "n_modes": r.n_modes,
+                  "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
+        return _ClassSolution(r.omega2, r.Phi, r.lambda_max, output, record)
+
+
+@dataclass
+class _ClassSolution:
+    omega2: np.ndarray
+    Phi: np.ndarray
+    lambda_max: float
+    output: Any
+    record: dict[str, Any]
+
+
+def class_workers(requested: int | None, n_classes: int) -> int:
+    """Processes for the parity classes: ``requested`` (None: the usable cores), at most one per
+    class, and 1 inside a daemonic process (a Dask or multiprocessing worker may not fork children)
+    or where ``fork`` is unavailable."""
+    if n_classes <= 1 or mp.current_process().daemon or "fork" not in mp.get_all_start_methods():
+        return 1
+    if requested is None:
+        try:
+            requested = len(os.sched_getaffinity(0))
+        except AttributeError:  # pragma: no cover - not Linux
+            requested = os.cpu_count() or 1
+    return max(1, min(int(requested), n_classes))
+
+
+#: The jobs of the running forked map (read by the children, which inherit it through fork).
+_FORKED_JOBS: list[_ClassJob] = []
+
+
+def _forked_job(k: int) -> tuple[int, _ClassSolution]:
+    with blas_threads(1):
+        return k, _FORKED_JOBS[k].run()
+
+
+def _run_jobs(jobs: list[_ClassJob], order: list[int], workers: int) -> Iterator[tuple[int, _ClassSolution]]:
+    if workers <= 1:
+        for k in order:
+            yield k, jobs[k].run()
+        return
+    global _FORKED_JOBS
+    _FORKED_JOBS = jobs
+    try:
+        with mp.get_context("fork").Pool(workers) as pool:
+            yield from pool.imap_unordered(_forked_job, order)
+    finally:
+        _FORKED_JOBS = []
+
+
+def scatter_modes(Phi: np.ndarray, cols: np.ndarray, V: sp.spmatrix, Phi_c: np.ndarray) -> None:
+    """``Phi[:, cols] = V Φ_χ`` for a parity basis V: each row of V has at most one entry (a DOF
+    lies in one orbit, and a class has one basis vector per orbit), so this is a scaled row gather,
+    done by a compiled kernel (NumPy's fancy-indexed column store took ≈ 1 s per GB)."""
+    Vr = sp.csr_matrix(V)
+    counts = np.diff(Vr.indptr)
+    if np.any(counts > 1):
+        raise ValueError("not a parity basis: a row has more than one entry")
+    rows = np.full(Vr.shape[0], -1, dtype=np.int64)
+    scale = np.zeros(Vr.shape[0])
+    has = counts == 1
+    rows[has] = Vr.indices
+    scale[has] = Vr.data
+    cols = np.asarray(cols, dtype=np.int64)
+    if not HAVE_NUMBA:  # pragma: no cover
+        Phi[:, cols] = np.where(has[:, None], scale[:, None] * Phi_c[np.maximum(rows, 0)], 0.0)
+        return
+    _scatter_rows(Phi, cols, rows, scale, np.ascontiguousarray(Phi_c))
+
+
+@njit(cache=True, parallel=True)
+def _scatter_rows(Phi, cols, rows, scale, Phi_c):  # pragma: no cover - compiled
+    m = cols.size
+    for i in prange(Phi.shape[0]):
+        r = rows[i]
+        if r < 0:
+            for j in range(m):
+                Phi[i, cols[j]] = 0.0
+        else:
+            s = scale[i]
+            for j in range(m):
+                Phi[i, cols[j]] = s * Phi_c[r, j]

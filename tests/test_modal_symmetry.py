@@ -1,0 +1,264 @@
+"""Mirror symmetry of the 3D track and the parity-class modal solve (slabtrack.fe.symmetry,
+slabtrack.modal.symmetric).
+
+References:
+* the exact generalised eigenvalues of the whole K, M from LAPACK (dense ``scipy.linalg.eigh``, no
+  symmetry used) and the whole-model sparse solve of our own code with ``symmetry = "off"``;
+* group theory: a reflection is an involution, the two reflections commute, and the parity
+  subspaces of the group they generate are mutually orthogonal and together span ℝⁿ, with K, M, C
+  block diagonal in them (Schur's lemma);
+* Rayleigh–Ritz theory for the CMS class solves (upper bounds; error ≤ 0.3 % below the frequency
+  of interest, the bound of the whole-model CMS test in test_modal_cms.py).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import pickle
+
+import numpy as np
+import pytest
+import scipy.linalg as la
+import scipy.sparse as sp
+
+from slabtrack.config import load_config
+from slabtrack.errors import NumericalCheckError, SlabtrackInputError
+from slabtrack.fe.symmetry import is_symmetry_of, parity_classes, track3d_reflections
+from slabtrack.fe.track3d import build_track3d
+from slabtrack.modal.complex import complex_modes, merge_complex_modes, project_damping
+from slabtrack.modal.real import check_m_orthonormal, real_modes
+from slabtrack.modal.receptance import receptance_modal
+from slabtrack.modal.solve import modal_basis, model_symmetries
+from slabtrack.modal.symmetric import class_workers, scatter_modes, symmetric_real_modes
+
+F_CHECK = 300.0
+LAYOUT = {"n_seats": 24, "seats_per_panel": 3, "shell_panels": 4}
+
+pytestmark = pytest.mark.usefixtures("one_blas_thread")
+
+
+@pytest.fixture(scope="module")
+def track():
+    cfg = load_config(None, {"track": {"layout": LAYOUT, "mesh": {"element_size": 0.5}}})
+    return cfg, build_track3d(cfg)
+
+
+@pytest.fixture(scope="module")
+def gens(track):
+    cfg, m = track
+    return model_symmetries(m, cfg.modal)
+
+
+@pytest.fixture(scope="module")
+def exact(track):
+    _, m = track
+    return la.eigh(m.K.toarray(), m.M.toarray(), eigvals_only=True,
+                   subset_by_value=(-np.inf, (2 * np.pi * 2 * F_CHECK) ** 2))
+
+
+def _dense_solver(f_max):
+    return lambda K, M, x: real_modes(K, M, f_max, method="dense")
+
+
+def test_both_reflections_are_verified_involutions_that_commute(track, gens):
+    _, m = track
+    assert [g.name for g in gens] == ["y", "x"]
+    ident = np.arange(m.n_dofs)
+    for g in gens:
+        gg = g.compose(g)
+        assert np.array_equal(gg.perm, ident) and np.all(gg.sign == 1)
+        assert all(is_symmetry_of(g, A) for A in (m.K, m.M, m.C))
+        assert np.any(g.perm != ident)
+    a, b = gens[0].compose(gens[1]), gens[1].compose(gens[0])
+    assert np.array_equal(a.perm, b.perm) and np.array_equal(a.sign, b.sign)
+
+
+def test_a_wrong_sign_is_not_a_symmetry(track, gens):
+    """The check is not vacuous: flipping the sign of the rail w DOFs breaks K's invariance."""
+    _, m = track
+    g = gens[0]
+    w = m.rails[0].w_dofs
+    sign = g.sign.copy()
+    sign[w[w >= 0]] *= -1
+    bad = type(g)("bad", g.perm, sign)
+    assert not is_symmetry_of(bad, m.K)
+
+
+def test_off_centre_shell_zone_keeps_only_the_lateral_reflection():
+    # 8 panels, 3 shell panels from panel 2: 2 beam panels on the left, 3 on the right
+    cfg = load_config(None, {"track": {"layout": {**LAYOUT, "shell_panels": 3}, "mesh": {"element_size": 0.5}}})
+    m = build_track3d(cfg)
+    assert [g.name for g in model_symmetries(m, cfg.modal)] == ["y"]
+    assert model_symmetries(m, cfg.updated({"modal": {"symmetry": "off"}}).modal) == []
+
+
+def test_parity_subspaces_split_the_space_orthogonally(track, gens):
+    _, m = track
+    classes = parity_classes(gens, m.parts["dof_x"])
+    assert len(classes) == 4 and sum(c.n_dofs for c in classes) == m.n_dofs
+    V = sp.hstack([c.basis for c in classes]).toarray()
+    np.testing.assert_allclose(V.T @ V, np.eye(m.n_dofs), atol=1e-13)
+    scale = abs(m.K).max()
+    for a in range(4):
+        for b in range(a + 1, 4):
+            cross = classes[a].basis.T @ m.K @ classes[b].basis
+            assert cross.nnz == 0 or abs(cross).max() <= 1e-12 * scale
+
+
+def test_class_solve_gives_the_lapack_eigenvalues(track, gens, exact):
+    _, m = track
+    f_max = 2 * F_CHECK
+    real, _ = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], _dense_solver(f_max))
+    np.testing.assert_allclose(real.omega2, exact, rtol=1e-9)
+    assert real.sturm_count == exact.size
+    assert np.all(np.diff(real.omega2) >= 0)
+    assert check_m_orthonormal(real.Phi, m.M, 1e-8) < 1e-8
+    rq = np.einsum("ij,ij->j", real.Phi, m.K @ real.Phi)
+    np.testing.assert_allclose(rq, real.omega2, rtol=1e-8)
+    # each mode has one parity: P φ = ±φ for both reflections
+    for g in gens:
+        P = g.matrix()
+        dot = np.einsum("ij,ij->j", real.Phi, m.M @ (P @ real.Phi))
+        np.testing.assert_allclose(np.abs(dot), 1.0, atol=1e-9)
+
+
+def test_forked_workers_match_the_serial_solve(track, gens):
+    _, m = track
+    if class_workers(2, 4) < 2:
+        pytest.skip("fork not available here")
+    f_max = 2 * F_CHECK
+    solve = _dense_solver(f_max)
+
+    def after(r, Cr):
+        return Cr
+
+    r1, o1 = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], solve, project=m.C, after=after, workers=1)
+    r2, o2 = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], solve, project=m.C, after=after, workers=2)
+    assert r2.meta["workers"] == 2
+    np.testing.assert_allclose(r2.omega2, r1.omega2, rtol=1e-12)
+    for (c1, rows1), (c2, rows2) in zip(o1, o2, strict=True):
+        assert np.array_equal(rows1, rows2)
+        np.testing.assert_allclose(c2, c1, rtol=1e-10, atol=1e-10 * abs(c1).max())
+
+
+def test_class_damping_projection_is_the_whole_projection(track, gens):
+    """Per class Φ_χᵀC_χΦ_χ equals the blocks of ΦᵀCΦ, and the blocks between classes vanish."""
+    _, m = track
+    real, out = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], _dense_solver(2 * F_CHECK),
+                                     project=m.C, after=lambda r, Cr: Cr)
+    whole = project_damping(real.Phi, m.C)
+    assembled = np.zeros_like(whole)
+    for Cr, rows in out:
+        assembled[np.ix_(rows, rows)] = Cr
+    np.testing.assert_allclose(assembled, whole, atol=1e-9 * abs(whole).max())
+
+
+def test_complex_modes_by_class_match_one_block(track, gens):
+    _, m = track
+    real, out = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], _dense_solver(2 * F_CHECK),
+                                     project=m.C, after=lambda r, Cr: complex_modes(r, None, F_CHECK,
+                                                                                    damping_projection=Cr))
+    merged = merge_complex_modes(out, real.n_modes)
+    whole = complex_modes(real, m.C, F_CHECK, decouple_tol=0.0)
+    assert merged.info["n_blocks"] == 4 and whole.info["n_blocks"] == 1
+    np.testing.assert_allclose(merged.lam, whole.lam, rtol=1e-9)
+    # the same mode shapes (up to a sign: the a_r = 1 normalisation fixes the scale only)
+    pick = [0, merged.lam.size // 2, merged.lam.size - 1]
+    for r in pick:
+        a, b = real.Phi @ merged.Z[:, r], real.Phi @ whole.Z[:, r]
+        assert min(np.abs(a - b).max(), np.abs(a + b).max()) <= 1e-6 * np.abs(b).max()
+    labelled = complex_modes(real, m.C, F_CHECK, decouple_tol=0.0, classes=real.meta["parity_class"])
+    assert labelled.info["n_blocks"] == 4
+    np.testing.assert_allclose(labelled.lam, whole.lam, rtol=1e-9)
+
+
+def test_modal_basis_symmetric_matches_whole_model_solve(track):
+    cfg, m = track
+    on = modal_basis(m, cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse"}}).modal, cache=False)
+    off = modal_basis(m, cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse", "symmetry": "off"}}).modal,
+                      cache=False)
+    assert on.meta["symmetry"]["reflections"] == ["y", "x"] and off.meta["symmetry"] is None
+    assert on.meta["cache_key"] != off.meta["cache_key"]
+    assert on.meta["sturm_count"] == off.meta["sturm_count"]
+    np.testing.assert_allclose(on.lam, off.lam, rtol=1e-8)
+    x0 = 0.37 * m.parts["layout"]["length"]  # off the mirror plane: all four classes respond
+    f = np.linspace(20.0, 250.0, 12)
+    h_on = receptance_modal(on, x0, x0 + 1.3, f)
+    h_off = receptance_modal(off, x0, x0 + 1.3, f)
+    np.testing.assert_allclose(h_on, h_off, rtol=1e-6)
+
+
+def test_cms_by_class_is_accurate(track, exact):
+    cfg, m = track
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "cms", "cms_mode_factor": 4.0}}).modal
+    assert mc.symmetry == "auto" and mc.cms_cuts_per_panel == 1
+    b = modal_basis(m, mc, cache=False)
+    assert b.meta["real_method"] == "cms" and len(b.meta["symmetry"]["classes"]) == 4
+    # per class (x ≤ L/2): the beam zone and the two shell panels
+    assert b.meta["cms"]["n_substructures"] == 4 * 3
+    lam_c = (2 * np.pi * F_CHECK) ** 2
+    nu = int(np.sum(exact < lam_c))
+    assert b.meta["sturm_count"] == nu
+    f_cms = b.real_frequencies_hz
+    f_ref = np.sqrt(exact[: f_cms.size]) / (2 * np.pi)
+    assert np.all(f_cms >= f_ref * (1 - 1e-9))  # Ritz upper bounds
+    assert np.max(f_cms[:nu] / f_ref[:nu] - 1) < 3e-3
+
+
+def test_scatter_modes_is_the_sparse_product(track, gens):
+    _, m = track
+    cls = parity_classes(gens, m.parts["dof_x"])[3]
+    rng = np.random.default_rng(1)
+    Phi_c = rng.standard_normal((cls.n_dofs, 7))
+    cols = np.array([9, 0, 4, 2, 7, 5, 1])
+    out = np.full((m.n_dofs, 10), np.nan)
+    scatter_modes(out, cols, cls.basis, Phi_c)
+    np.testing.assert_allclose(out[:, cols], cls.basis @ Phi_c, rtol=0, atol=1e-15)
+    assert np.all(np.isnan(out[:, [3, 6, 8]]))
+
+
+def test_no_forking_inside_a_daemonic_process():
+    assert class_workers(1, 4) == 1
+    assert class_workers(8, 4) <= 4
+    ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+    if ctx is None:
+        pytest.skip("fork not available")
+    with ctx.Pool(1) as pool:  # pool workers are daemonic
+        assert pool.apply(class_workers, (2, 4)) == 1
+
+
+def test_errors_survive_pickling():
+    """Errors raised in a class worker reach the parent with their fields."""
+    e = pickle.loads(pickle.dumps(NumericalCheckError("Sturm count", "3 ≠ 4")))
+    assert isinstance(e, NumericalCheckError) and e.quantity == "Sturm count" and "3 ≠ 4" in str(e)
+    f = pickle.loads(pickle.dumps(SlabtrackInputError("modal.fmax", "must be > 0")))
+    assert f.field == "modal.fmax"
+
+
+def test_finer_cuts_are_ritz_bounds_that_converge_with_the_cutoff(track, exact):
+    """Two substructures per panel: still upper bounds and complete, and (Craig & Bampton) the
+    error falls as the substructure cutoff rises."""
+    cfg, m = track
+    lam_c = (2 * np.pi * F_CHECK) ** 2
+    nu = int(np.sum(exact < lam_c))
+    err = []
+    for factor in (3.0, 5.0):
+        mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "cms", "cms_mode_factor": factor,
+                                    "cms_cuts_per_panel": 2}}).modal
+        b = modal_basis(m, mc, cache=False)
+        assert b.meta["sturm_count"] == nu
+        f_cms = b.real_frequencies_hz
+        f_ref = np.sqrt(exact[: f_cms.size]) / (2 * np.pi)
+        assert np.all(f_cms >= f_ref * (1 - 1e-9))
+        err.append(np.max(f_cms[:nu] / f_ref[:nu] - 1))
+    assert err[1] < err[0]
+
+
+def test_symmetric_basis_round_trips_the_cache(track, tmp_path):
+    cfg, m = track
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse", "cache_dir": str(tmp_path)}}).modal
+    first = modal_basis(m, mc, cache=True)
+    again = modal_basis(m, mc, cache=True)
+    assert not first.meta["cache_hit"] and again.meta["cache_hit"]
+    assert again.meta["symmetry"]["reflections"] == ["y", "x"]
+    np.testing.assert_array_equal(again.lam, first.lam)
