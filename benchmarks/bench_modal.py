@@ -80,7 +80,10 @@ def run_case(case: str, fmax: float = 1000.0, symmetry: str = "auto") -> dict:
         "build_s": round(t_build, 2),
         "n_real_modes": meta["n_real"],
         "sturm_count_real": meta["sturm_count"],
-        "complete": meta["n_real"] == meta["sturm_count"],
+        # CMS: Sturm count at fmax against the Ritz values below fmax·1.01 (upper bounds; the check
+        # of modal.cms); exact solvers: every mode up to the real cutoff
+        "complete": (int(np.count_nonzero(basis.real_frequencies_hz < 1.01 * fmax)) >= meta["sturm_count"]
+                     if meta.get("cms") else meta["n_real"] == meta["sturm_count"]),
         "n_complex_modes_stored": basis.n_modes,
         "n_eigenvalues_below_fmax": meta["n_eigenvalues_below_fmax"],
         "lowest_damped_hz": float(np.min(basis.lam.imag[basis.weight == 2]) / (2 * np.pi)) if basis.n_modes else None,
