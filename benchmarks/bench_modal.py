@@ -37,8 +37,10 @@ def _tree_rss(pid: int) -> int:
         try:
             with open(f"/proc/{p}/statm", encoding="ascii") as fh:
                 total += int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-            with open(f"/proc/{p}/task/{p}/children", encoding="ascii") as fh:
-                stack += [int(x) for x in fh.read().split()]
+            # children of every thread (a pool or cluster may start its processes from another thread)
+            for task in os.listdir(f"/proc/{p}/task"):
+                with open(f"/proc/{p}/task/{task}/children", encoding="ascii") as fh:
+                    stack += [int(x) for x in fh.read().split()]
         except OSError:
             pass
     return total

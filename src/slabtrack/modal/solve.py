@@ -247,6 +247,7 @@ def _symmetry_meta(meta: dict[str, Any]) -> dict[str, Any]:
         "classes": [{k: v for k, v in rec.items() if k != "meta"}
                     | {"reduced_solver": rec["meta"].get("reduced_solver")} for rec in meta["classes"]],
         "time_s": meta.get("time_symmetric_s"),
+        "workers": meta.get("workers"),
     }
 
 
