@@ -262,3 +262,21 @@ def test_symmetric_basis_round_trips_the_cache(track, tmp_path):
     assert not first.meta["cache_hit"] and again.meta["cache_hit"]
     assert again.meta["symmetry"]["reflections"] == ["y", "x"]
     np.testing.assert_array_equal(again.lam, first.lam)
+
+
+def test_worker_thread_limit_covers_mkl_once_loaded():
+    """The forked class workers run with one thread in every loaded BLAS, MKL (PARDISO) included:
+    two workers with MKL's default threads would oversubscribe the cores."""
+    pytest.importorskip("pypardiso")
+    from pypardiso.pardiso_wrapper import PyPardisoSolver
+
+    from slabtrack.modal._blas import _libraries, blas_threads
+
+    PyPardisoSolver(mtype=-2)  # loads mkl_rt
+    libs = _libraries()
+    mkl = [(lib, g) for lib, _s, g in libs if "mkl" in lib._name]
+    assert mkl, "mkl_rt is loaded but not found"
+    before = [int(getattr(lib, g)()) for lib, g in mkl]
+    with blas_threads(1):
+        assert all(int(getattr(lib, g)()) == 1 for lib, g in mkl)
+    assert [int(getattr(lib, g)()) for lib, g in mkl] == before

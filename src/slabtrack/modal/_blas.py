@@ -1,4 +1,5 @@
-"""Limit the OpenBLAS thread count at run time (numpy's and scipy's bundled OpenBLAS).
+"""Limit the OpenBLAS (numpy's and scipy's bundled library) and, once loaded, the MKL (PARDISO)
+thread counts at run time.
 
 On a shared, oversubscribed machine threaded BLAS thrashes: dense LAPACK calls of the modal code
 (eigh, eig, GEMM in the block Lanczos) ran 5–17× slower with the default threads than with one
@@ -11,14 +12,18 @@ import contextlib
 import ctypes
 from collections.abc import Iterator
 
-_SET = ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads", "openblas_set_num_threads")
-_GET = ("scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads", "openblas_get_num_threads")
+_SET = ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads", "openblas_set_num_threads",
+        "MKL_Set_Num_Threads")
+_GET = ("scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads", "openblas_get_num_threads",
+        "MKL_Get_Max_Threads")
 
 
 def _libraries() -> list[tuple[ctypes.CDLL, str, str]]:
     try:
         with open("/proc/self/maps", encoding="utf-8") as fh:
-            paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower() and ln.split()[-1].startswith("/")})
+            # OpenBLAS (numpy, scipy) and MKL (PARDISO, through pypardiso) when loaded
+            paths = sorted({ln.split()[-1] for ln in fh if ("openblas" in ln.lower() or "mkl_rt" in ln.lower())
+                            and ln.split()[-1].startswith("/")})
     except OSError:
         return []
     out = []

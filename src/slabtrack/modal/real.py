@@ -59,8 +59,10 @@ class RealModes:
         return int(self.omega2.size)
 
 
-#: "auto" uses PARDISO (if installed) from this many DOFs on.
-PARDISO_MIN_DOFS = 20000
+#: "auto" uses PARDISO (if installed) from this many DOFs on.  Measured, one thread, modes to 3000 Hz
+#: of a shell-panel CMS substructure: 4 800 DOFs PARDISO 4.5 s / SuperLU 5.7 s; 19 199 DOFs 19.1 s /
+#: 30.2 s (2026-12-15).  Below ≈ 4000 DOFs the substructures are solved dense anyway.
+PARDISO_MIN_DOFS = 4000
 
 #: Block size of the shift-invert block Lanczos (multi-RHS solves per step).
 LANCZOS_BLOCK = 32

@@ -179,6 +179,8 @@ _FORKED_JOBS: list[_ClassJob] = []
 
 
 def _forked_job(k: int) -> tuple[int, _ClassSolution]:
+    # one thread per worker: MKL loaded after this point reads the variable, loaded libraries are set
+    os.environ["MKL_NUM_THREADS"] = "1"
     with blas_threads(1):
         return k, _FORKED_JOBS[k].run()
 
