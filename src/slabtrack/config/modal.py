@@ -44,7 +44,7 @@ class ModalConfig(StrictModel):
         default=1, ge=1, le=8,
         description="CMS: substructures per shell panel (cut at the joints and at equal spacing between). "
         "Smaller substructures are solved faster but the Ritz error grows: 0.22 m track, modes < 1000 Hz, "
-        "max error 0.12 % (1) vs 0.16 % (2), basis 53 s vs 47 s (benchmarks/RESULTS.md)",
+        "max error 0.12 % (1) vs 0.16 % (2), basis 53 s vs 47 s with SuperLU substructures (benchmarks/RESULTS.md)",
     )
     cms_mode_factor: float = Field(
         default=3.0, ge=1.2, le=6.0,
