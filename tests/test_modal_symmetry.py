@@ -264,6 +264,21 @@ def test_symmetric_basis_round_trips_the_cache(track, tmp_path):
     np.testing.assert_array_equal(again.lam, first.lam)
 
 
+def test_a_cache_hit_skips_the_matrix_check(track, tmp_path, monkeypatch):
+    """The key names the coordinate candidates; the (costly) matrix check runs on a miss only."""
+    import slabtrack.modal.solve as solve_mod
+
+    cfg, m = track
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse", "cache_dir": str(tmp_path)}}).modal
+    calls = []
+    real_check = solve_mod.verified_symmetries
+    monkeypatch.setattr(solve_mod, "verified_symmetries", lambda *a, **k: calls.append(1) or real_check(*a, **k))
+    modal_basis(m, mc, cache=True)
+    assert calls == [1]
+    hit = modal_basis(m, mc, cache=True)
+    assert hit.meta["cache_hit"] and calls == [1]
+
+
 def test_worker_thread_limit_covers_mkl_once_loaded():
     """The forked class workers run with one thread in every loaded BLAS, MKL (PARDISO) included:
     two workers with MKL's default threads would oversubscribe the cores."""

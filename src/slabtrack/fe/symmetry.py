@@ -54,13 +54,18 @@ class SignedPermutation:
 
 def is_symmetry_of(P: SignedPermutation, A: sp.spmatrix, rtol: float = 1e-9) -> bool:
     """``max |PᵀAP − A| ≤ rtol · max |A|`` (round-off of mirrored element geometry is ≈ 1e-15)."""
-    A = sp.csr_matrix(A)
+    A = sp.coo_matrix(A)
     if A.nnz == 0:
         return True
-    Pm = P.matrix()
-    d = (Pm.T @ A @ Pm - A).tocsr()
+    # (PᵀAP)_{ij} = s_i s_j A_{π_i π_j}: move every entry instead of two sparse products (≈ 6× faster
+    # at the reference mesh, where this runs on every modal_basis call, cache hits included)
+    inv = np.empty_like(P.perm)
+    inv[P.perm] = np.arange(P.perm.size)
+    sign = P.sign.astype(float)
+    moved = sp.csr_matrix((A.data * sign[inv[A.row]] * sign[inv[A.col]], (inv[A.row], inv[A.col])), shape=A.shape)
+    d = moved - A.tocsr()
     d.eliminate_zeros()
-    return bool(d.nnz == 0 or abs(d).max() <= rtol * abs(A).max())
+    return bool(d.nnz == 0 or abs(d.data).max() <= rtol * np.abs(A.data).max())
 
 
 def _match(keys: np.ndarray, mirrored: np.ndarray, scale: float) -> np.ndarray | None:

@@ -12,11 +12,11 @@ import numpy as np
 from slabtrack.config.modal import ModalConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import TrackModel
+from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_key, load_basis, save_basis
 from slabtrack.modal.cms import cms_modes, track_cuts
 from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
-from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.real import RealModes, real_modes
 from slabtrack.modal.symmetric import class_workers, symmetric_real_modes, verified_symmetries
 
@@ -62,13 +62,17 @@ def real_method(model: TrackModel, cfg: ModalConfig) -> str:
     return cfg.method
 
 
-def model_symmetries(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutation]:
-    """The reflections of a 3D track that leave K, M and C invariant (``slabtrack.fe.symmetry``);
-    none with ``modal.symmetry = "off"``, for 2D models, or when a check fails."""
+def symmetry_candidates(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutation]:
+    """The reflections of a 3D track found from its node coordinates, not yet checked against the
+    matrices (``slabtrack.fe.symmetry``); none with ``modal.symmetry = "off"`` or for 2D models."""
     if cfg.symmetry == "off" or not isinstance(model.parts, dict):
         return []
-    candidates = track3d_reflections(model.parts, model.n_dofs)
-    return verified_symmetries(candidates, [model.K, model.M, model.C])
+    return track3d_reflections(model.parts, model.n_dofs)
+
+
+def model_symmetries(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutation]:
+    """The candidate reflections that leave K, M and C invariant."""
+    return verified_symmetries(symmetry_candidates(model, cfg), [model.K, model.M, model.C])
 
 
 def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | None = None) -> dict[str, Any]:
@@ -88,7 +92,7 @@ def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | 
         if cfg.cms_cuts_per_panel != 1:
             opts["cms_cuts_per_panel"] = cfg.cms_cuts_per_panel
     if symmetry:  # per-class CMS substructures give a different Ritz basis
-        opts["symmetry"] = [g.name for g in symmetry]
+        opts["symmetry"] = [g.name for g in symmetry]  # the candidates (see modal_basis)
     return opts
 
 
@@ -128,8 +132,10 @@ def modal_basis(
     if keep_dofs is not None:
         keep = np.unique(np.concatenate([keep, np.asarray(keep_dofs, dtype=np.int64).ravel()]))
     method = real_method(model, cfg)
-    symmetry = model_symmetries(model, cfg)
-    options = _options(cfg, method, symmetry) | {"extras_key": extras_key}
+    # The key names the candidates (cheap, from coordinates); the matrix check (≈ 3 s at the
+    # reference mesh) runs only on a cache miss.  Its outcome is a function of the same inputs.
+    candidates = symmetry_candidates(model, cfg)
+    options = _options(cfg, method, candidates) | {"extras_key": extras_key}
     key = cache_key(model, options, keep)
     t0 = time.perf_counter()
     if cache:
@@ -139,6 +145,7 @@ def modal_basis(
             return _replace(hit, meta=meta)
 
     f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
+    symmetry = verified_symmetries(candidates, [model.K, model.M, model.C]) if candidates else []
 
     def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
         if method == "cms":
