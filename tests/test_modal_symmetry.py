@@ -167,9 +167,6 @@ def test_complex_modes_by_class_match_one_block(track, gens):
     for r in pick:
         a, b = real.Phi @ merged.Z[:, r], real.Phi @ whole.Z[:, r]
         assert min(np.abs(a - b).max(), np.abs(a + b).max()) <= 1e-6 * np.abs(b).max()
-    labelled = complex_modes(real, m.C, F_CHECK, decouple_tol=0.0, classes=real.meta["parity_class"])
-    assert labelled.info["n_blocks"] == 4
-    np.testing.assert_allclose(labelled.lam, whole.lam, rtol=1e-9)
 
 
 def test_modal_basis_symmetric_matches_whole_model_solve(track):

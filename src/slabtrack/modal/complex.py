@@ -49,31 +49,28 @@ class ComplexModes:
     info: dict | None = None  # solver details (Arnoldi: shifts, coverage depth, completeness)
 
 
-def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256, block_bytes: int = 1 << 27,
-                    columns: np.ndarray | None = None) -> np.ndarray:
+def project_damping(Phi: np.ndarray, C: sp.spmatrix, block: int = 256, block_bytes: int = 1 << 27) -> np.ndarray:
     """``ΦᵀCΦ`` using only the DOFs where C has entries (C acts on the resilient layers only).
 
     ΦᵀCΦ = Σ_b Φ[R_b]ᵀ (C[R_b, :] Φ) over blocks R_b of the rows R where C has entries.  A block
     holds three row buffers of about ``block_bytes`` each, never a copy of all of Φ[R] (about half
     of Φ for the 3D track, which used to set the peak memory of the modal basis).  Within a block
-    only the upper block triangle is formed (column blocks of ``block``): |R|·m² flops (BLAS-3).
-    ``columns``: project only these modes (Φ[:, columns]ᵀ C Φ[:, columns]), without copying them out."""
+    only the upper block triangle is formed (column blocks of ``block``): |R|·m² flops (BLAS-3)."""
     C = sp.csr_matrix(C)
-    cols_sel = slice(None) if columns is None else np.asarray(columns)
-    m = Phi.shape[1] if columns is None else int(np.asarray(columns).size)
+    m = Phi.shape[1]
     rows = np.flatnonzero(np.diff(C.indptr))
     out = np.zeros((m, m))
     if rows.size == 0 or m == 0:
         return out
-    n_rows = max(1, block_bytes // (8 * Phi.shape[1]))  # Phi[rows] is copied at full width
+    n_rows = max(1, block_bytes // (8 * m))
     for r0 in range(0, rows.size, n_rows):
         rb = rows[r0 : r0 + n_rows]
         Cb = C[rb]
         cols = np.unique(Cb.indices)
         # Φ[cols] is a C-ordered copy, so the sparse product never copies Φ itself (scipy ravels
         # a non-C-contiguous dense operand).
-        W = Cb[:, cols] @ Phi[cols][:, cols_sel]
-        P = Phi[rb][:, cols_sel]
+        W = Cb[:, cols] @ Phi[cols]
+        P = Phi[rb]
         for j0 in range(0, m, block):
             j1 = min(m, j0 + block)
             out[:j1, j0:j1] += P[:, :j1].T @ W[:, j0:j1]
@@ -128,43 +125,30 @@ def _dense_blocks(omega2: np.ndarray, Cr: np.ndarray, labels: np.ndarray) -> tup
 def complex_modes(
     real: RealModes, C: sp.spmatrix, f_max_hz: float, *, imag_tol: float = 1e-9, method: str = "auto",
     dense_max_modes: int = 2000, per_shift: int = 300, coverage_damping: float = 0.3,
-    decouple_tol: float = 1e-5, classes: np.ndarray | None = None, damping_projection: np.ndarray | None = None,
+    decouple_tol: float = 1e-5, damping_projection: np.ndarray | None = None,
 ) -> ComplexModes:
     """Complex eigen-solution of the damped track projected on ``real`` (spec §3).
 
     ``method``: "dense" (LAPACK on the state matrix of each decoupled block, every eigenvalue),
     "arnoldi" (shift-invert Arnoldi at imaginary shifts, only |λ| < ω_cut; see
     :func:`_arnoldi_eigs`), "auto" (dense when the largest block has ≤ ``dense_max_modes`` modes or
-    the cutoff is infinite).  ``decouple_tol``: see :func:`decoupled_blocks`; 0 solves one block
-    (per class).  ``classes`` (n_real,): a label per real mode of a partition that C cannot couple
-    across — the parity classes of a mirror-symmetric model (``slabtrack.modal.symmetric``), where
-    φ_aᵀCφ_b = 0 exactly for modes of different parities; only the blocks within a class are
-    projected (Σ |R|·m_c² flops instead of |R|·m²) and the blocks are split at least along it.
-    ``damping_projection``: ΦᵀCΦ when the caller has formed it (e.g. per parity class); C is then
-    not used."""
+    the cutoff is infinite).  ``decouple_tol``: see :func:`decoupled_blocks`; 0 solves one block.
+    ``damping_projection``: ΦᵀCΦ when the caller has formed it (per parity class,
+    ``slabtrack.modal.symmetric``); C is then not used."""
     m = real.n_modes
     if m == 0:
         return ComplexModes(np.zeros(0, complex), np.zeros(0), np.zeros((0, 0), complex), 0, 0)
     w_cut = 2 * np.pi * float(f_max_hz)
-    if classes is None:
-        classes = np.zeros(m, dtype=np.int64)
-    classes = np.asarray(classes)
-    if classes.shape != (m,):
-        raise ValueError("classes must give one label per real mode")
     if damping_projection is not None:
         Cr = np.asarray(damping_projection, dtype=float)
         if Cr.shape != (m, m):
             raise ValueError("damping_projection must be n_real × n_real")
     else:
-        Cr = np.zeros((m, m))
-        for c in np.unique(classes):
-            idx = np.flatnonzero(classes == c)
-            Cr[np.ix_(idx, idx)] = project_damping(real.Phi, C, columns=idx)
+        Cr = project_damping(real.Phi, C)
     if decouple_tol > 0:
         labels, dropped = decoupled_blocks(Cr, decouple_tol)
     else:
-        _n, labels = np.unique(classes, return_inverse=True)
-        labels, dropped = labels.astype(np.int64), 0.0
+        labels, dropped = np.zeros(m, dtype=np.int64), 0.0
     sizes = np.bincount(labels)
     use_dense = method == "dense" or (
         method == "auto" and (int(sizes.max()) <= dense_max_modes or not np.isfinite(w_cut))
