@@ -21,10 +21,10 @@ import time
 import numpy as np
 
 from slabtrack.config.dynamics import VehicleConfig
-from slabtrack.interaction import RunGeometry, simulate_modal, simulate_newmark
-from slabtrack.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal, simulate_newmark
+from slabtrack.dynamics.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.vehicle import build_bogie, build_half_bogie_2d
 from slabtrack.modal.basis import ModalBasis
-from slabtrack.vehicle import build_bogie, build_half_bogie_2d
 
 
 def synthetic_basis(n_modes: int, n_nodes: int, length: float, seed: int = 0) -> ModalBasis:
@@ -95,7 +95,7 @@ def bench_2d() -> None:
 def bench_2d_passage() -> None:
     """A full passage of the default 2D model (78 m, modes < 1000 Hz) via ``run_passage``, basis cached."""
     from slabtrack.config import load_config
-    from slabtrack.dynamics_studies import run_passage, track_and_basis
+    from slabtrack.dynamics.passage import run_passage, track_and_basis
 
     cfg = load_config()
     t0 = time.perf_counter()
@@ -114,7 +114,7 @@ def bench_3d_passage(element_size: float) -> None:
     ``run_passage``; the basis is the stress model's (``stress_setup``: same cache entry as
     ``slabtrack stress``), computed first if it is not cached.  The time excludes the basis."""
     from slabtrack.config import load_config
-    from slabtrack.dynamics_studies import run_passage
+    from slabtrack.dynamics.passage import run_passage
     from slabtrack.stress.analysis import stress_setup
 
     cfg = load_config(None, {"track": {"mesh": {"element_size": element_size}}})

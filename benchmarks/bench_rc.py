@@ -9,7 +9,7 @@ from __future__ import annotations
 from slabtrack.config import load_config
 from slabtrack.rc import check_panel, min_steel_search
 from slabtrack.rc.min_steel import spacing_grid
-from slabtrack.rc.studies import cover_study, ratio_study, table9
+from slabtrack.rc.parametric import cover_study, ratio_study, table9
 from timing import best_time
 
 

@@ -11,8 +11,8 @@ import time
 from slabtrack.config import load_config
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import check_design
+from slabtrack.static.feasibility import axle_load_study, feasibility_map
 from slabtrack.static.optimise import optimise_classes
-from slabtrack.static.studies import axle_load_study, feasibility_map
 from timing import best_time
 
 

@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> None:
               f"{args.n_modes} complex modes, {args.steps} saved steps")
     else:
         from slabtrack.config import load_config
-        from slabtrack.dynamics_studies import run_passage
+        from slabtrack.dynamics.passage import run_passage
         from slabtrack.stress.analysis import stress_setup
 
         cfg = load_config(None, {"track": {"mesh": {"element_size": args.element_size}}, "stress": {"parts": ["panel"]}})

@@ -28,7 +28,8 @@ import time
 from pathlib import Path
 
 from slabtrack.config import load_config
-from slabtrack.study import basis_simulate, local_cluster, make_run, run_study
+from slabtrack.study import local_cluster, make_run, run_study
+from slabtrack.study.tasks import basis_simulate
 
 CLASSES = ("A", "B", "C", "D", "E")
 

@@ -83,7 +83,7 @@ def test_equivalent_json(capsys):
 
 
 def test_studies_command(capsys, tmp_path, monkeypatch):
-    monkeypatch.setattr("slabtrack.rc.studies.write_studies", _fake_write)
+    monkeypatch.setattr("slabtrack.rc.parametric.write_studies", _fake_write)
     code, out, _ = run(capsys, "rc", "studies", "--out", str(tmp_path), "--json")
     assert code == 0 and json.loads(out)["files"] == [str(tmp_path / "x.csv")]
 

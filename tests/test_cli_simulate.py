@@ -99,7 +99,7 @@ def test_panel_states_use_rc_equivalent_thickness():
     """Cracked panels enter the dynamic model with the RC model's equivalent thickness (verification
     R32, C25/30: 0.1404 m short term with E_c, 0.1852 m long term with E_c,eff; 1e-3)."""
     from slabtrack.config import load_config
-    from slabtrack.dynamics_studies import panel_properties
+    from slabtrack.dynamics.passage import panel_properties
 
     cfg = load_config()
     E_s, t_s, _ = panel_properties(cfg, "cracked_short")
@@ -112,7 +112,7 @@ def test_panel_states_use_rc_equivalent_thickness():
 def test_study_aggregation_definition():
     """Tables 6–7 definition: std of the maxima (sample std, ddof 1) over their mean, per group;
     Fig. 8: the mean of the maxima (hand computation)."""
-    from slabtrack.dynamics_studies import aggregate_contact_study
+    from slabtrack.dynamics.contact_study import aggregate_contact_study
 
     rows = [{"model": "2d", "panel_state": "uncracked", "speed_kmh": 250.0, "track_class": "C",
              "max_ratio": m} for m in (1.2, 1.3, 1.4)]

@@ -10,7 +10,7 @@ from scipy.linalg import expm
 from slabtrack.codes import en16432 as en
 from slabtrack.codes.co2 import concrete_co2_per_m
 from slabtrack.config import load_config
-from slabtrack.materials import DEFAULT_MATERIALS, EC2_CONCRETE_CLASSES
+from slabtrack.config.materials import DEFAULT_MATERIALS, EC2_CONCRETE_CLASSES
 from slabtrack.static.chain import StaticChain
 
 EI_R, A, KP = 6.4e6, 0.65, 34e6

@@ -9,16 +9,16 @@ from scipy.integrate import quad
 
 from slabtrack.config.dynamics import VehicleConfig
 from slabtrack.config.modal import ModalConfig
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal, simulate_newmark, static_equilibrium
+from slabtrack.dynamics.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.fe.assembly import assemble
 from slabtrack.fe.elements.beam import rayleigh_timoshenko_matrices, shear_parameter, weighted_shape_gram
 from slabtrack.fe.model import RailLine, TrackModel
 from slabtrack.fe.track2d import BeamLayer, Support, build_beam_track, build_regression_track2d
-from slabtrack.interaction import RunGeometry, simulate_modal, simulate_newmark, static_equilibrium
 from slabtrack.io.results import read_netcdf
-from slabtrack.irregularity import Irregularity, RailProfile
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.solve import modal_basis
-from slabtrack.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 
 RAIL = {"rail_EI": 6.4e6, "rail_kappa_GA": 250e6}
 V250 = 250 / 3.6

@@ -7,8 +7,7 @@ import pytest
 from scipy.signal import welch
 
 from slabtrack.config.dynamics import IrregularityConfig
-from slabtrack.errors import SlabtrackInputError
-from slabtrack.irregularity import (
+from slabtrack.dynamics.irregularity import (
     DEFAULT_CLASS_SD,
     RailProfile,
     class_sd,
@@ -17,6 +16,7 @@ from slabtrack.irregularity import (
     psd,
     psd_sigma,
 )
+from slabtrack.errors import SlabtrackInputError
 
 V250 = 250 / 3.6
 

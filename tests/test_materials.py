@@ -2,8 +2,8 @@
 
 import pytest
 
+from slabtrack.config.materials import DEFAULT_MATERIALS, EC2_CONCRETE_CLASSES, MaterialsConfig
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.materials import DEFAULT_MATERIALS, EC2_CONCRETE_CLASSES, MaterialsConfig
 
 
 def test_paper_table3_values():

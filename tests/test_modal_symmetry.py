@@ -23,7 +23,7 @@ import scipy.sparse as sp
 
 from slabtrack.config import load_config
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
-from slabtrack.fe.symmetry import is_symmetry_of, parity_classes, track3d_reflections
+from slabtrack.fe.symmetry import is_symmetry_of, parity_classes
 from slabtrack.fe.track3d import build_track3d
 from slabtrack.modal.complex import complex_modes, merge_complex_modes, project_damping
 from slabtrack.modal.real import check_m_orthonormal, real_modes

@@ -67,7 +67,7 @@ def test_fig17_trends_R31(results):
 def test_fig15_trends_R31():
     """R31 (Fig. 15): at the paper's moment the long-term steel stress is far lower with no restraint than
     with full restraint, for every spacing and steel ratio."""
-    from slabtrack.rc.studies import ratio_study
+    from slabtrack.rc.parametric import ratio_study
 
     rs = ratio_study(load_config())
     a, b = rs.steel_stress["none"], rs.steel_stress["full"]

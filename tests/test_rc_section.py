@@ -12,6 +12,7 @@ import pytest
 from slabtrack.config import load_config
 from slabtrack.rc import equivalent_panel, panel_materials, section_stiffness
 from slabtrack.rc.check import evaluate
+from slabtrack.rc.parametric import table9
 from slabtrack.rc.section import (
     PanelGeometry,
     panel_stresses,
@@ -20,7 +21,6 @@ from slabtrack.rc.section import (
     state2_properties,
     transformed_section,
 )
-from slabtrack.rc.studies import table9
 
 N_T1 = 200 / 30.1
 

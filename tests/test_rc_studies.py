@@ -1,4 +1,4 @@
-"""Paper §5.3 studies (slabtrack.rc.studies): trends of Figs. 13–14 and the written outputs.
+"""Paper §5.3 studies (slabtrack.rc.parametric): trends of Figs. 13–14 and the written outputs.
 
 References: the qualitative results of paper Figs. 13–14 (verification R29, R30) and Table 9 (R15).
 The trend tests use covers 20–40 mm: below 18 mm the φ20/140 mesh switches to EC2 Eq. 7.14
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from slabtrack.config import load_config
-from slabtrack.rc.studies import cover_study, table9, write_studies
+from slabtrack.rc.parametric import cover_study, table9, write_studies
 
 
 @pytest.fixture(scope="module")
@@ -77,7 +77,7 @@ def test_write_studies_csv(tmp_path):
 
 
 def test_fig17_png(tmp_path):
-    from slabtrack.rc.studies import _save, min_steel_study, plot_fig17
+    from slabtrack.rc.parametric import _save, min_steel_study, plot_fig17
 
     cfg = _small()
     fig = plot_fig17(min_steel_study(cfg), cfg)

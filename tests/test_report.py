@@ -77,15 +77,15 @@ def test_report_on_small_configuration(tmp_path, monkeypatch):
     from slabtrack.report.model import SectionUnavailable
 
     def absent(ctx):
-        raise SectionUnavailable("module slabtrack.dynamics_studies cannot be imported (test)")
+        raise SectionUnavailable("module slabtrack.dynamics.passage cannot be imported (test)")
 
     monkeypatch.setattr(dynamics_section, "plan", absent)
     rep = reproduce(_tiny_config(), tmp_path, quick=True)
     html = (tmp_path / "report.html").read_text()
     md = (tmp_path / "report.md").read_text()
     secs = {s.key: s for s in rep.sections}
-    assert not secs["dynamics"].available and "not available: module slabtrack.dynamics_studies" in html
-    assert rep.metadata["sections_unavailable"]["dynamics"].startswith("module slabtrack.dynamics_studies")
+    assert not secs["dynamics"].available and "not available: module slabtrack.dynamics.passage" in html
+    assert rep.metadata["sections_unavailable"]["dynamics"].startswith("module slabtrack.dynamics.passage")
 
     st = secs["static"]
     assert st.available, st.reason

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from slabtrack.codes import en16432 as en
 from slabtrack.config import load_config
-from slabtrack.design import SlabTrackDesign
+from slabtrack.config.design import SlabTrackDesign
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.static import chain as chain_mod
 from slabtrack.static.chain import CHECK_NAMES, StaticChain

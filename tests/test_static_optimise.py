@@ -7,6 +7,7 @@ import pytest
 from slabtrack.config import load_config
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks
+from slabtrack.static.feasibility import axle_load_study
 from slabtrack.static.optimise import (
     best_design,
     min_feasible_t2,
@@ -14,7 +15,6 @@ from slabtrack.static.optimise import (
     optimise_classes,
     width_penalty_check,
 )
-from slabtrack.static.studies import axle_load_study
 
 CFG = load_config()
 TABLE5 = {"C25/30": (137.0, 0.19, 0.26), "C40/50": (147.0, 0.18, 0.15), "C50/60": (152.0, 0.18, 0.09)}

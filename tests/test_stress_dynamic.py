@@ -17,13 +17,13 @@ import pytest
 import scipy.sparse.linalg as sla
 
 from slabtrack.config import load_config
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
+from slabtrack.dynamics.irregularity import generate
+from slabtrack.dynamics.vehicle import build_bogie
 from slabtrack.fe.track3d import build_track3d
-from slabtrack.interaction import RunGeometry, simulate_modal
-from slabtrack.irregularity import generate
 from slabtrack.modal import modal_basis
 from slabtrack.stress import superposition as sup
 from slabtrack.stress.recovery import principal_max, shell_recovery, surface_stresses
-from slabtrack.vehicle import build_bogie
 
 TINY = {"track": {"layout": {"n_seats": 12, "seats_per_panel": 4, "shell_panels": 1},
                   "mesh": {"element_size": 1.3, "rail_elements_per_bay": 1}},

@@ -25,6 +25,7 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.io.results import read_netcdf
 from slabtrack.study import (
     RUNS_FOLDER,
+    Task,
     basis_key,
     expand_study,
     list_runs,
@@ -59,19 +60,10 @@ def standin_basis_fails_thin(config):
     return standin_basis(config)
 
 
-def standin_fragile(config):
-    return {"value": config.design.t1}
-
-
-standin_fragile.basis_task = "test_study:standin_basis_fails_thin"
-
-
-def standin_needs_basis(config):
-    return {"value": config.design.t1 + config.irregularity.n_components}
-
-
-standin_needs_basis.basis_task = "test_study:standin_basis"
-standin_needs_basis.uses_seed = True
+standin_fragile = Task(run=lambda config: {"value": config.design.t1},
+                       basis="test_study:standin_basis_fails_thin")
+standin_needs_basis = Task(run=lambda config: {"value": config.design.t1 + config.irregularity.n_components},
+                           basis="test_study:standin_basis", uses_seed=True)
 
 
 def failing_task(config):
@@ -83,7 +75,7 @@ def failing_task(config):
 def install_load_counters():
     """Count, in this process, the track builds and modal-basis calls of the simulate task (idempotent;
     run in Dask workers with ``client.run``); returns the counts so far."""
-    import slabtrack.dynamics_studies as dyn
+    import slabtrack.dynamics.passage as dyn
     import slabtrack.modal.solve as solve
 
     if getattr(dyn, "_test_load_counts", None) is None:
@@ -262,11 +254,11 @@ def _small_2d(cache):
 def test_run_key_and_name_hash_the_config_once(monkeypatch):
     """RunSpec.key / .name (a hash of the whole config) are memoised per RunSpec: one hash however often
     the paths, manifest and task keys ask for them."""
-    import slabtrack.study as study
+    import slabtrack.study.spec as spec
 
     calls = []
-    real = study._hash
-    monkeypatch.setattr(study, "_hash", lambda obj, n=10: calls.append(n) or real(obj, n))
+    real = spec.content_hash
+    monkeypatch.setattr(spec, "content_hash", lambda obj, n=10: calls.append(n) or real(obj, n))
     run = make_run(load_config(None), "s", "co2", {"design.t1": 0.18})
     assert len({run.name for _ in range(5)} | {run.key for _ in range(5)}) == 2
     assert len(calls) == 1
@@ -279,11 +271,11 @@ def test_results_are_written_with_local_locks_while_a_client_is_active():
     from distributed import Client
     from xarray.backends.locks import get_dask_scheduler
 
-    from slabtrack.study import _local_write_locks
+    from slabtrack.study.store import local_write_locks
 
     with Client(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=None):
         assert get_dask_scheduler() == "distributed"
-        with _local_write_locks():
+        with local_write_locks():
             assert get_dask_scheduler() != "distributed"
         assert get_dask_scheduler() == "distributed"
 
@@ -291,7 +283,7 @@ def test_results_are_written_with_local_locks_while_a_client_is_active():
 def test_track_and_basis_built_once_per_process_serial(tmp_path, monkeypatch):
     """Serial simulate study: one track build and one modal-basis call for the basis task and all runs
     (counted, not timed); a second study in the same process builds nothing."""
-    import slabtrack.dynamics_studies as dyn
+    import slabtrack.dynamics.passage as dyn
     import slabtrack.modal.solve as solve
 
     counts = Counter()
@@ -406,12 +398,12 @@ def test_basis_groups_follow_the_sections_the_basis_depends_on():
     """A cracked panel's basis depends on the RC model (``rc``) and the stress basis also on
     ``stress`` (its recovery points enter the cached extras); an uncracked passage depends on
     neither.  Runs that differ there get their own basis task, the others share one."""
-    from slabtrack.study import _group_of
+    from slabtrack.study.executor import basis_group_of
 
     base = load_config(None)
 
     def groups(task, state, changes):
-        return {_group_of(make_run(base, "g", task, {**c, "simulation.seed": 1}, options={"panel_state": state}))
+        return {basis_group_of(make_run(base, "g", task, {**c, "simulation.seed": 1}, options={"panel_state": state}))
                 for c in changes}
 
     rc = [{"rc.equivalent_mass": v} for v in ("follows_thickness", "keep_mass")]

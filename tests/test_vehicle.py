@@ -7,8 +7,7 @@ import pytest
 import scipy.linalg as la
 
 from slabtrack.config.dynamics import VehicleConfig
-from slabtrack.errors import SlabtrackInputError
-from slabtrack.vehicle import (
+from slabtrack.dynamics.vehicle import (
     bogie_frequencies_fixed_wheelsets,
     build_bogie,
     build_half_bogie_2d,
@@ -22,6 +21,7 @@ from slabtrack.vehicle import (
     static_primary_deflection,
     static_wheel_load,
 )
+from slabtrack.errors import SlabtrackInputError
 
 CFG = VehicleConfig()
 

@@ -63,7 +63,7 @@ def register(app: typer.Typer) -> None:
     ) -> int:
         """One vehicle passage over the track with a random irregularity: contact-force statistics
         over the evaluation (shell) zone, normalised by the static wheel load P_0."""
-        from slabtrack.dynamics_studies import check_time_step, run_passage, track_and_basis
+        from slabtrack.dynamics.passage import check_time_step, run_passage, track_and_basis
 
         t0 = time.perf_counter()
         v = _check_speed(speed) if speed is not None else None
@@ -135,14 +135,12 @@ def register(app: typer.Typer) -> None:
     ) -> int:
         """Paper Fig. 8 and Tables 6–7: max contact force / P_0 for track classes A–E, speeds and panel
         states over several realisations (CSV + PNG)."""
-        from slabtrack.dynamics_studies import (
+        from slabtrack.dynamics.contact_study import (
             aggregate_contact_study,
-            check_time_step,
             contact_study_record,
             contact_study_tasks,
-            run_passage,
-            track_and_basis,
         )
+        from slabtrack.dynamics.passage import check_time_step, run_passage, track_and_basis
 
         t0 = time.perf_counter()
         mdl = _check_model(model)

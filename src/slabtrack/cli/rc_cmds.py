@@ -222,7 +222,7 @@ def studies_cmd(
     json_out: bool = _JSON,
 ) -> None:
     """Table 9 and Figs. 13–17 of the paper as CSV + PNG."""
-    from slabtrack.rc.studies import write_studies
+    from slabtrack.rc.parametric import write_studies
 
     cfg = _config(config)
     paths = write_studies(cfg, out, _moment(moment, cfg), plots=not no_plots)

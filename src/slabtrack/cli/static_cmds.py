@@ -151,7 +151,7 @@ def feasibility_map_cmd(
     json_out: bool = _JSON_OPT,
 ) -> None:
     """Paper Fig. 6: pass/fail map in (t1, t2) per panel class with boundaries, kinks and optima."""
-    from slabtrack.static.studies import feasibility_map
+    from slabtrack.static.feasibility import feasibility_map
 
     if axle_load is not None:
         _axle_kg(axle_load)
@@ -188,7 +188,7 @@ def axle_load_study_cmd(
     """Paper Fig. 7: optimal t1, t2 and CO2 per panel class against the axle load."""
     import numpy as np
 
-    from slabtrack.static.studies import axle_load_study
+    from slabtrack.static.feasibility import axle_load_study
 
     lo, hi = _axle_kg(min_load, "--min"), _axle_kg(max_load, "--max")
     if hi < lo:

@@ -16,7 +16,7 @@ _OUT_STUDY = typer.Option(None, "--out", help="Folder for Fig. 12 (PNG), CSV and
 
 
 def _check_common(track_class: str | None, speed: float | None) -> None:
-    from slabtrack.irregularity import TRACK_CLASSES
+    from slabtrack.dynamics.irregularity import TRACK_CLASSES
 
     if track_class is not None and track_class not in TRACK_CLASSES:
         raise SlabtrackInputError("track-class", f"unknown track class {track_class!r} (expected A–E)")
@@ -58,7 +58,7 @@ def register(app: typer.Typer) -> None:
             simulation={"speed": None if speed is None else speed / 3.6, "seed": seed},
             irregularity={"track_class": track_class},
         )
-        from slabtrack.dynamics_studies import PANEL_STATES
+        from slabtrack.dynamics.passage import PANEL_STATES
 
         if panel_state not in PANEL_STATES:
             raise SlabtrackInputError("panel-state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")

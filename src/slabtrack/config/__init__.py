@@ -10,15 +10,15 @@ from pathlib import Path
 from typing import Any
 
 from slabtrack.config.base import StrictModel, read_toml, validate_model
+from slabtrack.config.design import SlabTrackDesign
 from slabtrack.config.dynamics import IrregularityConfig, SimulationConfig, VehicleConfig
+from slabtrack.config.materials import MaterialsConfig
 from slabtrack.config.modal import ModalConfig
 from slabtrack.config.rc import RCConfig
 from slabtrack.config.static import StaticConfig
 from slabtrack.config.stress import StressConfig
 from slabtrack.config.study import StudyConfig
 from slabtrack.config.track import TrackConfig
-from slabtrack.design import SlabTrackDesign
-from slabtrack.materials import MaterialsConfig
 
 
 class SlabtrackConfig(StrictModel):

@@ -141,7 +141,7 @@ def cms_modes(
     f_sub = 2.0 * f_check_hz if sub_f_max_hz is None else float(sub_f_max_hz)
     red, G = _craig_bampton(K, M, dof_x, cuts, f_sub, sub_dense_max=sub_dense_max,
                             modes_per_slice=modes_per_slice, tol=tol)
-    comps, eta_off, n_eta, N = red.comps, red.eta_off, red.n_eta, red.shape[0]
+    comps, eta_off, N = red.comps, red.eta_off, red.shape[0]
     m_sub = np.diff(eta_off)
     t_sub = time.perf_counter() - t0
     if N <= dense_reduced_max:

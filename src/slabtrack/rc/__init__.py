@@ -6,15 +6,15 @@ Library entry points (used by the CLI, the report and the dynamic model):
 * :func:`section_stiffness` (config) → :class:`SectionStiffness` (Table 9 stiffness)
 * :func:`equivalent_panel` (config, state) → (E, t) for the dynamic model (spec §9)
 * :func:`min_steel_search` (config, moment_per_m, restraint) → list of :class:`MinSteelResult` (Fig. 17)
-* :func:`table9` (config) and the figure studies in :mod:`slabtrack.rc.studies`
+* :func:`table9` (config) and the figure studies in :mod:`slabtrack.rc.parametric`
 """
 
 from slabtrack.rc.check import CrackCheck, PanelResponse, check_panel, evaluate
 from slabtrack.rc.equivalent import EquivalentPanel, equivalent_panel, equivalent_panel_properties
 from slabtrack.rc.materials import PanelMaterials, panel_materials
 from slabtrack.rc.min_steel import MinSteelResult, min_steel_search, steel_mass_per_panel, steel_ratio
+from slabtrack.rc.parametric import Table9Row, table9
 from slabtrack.rc.section import PanelGeometry, SectionStiffness, section_stiffness
-from slabtrack.rc.studies import Table9Row, table9
 
 __all__ = [
     "CrackCheck",

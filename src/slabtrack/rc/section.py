@@ -98,7 +98,7 @@ class PanelGeometry:
 
     @classmethod
     def from_design(cls, design, layer: Layer = "outer") -> PanelGeometry:
-        """Geometry of a :class:`~slabtrack.design.SlabTrackDesign`, validated."""
+        """Geometry of a :class:`~slabtrack.config.design.SlabTrackDesign`, validated."""
         r = design.reinforcement
         return cls(design.t1, r.cover, r.bar_diameter, r.spacing, layer).validate()
 

@@ -1,7 +1,7 @@
 """Report section: wheel–rail contact forces (paper §5.2: Fig. 8, Tables 6–7).
 
 One study run per passage (panel state × speed × track class × realisation) through
-``slabtrack.dynamics_studies.run_passage``; runs of one panel state share one modal basis, computed
+``slabtrack.dynamics.passage.run_passage``; runs of one panel state share one modal basis, computed
 first by :func:`basis_passage`.  Aggregation (Fig. 8 mean F_max/P0, Tables 6–7 std/mean of the maxima)
 is the dynamics area's ``aggregate_contact_study``.
 """
@@ -26,42 +26,45 @@ from slabtrack.report.model import (
     new_figure,
     statement_row,
 )
+from slabtrack.study.tasks import Task
 
 KEY = "dynamics"
 TITLE = "Dynamic wheel–rail contact forces"
 PAPER_REF = "§5.2, Fig. 8, Tables 6–7"
 
-_API = ("run_passage", "track_and_basis", "contact_study_tasks", "contact_study_record", "aggregate_contact_study")
+_PASSAGE_API = ("run_passage", "track_and_basis")
+_STUDY_API = ("contact_study_tasks", "contact_study_record", "aggregate_contact_study")
 
 
-def basis_passage(config: SlabtrackConfig, panel_state: str = "uncracked", model: str = "2d") -> str:
+def _basis_passage(config: SlabtrackConfig, panel_state: str = "uncracked", model: str = "2d") -> str:
     """Build the track and its modal basis once (disk cache ``modal.cache_dir``); returns its key."""
-    ds = require("slabtrack.dynamics_studies", *_API)
+    ds = require("slabtrack.dynamics.passage", *_PASSAGE_API)
     _, basis = ds.track_and_basis(config, panel_state, model)
     return str(basis.meta.get("cache_key", ""))
 
 
-def task_passage(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str,
+def _passage(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str,
                  model: str, realisation: int = 0) -> dict[str, Any]:
     """One passage reduced to the study row (max/min/std of F/P0 over the evaluation zone)."""
-    ds = require("slabtrack.dynamics_studies", *_API)
+    ds = require("slabtrack.dynamics.passage", *_PASSAGE_API)
+    study = require("slabtrack.dynamics.contact_study", *_STUDY_API)
     task = {"track_class": track_class, "speed": speed, "seed": seed, "panel_state": panel_state,
             "model": model, "realisation": realisation}
     p = ds.run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
-    rec = ds.contact_study_record(p, task)
+    rec = study.contact_study_record(p, task)
     per_wheel = p.summary()["max_contact_force_ratio_per_wheel"]
     out = {k: v for k, v in rec.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     out["max_ratio_per_wheel"] = np.asarray(per_wheel, dtype=float)
     return out
 
 
-task_passage.basis_task = "slabtrack.report.dynamics:basis_passage"
-task_passage.basis_options = ("panel_state", "model")
-task_passage.uses_seed = True
+basis_passage = Task(run=_basis_passage)
+task_passage = Task(run=_passage, basis="slabtrack.report.dynamics:basis_passage",
+                    basis_options=("panel_state", "model"), uses_seed=True)
 
 
 def _tasks(ctx: ReportContext) -> list[dict[str, Any]]:
-    ds = require("slabtrack.dynamics_studies", *_API)
+    ds = require("slabtrack.dynamics.contact_study", *_STUDY_API)
     p = ctx.plan
     return ds.contact_study_tasks(speeds_kmh=p.speeds_kmh, classes=p.track_classes, panel_states=p.panel_states,
                                   realisations=p.n_realisations, base_seed=p.first_seed, model=p.dynamics_model)
@@ -79,7 +82,7 @@ def plan(ctx: ReportContext) -> list:
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
-    ds_mod = require("slabtrack.dynamics_studies", *_API)
+    ds_mod = require("slabtrack.dynamics.contact_study", *_STUDY_API)
     runs = plan(ctx)
     datasets = results.require(runs)
     records = []

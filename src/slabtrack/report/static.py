@@ -30,7 +30,7 @@ PAPER_REF = "§5.1, Table 5, Figs 6–7"
 
 def _api():
     opt = require("slabtrack.static.optimise", "optimise_classes")
-    studies = require("slabtrack.static.studies", "feasibility_map")
+    studies = require("slabtrack.static.feasibility", "feasibility_map")
     return opt, studies
 
 

@@ -27,6 +27,7 @@ from slabtrack.report.model import (
     new_figure,
     statement_row,
 )
+from slabtrack.study.tasks import Task
 
 KEY = "stress"
 TITLE = "Stresses in the concrete panel"
@@ -48,13 +49,13 @@ def _api():
     return require("slabtrack.stress.analysis", "stress_analysis", "stress_setup")
 
 
-def basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
+def _basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
     """Track, shell recovery and modal basis with per-mode resultants, once per design (disk cache)."""
     _, _, basis = _api().stress_setup(config, panel_state)
     return str(basis.meta.get("cache_key", ""))
 
 
-def task_stress(config: SlabtrackConfig, seed: int, track_class: str = TRACK_CLASS, speed_kmh: float = SPEED_KMH,
+def _stress(config: SlabtrackConfig, seed: int, track_class: str = TRACK_CLASS, speed_kmh: float = SPEED_KMH,
                 panel_state: str = "uncracked") -> xr.Dataset:
     """Per-point maxima of one passage (no VTK frames) plus the summary scalars as 0-d variables."""
     f = _api().stress_analysis(config, track_class=track_class, speed=speed_kmh / 3.6, seed=int(seed),
@@ -71,9 +72,9 @@ def task_stress(config: SlabtrackConfig, seed: int, track_class: str = TRACK_CLA
     return ds
 
 
-task_stress.basis_task = "slabtrack.report.stress:basis_stress"
-task_stress.basis_options = ("panel_state",)
-task_stress.uses_seed = True
+basis_stress = Task(run=_basis_stress)
+task_stress = Task(run=_stress, basis="slabtrack.report.stress:basis_stress", basis_options=("panel_state",),
+                   uses_seed=True)
 
 
 def plan(ctx: ReportContext) -> list:

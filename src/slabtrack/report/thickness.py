@@ -23,6 +23,7 @@ from slabtrack.report.model import (
     figure_from_matplotlib,
     new_figure,
 )
+from slabtrack.study.tasks import Task
 
 KEY = "thickness"
 TITLE = "Thickness study: crack-free panel thickness and CO2 saving"
@@ -33,12 +34,12 @@ def _api():
     return require("slabtrack.stress.thickness", "thickness_point", "assemble_study")
 
 
-def task_point(config: SlabtrackConfig, t1: float, k_f: float) -> dict[str, Any]:
+def _point(config: SlabtrackConfig, t1: float, k_f: float) -> dict[str, Any]:
     """One Fig. 12 point: maxima of one passage for panel thickness t1 on bed modulus k_f."""
     return _api().thickness_point(config, t1, k_f)
 
 
-task_point.uses_seed = True
+task_point = Task(run=_point, uses_seed=True)
 
 
 def plan(ctx: ReportContext) -> list:

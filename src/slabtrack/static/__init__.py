@@ -7,6 +7,6 @@ Library API (used by the CLI and the report):
   ``co2_kg_per_m``).
 * :func:`slabtrack.static.optimise.optimise_class` / :func:`optimise_classes` → :class:`OptimalDesign`;
   :func:`best_design` (Eq. 3); :func:`width_penalty_check` (Q7).
-* :func:`slabtrack.static.studies.feasibility_map` → :class:`FeasibilityMap` (Fig. 6);
+* :func:`slabtrack.static.feasibility.feasibility_map` → :class:`FeasibilityMap` (Fig. 6);
   :func:`axle_load_study` → :class:`AxleLoadStudy` (Fig. 7).
 """

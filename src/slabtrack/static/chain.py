@@ -14,9 +14,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from slabtrack.codes import en16432 as en
+from slabtrack.config.materials import ConcreteClass, MaterialsConfig
 from slabtrack.config.static import StaticConfig
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.materials import ConcreteClass, MaterialsConfig
 
 Array = NDArray[np.float64]
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.config import SlabtrackConfig
-from slabtrack.design import SlabTrackDesign
+from slabtrack.config.design import SlabTrackDesign
 from slabtrack.errors import require_positive
 from slabtrack.static.chain import CHECK_NAMES, StaticChain
 

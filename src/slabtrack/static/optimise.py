@@ -22,8 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
+from slabtrack.config.materials import PAPER_PANEL_CLASSES
 from slabtrack.errors import require_positive
-from slabtrack.materials import PAPER_PANEL_CLASSES
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks, check_design
 

@@ -1,7 +1,7 @@
 """One stress analysis (paper Figs. 9–11), the spread over realisations (Table 8), and the
 maximum moment fed to the RC panel check (spec dynamic_model.md §1 step 4, §8, §9.1).
 
-Chain: 3D track (``fe.track3d`` via ``dynamics_studies.build_track``) → :class:`ShellRecovery` →
+Chain: 3D track (``fe.track3d`` via ``dynamics.passage.build_track``) → :class:`ShellRecovery` →
 modal basis with the per-mode resultant hook (cached on disk) → passage (``run_passage``: contact
 forces and modal coordinates) → :func:`superpose_maxima` → :class:`StressField`.
 """
@@ -51,7 +51,7 @@ def _setup_key(config, panel_state: str) -> str:
 def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int], None] | None = None):
     """(TrackModel, ShellRecovery, ModalBasis with per-mode resultants), memoised in-process; the
     basis is cached on disk by :func:`slabtrack.modal.modal_basis` (key includes the hook)."""
-    from slabtrack.dynamics_studies import build_track
+    from slabtrack.dynamics.passage import build_track
     from slabtrack.modal import modal_basis
 
     key = _setup_key(config, panel_state)
@@ -137,11 +137,11 @@ def stress_analysis(
 ) -> StressField:
     """Stress maxima of one passage (paper Figs. 9–11).  Defaults: ``config.irregularity.track_class``,
     ``config.simulation.speed`` (m/s), ``config.simulation.seed``."""
-    from slabtrack.dynamics_studies import run_passage
+    from slabtrack.dynamics.passage import run_passage
 
     t0 = time.perf_counter()
-    from slabtrack.dynamics_studies import PANEL_STATES
-    from slabtrack.irregularity import TRACK_CLASSES
+    from slabtrack.dynamics.irregularity import TRACK_CLASSES
+    from slabtrack.dynamics.passage import PANEL_STATES
 
     cls = config.irregularity.track_class if track_class is None else track_class
     v = config.simulation.speed if speed is None else speed

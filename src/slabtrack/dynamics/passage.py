@@ -18,33 +18,17 @@ Panel states (paper §5.2, spec §8): ``uncracked``, ``cracked_short`` (E_c, equ
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
-from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
+from slabtrack.dynamics.irregularity import TRACK_CLASSES, generate
+from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.interaction import Passage, RunGeometry, simulate_modal
-from slabtrack.io.atomic import write_text_atomic
-from slabtrack.io.figures import save_png
-from slabtrack.irregularity import TRACK_CLASSES, generate
-from slabtrack.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 
 PANEL_STATES = ("uncracked", "cracked_short", "cracked_long")
-DAF_EN16432 = 1.5
-
-#: Paper Tables 6 and 7: std/mean of the five maximum contact forces, per (speed km/h, state, class).
-PAPER_TABLES_6_7: dict[tuple[int, str], dict[str, float]] = {
-    (250, "uncracked"): {"A": 0.027, "B": 0.035, "C": 0.050, "D": 0.062, "E": 0.069},
-    (250, "cracked_short"): {"A": 0.026, "B": 0.034, "C": 0.049, "D": 0.059, "E": 0.067},
-    (250, "cracked_long"): {"A": 0.028, "B": 0.036, "C": 0.051, "D": 0.062, "E": 0.069},
-    (300, "uncracked"): {"A": 0.020, "B": 0.028, "C": 0.037, "D": 0.045, "E": 0.050},
-    (300, "cracked_short"): {"A": 0.016, "B": 0.022, "C": 0.030, "D": 0.038, "E": 0.041},
-    (300, "cracked_long"): {"A": 0.021, "B": 0.028, "C": 0.040, "D": 0.048, "E": 0.054},
-}
-
 _TRACK_CACHE: dict[str, tuple[Any, Any]] = {}
 
 
@@ -205,155 +189,3 @@ def run_passage(
                           rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
                           progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
                           static_correction=config.modal.static_correction, rails_dofs=track.rails)
-
-
-# ---------------------------------------------------------------------------------------------------
-# contact-force study (Fig. 8, Tables 6–7)
-
-
-def contact_study_tasks(
-    *,
-    speeds_kmh: Iterable[float] = (250.0, 300.0),
-    classes: Iterable[str] = TRACK_CLASSES,
-    panel_states: Iterable[str] = PANEL_STATES,
-    realisations: int = 5,
-    base_seed: int = 1,
-    model: str = "2d",
-) -> list[dict[str, Any]]:
-    """Keyword arguments of every :func:`run_passage` call of the study (speed in m/s)."""
-    tasks = []
-    for state in panel_states:
-        for v in speeds_kmh:
-            for cls in classes:
-                for i in range(realisations):
-                    tasks.append({"track_class": cls, "speed": float(v) / 3.6, "seed": base_seed + i,
-                                  "panel_state": state, "model": model, "realisation": i})
-    return tasks
-
-
-def contact_study_record(passage: Passage, task: dict[str, Any]) -> dict[str, Any]:
-    """One row of the study from a passage."""
-    s = passage.summary()
-    return {
-        "model": task["model"], "panel_state": task["panel_state"], "speed_kmh": round(task["speed"] * 3.6, 6),
-        "track_class": task["track_class"], "realisation": task.get("realisation", 0), "seed": task["seed"],
-        "max_ratio": s["max_contact_force_ratio"], "min_ratio": s["min_contact_force_ratio"],
-        "std_ratio": s["std_contact_force_ratio"], "static_wheel_load_N": s["static_wheel_load_N"],
-        "n_modes": s["n_modes"], "wall_time_s": s["wall_time_s"],
-    }
-
-
-@dataclass
-class ContactStudy:
-    """Rows per passage and the aggregates of Fig. 8 (mean F_max/P_0) and Tables 6–7 (std/mean)."""
-
-    records: list[dict[str, Any]]
-
-    def groups(self) -> list[dict[str, Any]]:
-        keys = sorted({(r["model"], r["panel_state"], r["speed_kmh"], r["track_class"]) for r in self.records},
-                      key=lambda k: (k[0], PANEL_STATES.index(k[1]), k[2], k[3]))
-        out = []
-        for model, state, v, cls in keys:
-            m = np.array([r["max_ratio"] for r in self.records
-                          if (r["model"], r["panel_state"], r["speed_kmh"], r["track_class"]) == (model, state, v, cls)])
-            # std of the maxima with ddof = 1 (sample std, Matlab's default) [assumption]
-            sd = float(np.std(m, ddof=1)) if m.size > 1 else float("nan")
-            paper = PAPER_TABLES_6_7.get((int(round(v)), state), {}).get(cls)
-            out.append({"model": model, "panel_state": state, "speed_kmh": v, "track_class": cls,
-                        "n": int(m.size), "mean_max_ratio": float(m.mean()), "max_max_ratio": float(m.max()),
-                        "std_over_mean": sd / float(m.mean()), "paper_std_over_mean": paper})
-        return out
-
-    def to_csv(self, folder: str | Path) -> tuple[Path, Path]:
-        """``contact_study_runs.csv`` (one row per passage) and ``contact_study_summary.csv``
-        (Fig. 8 means and Tables 6–7 beside the paper's values); written atomically."""
-        folder = Path(folder)
-        runs = _csv(self.records)
-        summary = _csv(self.groups())
-        return (write_text_atomic(folder / "contact_study_runs.csv", runs),
-                write_text_atomic(folder / "contact_study_summary.csv", summary))
-
-    def plot(self, path: str | Path) -> Path:
-        """Fig. 8: mean F_max/P_0 per track class, one line per speed and panel state, DAF 1.5 line."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-
-        g = self.groups()
-        fig, ax = plt.subplots(figsize=(6.5, 4.2))
-        styles = {"uncracked": "-", "cracked_short": "--", "cracked_long": ":"}
-        markers = {250.0: "o", 300.0: "s"}
-        colours = {250.0: "C0", 300.0: "C3"}
-        for state in PANEL_STATES:
-            for v in sorted({r["speed_kmh"] for r in g}):
-                rows = [r for r in g if r["panel_state"] == state and r["speed_kmh"] == v]
-                if not rows:
-                    continue
-                rows.sort(key=lambda r: r["track_class"])
-                ax.plot([r["track_class"] for r in rows], [r["mean_max_ratio"] for r in rows],
-                        linestyle=styles[state], marker=markers.get(v, "^"), color=colours.get(v),
-                        label=f"{v:g} km/h, {state.replace('cracked_short', 'cracked st').replace('cracked_long', 'cracked lt')}")
-        ax.axhline(DAF_EN16432, color="k", lw=1.0)
-        ax.text(0.02, DAF_EN16432 + 0.005, "DAF 1.5 (EN 16432-2)", transform=ax.get_yaxis_transform())
-        ax.set_xlabel("track class (EN 13848-6)")
-        ax.set_ylabel("mean max contact force / P$_0$")
-        models = sorted({r["model"] for r in g})
-        ax.set_title(f"Fig. 8 reproduction ({', '.join(models)} model)")
-        ax.legend(fontsize=7)
-        ax.grid(alpha=0.3)
-        return save_png(fig, path, dpi=130)
-
-
-def _csv(rows: list[dict[str, Any]]) -> str:
-    if not rows:
-        return ""
-    cols = list(rows[0].keys())
-    lines = [",".join(cols)]
-    for r in rows:
-        lines.append(",".join("" if r[c] is None else (f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]))
-                              for c in cols))
-    return "\n".join(lines) + "\n"
-
-
-def aggregate_contact_study(records: Iterable[dict[str, Any]]) -> ContactStudy:
-    """The study from the rows of :func:`contact_study_record` (e.g. gathered from dask tasks)."""
-    return ContactStudy(list(records))
-
-
-def read_contact_study(path: str | Path) -> ContactStudy:
-    """Reload a study from its ``contact_study_runs.csv``."""
-    lines = Path(path).read_text().strip().splitlines()
-    cols = lines[0].split(",")
-    text = {"model", "panel_state", "track_class"}
-    ints = {"realisation", "seed", "n_modes"}
-    rows = []
-    for line in lines[1:]:
-        vals = line.split(",")
-        rows.append({c: (v if c in text else int(v) if c in ints else float(v)) for c, v in zip(cols, vals, strict=True)})
-    return ContactStudy(rows)
-
-
-def run_contact_study(
-    config,
-    *,
-    model: str = "2d",
-    realisations: int = 5,
-    speeds_kmh: Iterable[float] = (250.0, 300.0),
-    classes: Iterable[str] = TRACK_CLASSES,
-    panel_states: Iterable[str] = PANEL_STATES,
-    base_seed: int = 1,
-    progress: Callable[[int], None] | None = None,
-) -> ContactStudy:
-    """Sequential study (the studies engineer may instead map :func:`run_passage` over
-    :func:`contact_study_tasks` with dask and call :func:`aggregate_contact_study`)."""
-    records = []
-    for task in contact_study_tasks(speeds_kmh=speeds_kmh, classes=classes, panel_states=panel_states,
-                                    realisations=realisations, base_seed=base_seed, model=model):
-        kwargs = {k: v for k, v in task.items() if k != "realisation"}
-        p = run_passage(config, **kwargs, n_chunks=1)
-        records.append(contact_study_record(p, task))
-        if progress is not None:
-            progress(1)
-    return aggregate_contact_study(records)

@@ -14,11 +14,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
+from slabtrack.config.materials import PAPER_PANEL_CLASSES
 from slabtrack.errors import SlabtrackInputError, require_positive
 from slabtrack.io.atomic import write_atomic
 from slabtrack.io.results import provenance, to_json
 from slabtrack.io.tables import write_csv
-from slabtrack.materials import PAPER_PANEL_CLASSES
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks
 from slabtrack.static.optimise import W_LOWER, OptimalDesign, optimise_class

@@ -6,7 +6,7 @@ Two integrators of the same problem (z positive downward, F_j = C_H ⟨δ_j⟩^{
 * :func:`simulate_modal` — the production path: the track in complex modal coordinates
   (``ModalBasis``), the equivalent moving-Hertz-force ODE of spec §6.3, with exact exponential
   integration of the modes, Newmark for the vehicle and Newton on the Hertz law every step
-  (:mod:`slabtrack.interaction_kernels`, compiled with numba).
+  (:mod:`slabtrack.dynamics.kernels`, compiled with numba).
 * :func:`simulate_newmark` — the reference: Newmark (β = ¼, γ = ½) on the full FE matrices
   K, C, M of a :class:`~slabtrack.fe.model.TrackModel` with the same contact treatment (spec §9.3
   "full FE"); meant for small (2D) models.
@@ -29,19 +29,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 import xarray as xr
 
-from slabtrack.errors import NumericalCheckError, SlabtrackInputError
-from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import RailLine, TrackModel
-from slabtrack.interaction_kernels import (
+from slabtrack.dynamics.irregularity import Irregularity
+from slabtrack.dynamics.kernels import (
     HAVE_NUMBA,
     foh_coefficients,
     passage_loop_numba,
     passage_loop_numpy,
 )
+from slabtrack.dynamics.vehicle import VehicleModel
+from slabtrack.errors import NumericalCheckError, SlabtrackInputError
+from slabtrack.fe.elements.beam import rail_point_weights
+from slabtrack.fe.model import RailLine, TrackModel
 from slabtrack.io.results import provenance, write_netcdf
-from slabtrack.irregularity import Irregularity
 from slabtrack.modal.basis import ModalBasis
-from slabtrack.vehicle import VehicleModel
 
 #: Newton tolerance on the Hertz deflection, m (δ_0 ≈ 9·10⁻⁵ m).
 NEWTON_TOL = 1e-13
@@ -474,7 +474,7 @@ def simulate_newmark(
     F_out[0], w_out[0], x_out[0] = F, B0 @ q, xv
     ch = vehicle.hertz_constant
     n_fail = 0
-    from slabtrack.interaction_kernels import _contact_newton, _contact_newton_np
+    from slabtrack.dynamics.kernels import _contact_newton, _contact_newton_np
 
     newton = _contact_newton if HAVE_NUMBA else _contact_newton_np
 

@@ -1,0 +1,386 @@
+"""Executing the runs of a study, serially or on ``dask.distributed``; resumable.
+
+* Runs whose task needs a modal basis are grouped by the hash of the inputs that define the track model;
+  one basis task per group runs first (it fills the on-disk modal cache) and the group's runs depend on it,
+  so every basis is computed once even on many workers.
+* Dask: by default an in-process ``LocalCluster`` (:func:`local_cluster`: ``n_workers`` processes, 1
+  thread each, BLAS/numba single-threaded, the cluster's monitoring callbacks slowed down); with
+  ``scheduler_address`` the same runs go to an existing cluster unchanged (workers must share the output
+  and modal-cache folders' file system only for the modal cache — results are written by this process).
+* Only task names, plain dicts and the tasks' raw outputs cross process boundaries.  A worker returns the
+  task's raw output and its provenance attributes (a few kB); this process turns them into the Dataset and
+  writes the file.  Per worker process the track model and modal basis are built / loaded once (memoised
+  by the tasks: :func:`slabtrack.dynamics.passage.track_and_basis`, ``stress_setup``), so a warm cluster
+  re-uses them.
+"""
+
+
+from __future__ import annotations
+
+import importlib
+import logging
+import time
+import uuid
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from slabtrack.config import SlabtrackConfig, validate_model
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.io.results import provenance, to_json
+from slabtrack.study.spec import RunSpec, basis_key, check_unique, expand_study
+from slabtrack.study.store import (
+    RUNS_FOLDER,
+    StudyResult,
+    remove_stale_temporaries,
+    run_path,
+    store_run,
+    write_manifest,
+)
+from slabtrack.study.tasks import basis_options_of, basis_sections_of, basis_task_of, resolve_task
+
+
+def _check_dependencies(dependencies: Sequence[Any]) -> None:
+    for dep in dependencies:
+        if isinstance(dep, dict) and dep.get("error"):
+            raise RuntimeError(f"basis: {dep['error']}")
+
+
+def _run_task(run: dict[str, Any], name: str | None = None, key: str | None = None
+              ) -> tuple[Any, dict[str, Any], float, float]:
+    """Run one task: (raw output, provenance attributes, wall time, CPU time of this thread)."""
+    spec = RunSpec(**run)
+    fn = resolve_task(spec.task)
+    cfg = validate_model(SlabtrackConfig, spec.config)
+    t0, c0 = time.perf_counter(), time.thread_time()
+    out = fn(cfg, **spec.options)
+    wall, cpu = time.perf_counter() - t0, time.thread_time() - c0
+    uses_seed = fn.uses_seed or "simulation.seed" in spec.params
+    attrs = provenance(
+        inputs=spec.config,
+        seed=cfg.simulation.seed if uses_seed else None,
+        run_name=name or spec.name,
+        run_key=key or spec.key,
+        sweep=spec.sweep,
+        task=spec.task,
+        params_json=to_json(spec.params),
+        options_json=to_json(spec.options),
+        wall_time_s=float(wall),
+    )
+    return out, attrs, wall, cpu
+
+
+def _to_dataset(out: Any, attrs: dict[str, Any]) -> xr.Dataset:
+    ds = as_dataset(out)
+    ds.attrs.update(attrs)
+    return ds
+
+
+def execute_run(run: dict[str, Any], *_dependencies: Any) -> tuple[xr.Dataset, float]:
+    """Run one task (in a worker or in-process); returns the dataset with provenance and the wall time.
+
+    ``_dependencies`` (e.g. the basis future's token) only order the execution."""
+    _check_dependencies(_dependencies)
+    out, attrs, wall, _ = _run_task(run)
+    return _to_dataset(out, attrs), wall
+
+
+def _execute_run_remote(run: dict[str, Any], name: str, key: str, *_dependencies: Any
+                        ) -> tuple[Any, dict[str, Any], float, float]:
+    """:func:`execute_run` on a Dask worker: returns the raw output (a dict of arrays, or a Dataset)
+    and the attributes; the client builds the Dataset.  Name and key come from the client (no
+    re-hashing of the config), and the worker never creates an xarray object for a dict output
+    (xarray's first Variable imports dask.array, ≈0.5 s per fresh worker)."""
+    _check_dependencies(_dependencies)
+    out, attrs, wall, cpu = _run_task(run, name, key)
+    if not isinstance(out, (xr.Dataset, dict)):  # as as_dataset would, before trying to ship it back
+        raise TypeError(f"a task must return an xarray.Dataset or a dict, got {type(out).__name__}")
+    return out, attrs, wall, cpu
+
+
+def execute_basis(task: str, config: dict[str, Any], options: dict[str, Any] | None = None, *_dependencies: Any) -> Any:
+    """Compute (or load from the on-disk cache) the basis shared by a group of runs; returns a token.
+
+    ``_dependencies`` (an earlier basis) only order the execution (``max_parallel_bases``)."""
+    t0 = time.perf_counter()
+    try:
+        fn = resolve_task(task)
+        cfg = validate_model(SlabtrackConfig, config)
+        token = fn(cfg, **(options or {}))
+    except Exception as err:  # noqa: BLE001 — reported by every run of the group, not by later bases
+        return {"error": _describe(err), "wall_time_s": time.perf_counter() - t0}
+    return {"token": token if isinstance(token, (str, int, float, type(None))) else str(type(token)),
+            "wall_time_s": time.perf_counter() - t0}
+
+
+def _warm_up(tasks: Sequence[str]) -> int:
+    """Import the modules of ``tasks`` (their module and the ``imports`` attribute) in this worker; run
+    ahead of the first run while the basis is computed elsewhere.  Returns how many modules."""
+    n = 0
+    for name in tasks:
+        try:
+            fn = resolve_task(name)
+            for module in fn.imports:
+                importlib.import_module(module)
+                n += 1
+        except Exception:  # noqa: BLE001 — a warm-up failure shows up (properly) in the run itself
+            pass
+    return n
+
+
+def as_dataset(out: Any) -> xr.Dataset:
+    """A task's output as a Dataset (a dict of scalars/arrays becomes data variables)."""
+    if isinstance(out, xr.Dataset):
+        return out
+    if isinstance(out, dict):
+        data = {}
+        for k, v in out.items():
+            arr = np.asarray(v)
+            if arr.dtype == object:
+                raise TypeError(f"task output {k!r} is not numeric or string")
+            data[k] = (tuple(f"{k}_dim{i}" for i in range(arr.ndim)), arr)
+        return xr.Dataset(data)
+    raise TypeError(f"a task must return an xarray.Dataset or a dict, got {type(out).__name__}")
+
+
+def run_study(
+    runs: Sequence[RunSpec],
+    out_dir: str | Path,
+    *,
+    executor: str = "dask",
+    n_workers: int = 2,
+    threads_per_worker: int = 1,
+    scheduler_address: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+    manifest: dict[str, Any] | None = None,
+    max_parallel_bases: int | None = None,
+) -> StudyResult:
+    """Execute ``runs`` into ``out_dir/runs/``, skipping completed ones; see the module docstring.
+
+    ``max_parallel_bases`` limits how many basis tasks run at the same time on Dask (memory of large
+    3D models); ``None``: no limit.
+
+    ``on_start(n_pending)`` is called once before the first task (to size a progress bar), then
+    ``progress(1)`` after every finished run.  Failures of individual runs are collected in
+    :attr:`StudyResult.failed` (the others still run); bad input raises at once."""
+    out = Path(out_dir)
+    (out / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
+    check_unique(runs)
+    remove_stale_temporaries(out / RUNS_FOLDER)
+    t0 = time.perf_counter()
+    result = StudyResult(out_dir=out, runs=list(runs))
+    pending = []
+    for r in runs:
+        if run_path(out, r).exists():
+            result.skipped.append(r.name)
+        else:
+            pending.append(r)
+    groups = _basis_groups(pending)
+    if on_start is not None:
+        on_start(len(pending) + len(groups))  # progress counts the basis tasks too
+    write_manifest(out, result, manifest, status="running")
+    if pending:
+        if executor == "serial" and scheduler_address is None:
+            result.executor = "serial"
+            _run_serial(pending, groups, result, progress)
+        elif executor in ("dask", "serial"):
+            _run_dask(pending, groups, result, progress, n_workers, threads_per_worker, scheduler_address,
+                      max_parallel_bases)
+        else:
+            raise SlabtrackInputError("study.executor", f"unknown executor {executor!r}; use dask or serial")
+    result.wall_time_s = time.perf_counter() - t0
+    write_manifest(out, result, manifest, status="complete" if result.ok else "failed")
+    return result
+
+
+def _basis_groups(pending: Sequence[RunSpec]) -> dict[str, tuple[str, dict[str, Any], dict[str, Any]]]:
+    """basis key → (basis task, config of its first run, basis options), for runs that need a basis."""
+    groups: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {}
+    for r in pending:
+        g = basis_group_of(r)
+        if g is not None:
+            groups.setdefault(g, (basis_task_of(r), r.config, basis_options_of(r)))
+    return groups
+
+
+def basis_group_of(run: RunSpec) -> str | None:
+    task = basis_task_of(run)
+    return None if task is None else f"{task}|{basis_key(run.config, basis_options_of(run), basis_sections_of(run))}"
+
+
+def _run_serial(pending, groups, result: StudyResult, progress) -> None:
+    bases: dict[str, Any] = {}
+    basis_errors: dict[str, str] = {}
+    for run in pending:
+        group = basis_group_of(run)
+        if group is not None and group not in bases and group not in basis_errors:
+            task, cfg, opts = groups[group]
+            token = execute_basis(task, cfg, opts)
+            if token.get("error"):
+                basis_errors[group] = token["error"]
+            else:
+                bases[group] = token
+                result.bases_computed += 1
+            if progress is not None:
+                progress(1)
+        if group in basis_errors:
+            result.failed[run.name] = f"basis: {basis_errors[group]}"
+        else:
+            try:
+                out, attrs, wall, cpu = _run_task(run.to_dict(), run.name, run.key)
+                store_run(result, run, _to_dataset(out, attrs), wall, cpu)
+            except SlabtrackInputError:
+                raise
+            except Exception as err:  # noqa: BLE001
+                result.failed[run.name] = _describe(err)
+        if progress is not None:
+            progress(1)
+
+
+#: Dask settings of :func:`local_cluster`.  The defaults poll several times a second in every process
+#: (worker profiler every 10 ms, event-loop tick every 20 ms, system and memory monitors): measured
+#: ≈0.12 CPU-s per second of wall time for a 2-worker cluster sitting idle, ≈0.015 with these — on 2
+#: cores that was ≈6 % of the machine taken from the runs.  Work stealing stays on.
+QUIET_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.tick.limit": "30s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.system-monitor.disk": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
+
+def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any) -> Any:
+    """The ``distributed.LocalCluster`` :func:`run_study` starts: ``n_workers`` processes ×
+    ``threads_per_worker`` threads, single-threaded BLAS/OpenMP/numba in every worker (no
+    oversubscription of the cores by the workers' own thread pools), no dashboard, quiet monitoring
+    (:data:`QUIET_CLUSTER_CONFIG`), no per-worker memory limit.  ``kwargs`` go to ``LocalCluster``."""
+    import dask
+    from distributed import LocalCluster
+
+    # BLAS/OpenMP must be limited before numpy loads (distributed's default pre-spawn-environ already
+    # does, and sets them in this process too); numba only reads NUMBA_NUM_THREADS when imported, which
+    # a worker does after its environment is set, so it need not leak into this process.  A variable
+    # already set in the environment wins (distributed's rule).
+    pre_spawn = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        pre_spawn.setdefault(var, 1)
+    environ = {"NUMBA_NUM_THREADS": 1, **(dask.config.get("distributed.nanny.environ", default={}) or {})}
+    # No per-worker memory limit: the default (machine memory / n_workers, terminate at 95 %) killed
+    # the worker computing a 0.11 m cracked-panel basis (≈ 10 GiB) and the retry started it afresh.
+    options: dict[str, Any] = {"n_workers": n_workers, "threads_per_worker": threads_per_worker,
+                               "processes": True, "dashboard_address": None, "silence_logs": logging.ERROR,
+                               "memory_limit": 0}
+    with dask.config.set({**QUIET_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ": pre_spawn,
+                          "distributed.nanny.environ": environ}):
+        return LocalCluster(**{**options, **kwargs})
+
+
+def _submit_warm_up(client: Any, pending: Sequence[RunSpec]) -> list[Any]:
+    """One warm-up task per worker (imports of the tasks' modules), ahead of everything else: the
+    workers not computing the basis would otherwise sit idle until it is done and only then import."""
+    tasks = sorted({r.task for r in pending} | {t for r in pending if (t := basis_task_of(r)) is not None})
+    if not any(resolve_task(t).imports for t in tasks):
+        return []
+    try:
+        workers = list(client.scheduler_info()["workers"])
+    except Exception:  # noqa: BLE001 — warm-up is an optimisation only
+        return []
+    return [client.submit(_warm_up, tasks, key=f"warm-up-{i}-{uuid.uuid4().hex[:8]}", workers=[w],
+                          allow_other_workers=False, pure=False, priority=100)
+            for i, w in enumerate(workers)]
+
+
+def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, address,
+              max_parallel_bases: int | None = None) -> None:
+    from distributed import Client, as_completed
+
+    cluster = None
+    # set_as_default=False: do not hijack the caller's default client (nor make xarray use
+    # distributed locks for our writes, see local_write_locks)
+    if address is None:
+        cluster = local_cluster(n_workers, threads_per_worker)
+        client = Client(cluster, set_as_default=False)
+        result.executor = f"dask LocalCluster ({n_workers} workers × {threads_per_worker} thread)"
+    else:
+        try:
+            client = Client(address, timeout="20s", set_as_default=False)
+        except OSError as err:
+            raise SlabtrackInputError("study.scheduler_address", f"cannot connect to {address}: {err}") from None
+        result.executor = f"dask scheduler {address}"
+    try:
+        _warm_up_futures = _submit_warm_up(client, pending)  # held until the end (a released future may be cancelled)
+        basis_futures: dict[str, Any] = {}
+        order: list[Any] = []
+        for g, (task, cfg, opts) in groups.items():
+            # at most max_parallel_bases at a time: basis k waits for basis k - max_parallel_bases
+            deps = [order[-max_parallel_bases]] if max_parallel_bases and len(order) >= max_parallel_bases else []
+            fut = client.submit(execute_basis, task, cfg, opts, *deps, key=f"basis-{g.split('|')[-1]}",
+                                pure=False, priority=10)
+            basis_futures[g] = fut
+            order.append(fut)
+        futures = {}
+        for run in pending:
+            deps = [basis_futures[g]] if (g := basis_group_of(run)) is not None else []
+            fut = client.submit(_execute_run_remote, run.to_dict(), run.name, run.key, *deps,
+                                key=f"run-{run.name}", pure=False)
+            futures[fut] = run
+        basis_set = set(order)
+        for fut in as_completed(list(futures) + order, loop=client.loop):
+            if fut in basis_set:
+                if progress is not None:
+                    progress(1)
+                continue
+            run = futures.pop(fut)
+            try:
+                out, attrs, wall, cpu = fut.result()
+                store_run(result, run, _to_dataset(out, attrs), wall, cpu)
+            except SlabtrackInputError:
+                raise
+            except Exception as err:  # noqa: BLE001
+                result.failed[run.name] = _describe(err)
+            if progress is not None:
+                progress(1)
+        result.bases_computed = sum(1 for f in basis_futures.values()
+                                    if f.status == "finished" and not f.result().get("error"))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _describe(err: BaseException) -> str:
+    return f"{type(err).__name__}: {' '.join(str(err).split())}"
+
+
+def run_config_study(
+    config: SlabtrackConfig,
+    out_dir: str | Path | None = None,
+    *,
+    scheduler_address: str | None = None,
+    executor: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+) -> StudyResult:
+    """Expand and run the ``[[study.sweeps]]`` of ``config`` with its ``[study]`` executor settings."""
+    st = config.study
+    runs = expand_study(config)
+    return run_study(
+        runs,
+        out_dir if out_dir is not None else st.output_dir,
+        executor=executor or st.executor,
+        n_workers=st.n_workers,
+        threads_per_worker=st.threads_per_worker,
+        scheduler_address=scheduler_address or st.scheduler_address,
+        progress=progress,
+        on_start=on_start,
+        manifest={"config": config.model_dump(mode="json")},
+        max_parallel_bases=st.max_parallel_bases,
+    )
+
+

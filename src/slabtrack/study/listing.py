@@ -1,0 +1,60 @@
+"""Reading a study folder back: one row per stored run (:func:`list_runs`) and its CSV summary."""
+
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import xarray as xr
+
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.io.results import to_json
+from slabtrack.io.tables import write_csv
+from slabtrack.study.store import RUNS_FOLDER
+
+
+def list_runs(out_dir: str | Path) -> list[dict[str, Any]]:
+    """One row per stored run of a study folder: name, sweep, task, parameters, seed, wall time, version,
+    and every scalar (0-d) data variable.  Reads attributes and scalars only (files are opened lazily)."""
+    folder = Path(out_dir)
+    runs_dir = folder / RUNS_FOLDER if (folder / RUNS_FOLDER).is_dir() else folder
+    if not runs_dir.is_dir():
+        raise SlabtrackInputError("DIR", f"not a study folder: {folder}")
+    rows = []
+    for path in sorted(runs_dir.glob("*.nc")):
+        if path.name.startswith("."):
+            continue
+        with xr.open_dataset(path) as ds:
+            attrs = dict(ds.attrs)
+            row: dict[str, Any] = {
+                "name": attrs.get("run_name", path.stem),
+                "sweep": attrs.get("sweep", ""),
+                "task": attrs.get("task", ""),
+            }
+            for k, v in json.loads(attrs.get("params_json", "{}")).items():
+                row[k] = v if not isinstance(v, (dict, list)) else to_json(v)
+            for k, v in json.loads(attrs.get("options_json", "{}")).items():
+                row[f"option.{k}"] = v if not isinstance(v, (dict, list)) else to_json(v)
+            row["seed"] = attrs.get("seed")
+            row["wall_time_s"] = attrs.get("wall_time_s")
+            row["slabtrack_version"] = attrs.get("slabtrack_version")
+            row["created_utc"] = attrs.get("created_utc")
+            for var in ds.data_vars:
+                if ds[var].ndim == 0:
+                    val = ds[var].values.item()
+                    row[str(var)] = val.decode() if isinstance(val, bytes) else val
+        rows.append(row)
+    return rows
+
+
+def write_summary_csv(rows: Sequence[dict[str, Any]], target: str | Path) -> Path:
+    """The rows of :func:`list_runs` as CSV (union of columns, first-seen order), written atomically."""
+    columns: list[str] = []
+    for row in rows:
+        for k in row:
+            if k not in columns:
+                columns.append(k)
+    return write_csv(target, columns, ([row.get(k) for k in columns] for row in rows))

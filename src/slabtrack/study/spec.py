@@ -1,0 +1,185 @@
+"""Runs of a study: :class:`RunSpec` (one task on one fully validated config), its content hash and
+readable file name, and the expansion of ``[[study.sweeps]]`` into runs.
+
+A run's file name is readable (sweep, varied parameters) and ends with a short hash of the task, its
+options and the *whole* resolved config, so a changed base config never reuses a stale file.
+"""
+
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+from slabtrack.config import SlabtrackConfig
+from slabtrack.config.modal import EXECUTION_ONLY_FIELDS
+from slabtrack.config.study import SweepConfig
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.io.results import to_json
+from slabtrack.study.tasks import resolve_task
+
+#: Config sections that define the dynamic track model and therefore its modal basis (a task adds
+#: its own with a ``basis_sections(options)`` attribute, e.g. ``rc`` for a cracked panel).
+BASIS_SECTIONS = ("design", "materials", "track", "modal")
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9.+-]+")
+
+
+# --------------------------------------------------------------------------------------------- runs
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: ``task`` on ``config`` (a full, validated config dump without the ``study`` section)."""
+
+    sweep: str
+    task: str
+    params: dict[str, Any]
+    config: dict[str, Any]
+    options: dict[str, Any] = field(default_factory=dict)
+
+    # key and name hash the whole config (≈1 ms each) and are asked for many times per run (paths,
+    # manifest, task keys): computed once per RunSpec (the fields are not to be mutated).
+    @cached_property
+    def key(self) -> str:
+        """Short content hash of task, options and the resolved config."""
+        return content_hash({"task": self.task, "options": self.options, "config": hashable_config(self.config)})
+
+    @cached_property
+    def name(self) -> str:
+        """Readable, filesystem-safe, unique: ``<sweep>__<param>-<value>__...__<hash>``."""
+        parts = [_safe(self.sweep)]
+        for path, value in self.params.items():
+            parts.append(f"{_safe(path.split('.')[-1])}-{_format_value(value)}")
+        for opt, value in self.options.items():
+            if isinstance(value, (str, int, float, bool)):
+                parts.append(f"{_safe(opt)}-{_format_value(value)}")
+        stem = "__".join(parts)
+        if len(stem) > 140:
+            stem = stem[:140].rstrip("_-.")
+        return f"{stem}__{self.key}"
+
+    def filename(self) -> str:
+        return f"{self.name}.nc"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"sweep": self.sweep, "task": self.task, "params": self.params, "options": self.options,
+                "config": self.config}
+
+
+def hashable_config(config: dict[str, Any]) -> dict[str, Any]:
+    """The config without fields that do not change a result (where the modal cache lives, which
+    complex solver runs: ``config.modal.EXECUTION_ONLY_FIELDS``)."""
+    out = {k: v for k, v in config.items() if k != "study"}
+    out["modal"] = {k: v for k, v in out.get("modal", {}).items() if k not in EXECUTION_ONLY_FIELDS}
+    return out
+
+
+def content_hash(obj: Any, n: int = 10) -> str:
+    return hashlib.sha256(to_json(obj).encode()).hexdigest()[:n]
+
+
+def _safe(text: str) -> str:
+    return _UNSAFE.sub("-", text).strip("-") or "x"
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return _safe(f"{value:.6g}")
+    if isinstance(value, dict):
+        return "+".join(f"{_safe(str(k))}{_format_value(v)}" for k, v in value.items()) or "default"
+    if isinstance(value, (list, tuple)):
+        return "+".join(_format_value(v) for v in value)
+    return _safe(str(value))
+
+
+def nested_changes(params: dict[str, Any]) -> dict[str, Any]:
+    """``{"design.t1": 0.18}`` → ``{"design": {"t1": 0.18}}`` (deep-merged for shared prefixes)."""
+    out: dict[str, Any] = {}
+    for path, value in params.items():
+        keys = path.split(".")
+        node = out
+        for k in keys[:-1]:
+            node = node.setdefault(k, {})
+        last = keys[-1]
+        if isinstance(value, dict) and isinstance(node.get(last), dict):
+            node[last] = {**node[last], **value}
+        else:
+            node[last] = value
+    return out
+
+
+def make_run(
+    base: SlabtrackConfig,
+    sweep: str,
+    task: str,
+    params: dict[str, Any] | None = None,
+    options: dict[str, Any] | None = None,
+    field_prefix: str = "",
+) -> RunSpec:
+    """Validate ``base`` with the dotted ``params`` applied and return the run; bad values raise
+    :class:`SlabtrackInputError` naming ``<field_prefix>.<field>``."""
+    params = dict(params or {})
+    try:
+        cfg = base.updated(nested_changes(params)) if params else base
+    except SlabtrackInputError as err:
+        field_name = f"{field_prefix}.{err.field}" if field_prefix else err.field
+        raise SlabtrackInputError(field_name, err.message) from None
+    resolve_task(task, field=f"{field_prefix}.task" if field_prefix else "task")
+    dump = cfg.model_dump(mode="json")
+    dump.pop("study", None)
+    return RunSpec(sweep=sweep, task=task, params=params, config=dump, options=dict(options or {}))
+
+
+def expand_sweep(base: SlabtrackConfig, sweep: SweepConfig) -> list[RunSpec]:
+    """All runs of one sweep (product or zip of the parameter lists, times the seeds)."""
+    names = list(sweep.parameters)
+    lists = [sweep.parameters[n] for n in names]
+    combos: Iterable[tuple[Any, ...]] = itertools.product(*lists) if sweep.combine == "product" else zip(*lists, strict=True)
+    prefix = f"study.sweeps.{sweep.name}"
+    runs = []
+    for combo in combos:
+        params = dict(zip(names, combo, strict=True))
+        for seed in sweep.seeds or [None]:
+            p = dict(params)
+            if seed is not None:
+                p["simulation.seed"] = seed
+            runs.append(make_run(base, sweep.name, sweep.task, p, sweep.options, field_prefix=prefix))
+    return runs
+
+
+def expand_study(config: SlabtrackConfig, sweeps: Sequence[str] | None = None) -> list[RunSpec]:
+    """The runs of the config's ``[[study.sweeps]]`` (optionally only the named ones)."""
+    chosen = [s for s in config.study.sweeps if sweeps is None or s.name in sweeps]
+    if not chosen:
+        raise SlabtrackInputError("study.sweeps", "no sweep defined (add a [[study.sweeps]] table)")
+    runs = [r for s in chosen for r in expand_sweep(config, s)]
+    check_unique(runs)
+    return runs
+
+
+def check_unique(runs: Sequence[RunSpec]) -> None:
+    seen: dict[str, RunSpec] = {}
+    for r in runs:
+        if r.name in seen:
+            raise SlabtrackInputError(
+                f"study.sweeps.{r.sweep}", f"two runs resolve to the same inputs ({r.name}); remove duplicates"
+            )
+        seen[r.name] = r
+
+
+def basis_key(config: dict[str, Any], options: dict[str, Any] | None = None,
+              sections: Sequence[str] = BASIS_SECTIONS) -> str:
+    """Hash of the inputs that define the track model (and hence its modal basis)."""
+    hashable = hashable_config(config)
+    part: dict[str, Any] = {k: hashable.get(k) for k in sections}
+    part["model"] = config.get("simulation", {}).get("model")
+    part["options"] = options or {}
+    return content_hash(part, 16)
+
+

@@ -1,0 +1,183 @@
+"""Study tasks: what a run computes, as :class:`Task` objects in one registry.
+
+A task is ``task(config: SlabtrackConfig, **options) -> xr.Dataset | dict[str, float]``.  What the
+executor needs to know about it beyond the call (which basis it shares with other runs, whether its
+result depends on the seed, which modules a Dask worker should import ahead of the first run) is part
+of the :class:`Task`, not attributes stuck on a function.
+
+Tasks are named by string, so only strings cross process boundaries: a built-in short name
+(:data:`BUILTIN_TASKS`, e.g. ``"simulate"``) or ``"package.module:attribute"`` naming a :class:`Task`
+object (the report's sections define theirs that way).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from slabtrack.errors import SlabtrackInputError
+
+if TYPE_CHECKING:
+    from slabtrack.config import SlabtrackConfig
+    from slabtrack.study.spec import RunSpec
+
+
+@dataclass(frozen=True)
+class Task:
+    """One kind of study run.
+
+    ``run(config, **options)`` computes the result.  ``basis`` names the task computing the basis shared
+    by a group of runs (signature ``basis(config, **basis_options) -> token``; it fills the on-disk
+    modal cache); ``basis_options`` are the names of the run options that select the basis (e.g. the
+    panel state; they enter the basis key); ``basis_sections(options)`` adds config sections the basis
+    depends on; ``uses_seed`` records ``simulation.seed`` in the results; ``imports`` are modules a Dask
+    worker imports while the basis is computed elsewhere."""
+
+    run: Callable[..., Any]
+    basis: str | None = None
+    basis_options: tuple[str, ...] = ()
+    basis_sections: Callable[[dict[str, Any]], tuple[str, ...]] | None = None
+    uses_seed: bool = False
+    imports: tuple[str, ...] = ()
+
+    def __call__(self, config: SlabtrackConfig, **options: Any) -> Any:
+        return self.run(config, **options)
+
+
+#: Built-in task names usable in ``[[study.sweeps]]`` (``task = "simulate"``).
+BUILTIN_TASKS: dict[str, str] = {
+    "co2": "slabtrack.study.tasks:co2",
+    "static_check": "slabtrack.study.tasks:static_check",
+    "simulate": "slabtrack.study.tasks:simulate",
+    "stress": "slabtrack.study.tasks:stress",
+}
+
+
+def resolve_task(name: str, field: str = "task") -> Task:
+    """The :class:`Task` for a built-in short name or ``"package.module:attribute"``.  A plain function
+    found there becomes a task without a basis."""
+    target = BUILTIN_TASKS.get(name, name)
+    module_name, sep, attr = target.partition(":")
+    if not sep or not module_name or not attr:
+        known = ", ".join(BUILTIN_TASKS)
+        raise SlabtrackInputError(field, f"unknown task {name!r}; use one of {known} or 'package.module:function'")
+    try:
+        module = importlib.import_module(module_name)
+        fn = getattr(module, attr)
+    except (ImportError, AttributeError) as err:
+        raise SlabtrackInputError(field, f"cannot load task {name!r}: {err}") from None
+    if isinstance(fn, Task):
+        return fn
+    if not callable(fn):
+        raise SlabtrackInputError(field, f"task {name!r} is not callable")
+    return Task(run=fn)
+
+
+def basis_task_of(run: RunSpec) -> str | None:
+    """Name of the basis task the run's task declares, else ``None``."""
+    return resolve_task(run.task).basis
+
+
+def basis_options_of(run: RunSpec) -> dict[str, Any]:
+    """The run options that select its basis (e.g. the panel state and model); they are passed to the
+    basis task and enter the basis key."""
+    names = resolve_task(run.task).basis_options
+    return {k: run.options[k] for k in names if k in run.options}
+
+
+def basis_sections_of(run: RunSpec) -> tuple[str, ...]:
+    """Config sections the run's basis depends on: ``spec.BASIS_SECTIONS`` plus the task's own (so runs
+    that differ there get separate basis tasks)."""
+    from slabtrack.study.spec import BASIS_SECTIONS
+
+    extra = resolve_task(run.task).basis_sections
+    return BASIS_SECTIONS + (tuple(extra(basis_options_of(run))) if extra is not None else ())
+
+
+# ----------------------------------------------------------------------------------- built-in tasks
+def _co2(config: SlabtrackConfig) -> dict[str, float]:
+    """Cement CO2 per metre of the config's design (paper Eq. 1); a cheap task for tests and examples."""
+    from slabtrack.codes.co2 import concrete_co2_per_m
+
+    d = config.design
+    mat = config.materials
+    c_panel = mat.concrete_class(d.panel_class, field="design.panel_class").require_cement_content()
+    co2 = concrete_co2_per_m(mat.alpha_c, c_panel, d.w1, d.t1, mat.roadbed.cement_content, d.w2, d.t2)
+    return {"co2_kg_per_m": float(co2), "t1_m": d.t1, "t2_m": d.t2}
+
+
+def _static_check(config: SlabtrackConfig) -> dict[str, float]:
+    """Static EN 16432-2-style check of the config's design: every safety factor and the smallest."""
+    from slabtrack.static.chain import CHECK_NAMES, StaticChain
+
+    d = config.design
+    ch = StaticChain(config.static, config.materials, d.panel_class)
+    r = ch.evaluate(np.asarray(d.t1), np.asarray(d.t2), np.asarray(d.w1), np.asarray(d.w2))
+    out = {f"sf_{n}": float(np.asarray(r[f"sf_{n}"]).reshape(-1)[0]) for n in CHECK_NAMES}
+    out["min_sf"] = min(out.values())
+    out["passed"] = int(out["min_sf"] >= 1.0)
+    out["co2_kg_per_m"] = float(np.asarray(ch.co2(d.t1, d.t2, d.w1, d.w2)).reshape(-1)[0])
+    return out
+
+
+def _basis_simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
+    """Track model and modal basis of a passage, once per design (on-disk cache ``modal.cache_dir``)."""
+    from slabtrack.dynamics.passage import track_and_basis
+
+    _, basis = track_and_basis(config, panel_state, config.simulation.model)
+    return str(basis.meta.get("cache_key", ""))
+
+
+def _simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> dict[str, Any]:
+    """One vehicle passage (``irregularity.track_class``, ``simulation.speed/seed/model``): the
+    contact-force statistics of ``Passage.summary`` (F/P0 over the evaluation zone)."""
+    from slabtrack.dynamics.passage import run_passage
+
+    p = run_passage(config, config.irregularity.track_class, config.simulation.speed, config.simulation.seed,
+                    panel_state, config.simulation.model, n_chunks=1)
+    s = p.summary()
+    out: dict[str, Any] = {k: v for k, v in s.items() if isinstance(v, (int, float))}
+    out["max_contact_force_ratio_per_wheel"] = np.asarray(s["max_contact_force_ratio_per_wheel"], dtype=float)
+    return out
+
+
+def cracked_panel_sections(options: dict[str, Any]) -> tuple[str, ...]:
+    """A cracked panel's stiffness comes from the RC model (``rc`` section); an uncracked one's not."""
+    return () if options.get("panel_state", "uncracked") == "uncracked" else ("rc",)
+
+
+def _stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> dict[str, float]:
+    """Stress maxima in the panel for one passage on the 3D model (paper Figs 9–11 numbers)."""
+    from slabtrack.stress.analysis import stress_analysis
+
+    f = stress_analysis(config, panel_state=panel_state, frames=0)
+    return {k: float(v) for k, v in f.summary().items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def _basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
+    from slabtrack.stress.analysis import stress_setup
+
+    _, _, basis = stress_setup(config, panel_state)
+    return str(basis.meta.get("cache_key", ""))
+
+
+def _stress_basis_sections(options: dict[str, Any]) -> tuple[str, ...]:
+    """The stress basis also stores per-mode resultants at the ``stress`` section's points."""
+    return ("stress",) + cracked_panel_sections(options)
+
+
+_PASSAGE_IMPORTS = ("slabtrack.dynamics.passage",)
+_STRESS_IMPORTS = ("slabtrack.dynamics.passage", "slabtrack.stress.analysis")
+
+co2 = Task(run=_co2)
+static_check = Task(run=_static_check)
+basis_simulate = Task(run=_basis_simulate, imports=_PASSAGE_IMPORTS)
+simulate = Task(run=_simulate, basis="slabtrack.study.tasks:basis_simulate", basis_options=("panel_state",),
+                basis_sections=cracked_panel_sections, uses_seed=True, imports=_PASSAGE_IMPORTS)
+basis_stress = Task(run=_basis_stress, imports=_STRESS_IMPORTS)
+stress = Task(run=_stress, basis="slabtrack.study.tasks:basis_stress", basis_options=("panel_state",),
+              basis_sections=_stress_basis_sections, uses_seed=True, imports=_STRESS_IMPORTS)
