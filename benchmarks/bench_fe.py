@@ -30,9 +30,9 @@ def _one(size: float) -> dict:
     out = {
         "element_size": size,
         "n_dofs": model.n_dofs,
-        "n_full_dofs": model.parts["sizes"]["n_full_dofs"],
-        "n_shell_dofs": model.parts["sizes"]["n_shell_dofs"],
-        "n_shell_elements": model.parts["sizes"]["n_shell_elements"],
+        "n_full_dofs": model.parts.sizes["n_full_dofs"],
+        "n_shell_dofs": model.parts.sizes["n_shell_dofs"],
+        "n_shell_elements": model.parts.sizes["n_shell_elements"],
         "nnz_K": int(model.K.nnz),
         "assembly_s": t_build,
         "peak_rss_after_build_bytes": rss_build,
@@ -40,8 +40,8 @@ def _one(size: float) -> dict:
     }
     # static wheel load P0 = 83.876 kN on rail 0 above the middle seat of the shell zone
     rail = model.rails[0]
-    seats = model.parts["pads"]["seat_x"]
-    x0, x1 = model.parts["layout"]["shell_x"]
+    seats = model.parts.pads.seat_x
+    x0, x1 = model.parts.layout.shell_x
     mid = seats[np.argmin(np.abs(seats - 0.5 * (x0 + x1)))]
     i = int(np.argmin(np.abs(rail.x - mid)))
     f = np.zeros(model.n_dofs)

@@ -70,7 +70,7 @@ def test_keep_dofs_extras_hook_and_cache(tmp_path):
     Φ[dofs] Z, which for rail DOFs equals ``rail_shapes`` (consistency of the two stored forms)."""
     opts = ModalConfig(cache_dir=str(tmp_path), fmax=400.0)
     m = build_track2d(_cfg())
-    panel_w = m.parts["beams"]["panel"]["w_dofs"][5:9]
+    panel_w = m.parts.beams["panel"].w_dofs[5:9]
     calls = []
 
     def hook(real):

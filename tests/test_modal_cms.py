@@ -59,7 +59,7 @@ def exact(track):
 @pytest.fixture(scope="module")
 def cms_by_factor(track):
     _, m = track
-    return {k: cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
+    return {k: cms_modes(m.K, m.M, m.dof_x, track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
                          sub_f_max_hz=k * F_CHECK) for k in (2.0, 3.0, 4.0)}
 
 
@@ -72,7 +72,7 @@ def test_interface_separates_substructures(track):
     _, m = track
     cuts = track_cuts(m.parts)
     assert cuts.size == 5  # the four shell panels' joints, ends included
-    group = np.searchsorted(cuts, m.parts["dof_x"] + 1e-7, side="left")
+    group = np.searchsorted(cuts, m.dof_x + 1e-7, side="left")
     iface = interface_mask((abs(m.K) + abs(m.M)).tocsr(), group)
     coo = sp.coo_matrix(abs(m.K) + abs(m.M))
     inner = ~iface[coo.row] & ~iface[coo.col]
@@ -131,7 +131,7 @@ def test_modal_basis_cms_receptance_matches_sparse(track):
     # receptance at a rail node mid-track, 20–250 Hz
     from slabtrack.modal.receptance import receptance_modal
 
-    x0 = 0.5 * m.parts["layout"]["length"]
+    x0 = 0.5 * m.parts.layout.length
     f = np.linspace(20.0, 250.0, 24)
     hc = receptance_modal(bc, x0, x0, f)
     hs = receptance_modal(bs, x0, x0, f)
@@ -158,7 +158,7 @@ def test_sliced_reduced_solve_equals_dense(track, cms_by_factor):
     ``dense_reduced_max``).  The spectrum slicing with Schur-complement factors (above it) gives the
     same Ritz values (10⁻⁹), the same number, and the same Ritz vectors (principal angles)."""
     _, m = track
-    sliced = cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
+    sliced = cms_modes(m.K, m.M, m.dof_x, track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
                        sub_f_max_hz=4.0 * F_CHECK, dense_reduced_max=0, modes_per_slice=60)
     dense = cms_by_factor[4.0]
     assert sliced.meta["reduced_solver"] == "sliced" and dense.meta["reduced_solver"] == "dense"
@@ -182,7 +182,7 @@ def test_sliced_cms_modes_keep_the_mirror_symmetry_split(track, cms_by_factor):
     from slabtrack.modal.complex import decoupled_blocks, project_damping
 
     _, m = track
-    sliced = cms_modes(m.K, m.M, m.parts["dof_x"], track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
+    sliced = cms_modes(m.K, m.M, m.dof_x, track_cuts(m.parts), 1.5 * F_CHECK, F_CHECK,
                        sub_f_max_hz=4.0 * F_CHECK, dense_reduced_max=0, modes_per_slice=60, tol=1e-6)
     dense = cms_by_factor[4.0]
     blocks = {}
@@ -206,7 +206,7 @@ def test_sliced_cms_modes_keep_the_mirror_symmetry_split(track, cms_by_factor):
 @pytest.fixture(scope="module")
 def reduced(track):
     _, m = track
-    red, _ = _craig_bampton(sp.csr_matrix(m.K), sp.csr_matrix(m.M), m.parts["dof_x"], track_cuts(m.parts),
+    red, _ = _craig_bampton(sp.csr_matrix(m.K), sp.csr_matrix(m.M), m.dof_x, track_cuts(m.parts),
                             2.0 * F_CHECK, sub_dense_max=4000, modes_per_slice=300, tol=1e-10)
     Kr, Mr = red.dense()
     return red, Kr, Mr, la.eigh(Kr, Mr, eigvals_only=True)
@@ -282,7 +282,7 @@ def test_blocked_expansion_equals_whole_width_formula(track):
     K, M = sp.csr_matrix(m.K), sp.csr_matrix(m.M)
 
     def reduced_model():
-        return _craig_bampton(K, M, m.parts["dof_x"], track_cuts(m.parts), 2.0 * F_CHECK,
+        return _craig_bampton(K, M, m.dof_x, track_cuts(m.parts), 2.0 * F_CHECK,
                               sub_dense_max=4000, modes_per_slice=300, tol=1e-10)
 
     red, G = reduced_model()

@@ -94,7 +94,7 @@ def test_off_centre_shell_zone_keeps_only_the_lateral_reflection():
 
 def test_parity_subspaces_split_the_space_orthogonally(track, gens):
     _, m = track
-    classes = parity_classes(gens, m.parts["dof_x"])
+    classes = parity_classes(gens, m.dof_x)
     assert len(classes) == 4 and sum(c.n_dofs for c in classes) == m.n_dofs
     V = sp.hstack([c.basis for c in classes]).toarray()
     np.testing.assert_allclose(V.T @ V, np.eye(m.n_dofs), atol=1e-13)
@@ -108,7 +108,7 @@ def test_parity_subspaces_split_the_space_orthogonally(track, gens):
 def test_class_solve_gives_the_lapack_eigenvalues(track, gens, exact):
     _, m = track
     f_max = 2 * F_CHECK
-    real, _ = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], _dense_solver(f_max))
+    real, _ = symmetric_real_modes(m.K, m.M, gens, m.dof_x, _dense_solver(f_max))
     np.testing.assert_allclose(real.omega2, exact, rtol=1e-9)
     assert real.sturm_count == exact.size
     assert np.all(np.diff(real.omega2) >= 0)
@@ -132,8 +132,8 @@ def test_forked_workers_match_the_serial_solve(track, gens):
     def after(r, Cr):
         return Cr
 
-    r1, o1 = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], solve, project=m.C, after=after, workers=1)
-    r2, o2 = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], solve, project=m.C, after=after, workers=2)
+    r1, o1 = symmetric_real_modes(m.K, m.M, gens, m.dof_x, solve, project=m.C, after=after, workers=1)
+    r2, o2 = symmetric_real_modes(m.K, m.M, gens, m.dof_x, solve, project=m.C, after=after, workers=2)
     assert r2.meta["workers"] == 2
     np.testing.assert_allclose(r2.omega2, r1.omega2, rtol=1e-12)
     for (c1, rows1), (c2, rows2) in zip(o1, o2, strict=True):
@@ -144,7 +144,7 @@ def test_forked_workers_match_the_serial_solve(track, gens):
 def test_class_damping_projection_is_the_whole_projection(track, gens):
     """Per class Φ_χᵀC_χΦ_χ equals the blocks of ΦᵀCΦ, and the blocks between classes vanish."""
     _, m = track
-    real, out = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], _dense_solver(2 * F_CHECK),
+    real, out = symmetric_real_modes(m.K, m.M, gens, m.dof_x, _dense_solver(2 * F_CHECK),
                                      project=m.C, after=lambda r, Cr: Cr)
     whole = project_damping(real.Phi, m.C)
     assembled = np.zeros_like(whole)
@@ -155,7 +155,7 @@ def test_class_damping_projection_is_the_whole_projection(track, gens):
 
 def test_complex_modes_by_class_match_one_block(track, gens):
     _, m = track
-    real, out = symmetric_real_modes(m.K, m.M, gens, m.parts["dof_x"], _dense_solver(2 * F_CHECK),
+    real, out = symmetric_real_modes(m.K, m.M, gens, m.dof_x, _dense_solver(2 * F_CHECK),
                                      project=m.C, after=lambda r, Cr: complex_modes(r, None, F_CHECK,
                                                                                     damping_projection=Cr))
     merged = merge_complex_modes(out, real.n_modes)
@@ -178,7 +178,7 @@ def test_modal_basis_symmetric_matches_whole_model_solve(track):
     assert on.meta["cache_key"] != off.meta["cache_key"]
     assert on.meta["sturm_count"] == off.meta["sturm_count"]
     np.testing.assert_allclose(on.lam, off.lam, rtol=1e-8)
-    x0 = 0.37 * m.parts["layout"]["length"]  # off the mirror plane: all four classes respond
+    x0 = 0.37 * m.parts.layout.length  # off the mirror plane: all four classes respond
     f = np.linspace(20.0, 250.0, 12)
     h_on = receptance_modal(on, x0, x0 + 1.3, f)
     h_off = receptance_modal(off, x0, x0 + 1.3, f)
@@ -204,7 +204,7 @@ def test_cms_by_class_is_accurate(track, exact):
 
 def test_scatter_modes_is_the_sparse_product(track, gens):
     _, m = track
-    cls = parity_classes(gens, m.parts["dof_x"])[3]
+    cls = parity_classes(gens, m.dof_x)[3]
     rng = np.random.default_rng(1)
     Phi_c = rng.standard_normal((cls.n_dofs, 7))
     cols = np.array([9, 0, 4, 2, 7, 5, 1])

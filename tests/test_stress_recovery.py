@@ -20,10 +20,35 @@ import scipy.sparse.linalg as sla
 from slabtrack.fe.assembly import assemble, transformation_matrix
 from slabtrack.fe.elements import shell8
 from slabtrack.fe.mesh import structured_quad8
-from slabtrack.fe.model import TrackModel
+from slabtrack.fe.model import (
+    BeamZone,
+    DofMap,
+    ModelLayout,
+    Pads,
+    Rails,
+    ShellZone,
+    Track3DParts,
+    TrackModel,
+)
 from slabtrack.stress.recovery import principal_max, shell_recovery, surface_stresses
 
 E, NU = 31e9, 0.15
+
+
+def _plate_parts(shell, n_full, retained):
+    """Track parts holding only the plate's shell zone (no rails, beams or pads)."""
+    none = np.zeros(0, dtype=np.int64)
+    return Track3DParts(
+        rails=Rails(x=np.zeros(0), y=np.zeros(0), node_dofs=np.zeros((0, 0, 2), dtype=np.int64)),
+        beams=BeamZone(nodes=np.zeros((0, 3)), elements=np.zeros((0, 2), dtype=np.int64),
+                       node_dofs=np.zeros((0, 6), dtype=np.int64), is_panel=np.zeros(0, bool), panel_id=none),
+        shell=shell, pads=Pads(seat_x=np.zeros(0), in_shell=np.zeros(0, bool), offsets=np.zeros((0, 2))),
+        layout=ModelLayout(length=float(shell.nodes[:, 0].max()), panel_length=float(shell.nodes[:, 0].max()),
+                           seat_spacing=1.0, n_panels=1, shell_x=(0.0, float(shell.nodes[:, 0].max())),
+                           shell_panel_ids=(0,), panel_x0=(0.0,)),
+        dofs=DofMap(n_full_dofs=n_full, retained=retained, dof_x=np.zeros(retained.size)),
+        sizes={},
+    )
 
 
 def _plate(nx, ny, a, b, t, k=0.0, nu=NU, support="ss"):
@@ -49,11 +74,12 @@ def _plate(nx, ny, a, b, t, k=0.0, nu=NU, support="ss"):
     T, retained = transformation_matrix(n, [], [], [], np.unique(np.concatenate(fixed)))
     Kr = (T.T @ K @ T).tocsr()
     n_el = mesh.elements.shape[0]
-    parts = {"shell": {
-        "nodes": np.column_stack([mesh.nodes, np.zeros(n_nodes)]), "elements": mesh.elements,
-        "node_dofs": node_dofs, "element_dofs": el_dofs, "thickness": np.full(n_el, t), "E": np.full(n_el, E),
-        "nu": np.full(n_el, nu), "density": np.full(n_el, 2400.0), "is_panel": np.ones(n_el, bool),
-        "panel_id": np.zeros(n_el, dtype=np.int64), "n_panel_elements": n_el}}
+    shell = ShellZone(
+        nodes=np.column_stack([mesh.nodes, np.zeros(n_nodes)]), elements=mesh.elements,
+        node_dofs=node_dofs, element_dofs=el_dofs, thickness=np.full(n_el, t), E=np.full(n_el, E),
+        nu=np.full(n_el, nu), density=np.full(n_el, 2400.0), is_panel=np.ones(n_el, bool),
+        panel_id=np.zeros(n_el, dtype=np.int64), n_panel_elements=n_el)
+    parts = _plate_parts(shell, n, retained)
     model = TrackModel(K=Kr, C=sp.csr_matrix(Kr.shape), M=(T.T @ M @ T).tocsr(), rails=(), T=T, parts=parts)
 
     def patch_load(q, x0, x1, y0, y1):

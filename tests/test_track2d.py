@@ -22,7 +22,7 @@ def test_regression_track_layout():
     assert m.n_dofs == 636
     rail = m.rails[0]
     assert rail.x.size == 161 and rail.x[-1] == pytest.approx(26.0)
-    assert np.allclose(m.parts["seat_x"], (np.arange(40) + 0.5) * 0.65)
+    assert np.allclose(m.parts.seat_x, (np.arange(40) + 0.5) * 0.65)
     assert rail.w_dofs[0] == -1 and rail.w_dofs[-1] == -1 and rail.theta_dofs[0] == -1
     for A in (m.K, m.C, m.M):
         assert abs(A - A.T).max() <= 1e-9 * abs(A).max()
@@ -31,11 +31,11 @@ def test_regression_track_layout():
 def test_regression_track_mass_and_support():
     """Mass of a vertical translation = (60 + 2400·1.3·0.26) kg/m · 26 m (hand computation)."""
     m = build_regression_track2d()
-    slab = m.parts["beams"]["slab"]
-    rail = m.parts["beams"]["rail"]
+    slab = m.parts.beams["slab"]
+    rail = m.parts.beams["rail"]
     u = np.zeros(m.n_dofs)
-    u[rail["w_dofs"][1:-1]] = 1.0
-    u[slab["w_dofs"][1:-1]] = 1.0
+    u[rail.w_dofs[1:-1]] = 1.0
+    u[slab.w_dofs[1:-1]] = 1.0
     # Interior nodes only (the ends are clamped): the field is a unit translation except in the two
     # end elements, so the mass is the hand value within the end-element share (2 %).
     mass = u @ (m.M @ u)
@@ -55,8 +55,8 @@ def test_static_equilibrium_point_load():
 
     u = sla.spsolve(m.K.tocsc(), P * n)
     assert n @ u > 0
-    slab = m.parts["beams"]["slab"]
-    w_slab = u[slab["w_dofs"][1:-1]]
+    slab = m.parts.beams["slab"]
+    w_slab = u[slab.w_dofs[1:-1]]
     # The Winkler reaction of the slab (consistent, ≈ k Σ w Δx) carries almost all the load.
     reaction = 130e6 * np.sum(w_slab) * 0.1625
     assert reaction == pytest.approx(P, rel=0.01)
@@ -71,8 +71,8 @@ def test_config_model_layers_and_joints():
     n_joints = 24 // 8 - 1
     assert m.n_dofs == 2 * (3 * n_nodes + n_joints)
     u = np.zeros(m.n_dofs)
-    for b in m.parts["beams"].values():
-        u[b["all_w_dofs"]] = 1.0
+    for b in m.parts.beams.values():
+        u[b.all_w_dofs] = 1.0
     mass = u @ (m.M @ u)
     rho = 2400.0
     per_m = 60.0 + rho * 1.3 * 0.19 + rho * 1.6 * 0.26
@@ -84,7 +84,7 @@ def test_config_model_layers_and_joints():
 def test_single_layer_and_bad_mesh():
     cfg = load_config(None, {"design": {"t2": 0.0}, "track": {"layout": {"n_seats": 16}}})
     m = build_track2d(cfg)
-    assert "roadbed" not in m.parts["beams"]
+    assert "roadbed" not in m.parts.beams
     bad = load_config(None, {"track": {"mesh": {"rail_elements_per_bay": 3}, "layout": {"n_seats": 16}}})
     with pytest.raises(SlabtrackInputError) as err:
         build_track2d(bad)

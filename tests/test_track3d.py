@@ -59,18 +59,18 @@ def test_matrices_symmetric_and_total_mass(small):
                                                                             "end_condition": "free"}}})
     m = build_track3d(cfg)
     r = np.zeros(m.n_dofs)
-    full_w = np.concatenate([m.parts["rails"]["node_dofs"][..., 0].ravel(), m.parts["beams"]["node_dofs"][:, 2],
-                             m.parts["shell"]["node_dofs"][:, 2]])
-    red = -np.ones(m.parts["n_full_dofs"], dtype=np.int64)
-    red[m.parts["retained"]] = np.arange(m.n_dofs)
+    full_w = np.concatenate([m.parts.rails.node_dofs[..., 0].ravel(), m.parts.beams.node_dofs[:, 2],
+                             m.parts.shell.node_dofs[:, 2]])
+    red = -np.ones(m.parts.dofs.n_full_dofs, dtype=np.int64)
+    red[m.parts.dofs.retained] = np.arange(m.n_dofs)
     r[red[full_w][red[full_w] >= 0]] = 1.0
-    L = m.parts["layout"]["length"]
+    L = m.parts.layout.length
     d = cfg.design
     mass = 2 * 60.0 * L + 2400 * d.t1 * d.w1 * L + 2400 * d.t2 * d.w2 * L
     assert r @ (m.M @ r) == pytest.approx(mass, rel=1e-10)
     # the MPC slaves (roadbed shell edges) follow the translation exactly: w = w_b + y·φx = 1
     q = m.T @ r
-    edge = m.parts["shell"]["node_dofs"][np.isin(m.parts["shell"]["node_dofs"][:, 2], m.parts["retained"],
+    edge = m.parts.shell.node_dofs[np.isin(m.parts.shell.node_dofs[:, 2], m.parts.dofs.retained,
                                                  invert=True), 2]
     assert edge.size and np.allclose(q[edge], 1.0)
 
@@ -82,18 +82,18 @@ def test_rails_and_parts_layout(small):
     assert [r.y for r in m.rails] == [-0.75, 0.75]
     for r in m.rails:
         assert r.w_dofs[0] == -1 and r.w_dofs[-1] == -1 and np.all(r.w_dofs[1:-1] >= 0)
-        assert np.all(np.isin(np.round(m.parts["pads"]["seat_x"], 9), np.round(r.x, 9)))
-    sh = m.parts["shell"]
-    assert sh["element_dofs"].shape == (sh["elements"].shape[0], 40)
-    assert np.array_equal(sh["element_dofs"], sh["node_dofs"][sh["elements"]].reshape(-1, 40))
-    n_pe = sh["n_panel_elements"]
-    assert sh["is_panel"][:n_pe].all() and not sh["is_panel"][n_pe:].any()
-    assert np.all(sh["thickness"][:n_pe] == cfg.design.t1) and np.all(sh["thickness"][n_pe:] == cfg.design.t2)
-    assert np.all(sh["panel_id"][:n_pe] == 1) and np.all(sh["panel_id"][n_pe:] == -1)
-    assert np.allclose(sh["nodes"][sh["elements"][:n_pe]][..., 2], -cfg.design.t1 / 2)
-    x0, x1 = m.parts["layout"]["shell_x"]
+        assert np.all(np.isin(np.round(m.parts.pads.seat_x, 9), np.round(r.x, 9)))
+    sh = m.parts.shell
+    assert sh.element_dofs.shape == (sh.elements.shape[0], 40)
+    assert np.array_equal(sh.element_dofs, sh.node_dofs[sh.elements].reshape(-1, 40))
+    n_pe = sh.n_panel_elements
+    assert sh.is_panel[:n_pe].all() and not sh.is_panel[n_pe:].any()
+    assert np.all(sh.thickness[:n_pe] == cfg.design.t1) and np.all(sh.thickness[n_pe:] == cfg.design.t2)
+    assert np.all(sh.panel_id[:n_pe] == 1) and np.all(sh.panel_id[n_pe:] == -1)
+    assert np.allclose(sh.nodes[sh.elements[:n_pe]][..., 2], -cfg.design.t1 / 2)
+    x0, x1 = m.parts.layout.shell_x
     assert (x0, x1) == pytest.approx((5.2, 10.4))
-    assert sh["nodes"][:, 0].min() == pytest.approx(x0) and sh["nodes"][:, 0].max() == pytest.approx(x1)
+    assert sh.nodes[:, 0].min() == pytest.approx(x0) and sh.nodes[:, 0].max() == pytest.approx(x1)
 
 
 def _rail_deflection(m, x_seat):
@@ -134,12 +134,12 @@ def test_static_wheel_load_vs_beam_on_elastic_foundation():
     lam = (kt / (sp.GJ + sr.GJ)) ** 0.5
     phi = P * 0.75 * lam / (2 * kt)
     w_ref = w_rail + w_slab + 0.75 * phi
-    seats = m.parts["pads"]["seat_x"]
-    x0, x1 = m.parts["layout"]["shell_x"]
+    seats = m.parts.pads.seat_x
+    x0, x1 = m.parts.layout.shell_x
     x_shell = seats[np.argmin(np.abs(seats - 0.5 * (x0 + x1)))]
     w_shell, _ = _rail_deflection(m, x_shell)
     assert w_shell == pytest.approx(w_ref, rel=0.10)
-    x_beam = seats[np.argmin(np.abs(seats - 0.25 * m.parts["layout"]["length"]))]  # beam zone
+    x_beam = seats[np.argmin(np.abs(seats - 0.25 * m.parts.layout.length))]  # beam zone
     assert x_beam < x0 - 2.0
     w_beam, _ = _rail_deflection(m, x_beam)
     assert w_beam == pytest.approx(w_shell, rel=0.05)
@@ -198,12 +198,12 @@ def test_cracked_panel_override_and_inputs():
     cfg = load_config(None, SMALL)
     m0 = build_track3d(cfg)
     m1 = build_track3d(cfg, panel_t=0.12)
-    x = m0.parts["pads"]["seat_x"][12]
+    x = m0.parts.pads.seat_x[12]
     w0, _ = _rail_deflection(m0, x)
     w1, _ = _rail_deflection(m1, x)
     assert w1 > w0
     assert m1.inputs["panel"]["t"] == 0.12 and m0.inputs["panel"]["t"] == cfg.design.t1
-    assert m1.parts["shell"]["density"][0] == pytest.approx(2400 * cfg.design.t1 / 0.12)  # gross mass
+    assert m1.parts.shell.density[0] == pytest.approx(2400 * cfg.design.t1 / 0.12)  # gross mass
 
 
 @pytest.mark.parametrize(

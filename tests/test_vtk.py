@@ -35,16 +35,16 @@ def test_mesh_round_trip(model, tmp_path):
     """Reference: meshio reads back the points and cells; counts follow ``parts``."""
     path = vtk.write_mesh(tmp_path / "m.vtu", model)
     mesh = meshio.read(path)
-    sh, bm, rl = model.parts["shell"], model.parts["beams"], model.parts["rails"]
-    assert mesh.points.shape[0] == sh["nodes"].shape[0] + bm["nodes"].shape[0] + 2 * rl["x"].size
+    sh, bm, rl = model.parts.shell, model.parts.beams, model.parts.rails
+    assert mesh.points.shape[0] == sh.nodes.shape[0] + bm.nodes.shape[0] + 2 * rl.x.size
     types = [c.type for c in mesh.cells]
     assert "quad8" in types and "line" in types
     quad = [c.data for c in mesh.cells if c.type == "quad8"][0]
-    assert quad.shape == sh["elements"].shape
+    assert quad.shape == sh.elements.shape
     parts = np.concatenate(mesh.cell_data["part"])
     assert set(np.unique(parts)) == {0, 1, 2, 3, 4}
     # frame change: Z = −z, so the panel mid-surface (z = −t1/2) is at Z = +t1/2
-    n_pe = sh["n_panel_elements"]
+    n_pe = sh.n_panel_elements
     assert np.allclose(mesh.points[quad[:n_pe].ravel(), 2], 0.19 / 2)
 
 
@@ -52,16 +52,16 @@ def test_mode_field_and_time_series(model, tmp_path):
     """Reference: a uniform downward translation w = 1 (reduced DOFs, MPC slaves following through T)
     appears as displacement (0, 0, −1) in the Z-up VTK frame at every point with a w DOF."""
     w = np.zeros(model.n_dofs)
-    red = -np.ones(model.parts["n_full_dofs"], dtype=np.int64)
-    red[model.parts["retained"]] = np.arange(model.n_dofs)
-    for d in (model.parts["shell"]["node_dofs"][:, 2], model.parts["beams"]["node_dofs"][:, 2],
-              model.parts["rails"]["node_dofs"][..., 0].ravel()):
+    red = -np.ones(model.parts.dofs.n_full_dofs, dtype=np.int64)
+    red[model.parts.dofs.retained] = np.arange(model.n_dofs)
+    for d in (model.parts.shell.node_dofs[:, 2], model.parts.beams.node_dofs[:, 2],
+              model.parts.rails.node_dofs[..., 0].ravel()):
         r = red[d]
         w[r[r >= 0]] = 1.0
     path = vtk.write_modes(tmp_path / "modes.vtu", model, np.stack([w, 2 * w], axis=1), labels=["a", "b"])
     mesh = meshio.read(path)
     u = mesh.point_data["mode_a"]
-    n_sh = model.parts["shell"]["nodes"].shape[0]
+    n_sh = model.parts.shell.nodes.shape[0]
     assert np.allclose(u[:n_sh], [0.0, 0.0, -1.0])
     assert np.allclose(mesh.point_data["mode_b"], u)  # each mode scaled to max |u| = 1
     pvd = vtk.write_time_series(tmp_path / "ts", model, np.array([0.0, 1e-3]), np.stack([w, -w], axis=1))

@@ -27,6 +27,7 @@ from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import TRACK_CLASSES, generate
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.fe.model import rail_section
 
 PANEL_STATES = ("uncracked", "cracked_short", "cracked_long")
 _TRACK_CACHE: dict[str, tuple[Any, Any]] = {}
@@ -90,11 +91,11 @@ def vehicle_for(config, model: str) -> VehicleModel:
 
 
 def evaluation_zone(track, config) -> tuple[float, float]:
-    """The shell zone of a 3D model (``parts['layout']['shell_x']``); otherwise the middle
+    """The shell zone of a 3D model (``track.layout.shell_x``); otherwise the middle
     ``shell_panels`` panels of the layout (the zone that would be shells) [assumption]."""
-    lay = track.parts.get("layout", {}) if isinstance(track.parts, dict) else {}
-    if "shell_x" in lay and lay["shell_x"][1] > lay["shell_x"][0]:
-        return float(lay["shell_x"][0]), float(lay["shell_x"][1])
+    lay = track.layout
+    if lay is not None and lay.shell_x[1] > lay.shell_x[0]:
+        return float(lay.shell_x[0]), float(lay.shell_x[1])
     x = track.rails[0].x
     L = config.track.layout
     zone = L.shell_panels * L.seats_per_panel * L.seat_spacing
@@ -137,11 +138,6 @@ def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunG
                        eval_zone=(z0, z1), t_eval_min=sim.t_eval_min, eta_stride=sim.eta_stride)
 
 
-def _rail_props(track, config) -> tuple[float, float]:
-    rail = track.parts.get("rail", {}) if isinstance(track.parts, dict) else {}
-    return float(rail.get("EI", config.track.rail.EI)), float(rail.get("kappa_GA", config.track.rail.kappa_GA))
-
-
 def run_passage(
     config,
     track_class: str,
@@ -172,7 +168,8 @@ def run_passage(
     rail_x = track.rails[0].x
     irr = generate(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
                    n_rails=len(track.rails), scale_range=(float(rail_x[0]), float(rail_x[-1])))
-    EI, kGA = _rail_props(track, config)
+    rs = rail_section(track, config)
+    EI, kGA = rs.EI, rs.kappa_GA
     inputs = {
         "config": config.model_dump(mode="json"),
         "track_class": track_class,

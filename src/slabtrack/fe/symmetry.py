@@ -28,6 +28,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
+from slabtrack.fe.model import Track3DParts
+
 #: Sign of each DOF type under the two reflections (module doc).
 SHELL_SIGNS = {"y": (1, -1, 1, -1, 1), "x": (-1, 1, 1, 1, -1)}  # (u, v, w, θx, θy)
 BEAM_SIGNS = {"y": (1, -1, 1, -1, 1, -1), "x": (-1, 1, 1, 1, -1, -1)}  # (u, v, w, φx, θy, θz)
@@ -88,30 +90,29 @@ def _node_panel(n_nodes: int, elements: np.ndarray, panel_id: np.ndarray) -> np.
     return out
 
 
-def track3d_reflections(parts: dict, n_dofs: int) -> list[SignedPermutation]:
+def track3d_reflections(parts: Track3DParts | None, n_dofs: int) -> list[SignedPermutation]:
     """Candidate reflections (y → −y, then x → L − x) of a ``fe.track3d`` model as signed
     permutations of its reduced DOFs; a reflection whose nodes or retained DOFs do not map onto
     each other is left out.  Not yet checked against the matrices (:func:`is_symmetry_of`)."""
-    if not all(k in parts for k in ("rails", "beams", "layout", "retained")):
+    if not isinstance(parts, Track3DParts):
         return []
-    lay = parts["layout"]
-    L = float(lay["length"])
-    n_panels = int(lay["n_panels"])
-    retained = np.asarray(parts["retained"])
-    n_full = int(parts["n_full_dofs"])
-    red = -np.ones(n_full, dtype=np.int64)
-    red[retained] = np.arange(retained.size)
+    lay = parts.layout
+    L = float(lay.length)
+    n_panels = int(lay.n_panels)
+    retained = np.asarray(parts.dofs.retained)
+    n_full = int(parts.dofs.n_full_dofs)
+    red = parts.dofs.reduced_index()
     scale = max(L, 1.0)
-    rails = parts["rails"]
+    rails = parts.rails
     out = []
     for axis in ("y", "x"):
         full_perm = -np.ones(n_full, dtype=np.int64)
         full_sign = np.zeros(n_full)
         ok = True
         # rails: nodes (rail, x)
-        rd = np.asarray(rails["node_dofs"])  # (2, n_rn, 2)
-        xr = np.asarray(rails["x"])
-        ry = np.asarray(rails["y"])
+        rd = np.asarray(rails.node_dofs)  # (2, n_rn, 2)
+        xr = np.asarray(rails.x)
+        ry = np.asarray(rails.y)
         if axis == "y":
             ok &= bool(np.isclose(ry[0], -ry[1], atol=1e-9 * scale))
             partner = rd[::-1]
@@ -121,15 +122,15 @@ def track3d_reflections(parts: dict, n_dofs: int) -> list[SignedPermutation]:
             partner = rd[:, j] if j is not None else rd
         full_perm[rd] = partner
         full_sign[rd] = np.broadcast_to(RAIL_SIGNS[axis], rd.shape)
-        groups = [(parts["beams"], BEAM_SIGNS[axis])]
-        if "shell" in parts:
-            groups.append((parts["shell"], SHELL_SIGNS[axis]))
+        groups = [(parts.beams, BEAM_SIGNS[axis])]
+        if parts.shell is not None:
+            groups.append((parts.shell, SHELL_SIGNS[axis]))
         for part, signs in groups:
-            nodes = np.asarray(part["nodes"], dtype=float)
+            nodes = np.asarray(part.nodes, dtype=float)
             if nodes.shape[0] == 0:
                 continue
-            nd = np.asarray(part["node_dofs"])
-            pid = _node_panel(nodes.shape[0], np.asarray(part["elements"]), np.asarray(part["panel_id"]))
+            nd = np.asarray(part.node_dofs)
+            pid = _node_panel(nodes.shape[0], np.asarray(part.elements), np.asarray(part.panel_id))
             mirrored = nodes.copy()
             mpid = pid.copy()
             if axis == "y":

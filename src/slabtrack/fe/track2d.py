@@ -25,10 +25,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.fe.assembly import assemble, reduce_with_transformation, transformation_matrix
+from slabtrack.fe.assembly import SystemAssembler, transformation_matrix
 from slabtrack.fe.elements.beam import (
     BEAM_ELEMENT_VERSION,
     coupling_gram,
@@ -36,7 +35,7 @@ from slabtrack.fe.elements.beam import (
     shear_parameter,
     weighted_shape_gram,
 )
-from slabtrack.fe.model import RailLine, TrackModel
+from slabtrack.fe.model import BeamLine2D, RailLine, RailSection, Track2DParts, TrackModel
 
 #: Version of this builder; part of the modal-cache key through ``TrackModel.inputs``.
 TRACK2D_VERSION = 1
@@ -129,78 +128,56 @@ def build_beam_track(
     def elem_dofs(en: np.ndarray) -> np.ndarray:
         return np.stack([2 * en[:, 0], 2 * en[:, 0] + 1, 2 * en[:, 1], 2 * en[:, 1] + 1], axis=1)
 
-    K_blocks, C_blocks, M_blocks = [], [], []
-    Phis = []
-    for beam, en in zip([rail, *layers], beam_elem_nodes, strict=True):
-        Ke, Me = rayleigh_timoshenko_matrices(L, beam.EI, beam.kappa_GA, beam.m, beam.m_r2)
-        d = elem_dofs(en)
-        K_blocks.append((Ke, d))
-        M_blocks.append((Me, d))
-        if beam.stiffness_damping > 0:
-            C_blocks.append((beam.stiffness_damping * Ke, d))
-        Phis.append(shear_parameter(L, beam.EI, beam.kappa_GA))
-    # Distributed interfaces between consecutive layers (consistent, each beam with its own N_w).
-    for i, sup in enumerate(interfaces):
-        a, b = i + 1, i + 2
-        d = np.concatenate([elem_dofs(beam_elem_nodes[a]), elem_dofs(beam_elem_nodes[b])], axis=1)
-        G = coupling_gram(L, Phis[a], Phis[b], 1.0)
-        K_blocks.append((sup.k * G, d))
-        C_blocks.append((sup.c * G, d))
-    # Winkler foundation under the last layer.
-    G = weighted_shape_gram(L, Phis[-1], 1.0)
-    d = elem_dofs(beam_elem_nodes[-1])
-    K_blocks.append((foundation.k * G, d))
-    C_blocks.append((foundation.c * G, d))
-    # Discrete pads between the rail and the first layer at each seat.
-    pad = np.array([[1.0, -1.0], [-1.0, 1.0]])
-    d = np.stack([2 * beam_node_at[0][seat_nodes], 2 * beam_node_at[1][seat_nodes]], axis=1)
-    K_blocks.append((np.broadcast_to(pad_k * pad, (n_bays, 2, 2)), d))
-    C_blocks.append((np.broadcast_to(pad_c * pad, (n_bays, 2, 2)), d))
-
-    def total(blocks: list) -> sp.csr_matrix:
-        out = sp.csr_matrix((n_full, n_full))
-        for ke, de in blocks:
-            out = out + assemble(ke, de, n_full)
-        return out.tocsr()
-
-    K_full, C_full, M_full = total(K_blocks), total(C_blocks), total(M_blocks)
-
+    # Supports first (no MPC here), then one assembly directly in the reduced numbering.
     fixed = []
     if clamped:
         for en in beam_elem_nodes:
             for node in (en[0, 0], en[-1, 1]):
                 fixed += [2 * node, 2 * node + 1]
     T, retained = transformation_matrix(n_full, [], [], [], fixed_dofs=np.array(fixed, dtype=np.int64))
-    reduced = -np.ones(n_full, dtype=np.int64)
-    reduced[retained] = np.arange(retained.size)
-    K = reduce_with_transformation(K_full, T)
-    C = reduce_with_transformation(C_full, T)
-    M = reduce_with_transformation(M_full, T)
+    asm = SystemAssembler(n_full, retained)
+    Phis = []
+    for beam, en in zip([rail, *layers], beam_elem_nodes, strict=True):
+        Ke, Me = rayleigh_timoshenko_matrices(L, beam.EI, beam.kappa_GA, beam.m, beam.m_r2)
+        asm.add(elem_dofs(en), K=Ke, M=Me, damping=beam.stiffness_damping)
+        Phis.append(shear_parameter(L, beam.EI, beam.kappa_GA))
+    # Distributed interfaces between consecutive layers (consistent, each beam with its own N_w).
+    for i, sup in enumerate(interfaces):
+        a, b = i + 1, i + 2
+        d = np.concatenate([elem_dofs(beam_elem_nodes[a]), elem_dofs(beam_elem_nodes[b])], axis=1)
+        G = coupling_gram(L, Phis[a], Phis[b], 1.0)
+        asm.K.add(G, d, sup.k)
+        asm.C.add(G, d, sup.c)
+    # Winkler foundation under the last layer.
+    G = weighted_shape_gram(L, Phis[-1], 1.0)
+    d = elem_dofs(beam_elem_nodes[-1])
+    asm.K.add(G, d, foundation.k)
+    asm.C.add(G, d, foundation.c)
+    # Discrete pads between the rail and the first layer at each seat.
+    pad = np.broadcast_to(np.array([[1.0, -1.0], [-1.0, 1.0]]), (n_bays, 2, 2))
+    d = np.stack([2 * beam_node_at[0][seat_nodes], 2 * beam_node_at[1][seat_nodes]], axis=1)
+    asm.K.add(pad, d, pad_k)
+    asm.C.add(pad, d, pad_c)
+    K, C, M = asm.matrices(T)
+    for A in (K, C, M):
+        A.eliminate_zeros()  # cancelling joint entries: keep the sparsity of a plain sum
+    reduced = asm.K.red.astype(np.int64)
 
     rail_nodes = beam_node_at[0]
     rail_line = RailLine(
         y=rail_y, x=x, w_dofs=reduced[2 * rail_nodes], theta_dofs=reduced[2 * rail_nodes + 1]
     )
-    beams = {}
-    for beam, ids, en in zip([rail, *layers], beam_node_at, beam_elem_nodes, strict=True):
-        beams[beam.name] = {
-            "node_at_x": ids,
-            "element_nodes": en,
-            "w_dofs": reduced[2 * ids],
-            "theta_dofs": reduced[2 * ids + 1],
-            "all_w_dofs": reduced[2 * np.unique(en)],  # including the duplicated joint nodes
-            "EI": beam.EI,
-            "kappa_GA": beam.kappa_GA,
-        }
-    parts = {
-        "kind": "track2d",
-        "x": x,
-        "seat_x": x[seat_nodes],
-        "beams": beams,
-        "rail": {"EI": rail.EI, "kappa_GA": rail.kappa_GA},
-        "full_dof_map": reduced,
+    beams = {
+        beam.name: BeamLine2D(
+            node_at_x=ids, element_nodes=en, w_dofs=reduced[2 * ids], theta_dofs=reduced[2 * ids + 1],
+            all_w_dofs=reduced[2 * np.unique(en)],  # including the duplicated joint nodes
+            EI=beam.EI, kappa_GA=beam.kappa_GA,
+        )
+        for beam, ids, en in zip([rail, *layers], beam_node_at, beam_elem_nodes, strict=True)
     }
-    return TrackModel(K=K, C=C, M=M, rails=(rail_line,), T=T, parts=parts, inputs=dict(inputs or {}))
+    parts = Track2DParts(x=x, seat_x=x[seat_nodes], beams=beams, full_dof_map=reduced)
+    return TrackModel(K=K, C=C, M=M, rails=(rail_line,), T=T, parts=parts, inputs=dict(inputs or {}),
+                      rail_section=RailSection(EI=float(rail.EI), kappa_GA=float(rail.kappa_GA)))
 
 
 # ----------------------------------------------------------------------------------------------------

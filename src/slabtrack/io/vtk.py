@@ -29,37 +29,39 @@ PART_CODES = {"panel_shell": 0, "roadbed_shell": 1, "panel_beam": 2, "roadbed_be
 def _points_and_maps(model: TrackModel) -> tuple[np.ndarray, list, dict, np.ndarray]:
     """Points (model frame), cell blocks, cell data, and the (n_points, 3) full-DOF map of (u, v, w)
     (−1 where the point has no such DOF)."""
-    parts = model.parts
+    parts = model.parts3d
+    if parts is None:
+        raise ValueError("VTK output needs a 3D track model (fe.track3d)")
     pts, dof_map, cells = [], [], []
     part_data, thick_data = [], []
     off = 0
-    shell = parts.get("shell")
+    shell = parts.shell
     if shell is not None:
-        n = shell["nodes"].shape[0]
-        pts.append(shell["nodes"])
-        dof_map.append(shell["node_dofs"][:, 0:3])
-        cells.append(("quad8", shell["elements"] + off))
-        part_data.append(np.where(shell["is_panel"], PART_CODES["panel_shell"], PART_CODES["roadbed_shell"]))
-        thick_data.append(np.asarray(shell["thickness"], dtype=float))
+        n = shell.nodes.shape[0]
+        pts.append(shell.nodes)
+        dof_map.append(shell.node_dofs[:, 0:3])
+        cells.append(("quad8", shell.elements + off))
+        part_data.append(np.where(shell.is_panel, PART_CODES["panel_shell"], PART_CODES["roadbed_shell"]))
+        thick_data.append(np.asarray(shell.thickness, dtype=float))
         off += n
-    beams = parts.get("beams")
-    if beams is not None and beams["nodes"].shape[0]:
-        n = beams["nodes"].shape[0]
-        pts.append(beams["nodes"])
-        dof_map.append(beams["node_dofs"][:, 0:3])
-        cells.append(("line", beams["elements"] + off))
-        part_data.append(np.where(beams["is_panel"], PART_CODES["panel_beam"], PART_CODES["roadbed_beam"]))
-        thick_data.append(np.zeros(beams["elements"].shape[0]))
+    beams = parts.beams
+    if beams.nodes.shape[0]:
+        n = beams.nodes.shape[0]
+        pts.append(beams.nodes)
+        dof_map.append(beams.node_dofs[:, 0:3])
+        cells.append(("line", beams.elements + off))
+        part_data.append(np.where(beams.is_panel, PART_CODES["panel_beam"], PART_CODES["roadbed_beam"]))
+        thick_data.append(np.zeros(beams.elements.shape[0]))
         off += n
-    rails = parts["rails"]
+    rails = parts.rails
     t_p = float(model.inputs.get("panel", {}).get("t", 0.2))
     z_rail = -t_p - RAIL_DISPLAY_HEIGHT
-    for r, y in enumerate(rails["y"]):
-        x = rails["x"]
+    for r, y in enumerate(rails.y):
+        x = rails.x
         n = x.size
         pts.append(np.column_stack([x, np.full(n, y), np.full(n, z_rail)]))
         dm = -np.ones((n, 3), dtype=np.int64)
-        dm[:, 2] = rails["node_dofs"][r, :, 0]
+        dm[:, 2] = rails.node_dofs[r, :, 0]
         dof_map.append(dm)
         ids = off + np.arange(n)
         cells.append(("line", np.stack([ids[:-1], ids[1:]], axis=1)))

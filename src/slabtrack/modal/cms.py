@@ -703,16 +703,16 @@ def _relative_residuals(
     return np.linalg.norm(R, axis=0) / np.maximum(np.linalg.norm(KP, axis=0), 1e-300)
 
 
-def track_cuts(parts: dict, per_panel: int = 1) -> np.ndarray:
+def track_cuts(parts: Track3DParts, per_panel: int = 1) -> np.ndarray:
     """Cut positions of a ``track3d`` model: every panel joint of the shell zone, its two ends
     included (the beam zones are one substructure each), and ``per_panel`` − 1 equally spaced cuts
     inside each shell panel (``per_panel`` substructures per panel)."""
     if per_panel < 1:
         raise ValueError("per_panel must be ≥ 1")
-    lay = parts["layout"]
-    x0s = np.asarray(lay["panel_x0"], dtype=float)
-    xs0, xs1 = lay["shell_x"]
-    Lp = float(lay["panel_length"])
+    lay = parts.layout
+    x0s = np.asarray(lay.panel_x0, dtype=float)
+    xs0, xs1 = lay.shell_x
+    Lp = float(lay.panel_length)
     joints = np.concatenate([x0s, [x0s[-1] + Lp]])
     tol = 1e-6
     joints = joints[(joints >= xs0 - tol) & (joints <= xs1 + tol)]

@@ -33,7 +33,7 @@ def _rail_EI_kGA(model_or_basis) -> tuple[float, float]:
     else:
         EI, kGA = model_or_basis.meta.get("rail_EI"), model_or_basis.meta.get("rail_kappa_GA")
     if EI is None or kGA is None:
-        raise ValueError("rail EI and kappa_GA are not recorded (model.parts['rail'], inputs['track'] or basis.meta)")
+        raise ValueError("rail EI and kappa_GA are not recorded (model.rail_section, inputs['track'] or basis.meta)")
     return float(EI), float(kGA)
 
 

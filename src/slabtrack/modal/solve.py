@@ -11,7 +11,7 @@ import numpy as np
 
 from slabtrack.config.modal import ModalConfig
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.fe.model import TrackModel
+from slabtrack.fe.model import TrackModel, rail_section
 from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_key, load_basis, save_basis
@@ -28,14 +28,9 @@ def rail_dofs(model: TrackModel) -> np.ndarray:
 
 
 def rail_properties(model: TrackModel) -> tuple[float | None, float | None]:
-    """(EI, κGA) of the rail, from ``parts["rail"]`` (2D builders) or ``inputs["track"]["rail"]``."""
-    r = model.parts.get("rail") if isinstance(model.parts.get("rail"), dict) else None
-    if r and r.get("EI") is not None:
-        return float(r["EI"]), float(r["kappa_GA"])
-    t = model.inputs.get("track", {}).get("rail", {}) if isinstance(model.inputs.get("track"), dict) else {}
-    if t.get("EI") is not None:
-        return float(t["EI"]), float(t["kappa_GA"])
-    return None, None
+    """(EI, κGA) of the rail (:func:`slabtrack.fe.model.rail_section`), (None, None) if unknown."""
+    s = rail_section(model)
+    return (s.EI, s.kappa_GA) if s is not None else (None, None)
 
 
 def _rail_shapes(model: TrackModel, phi_of: Callable[[np.ndarray], np.ndarray], n_modes: int) -> np.ndarray:
@@ -54,7 +49,7 @@ def real_method(model: TrackModel, cfg: ModalConfig) -> str:
     3D tracks (substructure positions known) of at least ``cfg.cms_min_dofs`` DOFs."""
     if cfg.all_modes:
         return "dense"
-    has_cuts = isinstance(model.parts, dict) and "dof_x" in model.parts and "layout" in model.parts
+    has_cuts = model.layout is not None
     if cfg.method == "cms" and not has_cuts:
         raise SlabtrackInputError("modal.method", "'cms' needs a 3D track model (panel joints to cut at)")
     if cfg.method == "auto" and has_cuts and model.n_dofs >= cfg.cms_min_dofs:
@@ -65,9 +60,9 @@ def real_method(model: TrackModel, cfg: ModalConfig) -> str:
 def symmetry_candidates(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutation]:
     """The reflections of a 3D track found from its node coordinates, not yet checked against the
     matrices (``slabtrack.fe.symmetry``); none with ``modal.symmetry = "off"`` or for 2D models."""
-    if cfg.symmetry == "off" or not isinstance(model.parts, dict):
+    if cfg.symmetry == "off" or model.parts3d is None:
         return []
-    return track3d_reflections(model.parts, model.n_dofs)
+    return track3d_reflections(model.parts3d, model.n_dofs)
 
 
 def model_symmetries(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutation]:
@@ -169,7 +164,7 @@ def modal_basis(
             damping_projection=projection,
         )
 
-    dof_x = model.parts.get("dof_x") if isinstance(model.parts, dict) else None
+    dof_x = model.dof_x
     if symmetry:
         # the complex step runs per parity class, where the class was solved (module doc of
         # slabtrack.modal.symmetric): C couples no two classes, so this is the same decomposition

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.fe.model import rail_section
 from slabtrack.stress.field import StressField
 from slabtrack.stress.recovery import ShellRecovery, shell_recovery
 from slabtrack.stress.superposition import (
@@ -67,36 +68,32 @@ def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int
     return _SETUP[key]
 
 
-def _rail_props(track, config) -> tuple[float, float]:
-    rail = track.parts.get("rail", {}) if isinstance(track.parts, dict) else {}
-    return float(rail.get("EI", config.track.rail.EI)), float(rail.get("kappa_GA", config.track.rail.kappa_GA))
-
-
 def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, frames: int | None = None,
                        progress: Callable[[int], None] | None = None) -> StressField:
     """Maxima (and VTK frames) of one passage over the track."""
     sc = config.stress
     t0 = time.perf_counter()
-    lay = track.parts["layout"]
+    lay = track.layout
     correction = None
     idx = passage_samples(passage, sc.output_stride)
     if sc.static_correction:
-        EI, kGA = _rail_props(track, config)
+        rs = rail_section(track, config)
+        EI, kGA = rs.EI, rs.kappa_GA
         rd = shell_zone_rail_dofs(track, sc.static_correction_margin)
         R_res = static_correction_operator(track, rec, basis, rd)
         correction = (R_res, rail_load_matrix(track, passage, idx, rd, EI, kGA))
     t1 = time.perf_counter()
     mx = superpose_maxima(rec, basis, passage, stride=sc.output_stride, chunk=sc.chunk_size,
                           dtype=np.dtype(sc.precision), window_margin=sc.time_window_margin,
-                          correction=correction, panel_length=float(lay["panel_length"]),
-                          x0=float(lay["shell_x"][0]), progress=progress)
+                          correction=correction, panel_length=float(lay.panel_length),
+                          x0=float(lay.shell_x[0]), progress=progress)
     t2 = time.perf_counter()
     n_frames = sc.vtk_frames if frames is None else frames
     frame_t = np.zeros(0)
     frame_R = None
     if n_frames > 0:
         # frames while the bogie is over the shell zone
-        x0, x1 = lay["shell_x"]
+        x0, x1 = lay.shell_x
         xm = passage.contact_x[idx].mean(axis=1)
         inside = np.flatnonzero((xm >= x0) & (xm <= x1))
         if inside.size:
@@ -116,11 +113,10 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         "precision": sc.precision, "passage_wall_time_s": float(passage.wall_time_s),
         "modal_cache_hit": bool(basis.meta.get("cache_hit", False)),
     }
-    pads = track.parts.get("pads", {})
     return StressField(
         points_kind=rec.points, xyz=rec.xyz, point_panel=rec.point_panel, thickness=rec.thickness,
         cells=rec.cells, maxima=mx, frame_times=frame_t, frames=frame_R,
-        seat_x=np.asarray(pads.get("seat_x")) if "seat_x" in pads else None,
+        seat_x=np.asarray(track.parts3d.pads.seat_x) if track.parts3d is not None else None,
         rail_y=np.asarray([rl.y for rl in track.rails]), inputs=dict(passage.inputs), seed=passage.seed, meta=meta,
     )
 

@@ -33,7 +33,7 @@ import scipy.sparse as sp
 
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.elements import shell8
-from slabtrack.fe.model import TrackModel
+from slabtrack.fe.model import ShellZone, TrackModel
 
 #: Components kept per point, in this order (shell8.RESULTANTS without the transverse shears).
 COMPONENTS = ("Nxx", "Nyy", "Nxy", "Mxx", "Myy", "Mxy")
@@ -68,7 +68,7 @@ class ShellRecovery:
 
     points: str
     parts: tuple[str, ...]
-    element_ids: np.ndarray  # (n_el,) rows of parts["shell"]["elements"]
+    element_ids: np.ndarray  # (n_el,) rows of model.shell.elements
     xyz: np.ndarray  # (n_pts, 3) output point coordinates
     point_node: np.ndarray  # (n_pts,) shell node id ("nodes") or -1 ("gauss")
     point_panel: np.ndarray  # (n_pts,) panel id along the track, -1 roadbed
@@ -121,8 +121,8 @@ class ShellRecovery:
         return hook
 
 
-def _select_elements(shell: dict[str, Any], parts: tuple[str, ...]) -> np.ndarray:
-    is_panel = np.asarray(shell["is_panel"], dtype=bool)
+def _select_elements(shell: ShellZone, parts: tuple[str, ...]) -> np.ndarray:
+    is_panel = np.asarray(shell.is_panel, dtype=bool)
     mask = np.zeros(is_panel.size, dtype=bool)
     if "panel" in parts:
         mask |= is_panel
@@ -132,8 +132,8 @@ def _select_elements(shell: dict[str, Any], parts: tuple[str, ...]) -> np.ndarra
 
 
 def shell_recovery(model: TrackModel, points: str = "nodes", parts: tuple[str, ...] = ("panel", "roadbed")) -> ShellRecovery:
-    """Build the recovery of ``model`` (needs ``model.parts["shell"]``, see ``fe.track3d``)."""
-    shell = model.parts.get("shell") if isinstance(model.parts, dict) else None
+    """Build the recovery of ``model`` (needs ``model.shell``, see ``fe.track3d``)."""
+    shell = model.shell
     if shell is None:
         raise SlabtrackInputError("track", "stress recovery needs a 3D track model with shell parts")
     if points not in ("nodes", "gauss"):
@@ -142,13 +142,13 @@ def shell_recovery(model: TrackModel, points: str = "nodes", parts: tuple[str, .
     els = _select_elements(shell, parts)
     if els.size == 0:
         raise SlabtrackInputError("stress.parts", f"no shell elements in parts {parts}")
-    nodes = np.asarray(shell["nodes"], dtype=float)
-    conn = np.asarray(shell["elements"], dtype=np.int64)[els]
+    nodes = np.asarray(shell.nodes, dtype=float)
+    conn = np.asarray(shell.elements, dtype=np.int64)[els]
     xy = nodes[conn][..., :2]
-    t_el = np.asarray(shell["thickness"], dtype=float)[els]
-    E_el = np.asarray(shell["E"], dtype=float)[els]
-    nu_el = np.asarray(shell["nu"], dtype=float)[els]
-    pid_el = np.asarray(shell["panel_id"], dtype=np.int64)[els]
+    t_el = np.asarray(shell.thickness, dtype=float)[els]
+    E_el = np.asarray(shell.E, dtype=float)[els]
+    nu_el = np.asarray(shell.nu, dtype=float)[els]
+    pid_el = np.asarray(shell.panel_id, dtype=np.int64)[els]
     op = shell8.resultant_operator(xy, t_el, E_el, nu_el, at=points)[:, :, :N_COMP, :]
     n_el, n_loc = op.shape[:2]
     op = np.ascontiguousarray(op.reshape(n_el, n_loc * N_COMP, 40))
@@ -175,7 +175,7 @@ def shell_recovery(model: TrackModel, points: str = "nodes", parts: tuple[str, .
         point_el = np.repeat(np.arange(n_el), 4)
         cells = np.arange(n_pts).reshape(n_el, 4)
 
-    el_dofs = np.asarray(shell["element_dofs"], dtype=np.int64)[els]
+    el_dofs = np.asarray(shell.element_dofs, dtype=np.int64)[els]
     used_dofs, inv = np.unique(el_dofs.ravel(), return_inverse=True)
     if model.T is not None:
         T_rows = sp.csr_matrix(model.T)[used_dofs]

@@ -83,8 +83,7 @@ def rail_load_matrix(
 
 def shell_zone_rail_dofs(model: TrackModel, margin: float) -> np.ndarray:
     """Reduced rail DOFs (w, θ) of the nodes within ``margin`` of the shell zone."""
-    lay = model.parts.get("layout", {})
-    x0, x1 = lay.get("shell_x", (-np.inf, np.inf))
+    x0, x1 = model.layout.shell_x if model.layout is not None else (-np.inf, np.inf)
     out = []
     for rl in model.rails:
         sel = (rl.x >= x0 - margin) & (rl.x <= x1 + margin)
