@@ -46,6 +46,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from slabtrack.errors import NumericalCheckError
+from slabtrack.fe.model import Track3DParts
 from slabtrack.modal.real import RealModes, ShiftFactor, _sliced_modes, check_m_orthonormal, real_modes
 
 #: Reduced models up to this many DOFs are solved dense (LAPACK ``syevr`` of the standard form, O(N³));
