@@ -1,7 +1,7 @@
 """Reproduction report: comparison arithmetic, rendering, graceful degradation, and a real report on a
 small configuration (tables with our values beside the paper's, figures embedded).
 
-References: the paper values of ``slabtrack.report.paper_values`` are checked against the paper's
+References: the paper values of ``slabtrack.paper`` are checked against the paper's
 printed tables (Table 5, 6, 7, 8, 9 as transcribed in spec/verification.md); the deviation column is
 checked by hand arithmetic; the report content against verification.md R15/R16/T5 through the RC engine.
 """
@@ -13,7 +13,7 @@ import base64
 import pytest
 
 from slabtrack.config import load_config
-from slabtrack.report import paper_values as pv
+from slabtrack import paper as pv
 from slabtrack.report import reproduce
 from slabtrack.report.model import Section, Table, comparison_row
 from slabtrack.report.render import to_html, to_markdown

@@ -18,8 +18,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-MPa = 1.0e6
-MM = 1.0e-3
+from slabtrack.units import MPa
+from slabtrack.units import mm as MM
 
 CementClass = Literal["S", "N", "R"]
 

@@ -7,6 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from slabtrack.config.base import StrictModel
+from slabtrack.types import TrackClass
 
 
 class VehicleConfig(StrictModel):
@@ -40,7 +41,7 @@ class IrregularityConfig(StrictModel):
     wavelength_min: float = Field(default=1.0, gt=0, description="m")
     wavelength_max: float = Field(default=25.0, gt=0, description="m")
     n_components: int = Field(default=2000, ge=10)
-    track_class: Literal["A", "B", "C", "D", "E"] = "C"
+    track_class: TrackClass = "C"
     class_sd: dict[str, float] | None = Field(
         default=None, description="SD per class A–E, m; None: the documented default for the speed range"
     )

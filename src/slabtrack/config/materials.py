@@ -21,9 +21,8 @@ from pydantic import Field, model_validator
 
 from slabtrack.config.base import StrictModel
 from slabtrack.errors import SlabtrackInputError
-
-MPa = 1.0e6
-GPa = 1.0e9
+from slabtrack.paper import CEMENT_CONTENT_KG_PER_M3
+from slabtrack.units import GPa, MPa
 
 # (name, f_ck, f_ck_cube, f_ctm, f_ctk_0.05, E_cm) — EN 1992-1-1 Table 3.1, MPa / GPa as printed.
 _EC2_TABLE_3_1 = (
@@ -43,10 +42,6 @@ _EC2_TABLE_3_1 = (
     ("C90/105", 90, 105, 5.0, 3.5, 44),
 )
 
-#: Cement content of the paper's three panel classes, kg/m³ (paper Section 2.2).
-PAPER_CEMENT_CONTENTS = {"C25/30": 290.0, "C40/50": 390.0, "C50/60": 430.0}
-#: The panel classes of the paper (l, m, h in Eq. 1).
-PAPER_PANEL_CLASSES = ("C25/30", "C40/50", "C50/60")
 
 
 class ConcreteClass(StrictModel):
@@ -96,7 +91,7 @@ def _ec2_classes() -> dict[str, ConcreteClass]:
             f_ctm=fctm * MPa,
             f_ctk_005=fctk * MPa,
             E_cm=ecm * GPa,
-            cement_content=PAPER_CEMENT_CONTENTS.get(name),
+            cement_content=CEMENT_CONTENT_KG_PER_M3.get(name),
         )
     return out
 

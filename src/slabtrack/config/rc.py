@@ -15,16 +15,8 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
+from slabtrack import paper
 from slabtrack.config.base import StrictModel
-
-#: Paper Table 3: basic drying shrinkage ε_cd,0 of the three panel classes (RH 80 %, cement N).
-PAPER_EPS_CD_0 = {"C25/30": 2.9e-4, "C40/50": 2.4e-4, "C50/60": 2.1e-4}
-#: Paper Table 5: optimised panel thickness of each class (used by Table 9 and Figs. 13–14).
-PAPER_PANEL_THICKNESS = {"C25/30": 0.19, "C40/50": 0.18, "C50/60": 0.18}
-#: The paper's maximum lateral bending moment per metre (Fig. 10, uncracked, class C, 250 km/h), N·m/m.
-PAPER_MAX_LATERAL_MOMENT = 9720.0
-#: The paper's maximum longitudinal bending moment per metre (Fig. 9), N·m/m.
-PAPER_MAX_LONGITUDINAL_MOMENT = 8540.0
 
 
 class RCConfig(StrictModel):
@@ -119,7 +111,7 @@ class RCConfig(StrictModel):
 
     # --- loads, panel and steel quantities --------------------------------------------------------
     moment_per_m: float = Field(
-        default=PAPER_MAX_LATERAL_MOMENT,
+        default=paper.FIG10_MAX_MOMENT_LATERAL_NM_PER_M,
         description="default bending moment per metre, N·m/m: the paper's maximum lateral moment 9.72 kNm/m",
     )
     panel_length: float = Field(default=5.2, gt=0, description="panel length, m (8 × 0.65 m) [assumption]")
@@ -138,7 +130,7 @@ class RCConfig(StrictModel):
 
     # --- studies (Figs. 13–17, Table 9) -----------------------------------------------------------
     study_classes: dict[str, float] = Field(
-        default_factory=lambda: dict(PAPER_PANEL_THICKNESS),
+        default_factory=lambda: dict(paper.TABLE5_T1_M),
         description="panel class → thickness (m) for Table 9 and Figs. 13–14 (paper Table 5)",
     )
     cover_range: tuple[float, float, float] = Field(

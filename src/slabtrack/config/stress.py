@@ -10,6 +10,7 @@ from typing import Literal
 from pydantic import Field, field_validator
 
 from slabtrack.config.base import StrictModel
+from slabtrack.types import TrackClass
 
 
 class StressConfig(StrictModel):
@@ -64,7 +65,7 @@ class StressConfig(StrictModel):
         default=3, ge=1,
         description="Fig. 12: shell panels of the study model (None: track.layout.shell_panels) [assumption: cost]",
     )
-    study_track_class: Literal["A", "B", "C", "D", "E"] = "C"
+    study_track_class: TrackClass = "C"
 
     @field_validator("thicknesses")
     @classmethod

@@ -18,6 +18,7 @@ from typing import Any, Literal
 from pydantic import Field, field_validator, model_validator
 
 from slabtrack.config.base import StrictModel
+from slabtrack.types import PANEL_STATES, TRACK_CLASSES, PanelState, TrackClass
 
 _SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
 _DOTTED = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_/]+)*$")
@@ -113,9 +114,9 @@ class ReproduceConfig(StrictModel):
     )
     rc_points: int = Field(default=25, ge=3, le=1000, description="points per RC study curve (Figs 13–16)")
     speeds_kmh: list[float] = Field(default=[250.0, 300.0], description="Fig. 8, Tables 6–7, km/h")
-    track_classes: list[Literal["A", "B", "C", "D", "E"]] = Field(default=["A", "B", "C", "D", "E"])
-    panel_states: list[Literal["uncracked", "cracked_short", "cracked_long"]] = Field(
-        default=["uncracked", "cracked_short", "cracked_long"]
+    track_classes: list[TrackClass] = Field(default=list(TRACK_CLASSES))
+    panel_states: list[PanelState] = Field(
+        default=list(PANEL_STATES)
     )
     n_realisations: int = Field(default=5, ge=1, le=100, description="irregularity realisations per case")
     first_seed: int = Field(default=1, ge=0, description="realisation k uses seed first_seed + k")

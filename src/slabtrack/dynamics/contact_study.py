@@ -19,23 +19,15 @@ from typing import Any
 
 import numpy as np
 
+from slabtrack import paper
 from slabtrack.dynamics.interaction import Passage
-from slabtrack.dynamics.irregularity import TRACK_CLASSES
-from slabtrack.dynamics.passage import PANEL_STATES, run_passage
+from slabtrack.dynamics.passage import run_passage
 from slabtrack.io.atomic import write_text_atomic
 from slabtrack.io.figures import save_png
+from slabtrack.types import PANEL_STATES, TRACK_CLASSES
 
 DAF_EN16432 = 1.5
 
-#: Paper Tables 6 and 7: std/mean of the five maximum contact forces, per (speed km/h, state, class).
-PAPER_TABLES_6_7: dict[tuple[int, str], dict[str, float]] = {
-    (250, "uncracked"): {"A": 0.027, "B": 0.035, "C": 0.050, "D": 0.062, "E": 0.069},
-    (250, "cracked_short"): {"A": 0.026, "B": 0.034, "C": 0.049, "D": 0.059, "E": 0.067},
-    (250, "cracked_long"): {"A": 0.028, "B": 0.036, "C": 0.051, "D": 0.062, "E": 0.069},
-    (300, "uncracked"): {"A": 0.020, "B": 0.028, "C": 0.037, "D": 0.045, "E": 0.050},
-    (300, "cracked_short"): {"A": 0.016, "B": 0.022, "C": 0.030, "D": 0.038, "E": 0.041},
-    (300, "cracked_long"): {"A": 0.021, "B": 0.028, "C": 0.040, "D": 0.048, "E": 0.054},
-}
 
 
 
@@ -87,10 +79,10 @@ class ContactStudy:
                           if (r["model"], r["panel_state"], r["speed_kmh"], r["track_class"]) == (model, state, v, cls)])
             # std of the maxima with ddof = 1 (sample std, Matlab's default) [assumption]
             sd = float(np.std(m, ddof=1)) if m.size > 1 else float("nan")
-            paper = PAPER_TABLES_6_7.get((int(round(v)), state), {}).get(cls)
+            published = paper.TABLES_6_7.get((int(round(v)), state), {}).get(cls)
             out.append({"model": model, "panel_state": state, "speed_kmh": v, "track_class": cls,
                         "n": int(m.size), "mean_max_ratio": float(m.mean()), "max_max_ratio": float(m.max()),
-                        "std_over_mean": sd / float(m.mean()), "paper_std_over_mean": paper})
+                        "std_over_mean": sd / float(m.mean()), "paper_std_over_mean": published})
         return out
 
     def to_csv(self, folder: str | Path) -> tuple[Path, Path]:

@@ -24,8 +24,7 @@ from scipy.integrate import quad
 
 from slabtrack.config.dynamics import IrregularityConfig
 from slabtrack.errors import SlabtrackInputError
-
-TRACK_CLASSES = ("A", "B", "C", "D", "E")
+from slabtrack.types import TRACK_CLASSES
 
 #: EN 13848-6 standard deviation of the longitudinal level per track class A–E, m, by speed band (km/h).
 #: Rows 80–120 and 120–160 (classes A–D) from the secondary source cited in the spec (Krug);

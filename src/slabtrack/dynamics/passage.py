@@ -24,12 +24,12 @@ from typing import Any
 import numpy as np
 
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
-from slabtrack.dynamics.irregularity import TRACK_CLASSES, generate
+from slabtrack.dynamics.irregularity import generate
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
+from slabtrack.types import PANEL_STATES, TRACK_CLASSES
 
-PANEL_STATES = ("uncracked", "cracked_short", "cracked_long")
 _TRACK_CACHE: dict[str, tuple[Any, Any]] = {}
 
 

@@ -15,13 +15,13 @@ Whether the mass follows the reduced thickness is not stated in the paper; by de
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.rc.materials import panel_materials
 from slabtrack.rc.section import PanelGeometry, term_stiffness
+from slabtrack.types import PanelState
 
-EquivalentState = Literal["uncracked", "cracked_short", "cracked_long"]
+EquivalentState = PanelState
 
 
 @dataclass(frozen=True)

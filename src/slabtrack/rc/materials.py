@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from slabtrack.codes import ec2
-from slabtrack.config.rc import PAPER_EPS_CD_0
+from slabtrack.paper import TABLE3_EPS_CD_0 as PAPER_EPS_CD_0
 
 Term = Literal["short", "long"]
 

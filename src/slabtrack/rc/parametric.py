@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slabtrack import paper
 from slabtrack.io.atomic import write_atomic, write_text_atomic
 from slabtrack.io.results import provenance
 from slabtrack.io.tables import write_csv
@@ -31,11 +32,6 @@ from slabtrack.rc.fatigue import swt_max_stress_limit
 from slabtrack.rc.materials import panel_materials
 from slabtrack.rc.min_steel import MinSteelResult, min_steel_search, steel_ratio
 from slabtrack.rc.section import PanelGeometry, section_stiffness
-
-#: Paper Table 9 percentages (State II short / State I, State II long / State I); the table is
-#: garbled in the available text, the percentages are the legible part (spec §10).
-PAPER_TABLE9 = {"C25/30": (0.339, 0.274), "C40/50": (0.318, 0.266), "C50/60": (0.307, 0.261)}
-
 
 # --------------------------------------------------------------------------------------------------
 # Table 9
@@ -65,11 +61,11 @@ def table9(config) -> list[Table9Row]:
     for name, t1 in config.rc.study_classes.items():
         config.materials.concrete_class(name, field="rc.study_classes")
         s = section_stiffness(config, name, t1)
-        paper = PAPER_TABLE9.get(name, (None, None))
+        paper_ratios = paper.TABLE9.get(name, (None, None))
         rows.append(
             Table9Row(
                 name, float(t1), s.EI_state1, s.EI_state2_short, s.EI_state2_long, s.ratio_short, s.ratio_long,
-                paper[0], paper[1], s.phi_creep, s.eps_cs, s.h0,
+                paper_ratios[0], paper_ratios[1], s.phi_creep, s.eps_cs, s.h0,
             )
         )
     return rows
@@ -211,9 +207,8 @@ def _figure(ncols: int, nrows: int = 1, width: float = 4.0, height: float = 3.2)
 
 
 def _moment_label(M: float, config) -> str:
-    from slabtrack.config.rc import PAPER_MAX_LATERAL_MOMENT
 
-    tag = " (paper's max. lateral moment)" if abs(M - PAPER_MAX_LATERAL_MOMENT) < 1e-9 else ""
+    tag = " (paper's max. lateral moment)" if abs(M - paper.FIG10_MAX_MOMENT_LATERAL_NM_PER_M) < 1e-9 else ""
     return f"M = {M / 1e3:.2f} kNm/m{tag}"
 
 

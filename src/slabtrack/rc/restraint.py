@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-MPa = 1.0e6
-MM = 1.0e-3
+from slabtrack.units import MPa
+from slabtrack.units import mm as MM
 
 
 def w_mc(

@@ -1,5 +1,5 @@
 """The reproduction report of Aggestam et al. (2022): every table and figure of §5 beside the paper's
-values (``paper_values``), one section module per part of the paper, rendered as self-contained HTML and
+values (``slabtrack.paper``), one section module per part of the paper, rendered as self-contained HTML and
 Markdown with run metadata."""
 
 from slabtrack.report.build import SECTION_MODULES, Reproduction, reproduce

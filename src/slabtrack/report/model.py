@@ -8,7 +8,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from slabtrack.report.paper_values import Tol
+from slabtrack.paper import Tol
 
 
 class SectionUnavailable(Exception):

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.config import SlabtrackConfig
-from slabtrack.report import paper_values as pv
+from slabtrack import paper as pv
 from slabtrack.report._common import require
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import (

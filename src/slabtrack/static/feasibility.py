@@ -14,7 +14,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
-from slabtrack.config.materials import PAPER_PANEL_CLASSES
 from slabtrack.errors import SlabtrackInputError, require_positive
 from slabtrack.io.atomic import write_atomic
 from slabtrack.io.results import provenance, to_json
@@ -22,6 +21,7 @@ from slabtrack.io.tables import write_csv
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks
 from slabtrack.static.optimise import W_LOWER, OptimalDesign, optimise_class
+from slabtrack.types import PANEL_CLASSES
 
 Array = NDArray[np.float64]
 
@@ -160,7 +160,7 @@ class FeasibilityMap:
 def feasibility_map(
     config: SlabtrackConfig,
     axle_load_kg: float | None = None,
-    classes: tuple[str, ...] = PAPER_PANEL_CLASSES,
+    classes: tuple[str, ...] = PANEL_CLASSES,
     n_t1: int = 200,
     n_t2: int = 200,
     t1_range: tuple[float, float] = MAP_T1,
@@ -280,7 +280,7 @@ class AxleLoadStudy:
 def axle_load_study(
     config: SlabtrackConfig,
     axle_loads_kg: tuple[float, ...] = FIG7_AXLE_LOADS_KG,
-    classes: tuple[str, ...] = PAPER_PANEL_CLASSES,
+    classes: tuple[str, ...] = PANEL_CLASSES,
 ) -> AxleLoadStudy:
     """Fig. 7: :func:`optimise_class` for every class and axle load."""
     loads = tuple(require_positive("axle_load", a) for a in axle_loads_kg)

@@ -22,10 +22,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
-from slabtrack.config.materials import PAPER_PANEL_CLASSES
 from slabtrack.errors import require_positive
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks, check_design
+from slabtrack.types import PANEL_CLASSES
 
 Array = NDArray[np.float64]
 
@@ -214,7 +214,7 @@ def _infeasible(panel_class, axle, w1, w2, method) -> OptimalDesign:
 def optimise_classes(
     config: SlabtrackConfig,
     axle_load_kg: float | None = None,
-    classes: tuple[str, ...] = PAPER_PANEL_CLASSES,
+    classes: tuple[str, ...] = PANEL_CLASSES,
 ) -> list[OptimalDesign]:
     """The optimum of every panel class (paper Eq. 1), in the given order."""
     return [optimise_class(config, c, axle_load_kg) for c in classes]

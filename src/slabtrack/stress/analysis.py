@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from slabtrack import paper
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.stress.field import StressField
@@ -28,18 +29,10 @@ from slabtrack.stress.superposition import (
     superpose_history,
     superpose_maxima,
 )
+from slabtrack.types import PANEL_STATES, TRACK_CLASSES
 
 #: Paper §5.2 (Figs. 9–11, Table 8), C25/30, t1 0.19, t2 0.26 m, 250 km/h, class C, uncracked.
-PAPER_MAXIMA = {
-    "max_moment_longitudinal_Nm_per_m": 8.54e3,
-    "max_moment_lateral_Nm_per_m": 9.72e3,
-    "max_principal_stress_Pa": 1.63e6,
-}
-PAPER_TABLE8 = {
-    "max_moment_lateral_Nm_per_m": 0.072,
-    "max_moment_longitudinal_Nm_per_m": 0.059,
-    "max_principal_stress_Pa": 0.071,
-}
+PAPER_MAXIMA = paper.STRESS_MAXIMA
 
 _SETUP: dict[str, tuple[Any, ShellRecovery, Any]] = {}
 
@@ -136,8 +129,6 @@ def stress_analysis(
     from slabtrack.dynamics.passage import run_passage
 
     t0 = time.perf_counter()
-    from slabtrack.dynamics.irregularity import TRACK_CLASSES
-    from slabtrack.dynamics.passage import PANEL_STATES
 
     cls = config.irregularity.track_class if track_class is None else track_class
     v = config.simulation.speed if speed is None else speed
@@ -190,7 +181,7 @@ def table8(config, *, n: int | None = None, seed: int | None = None, track_class
             progress(1)
     maxima = {k: tuple(float(r[k]) for r in rows) for k in PAPER_MAXIMA}
     som = {k: float(np.std(v, ddof=1) / np.mean(v)) for k, v in maxima.items()}
-    return Table8(seeds, maxima, som, dict(PAPER_TABLE8))
+    return Table8(seeds, maxima, som, dict(paper.TABLE8_BY_FIELD))
 
 
 def rc_check_of_field(config, field: StressField, *, restraint: str = "none", term: str = "long"):
