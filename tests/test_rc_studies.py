@@ -77,7 +77,8 @@ def test_write_studies_csv(tmp_path):
 
 
 def test_fig17_png(tmp_path):
-    from slabtrack.rc.parametric import _save, min_steel_study, plot_fig17
+    from slabtrack.io.figures import save_png as _save
+    from slabtrack.rc.parametric import min_steel_study, plot_fig17
 
     cfg = _small()
     fig = plot_fig17(min_steel_study(cfg), cfg)

@@ -12,8 +12,8 @@ import base64
 
 import pytest
 
-from slabtrack.config import load_config
 from slabtrack import paper as pv
+from slabtrack.config import load_config
 from slabtrack.report import reproduce
 from slabtrack.report.model import Section, Table, comparison_row
 from slabtrack.report.render import to_html, to_markdown

@@ -22,8 +22,8 @@ import numpy as np
 from slabtrack import paper
 from slabtrack.dynamics.interaction import Passage
 from slabtrack.dynamics.passage import run_passage
-from slabtrack.io.atomic import write_text_atomic
 from slabtrack.io.figures import save_png
+from slabtrack.io.tables import write_csv
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
 
 DAF_EN16432 = 1.5
@@ -89,10 +89,8 @@ class ContactStudy:
         """``contact_study_runs.csv`` (one row per passage) and ``contact_study_summary.csv``
         (Fig. 8 means and Tables 6–7 beside the paper's values); written atomically."""
         folder = Path(folder)
-        runs = _csv(self.records)
-        summary = _csv(self.groups())
-        return (write_text_atomic(folder / "contact_study_runs.csv", runs),
-                write_text_atomic(folder / "contact_study_summary.csv", summary))
+        return (_write_rows(folder / "contact_study_runs.csv", self.records),
+                _write_rows(folder / "contact_study_summary.csv", self.groups()))
 
     def plot(self, path: str | Path) -> Path:
         """Fig. 8: mean F_max/P_0 per track class, one line per speed and panel state, DAF 1.5 line."""
@@ -127,33 +125,14 @@ class ContactStudy:
         return save_png(fig, path, dpi=130)
 
 
-def _csv(rows: list[dict[str, Any]]) -> str:
-    if not rows:
-        return ""
-    cols = list(rows[0].keys())
-    lines = [",".join(cols)]
-    for r in rows:
-        lines.append(",".join("" if r[c] is None else (f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]))
-                              for c in cols))
-    return "\n".join(lines) + "\n"
+def _write_rows(path: Path, rows: list[dict[str, Any]]) -> Path:
+    cols = list(rows[0].keys()) if rows else []
+    return write_csv(path, cols, ([r[c] for c in cols] for r in rows))
 
 
 def aggregate_contact_study(records: Iterable[dict[str, Any]]) -> ContactStudy:
     """The study from the rows of :func:`contact_study_record` (e.g. gathered from dask tasks)."""
     return ContactStudy(list(records))
-
-
-def read_contact_study(path: str | Path) -> ContactStudy:
-    """Reload a study from its ``contact_study_runs.csv``."""
-    lines = Path(path).read_text().strip().splitlines()
-    cols = lines[0].split(",")
-    text = {"model", "panel_state", "track_class"}
-    ints = {"realisation", "seed", "n_modes"}
-    rows = []
-    for line in lines[1:]:
-        vals = line.split(",")
-        rows.append({c: (v if c in text else int(v) if c in ints else float(v)) for c, v in zip(cols, vals, strict=True)})
-    return ContactStudy(rows)
 
 
 def run_contact_study(

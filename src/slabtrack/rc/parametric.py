@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from slabtrack import paper
-from slabtrack.io.atomic import write_atomic, write_text_atomic
+from slabtrack.io.atomic import write_text_atomic
+from slabtrack.io.figures import save_png
 from slabtrack.io.results import provenance
 from slabtrack.io.tables import write_csv
 from slabtrack.rc.check import evaluate
@@ -301,10 +302,6 @@ def plot_fig17(results: dict[str, list[MinSteelResult]], config=None):
 # --------------------------------------------------------------------------------------------------
 
 
-def _save(fig, path: Path) -> Path:
-    return write_atomic(path, lambda p: fig.savefig(p, dpi=120, format="png"))
-
-
 def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None, plots: bool = True) -> list[Path]:
     """Compute Table 9 and Figs. 13–17 and write CSV (+ PNG) files and a provenance JSON to ``out_dir``."""
     out = Path(out_dir)
@@ -365,7 +362,7 @@ def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None
             ("fig16_crack_width_vs_ratio.png", plot_fig16(rs, config)),
             ("fig17_min_steel.png", plot_fig17(ms, config)),
         ):
-            paths.append(_save(fig, out / name))
+            paths.append(save_png(fig, out / name, tight=False))
 
     meta = provenance(inputs={"rc": config.rc, "design": config.design, "materials": config.materials}, moment_per_m=M)
     paths.append(write_text_atomic(out / "rc_studies_provenance.json", json.dumps(meta, indent=1)))

@@ -2,35 +2,37 @@
 build each section and write the report.
 
 A section is a module with ``KEY``, ``TITLE``, ``PAPER_REF``, ``plan(ctx) -> list[RunSpec]`` and
-``build(ctx, results) -> Section``.  If its analysis area is not importable, or its runs fail, the
-section says "not available: <reason>" and the others are still reported.
+``build(ctx, results) -> Section``, imported plainly (a missing module is an ImportError).  If a
+section cannot run (its ``plan`` or ``build`` raises, e.g. :class:`SectionUnavailable`, or its runs
+fail), it says "not available: <reason>" and the others are still reported.
 """
 
 from __future__ import annotations
 
-import importlib
 import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from slabtrack import __version__
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.report import dynamics, rc, static, stress, thickness
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import Section, SectionUnavailable
 from slabtrack.report.render import write_report
 from slabtrack.study import RunSpec, run_study
 
-SECTION_MODULES: dict[str, str] = {
-    "static": "slabtrack.report.static",
-    "rc": "slabtrack.report.rc",
-    "dynamics": "slabtrack.report.dynamics",
-    "stress": "slabtrack.report.stress",
-    "thickness": "slabtrack.report.thickness",
+SECTION_MODULES: dict[str, ModuleType] = {
+    "static": static,
+    "rc": rc,
+    "dynamics": dynamics,
+    "stress": stress,
+    "thickness": thickness,
 }
 #: Sections are built in this order (the RC section uses the stress section's maximum moment) and shown
 #: in the configured order.
@@ -95,7 +97,7 @@ def reproduce(
     planned: dict[str, list[RunSpec]] = {}
     unavailable: dict[str, Section] = {}
     for key in keys:
-        mod = importlib.import_module(SECTION_MODULES[key])
+        mod = SECTION_MODULES[key]
         modules[key] = mod
         try:
             planned[key] = list(mod.plan(ctx))

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from slabtrack.config import SlabtrackConfig
 from slabtrack import paper as pv
-from slabtrack.report._common import require
+from slabtrack.config import SlabtrackConfig
+from slabtrack.dynamics import contact_study as study_api
+from slabtrack.dynamics import passage as passage_api
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import (
     STATEMENT_COLUMNS,
@@ -32,26 +33,21 @@ KEY = "dynamics"
 TITLE = "Dynamic wheel–rail contact forces"
 PAPER_REF = "§5.2, Fig. 8, Tables 6–7"
 
-_PASSAGE_API = ("run_passage", "track_and_basis")
-_STUDY_API = ("contact_study_tasks", "contact_study_record", "aggregate_contact_study")
 
 
 def _basis_passage(config: SlabtrackConfig, panel_state: str = "uncracked", model: str = "2d") -> str:
     """Build the track and its modal basis once (disk cache ``modal.cache_dir``); returns its key."""
-    ds = require("slabtrack.dynamics.passage", *_PASSAGE_API)
-    _, basis = ds.track_and_basis(config, panel_state, model)
+    _, basis = passage_api.track_and_basis(config, panel_state, model)
     return str(basis.meta.get("cache_key", ""))
 
 
 def _passage(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str,
                  model: str, realisation: int = 0) -> dict[str, Any]:
     """One passage reduced to the study row (max/min/std of F/P0 over the evaluation zone)."""
-    ds = require("slabtrack.dynamics.passage", *_PASSAGE_API)
-    study = require("slabtrack.dynamics.contact_study", *_STUDY_API)
     task = {"track_class": track_class, "speed": speed, "seed": seed, "panel_state": panel_state,
             "model": model, "realisation": realisation}
-    p = ds.run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
-    rec = study.contact_study_record(p, task)
+    p = passage_api.run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
+    rec = study_api.contact_study_record(p, task)
     per_wheel = p.summary()["max_contact_force_ratio_per_wheel"]
     out = {k: v for k, v in rec.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
     out["max_ratio_per_wheel"] = np.asarray(per_wheel, dtype=float)
@@ -64,15 +60,12 @@ task_passage = Task(run=_passage, basis="slabtrack.report.dynamics:basis_passage
 
 
 def _tasks(ctx: ReportContext) -> list[dict[str, Any]]:
-    ds = require("slabtrack.dynamics.contact_study", *_STUDY_API)
     p = ctx.plan
-    return ds.contact_study_tasks(speeds_kmh=p.speeds_kmh, classes=p.track_classes, panel_states=p.panel_states,
+    return study_api.contact_study_tasks(speeds_kmh=p.speeds_kmh, classes=p.track_classes, panel_states=p.panel_states,
                                   realisations=p.n_realisations, base_seed=p.first_seed, model=p.dynamics_model)
 
 
 def plan(ctx: ReportContext) -> list:
-    if ctx.plan.dynamics_model == "3d":
-        require("slabtrack.fe.track3d", "build_track3d")
     runs = []
     for t in _tasks(ctx):
         opts = {"track_class": t["track_class"], "speed": t["speed"], "seed": t["seed"],
@@ -82,7 +75,6 @@ def plan(ctx: ReportContext) -> list:
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
-    ds_mod = require("slabtrack.dynamics.contact_study", *_STUDY_API)
     runs = plan(ctx)
     datasets = results.require(runs)
     records = []
@@ -92,7 +84,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         rec.update({"model": r.options["model"], "panel_state": r.options["panel_state"],
                     "track_class": r.options["track_class"], "speed_kmh": round(r.options["speed"] * 3.6, 6)})
         records.append(rec)
-    study = ds_mod.aggregate_contact_study(records)
+    study = study_api.aggregate_contact_study(records)
     groups = study.groups()
     sec = Section(KEY, TITLE, PAPER_REF)
     sec.seeds = sorted({int(r.options["seed"]) for r in runs})

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import io
 import math
 import re
 from dataclasses import dataclass, field
 from typing import Any
 
+from slabtrack.io.figures import png_bytes
 from slabtrack.paper import Tol
 
 
@@ -87,13 +87,7 @@ STATEMENT_COLUMNS = ["paper statement", "holds in ours", "evidence"]
 
 def figure_from_matplotlib(fig: Any, name: str, title: str, caption: str = "", dpi: int = 110) -> Figure:
     """Render a matplotlib figure to PNG and close it."""
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return Figure(name=re.sub(r"[^A-Za-z0-9_.-]+", "_", name), title=title, png=buf.getvalue(), caption=caption)
+    return Figure(name=re.sub(r"[^A-Za-z0-9_.-]+", "_", name), title=title, png=png_bytes(fig, dpi), caption=caption)
 
 
 def new_figure(ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0) -> tuple[Any, Any]:

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from slabtrack import paper as pv
-from slabtrack.report._common import require
+from slabtrack import rc
+from slabtrack.codes import ec2
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import (
     COMPARISON_COLUMNS,
@@ -40,8 +41,6 @@ FIG14_CASES = (("(a) short term, no restraint", "II", "short", "none"),
 
 
 def plan(ctx: ReportContext) -> list:
-    require("slabtrack.rc", "evaluate", "section_stiffness", "min_steel_search", "panel_materials",
-            "PanelGeometry", "steel_ratio")
     return []
 
 
@@ -53,9 +52,6 @@ def _grid(start: float, stop: float, step: float, n_max: int) -> np.ndarray:
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
-    rc = require("slabtrack.rc", "evaluate", "section_stiffness", "min_steel_search", "panel_materials",
-                 "PanelGeometry", "steel_ratio")
-    ec2 = require("slabtrack.codes.ec2", "f_ctm_fl")
     cfg = ctx.config
     sec = Section(KEY, TITLE, PAPER_REF)
     moment = ctx.extra.get("moment_lateral_max_Nm_per_m")

@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from slabtrack.config import SlabtrackConfig
 from slabtrack import paper as pv
-from slabtrack.report._common import require
+from slabtrack.config import SlabtrackConfig
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import (
     COMPARISON_COLUMNS,
@@ -23,21 +22,16 @@ from slabtrack.report.model import (
     new_figure,
     statement_row,
 )
+from slabtrack.static import feasibility as studies
+from slabtrack.static import optimise as opt
 
 KEY = "static"
 TITLE = "Static design check and CO2-optimal dimensions"
 PAPER_REF = "§5.1, Table 5, Figs 6–7"
 
-def _api():
-    opt = require("slabtrack.static.optimise", "optimise_classes")
-    studies = require("slabtrack.static.feasibility", "feasibility_map")
-    return opt, studies
-
-
 # ------------------------------------------------------------------------------------------ tasks
 def task_optimum(config: SlabtrackConfig, axle_load_t: float) -> xr.Dataset:
     """The CO2 optimum of every paper panel class at one axle load (paper Eqs. 1–3)."""
-    opt, _ = _api()
     recs = opt.optimise_classes(config, axle_load_t * 1000.0, classes=pv.PANEL_CLASSES)
     g = lambda name: np.array([float(getattr(r, name)) for r in recs])  # noqa: E731
     return xr.Dataset(
@@ -57,7 +51,6 @@ def task_optimum(config: SlabtrackConfig, axle_load_t: float) -> xr.Dataset:
 
 def task_map(config: SlabtrackConfig, axle_load_t: float, points: int) -> xr.Dataset:
     """Fig. 6: the smallest safety factor on a (t1, t2) grid per panel class, widths at the lower bounds."""
-    _, studies = _api()
     fm = studies.feasibility_map(config, axle_load_t * 1000.0, classes=pv.PANEL_CLASSES, n_t1=points,
                                  n_t2=points, with_optima=False)
     return xr.Dataset(
@@ -75,7 +68,6 @@ def _loads(ctx: ReportContext) -> list[float]:
 
 
 def plan(ctx: ReportContext) -> list:
-    _api()
     p = ctx.plan
     runs = [ctx.run("static_optimum", "slabtrack.report.static:task_optimum", options={"axle_load_t": a})
             for a in _loads(ctx)]

@@ -13,9 +13,9 @@ import json
 import numpy as np
 import xarray as xr
 
-from slabtrack.config import SlabtrackConfig
 from slabtrack import paper as pv
-from slabtrack.report._common import require
+from slabtrack.codes import ec2
+from slabtrack.config import SlabtrackConfig
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import (
     COMPARISON_COLUMNS,
@@ -27,6 +27,7 @@ from slabtrack.report.model import (
     new_figure,
     statement_row,
 )
+from slabtrack.stress import analysis as stress_api
 from slabtrack.study.tasks import Task
 
 KEY = "stress"
@@ -45,20 +46,16 @@ QUANTITIES = (
 )
 
 
-def _api():
-    return require("slabtrack.stress.analysis", "stress_analysis", "stress_setup")
-
-
 def _basis_stress(config: SlabtrackConfig, panel_state: str = "uncracked") -> str:
     """Track, shell recovery and modal basis with per-mode resultants, once per design (disk cache)."""
-    _, _, basis = _api().stress_setup(config, panel_state)
+    _, _, basis = stress_api.stress_setup(config, panel_state)
     return str(basis.meta.get("cache_key", ""))
 
 
 def _stress(config: SlabtrackConfig, seed: int, track_class: str = TRACK_CLASS, speed_kmh: float = SPEED_KMH,
                 panel_state: str = "uncracked") -> xr.Dataset:
     """Per-point maxima of one passage (no VTK frames) plus the summary scalars as 0-d variables."""
-    f = _api().stress_analysis(config, track_class=track_class, speed=speed_kmh / 3.6, seed=int(seed),
+    f = stress_api.stress_analysis(config, track_class=track_class, speed=speed_kmh / 3.6, seed=int(seed),
                                panel_state=panel_state, frames=0)
     ds = f.to_dataset()
     s = f.summary()
@@ -78,8 +75,6 @@ task_stress = Task(run=_stress, basis="slabtrack.report.stress:basis_stress", ba
 
 
 def plan(ctx: ReportContext) -> list:
-    _api()
-    require("slabtrack.fe.track3d", "build_track3d")
     cfg = ctx.stress_config()
     n = cfg.stress.realisations
     return [ctx.run("stress", "slabtrack.report.stress:task_stress", base=cfg,
@@ -147,7 +142,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
             st.append(statement_row(f"{title.split(' — ')[1]} located under a rail seat",
                                     bool(d[0] <= 0.25 * seat and d[1] <= 0.3),
                                     f"distance to the nearest seat dx = {d[0]:.3f} m, dy = {d[1]:.3f} m"))
-    fl = require("slabtrack.codes.ec2", "f_ctm_fl").f_ctm_fl
+    fl = ec2.f_ctm_fl
     f_fl = float(fl(cfg.materials.concrete_class(cfg.design.panel_class).f_ctm, cfg.design.t1))
     s1 = float(first["max_principal_stress_Pa"])
     st.append(statement_row("max principal stress well below f_ctm,fl (no crack initiation)", s1 < f_fl,

@@ -11,9 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from slabtrack.config import SlabtrackConfig
 from slabtrack import paper as pv
-from slabtrack.report._common import require
+from slabtrack.config import SlabtrackConfig
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import (
     COMPARISON_COLUMNS,
@@ -23,6 +22,7 @@ from slabtrack.report.model import (
     figure_from_matplotlib,
     new_figure,
 )
+from slabtrack.stress import thickness as thickness_api
 from slabtrack.study.tasks import Task
 
 KEY = "thickness"
@@ -30,21 +30,15 @@ TITLE = "Thickness study: crack-free panel thickness and CO2 saving"
 PAPER_REF = "§5.2, Fig. 12, §6"
 
 
-def _api():
-    return require("slabtrack.stress.thickness", "thickness_point", "assemble_study")
-
-
 def _point(config: SlabtrackConfig, t1: float, k_f: float) -> dict[str, Any]:
     """One Fig. 12 point: maxima of one passage for panel thickness t1 on bed modulus k_f."""
-    return _api().thickness_point(config, t1, k_f)
+    return thickness_api.thickness_point(config, t1, k_f)
 
 
 task_point = Task(run=_point, uses_seed=True)
 
 
 def plan(ctx: ReportContext) -> list:
-    _api()
-    require("slabtrack.fe.track3d", "build_track3d")
     cfg = ctx.stress_config()
     sc = cfg.stress
     return [ctx.run("thickness", "slabtrack.report.thickness:task_point", base=cfg,
@@ -52,12 +46,11 @@ def plan(ctx: ReportContext) -> list:
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
-    api = _api()
     runs = plan(ctx)
     data = results.require(runs)
     records = [{k: float(d[k]) for k in d.data_vars if d[k].ndim == 0} for d in data]
     cfg = ctx.stress_config()
-    study = api.assemble_study(cfg, records)
+    study = thickness_api.assemble_study(cfg, records)
     sec = Section(KEY, TITLE, PAPER_REF)
     sec.seeds = [int(ctx.config.simulation.seed)]
     sc = cfg.stress
@@ -83,7 +76,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         comparison_row(f"CO2 saving {study.t1_static * 100:g} cm → crack initiation",
                        study.co2_reduction_fraction_initiation, pv.CO2_SAVING_FRACTION, pv.CO2_SAVING_TOL, "%", 100),
     ]
-    co2_10 = require("slabtrack.stress.thickness", "co2_per_m").co2_per_m(cfg, 0.10)
+    co2_10 = thickness_api.co2_per_m(cfg, 0.10)
     eq1 = 1.0 - co2_10 / study.co2_static
     comp.append(comparison_row("Eq. 1 check: CO2 saving 19 → 10 cm", eq1, pv.CO2_SAVING_EQ1_FRACTION,
                                pv.Tol(abs=0.001, label="±0.1 point"), "%", 100))

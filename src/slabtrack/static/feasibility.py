@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError, require_positive
-from slabtrack.io.atomic import write_atomic
+from slabtrack.io.figures import save_png
 from slabtrack.io.results import provenance, to_json
 from slabtrack.io.tables import write_csv
 from slabtrack.static.chain import StaticChain
@@ -34,9 +34,7 @@ FIG7_AXLE_LOADS_KG = tuple(float(a) * 1000.0 for a in range(15, 31))
 
 def _save(fig, path: str | Path, inputs: dict[str, Any]) -> Path:
     """Save a figure atomically; PNG files carry the provenance JSON in their metadata."""
-    fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    meta = {"Description": to_json(provenance(inputs))} if fmt == "png" else None
-    return write_atomic(path, lambda p: fig.savefig(p, format=fmt, dpi=120, metadata=meta))
+    return save_png(fig, path, metadata={"Description": to_json(provenance(inputs))}, tight=False)
 
 
 @dataclass(frozen=True)

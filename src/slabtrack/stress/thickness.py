@@ -27,8 +27,8 @@ import numpy as np
 
 from slabtrack.codes.co2 import concrete_co2_per_m
 from slabtrack.codes.ec2 import f_ctm_fl
-from slabtrack.io.atomic import write_text_atomic
 from slabtrack.io.figures import save_png
+from slabtrack.io.tables import write_csv
 
 
 def study_config(config, t1: float, k_f: float):
@@ -130,11 +130,9 @@ class ThicknessStudy:
 
     def to_csv(self, path: str | Path) -> Path:
         cols = list(self.records[0].keys()) if self.records else []
-        lines = [",".join(cols + ["f_ctm_fl_Pa"])]
         fmap = dict(zip(self.thicknesses.tolist(), self.f_ctm_fl.tolist(), strict=True))
-        for r in self.records:
-            lines.append(",".join(f"{r[c]:.6g}" for c in cols) + f",{fmap.get(r['t1_m'], float('nan')):.6g}")
-        return write_text_atomic(Path(path), "\n".join(lines) + "\n")
+        rows = ([*(r[c] for c in cols), fmap.get(r["t1_m"])] for r in self.records)
+        return write_csv(path, [*cols, "f_ctm_fl_Pa"], rows)
 
     def plot(self, path: str | Path) -> Path:
         """Fig. 12: σ_I against t1 per bed modulus, with f_ctm,fl(t1) (Eq. 24)."""
