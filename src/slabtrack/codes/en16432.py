@@ -124,17 +124,6 @@ def beam_characteristic_length(EI: ArrayLike, bed_modulus: float, width: ArrayLi
     return (4.0 * np.asarray(EI, dtype=float) / (bed_modulus * np.asarray(width, dtype=float))) ** 0.25
 
 
-def beam_moment(loads: ArrayLike, load_x: ArrayLike, x: ArrayLike, L_s: ArrayLike) -> Array:
-    """M(x) = L_s/4 Σ_j P_j μ(|x − x_j|/L_s), infinite beam on Winkler springs (spec §5.2), N·m.
-
-    ``L_s`` broadcasts against ``x`` (shape (..., 1) with x of shape (n_x,) gives (..., n_x))."""
-    P = np.asarray(loads, dtype=float)
-    xj = np.asarray(load_x, dtype=float)
-    L = np.asarray(L_s, dtype=float)[..., None]
-    xx = np.asarray(x, dtype=float)[..., None]
-    return L[..., 0] / 4.0 * np.sum(P * zimmermann_mu((xx - xj) / L), axis=-1)
-
-
 # ------------------------------------------------------------------------------------- slab model (§5.3 b)
 def westergaard_equivalent_radius(pad_length: float, pad_width: float, h: ArrayLike) -> Array:
     """Westergaard's equivalent radius b: a = √(A/π); b = √(1.6 a² + h²) − 0.675 h if a < 1.724 h, else a.

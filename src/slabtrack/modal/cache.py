@@ -82,11 +82,8 @@ def cache_key(model: TrackModel, options: dict[str, Any], keep_dofs: np.ndarray 
 
 
 def cache_path(key: str, cache_dir: str | Path | None = None) -> Path:
-    return Path(cache_dir) if cache_dir is not None else default_cache_dir()
-
-
-def _file(key: str, cache_dir: str | Path | None) -> Path:
-    return cache_path(key, cache_dir) / f"modal-{key}.npz"
+    """The cache file of ``key`` in ``cache_dir`` (default: :func:`default_cache_dir`)."""
+    return (Path(cache_dir) if cache_dir is not None else default_cache_dir()) / f"modal-{key}.npz"
 
 
 def save_basis(basis: ModalBasis, key: str, cache_dir: str | Path | None = None) -> Path:
@@ -103,7 +100,7 @@ def save_basis(basis: ModalBasis, key: str, cache_dir: str | Path | None = None)
     arrays["meta_json"] = np.frombuffer(to_json(meta).encode(), dtype=np.uint8)
     arrays["key"] = np.frombuffer(key.encode(), dtype=np.uint8)
     arrays["slabtrack_version"] = np.frombuffer(__version__.encode(), dtype=np.uint8)
-    target = _file(key, cache_dir)
+    target = cache_path(key, cache_dir)
     with atomic_path(target) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, **arrays)
@@ -112,7 +109,7 @@ def save_basis(basis: ModalBasis, key: str, cache_dir: str | Path | None = None)
 
 def load_basis(key: str, cache_dir: str | Path | None = None) -> ModalBasis | None:
     """The cached basis for ``key``, or ``None`` (missing, unreadable or a key mismatch)."""
-    path = _file(key, cache_dir)
+    path = cache_path(key, cache_dir)
     if not path.is_file():
         return None
     try:

@@ -49,19 +49,6 @@ def rt_shape_w(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
     return out
 
 
-def rt_shape_w_dxi(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
-    """dN_w/dξ (multiply by 1/L for dN_w/dx); used for the contact-point velocity term Ġ = V ∂G/∂x."""
-    xi, L, Phi = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (xi, L, Phi)))
-    f = 1.0 / (1.0 + Phi)
-    x2 = xi * xi
-    out = np.empty(xi.shape + (4,))
-    out[..., 0] = f * (6 * x2 - 6 * xi - Phi)
-    out[..., 1] = f * L * (3 * x2 - (4 + Phi) * xi + (1 + Phi / 2))
-    out[..., 2] = f * (-6 * x2 + 6 * xi + Phi)
-    out[..., 3] = f * L * (3 * x2 - (2 - Phi) * xi - Phi / 2)
-    return out
-
-
 def rt_shape_psi(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
     """Rotation shape functions N_ψ(ξ), spec §2.2, shape ``broadcast(xi, L, Phi) + (4,)``."""
     xi, L, Phi = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (xi, L, Phi)))

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from slabtrack.fe.elements.shell8 import N_NODE_DOFS, _prepare, shell8_matrices
+from slabtrack.fe.elements.shell8 import N_NODE_DOFS, shell8_matrices, stacked_elements
 
 _U, _V, _W, _TX, _TY = range(5)
 
@@ -38,7 +38,7 @@ def _local(comp: int, element: int) -> np.ndarray:
 
 def shell_gram(xy: ArrayLike) -> np.ndarray:
     """Consistent gram ∫ NᵀN dA (n_el, 8, 8) of 8-node elements (3 × 3 Gauss)."""
-    (xy,) = _prepare(xy)
+    (xy,) = stacked_elements(xy)
     return shell8_matrices(xy, 1.0, 1.0, 0.0, 1.0).mass_gram
 
 
@@ -60,7 +60,7 @@ def slab_mat_blocks(
     thicknesses of the upper (panel) and lower (roadbed) elements.  Returns a list of
     ``(local_dofs (n_loc,), matrices (n_el, n_loc, n_loc))`` — x: (u_a, θy_a, u_b, θy_b),
     y: (v_a, θx_a, v_b, θx_b), z: (w_a, w_b); directions with zero modulus are omitted."""
-    (xy,) = _prepare(xy)
+    (xy,) = stacked_elements(xy)
     n = xy.shape[0]
     G = shell_gram(xy) if gram is None else gram
     ta = np.broadcast_to(np.asarray(t_upper, dtype=float), (n,))

@@ -136,7 +136,9 @@ def _elastic(t: np.ndarray, E: np.ndarray, nu: np.ndarray, shear_factor: float):
     return Dm, Db, Ds
 
 
-def _prepare(xy: ArrayLike, *props: ArrayLike) -> tuple[np.ndarray, ...]:
+def stacked_elements(xy: ArrayLike, *props: ArrayLike) -> tuple[np.ndarray, ...]:
+    """Node coordinates as (n_el, 8, 2) (one element may be given as (8, 2)) and each per-element
+    property broadcast to (n_el,) — the input check shared by the shell and interface elements."""
     xy = np.asarray(xy, dtype=float)
     if xy.ndim == 2:
         xy = xy[None]
@@ -181,7 +183,7 @@ def shell8_matrices(
 
     ``xy`` (n_el, 8, 2) node coordinates in the node order of the module docstring; ``t``, ``E``,
     ``nu``, ``rho`` scalars or (n_el,).  Spec dynamic_model.md §2.3."""
-    xy, t, E, nu, rho = _prepare(xy, t, E, nu, rho)
+    xy, t, E, nu, rho = stacked_elements(xy, t, E, nu, rho)
     Dm, Db, Ds = _elastic(t, E, nu, shear_factor)
     N2, dNdx2, det2 = _geometry(xy, GAUSS2_XI)
     wdet = det2 * GAUSS2_W[None]
@@ -199,7 +201,7 @@ def shell8_matrices(
 def shell8_load_gram(xy: ArrayLike) -> np.ndarray:
     """∫ N dA per node (n_el, 8): the consistent nodal weights of a uniform pressure (corner weights
     are negative for the serendipity element — which is why springs must never be lumped with them)."""
-    (xy,) = _prepare(xy)
+    (xy,) = stacked_elements(xy)
     N3, _, det3 = _geometry(xy, GAUSS3_XI)
     return np.einsum("ep,pi->ei", det3 * GAUSS3_W[None], N3)
 
@@ -228,7 +230,7 @@ def resultant_operator(
     element DOFs in node-major (u, v, w, θx, θy) order.  ``at="gauss"``: the 4 reduced-integration
     points (the superconvergent sampling points of S8R, ordered like the corners); ``at="nodes"``:
     bilinear extrapolation of the Gauss values to the 8 nodes (mid-side = mean of its corners)."""
-    xy, t, E, nu = _prepare(xy, t, E, nu)
+    xy, t, E, nu = stacked_elements(xy, t, E, nu)
     Dm, Db, Ds = _elastic(t, E, nu, shear_factor)
     N2, dNdx2, _ = _geometry(xy, GAUSS2_XI)
     n = xy.shape[0]
