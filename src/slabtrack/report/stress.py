@@ -24,10 +24,10 @@ from slabtrack.report.model import (
     Table,
     comparison_row,
     figure_from_matplotlib,
-    new_figure,
     statement_row,
 )
 from slabtrack.stress import analysis as stress_api
+from slabtrack.stress.maps import MapGeometry, stacked_map_figure
 from slabtrack.study.tasks import Task
 
 KEY = "stress"
@@ -117,18 +117,18 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                             per))
 
     # maps (Figs 9-11)
-    panel = first["panel_id"].values >= 0
-    x, y = first["x"].values[panel], first["y"].values[panel]
-    fig, axes = new_figure(1, 3, 9.0, 2.6)
-    for ax, (_, var, title, unit, scale, _, _) in zip(axes[:, 0], QUANTITIES, strict=True):
-        v = first[var].values[panel] * scale
-        sc = ax.scatter(x, y, c=v, s=6, cmap="viridis")
-        fig.colorbar(sc, ax=ax, label=unit)
-        ax.set_title(f"{title} (max {np.max(v):.2f} {unit})", fontsize=9)
-        ax.set_ylabel("y [m]")
-    axes[-1, 0].set_xlabel("x along the track [m]")
-    sec.figures.append(figure_from_matplotlib(fig, "fig9_11_stress_maps", "Figs 9–11 — maxima over the passage",
-                                              "Panel points of the shell zone, realisation 1 (ours).", ctx.dpi))
+    geom = MapGeometry(
+        xy=np.column_stack([first["x"].values, first["y"].values]),
+        cells=first["cells"].values if "cells" in first else None,
+        point_panel=first["panel_id"].values,
+        seat_x=first["seat_x"].values if "seat_x" in first else None,
+        rail_y=first["rail_y"].values if "rail_y" in first else None,
+    )
+    fig = stacked_map_figure(geom, {var: first[var].values for _, var, *_ in QUANTITIES})
+    sec.figures.append(figure_from_matplotlib(
+        fig, "fig9_11_stress_maps", "Figs 9–11 — maxima over the passage",
+        "Filled contours on the panel shells of the shell zone, realisation 1 (ours); black outlines: "
+        "panels (joints between them), dashed: rails, squares: rail seats, star: the maximum.", ctx.dpi))
 
     # statements
     mxx, myy = float(first["max_moment_longitudinal_Nm_per_m"]), float(first["max_moment_lateral_Nm_per_m"])

@@ -10,16 +10,12 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from slabtrack.io.figures import save_png
 from slabtrack.io.results import provenance, write_netcdf
+from slabtrack.stress.maps import MAP_QUANTITIES, MapGeometry, save_map_figures
 from slabtrack.stress.recovery import COMPONENTS, surface_stresses
 from slabtrack.stress.superposition import Maxima
 
-MAP_VARIABLES = {
-    "max_Mxx": ("Fig. 9: max longitudinal bending moment M$_{xx}$", "kNm/m", 1e-3),
-    "max_Myy": ("Fig. 10: max lateral bending moment M$_{yy}$", "kNm/m", 1e-3),
-    "max_sigma1": ("Fig. 11: max principal stress σ$_I$", "MPa", 1e-6),
-}
+MAP_VARIABLES = MAP_QUANTITIES  # the three map quantities (title, unit, scale)
 
 
 @dataclass
@@ -99,6 +95,13 @@ class StressField:
             "t_max_Myy": (pt, m.t_max_Myy, {"units": "s"}),
             "t_max_sigma1": (pt, m.t_max_sigma1, {"units": "s"}),
         }
+        # mesh, seats and rails, so that a stored result draws its own maps (``stress.maps``)
+        data["cells"] = (("cell", "cell_point"), np.asarray(self.cells, dtype=np.int32),
+                         {"note": f"point ids per element ({self.points_kind})"})
+        if self.seat_x is not None:
+            data["seat_x"] = (("seat",), np.asarray(self.seat_x, dtype=float), {"units": "m"})
+        if self.rail_y is not None:
+            data["rail_y"] = (("rail",), np.asarray(self.rail_y, dtype=float), {"units": "m"})
         coords: dict[str, Any] = {}
         if self.frames is not None and self.frames.size:
             data["frame_resultants"] = (("frame", "point", "component"), self.frames,
@@ -111,41 +114,16 @@ class StressField:
     def to_netcdf(self, path: str | Path) -> Path:
         return write_netcdf(self.to_dataset(), path)
 
+    def map_geometry(self) -> MapGeometry:
+        """The mesh, seats and rails the maps draw (``slabtrack.stress.maps``)."""
+        return MapGeometry(xy=self.xyz[:, :2], cells=self.cells, point_panel=self.point_panel,
+                           seat_x=self.seat_x, rail_y=self.rail_y)
+
     def plot_maps(self, folder: str | Path, *, panel_only: bool = True) -> list[Path]:
-        """Figs. 9–11: maps of the maxima over the panels (PNG, matplotlib Agg)."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        import matplotlib.tri as mtri
-
-        folder = Path(folder)
-        sel = self.panel if panel_only else np.ones(self.panel.size, bool)
-        xy = self.xyz[sel, :2]
-        paths = []
-        for i, (name, (title, unit, scale)) in enumerate(MAP_VARIABLES.items()):
-            v = getattr(self.maxima, name)[sel] * scale
-            fig, ax = plt.subplots(figsize=(11, 2.8))
-            tri = mtri.Triangulation(xy[:, 0], xy[:, 1])
-            # drop triangles bridging two panels (the joint has no concrete)
-            if panel_only:
-                pid = self.point_panel[sel]
-                ok = (pid[tri.triangles] == pid[tri.triangles[:, :1]]).all(axis=1)
-                tri.set_mask(~ok)
-            cs = ax.tricontourf(tri, v, levels=24, cmap="jet")
-            fig.colorbar(cs, ax=ax, label=unit, pad=0.01)
-            j = int(np.argmax(v))
-            ax.plot(xy[j, 0], xy[j, 1], "k*", ms=9)
-            if self.seat_x is not None and self.rail_y is not None:
-                xs = self.seat_x[(self.seat_x >= xy[:, 0].min()) & (self.seat_x <= xy[:, 0].max())]
-                for y in self.rail_y:
-                    ax.plot(xs, np.full(xs.size, y), "w+", ms=4, mew=0.8)
-            ax.set_title(f"{title}; maximum {v.max():.3g} {unit}")
-            ax.set_xlabel("x along the track, m")
-            ax.set_ylabel("y, m")
-            ax.set_aspect("equal")
-            paths.append(save_png(fig, folder / f"fig{9 + i}_{name}.png"))
-        return paths
+        """Figs. 9–11: filled-contour maps of the maxima over the panels (PNG, one file each)."""
+        m = self.maxima
+        fields = {name: getattr(m, name) for name in MAP_QUANTITIES}
+        return save_map_figures(self.map_geometry(), fields, folder, panel_only=panel_only)
 
     def write_vtk(self, folder: str | Path, prefix: str = "stress") -> list[Path]:
         """Maxima (``<prefix>_maxima.vtu``) and, if frames were kept, the time series

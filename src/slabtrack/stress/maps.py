@@ -1,0 +1,156 @@
+"""Plan-view maps of a stress result on the shell mesh (paper Figs. 9–11): filled contours over the
+element connectivity, one colour bar per quantity, with the panel outlines (joints), the rail lines
+and the rail seats drawn.
+
+Each 8-node shell element is split into six linear triangles through its mid-side nodes (nodal
+output) or into two triangles through its 2 × 2 Gauss points (Gauss output), so a contour never
+bridges a panel joint and the map shows the field the element computed; a result without its
+connectivity falls back to a Delaunay triangulation masked at the joints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: quad8 (corners 0–3 counter-clockwise, mid-sides 4–7 with 4 between 0 and 1): six triangles.
+_QUAD8_TRIANGLES = np.array([[0, 4, 7], [4, 1, 5], [5, 2, 6], [6, 3, 7], [4, 5, 7], [5, 6, 7]])
+#: 2 × 2 Gauss points in counter-clockwise order (``shell8.GAUSS2_XI``): two triangles.
+_GAUSS4_TRIANGLES = np.array([[0, 1, 2], [0, 2, 3]])
+
+#: Variable → (figure title, unit, scale from SI) of the three paper maps.
+MAP_QUANTITIES = {
+    "max_Mxx": ("Fig. 9: max longitudinal bending moment M$_{xx}$", "kNm/m", 1e-3),
+    "max_Myy": ("Fig. 10: max lateral bending moment M$_{yy}$", "kNm/m", 1e-3),
+    "max_sigma1": ("Fig. 11: max principal stress σ$_I$", "MPa", 1e-6),
+}
+
+
+@dataclass(frozen=True)
+class MapGeometry:
+    """What a map needs of the mesh: point coordinates (n_pts, 2) m, the point connectivity per
+    element (n_el, 8) for nodal or (n_el, 4) for Gauss points (None: unknown), the panel of each
+    point (−1: roadbed), the rail-seat positions and rail lines (None: not drawn)."""
+
+    xy: np.ndarray
+    cells: np.ndarray | None
+    point_panel: np.ndarray
+    seat_x: np.ndarray | None = None
+    rail_y: np.ndarray | None = None
+
+    def triangles(self, points: np.ndarray) -> np.ndarray:
+        """Triangles (local to ``points``, the selected point ids) of the elements whose points are
+        all selected."""
+        local = -np.ones(self.xy.shape[0], dtype=np.int64)
+        local[points] = np.arange(points.size)
+        if self.cells is None:
+            return np.zeros((0, 3), dtype=np.int64)
+        cells = np.asarray(self.cells, dtype=np.int64)
+        cells = cells[(local[cells] >= 0).all(axis=1)]
+        split = _QUAD8_TRIANGLES if cells.shape[1] == 8 else _GAUSS4_TRIANGLES
+        return local[cells[:, split].reshape(-1, 3)]
+
+
+def _triangulation(geom: MapGeometry, points: np.ndarray):
+    import matplotlib.tri as mtri
+
+    xy = geom.xy[points]
+    tris = geom.triangles(points)
+    if tris.size:
+        return mtri.Triangulation(xy[:, 0], xy[:, 1], tris)
+    tri = mtri.Triangulation(xy[:, 0], xy[:, 1])
+    pid = geom.point_panel[points]
+    tri.set_mask(~(pid[tri.triangles] == pid[tri.triangles[:, :1]]).all(axis=1))  # no concrete at a joint
+    return tri
+
+
+def _outlines(ax, geom: MapGeometry, points: np.ndarray) -> None:
+    """Panel outlines (the joints show as the double edges between panels), rails and seats."""
+    from matplotlib.patches import Rectangle
+
+    xy, pid = geom.xy[points], geom.point_panel[points]
+    for p in np.unique(pid):
+        q = xy[pid == p]
+        x0, y0 = q.min(axis=0)
+        x1, y1 = q.max(axis=0)
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.2))
+    xlo, xhi = xy[:, 0].min(), xy[:, 0].max()
+    if geom.rail_y is not None:
+        for y in geom.rail_y:
+            ax.plot([xlo, xhi], [y, y], color="0.15", lw=0.9, ls="--")
+    if geom.seat_x is not None and geom.rail_y is not None:
+        xs = geom.seat_x[(geom.seat_x >= xlo) & (geom.seat_x <= xhi)]
+        for y in geom.rail_y:
+            ax.plot(xs, np.full(xs.size, y), "s", mfc="none", mec="k", ms=3.5, mew=0.6)
+
+
+def draw_map(ax, fig, geom: MapGeometry, values: np.ndarray, points: np.ndarray, title: str, unit: str,
+             levels: int = 20, cmap: str = "jet") -> None:
+    """One filled-contour map of ``values`` (at ``points``, display units) with its colour bar."""
+    from matplotlib.ticker import MaxNLocator
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    tri = _triangulation(geom, points)
+    cs = ax.tricontourf(tri, values, levels=levels, cmap=cmap)
+    cax = make_axes_locatable(ax).append_axes("right", size="1.5%", pad=0.08)  # as tall as the map
+    cb = fig.colorbar(cs, cax=cax, label=unit)
+    cb.locator = MaxNLocator(4)
+    cb.update_ticks()
+    _outlines(ax, geom, points)
+    j = int(np.argmax(values))
+    ax.plot(geom.xy[points[j], 0], geom.xy[points[j], 1], "w*", ms=10, mec="k", mew=0.6)
+    ax.set_title(f"{title}; maximum {values[j]:.3g} {unit}", fontsize=9)
+    ax.set_xlabel("x along the track [m]")
+    ax.set_ylabel("y lateral [m]")
+    ax.set_aspect("equal")
+
+
+def map_figures(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only: bool = True,
+                names: Sequence[str] | None = None):
+    """One figure per quantity of ``fields`` (SI values per point, keys of :data:`MAP_QUANTITIES`):
+    list of (name, matplotlib figure)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    points = np.flatnonzero(geom.point_panel >= 0) if panel_only else np.arange(geom.xy.shape[0])
+    span = np.ptp(geom.xy[points], axis=0)
+    out = []
+    for name in names or list(fields):
+        title, unit, scale = MAP_QUANTITIES[name]
+        fig, ax = plt.subplots(figsize=(11, max(2.0, 10 * span[1] / max(span[0], 1e-9) + 1.1)))
+        draw_map(ax, fig, geom, np.asarray(fields[name])[points] * scale, points, title, unit)
+        out.append((name, fig))
+    return out
+
+
+def stacked_map_figure(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only: bool = True,
+                       width: float = 10.0):
+    """Figs. 9–11 stacked in one figure (one row and one colour bar per quantity)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    points = np.flatnonzero(geom.point_panel >= 0) if panel_only else np.arange(geom.xy.shape[0])
+    span = np.ptp(geom.xy[points], axis=0)
+    row = max(1.6, 0.9 * width * span[1] / max(span[0], 1e-9) + 0.9)
+    fig, axes = plt.subplots(len(fields), 1, figsize=(width, row * len(fields)), squeeze=False)
+    for ax, (name, v) in zip(axes[:, 0], fields.items(), strict=True):
+        title, unit, scale = MAP_QUANTITIES[name]
+        draw_map(ax, fig, geom, np.asarray(v)[points] * scale, points, title, unit)
+    return fig
+
+
+def save_map_figures(geom: MapGeometry, fields: dict[str, np.ndarray], folder: str | Path,
+                     *, panel_only: bool = True) -> list[Path]:
+    """``fig9_max_Mxx.png``, ``fig10_max_Myy.png``, ``fig11_max_sigma1.png`` in ``folder``."""
+    from slabtrack.io.figures import save_png
+
+    order = list(MAP_QUANTITIES)
+    return [save_png(fig, Path(folder) / f"fig{9 + order.index(name)}_{name}.png")
+            for name, fig in map_figures(geom, fields, panel_only=panel_only)]
