@@ -28,7 +28,8 @@ def test_quad8_triangles_tile_the_elements_and_stay_in_their_panel():
     tris = g.triangles(pts)
     assert tris.shape == (6 * g.cells.shape[0], 3)
     p = g.xy[tris]
-    area = 0.5 * np.abs(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]))
+    d1, d2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
     assert abs(area.sum() - 8.0) < 1e-12  # 4 m × 2 m
     assert np.all(area > 0)
     assert np.all(g.point_panel[tris] == g.point_panel[tris[:, :1]])
