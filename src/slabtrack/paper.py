@@ -134,19 +134,18 @@ FIG10_MAX_MOMENT_LATERAL_NM_PER_M = 9.72e3
 FIG11_MAX_PRINCIPAL_STRESS_PA = 1.63e6
 STRESS_TOL = Tol(rel=0.25)
 #: The three maxima under the field names of a stress result (N·m/m, N·m/m, Pa).
-STRESS_MAXIMA = {
-    "max_moment_longitudinal_Nm_per_m": FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M,
-    "max_moment_lateral_Nm_per_m": FIG10_MAX_MOMENT_LATERAL_NM_PER_M,
-    "max_principal_stress_Pa": FIG11_MAX_PRINCIPAL_STRESS_PA,
+STRESS_FIELDS = {
+    "moment_longitudinal": "max_moment_longitudinal_Nm_per_m",
+    "moment_lateral": "max_moment_lateral_Nm_per_m",
+    "principal_stress": "max_principal_stress_Pa",
 }
+STRESS_MAXIMA = dict(zip(STRESS_FIELDS.values(), (FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M,
+                                                  FIG10_MAX_MOMENT_LATERAL_NM_PER_M,
+                                                  FIG11_MAX_PRINCIPAL_STRESS_PA), strict=True))
 #: Table 8: std/mean over five realisations [T4].
 TABLE8 = {"moment_lateral": 0.072, "moment_longitudinal": 0.059, "principal_stress": 0.071}
 #: Table 8 under the field names of a stress result.
-TABLE8_BY_FIELD = {
-    "max_moment_lateral_Nm_per_m": TABLE8["moment_lateral"],
-    "max_moment_longitudinal_Nm_per_m": TABLE8["moment_longitudinal"],
-    "max_principal_stress_Pa": TABLE8["principal_stress"],
-}
+TABLE8_BY_FIELD = {STRESS_FIELDS[k]: v for k, v in TABLE8.items()}
 TABLE8_TOL = Tol(factor=2.0, label="band: factor 2")
 
 # ------------------------------------------------------------------------------ §5.2 thickness

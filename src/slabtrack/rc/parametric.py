@@ -207,41 +207,50 @@ def _figure(ncols: int, nrows: int = 1, width: float = 4.0, height: float = 3.2)
     return fig, axes
 
 
+def _label(ax, title: str, xlabel: str, ylabel: str) -> None:
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def _titled(fig, axes, title: str):
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
 def _moment_label(M: float, config) -> str:
 
     tag = " (paper's max. lateral moment)" if abs(M - paper.FIG10_MAX_MOMENT_LATERAL_NM_PER_M) < 1e-9 else ""
     return f"M = {M / 1e3:.2f} kNm/m{tag}"
 
 
+def _plot_cover(study: CoverStudy, cases, values: dict, scale: float, ylabel: str, title: str, config,
+                labels, limit: float | None = None, strip: int = 0):
+    """Figs. 13–14: one panel per case, one line per class against the cover (mm)."""
+    fig, axes = _figure(len(cases))
+    for ax, (key, label, *_rest) in zip(axes, cases, strict=True):
+        for i in range(len(study.classes)):
+            ax.plot(study.covers * 1e3, values[key][i] * scale, label=labels[i])
+        if limit is not None:
+            ax.axhline(limit * scale, color="k", ls="--", lw=1, label="limit")
+        _label(ax, label[strip:], "concrete cover c [mm]", ylabel)
+    return _titled(fig, axes, f"{title}, {_moment_label(study.moment_per_m, config)}")
+
+
 def plot_fig13(study: CoverStudy, config=None):
     """Paper Fig. 13: maximum steel stress against cover, four cases."""
-    fig, axes = _figure(4)
-    for ax, (key, label, *_rest) in zip(axes, FIG13_CASES, strict=True):
-        for i, name in enumerate(study.classes):
-            ax.plot(study.covers * 1e3, study.steel_stress[key][i] / 1e6, label=f"{name}, t1 = {study.thicknesses[i] * 100:.0f} cm")
-        ax.set_title(label, fontsize=9)
-        ax.set_xlabel("concrete cover c [mm]")
-        ax.set_ylabel("max. steel stress [MPa]")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.suptitle(f"Fig. 13 reproduction: steel stress vs cover, {_moment_label(study.moment_per_m, config)}", fontsize=10)
-    return fig
+    labels = [f"{name}, t1 = {study.thicknesses[i] * 100:.0f} cm" for i, name in enumerate(study.classes)]
+    return _plot_cover(study, FIG13_CASES, study.steel_stress, 1e-6, "max. steel stress [MPa]",
+                       "Fig. 13 reproduction: steel stress vs cover", config, labels)
 
 
 def plot_fig14(study: CoverStudy, config=None):
     """Paper Fig. 14: crack width against cover, with the 0.3 mm limit."""
-    fig, axes = _figure(3)
-    for ax, (key, label, *_rest) in zip(axes, FIG14_CASES, strict=True):
-        for i, name in enumerate(study.classes):
-            ax.plot(study.covers * 1e3, study.crack_width[key][i] * 1e3, label=name)
-        ax.axhline(study.crack_width_limit * 1e3, color="k", ls="--", lw=1, label="limit")
-        ax.set_title(label[4:], fontsize=9)
-        ax.set_xlabel("concrete cover c [mm]")
-        ax.set_ylabel("crack width w [mm]")
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.suptitle(f"Fig. 14 reproduction: crack width vs cover, {_moment_label(study.moment_per_m, config)}", fontsize=10)
-    return fig
+    return _plot_cover(study, FIG14_CASES, study.crack_width, 1e3, "crack width w [mm]",
+                       "Fig. 14 reproduction: crack width vs cover", config, list(study.classes),
+                       limit=study.crack_width_limit, strip=4)
 
 
 def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: float, title: str, config):
@@ -253,13 +262,9 @@ def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: 
         ax.axhline(line * scale, color="k", ls="--", lw=1, label="limit")
         top = np.nanmax(data[restraint]) * scale
         ax.set_ylim(0, max(min(top, 2.5 * line * scale), line * scale) * 1.1)
-        ax.set_title(f"({'a' if restraint == 'none' else 'b'}) {'no' if restraint == 'none' else 'full'} restraint", fontsize=9)
-        ax.set_xlabel("steel ratio [%]")
-        ax.set_ylabel(ylabel)
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=7)
-    fig.suptitle(f"{title}, {study.panel_class} long term, {_moment_label(study.moment_per_m, config)}", fontsize=10)
-    return fig
+        _label(ax, f"({'a' if restraint == 'none' else 'b'}) {'no' if restraint == 'none' else 'full'} restraint",
+               "steel ratio [%]", ylabel)
+    return _titled(fig, axes, f"{title}, {study.panel_class} long term, {_moment_label(study.moment_per_m, config)}")
 
 
 def plot_fig15(study: RatioStudy, config=None):

@@ -17,16 +17,9 @@ from slabtrack import paper as pv
 from slabtrack.config import SlabtrackConfig
 from slabtrack.dynamics import contact_study as study_api
 from slabtrack.dynamics import passage as passage_api
+from slabtrack.report import model as rm
 from slabtrack.report.context import ReportContext, RunResults
-from slabtrack.report.model import (
-    STATEMENT_COLUMNS,
-    Section,
-    Table,
-    comparison_row,
-    figure_from_matplotlib,
-    new_figure,
-    statement_row,
-)
+from slabtrack.report.model import Section, Table
 from slabtrack.study.tasks import Task
 
 KEY = "dynamics"
@@ -121,7 +114,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                     continue
                 ours = g["std_over_mean"]
                 ref = paper[cls][pv.PANEL_STATES.index(s)]
-                trows.append(comparison_row(f"class {cls}, {pv.PANEL_STATE_LABELS[s]}",
+                trows.append(rm.comparison_row(f"class {cls}, {pv.PANEL_STATE_LABELS[s]}",
                                             None if math.isnan(ours) else ours, ref, pv.SPREAD_TOL))
         num = "6" if round(v) == 250 else "7"
         sec.tables.append(Table(f"Table {num} — std/mean of the maximum contact force, {v:g} km/h — ours vs paper",
@@ -130,7 +123,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                                       "maxima divided by their mean."))
 
     # figure
-    fig, axes = new_figure(1, 1, 6.6, 4.2)
+    fig, axes = rm.new_figure(1, 1, 6.6, 4.2)
     ax = axes[0][0]
     styles = {"uncracked": "-", "cracked_short": "--", "cracked_long": ":"}
     for s in states:
@@ -144,7 +137,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     ax.set_ylabel("mean max contact force / P0")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    sec.figures.append(figure_from_matplotlib(fig, "fig8_contact_force", "Fig. 8 — maximum contact force ratio",
+    sec.figures.append(rm.figure_from_matplotlib(fig, "fig8_contact_force", "Fig. 8 — maximum contact force ratio",
                                               f"Mean over {ctx.plan.n_realisations} realisations; {model.upper()} track.",
                                               ctx.dpi))
 
@@ -154,32 +147,32 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     ab = [mean[(v250, "uncracked", c)]["mean_max_ratio"] for c in pv.FIG8_DAF_CONSERVATIVE_CLASSES
           if (v250, "uncracked", c) in mean]
     if ab:
-        st.append(statement_row(f"DAF 1.5 is conservative for classes A–B at {v250:g} km/h", max(ab) <= pv.DAF,
+        st.append(rm.statement_row(f"DAF 1.5 is conservative for classes A–B at {v250:g} km/h", max(ab) <= pv.DAF,
                                 f"max {max(ab):.3f}"))
     worse = [g["mean_max_ratio"] for g in groups if g["track_class"] in ("C", "D", "E")]
     if worse:
-        st.append(statement_row("DAF 1.5 is exceeded in at least one case of class C or worse",
+        st.append(rm.statement_row("DAF 1.5 is exceeded in at least one case of class C or worse",
                                 max(worse) > pv.DAF, f"max {max(worse):.3f}"))
     for s in states:
         for v in speeds:
             y = [mean[(v, s, c)]["mean_max_ratio"] for c in ctx.plan.track_classes if (v, s, c) in mean]
             if len(y) > 1:
-                st.append(statement_row(f"max force rises with the track class ({v:g} km/h, {pv.PANEL_STATE_LABELS[s]})",
+                st.append(rm.statement_row(f"max force rises with the track class ({v:g} km/h, {pv.PANEL_STATE_LABELS[s]})",
                                         bool(np.all(np.diff(y) > 0)), " → ".join(f"{x:.3f}" for x in y)))
     if len(speeds) > 1:
         faster = all(mean[(speeds[-1], s, c)]["mean_max_ratio"] >= mean[(speeds[0], s, c)]["mean_max_ratio"]
                      for s in states for c in ctx.plan.track_classes
                      if (speeds[-1], s, c) in mean and (speeds[0], s, c) in mean)
-        st.append(statement_row(f"max force higher at {speeds[-1]:g} than at {speeds[0]:g} km/h (all cases)", faster))
+        st.append(rm.statement_row(f"max force higher at {speeds[-1]:g} than at {speeds[0]:g} km/h (all cases)", faster))
     if len(states) > 1 and "uncracked" in states:
         diffs = [abs(mean[(v, s, c)]["mean_max_ratio"] / mean[(v, "uncracked", c)]["mean_max_ratio"] - 1)
                  for s in states if s != "uncracked" for v in speeds for c in ctx.plan.track_classes
                  if (v, s, c) in mean and (v, "uncracked", c) in mean]
-        st.append(statement_row("cracking changes the max force by only a few per cent", max(diffs) < 0.05,
+        st.append(rm.statement_row("cracking changes the max force by only a few per cent", max(diffs) < 0.05,
                                 f"largest change {max(diffs) * 100:.1f} %"))
     sp = [mean[(v250, "uncracked", c)]["std_over_mean"] for c in ctx.plan.track_classes if (v250, "uncracked", c) in mean]
     if len(sp) > 1 and not any(math.isnan(x) for x in sp):
-        st.append(statement_row(f"the spread rises with the track class ({v250:g} km/h, uncracked)",
+        st.append(rm.statement_row(f"the spread rises with the track class ({v250:g} km/h, uncracked)",
                                 sp[-1] > sp[0], " → ".join(f"{x:.3f}" for x in sp)))
-    sec.tables.append(Table("Paper statements (§5.2, Fig. 8, Tables 6–7)", STATEMENT_COLUMNS, st))
+    sec.tables.append(Table("Paper statements (§5.2, Fig. 8, Tables 6–7)", rm.STATEMENT_COLUMNS, st))
     return sec

@@ -14,17 +14,9 @@ import numpy as np
 from slabtrack import paper as pv
 from slabtrack import rc
 from slabtrack.codes import ec2
+from slabtrack.report import model as rm
 from slabtrack.report.context import ReportContext, RunResults
-from slabtrack.report.model import (
-    COMPARISON_COLUMNS,
-    STATEMENT_COLUMNS,
-    Section,
-    Table,
-    comparison_row,
-    figure_from_matplotlib,
-    new_figure,
-    statement_row,
-)
+from slabtrack.report.model import Section, Table
 
 KEY = "rc"
 TITLE = "Reinforced-concrete panel: cracked stiffness, steel stress, crack widths, minimum steel"
@@ -71,27 +63,27 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         s = rc.section_stiffness(cfg, panel_class=cls, t1=t1)
         table9_rows.append([cls, t1 * 100, s.EI_state1 / 1e6, s.EI_state2_short / 1e6, s.ratio_short * 100,
                             s.EI_state2_long / 1e6, s.ratio_long * 100, s.phi_creep, s.eps_cs * 1e4])
-        rows.append(comparison_row(f"{cls}: EI_II,short / EI_I", s.ratio_short, pv.TABLE9_RATIO_SHORT[cls],
+        rows.append(rm.comparison_row(f"{cls}: EI_II,short / EI_I", s.ratio_short, pv.TABLE9_RATIO_SHORT[cls],
                                    pv.TABLE9_RATIO_SHORT_TOL, "%", 100))
-        rows.append(comparison_row(f"{cls}: EI_II,long / EI_I", s.ratio_long, pv.TABLE9_RATIO_LONG[cls],
+        rows.append(rm.comparison_row(f"{cls}: EI_II,long / EI_I", s.ratio_long, pv.TABLE9_RATIO_LONG[cls],
                                    pv.TABLE9_RATIO_LONG_TOL, "%", 100))
         if cls == "C25/30":
-            rows.append(comparison_row("C25/30: EI_II,short", s.EI_state2_short,
+            rows.append(rm.comparison_row("C25/30: EI_II,short", s.EI_state2_short,
                                        pv.TABLE9_EI_C2530_MNm2["state2_short"] * 1e6, pv.TABLE9_EI_TOL,
                                        "MN·m²/m", 1e-6))
-            rows.append(comparison_row("C25/30: EI_II,long", s.EI_state2_long,
+            rows.append(rm.comparison_row("C25/30: EI_II,long", s.EI_state2_long,
                                        pv.TABLE9_EI_C2530_MNm2["state2_long"] * 1e6, pv.TABLE9_EI_TOL,
                                        "MN·m²/m", 1e-6))
     c2530 = cfg.materials.concrete_class("C25/30")
     fl = float(ec2.f_ctm_fl(c2530.f_ctm, 0.19))
-    rows.append(comparison_row("f_ctm,fl (C25/30, t1 = 0.19 m, Eq. 24)", fl, pv.F_CTM_FL_C2530_019_PA,
+    rows.append(rm.comparison_row("f_ctm,fl (C25/30, t1 = 0.19 m, Eq. 24)", fl, pv.F_CTM_FL_C2530_019_PA,
                                pv.F_CTM_FL_TOL, "MPa", 1e-6))
     sec.tables.append(Table("Table 9 — bending stiffness per metre (ours)",
                             ["class", "t1 [cm]", "EI_I [MN·m²/m]", "EI_II,st [MN·m²/m]", "st / I [%]",
                              "EI_II,lt [MN·m²/m]", "lt / I [%]", "φ(∞,t0)", "ε_cs [1e-4]"], table9_rows,
                             notes="c = 20 mm, φ20/140; creep and shrinkage inputs from [rc] (RH, t0, h0, cement "
                                   "class are documented assumptions)."))
-    sec.tables.append(Table("Table 9 and Eq. 24 — ours vs paper", COMPARISON_COLUMNS, rows,
+    sec.tables.append(Table("Table 9 and Eq. 24 — ours vs paper", rm.COMPARISON_COLUMNS, rows,
                             notes="Only the percentages of Table 9 are legible for all classes; its EI values "
                                   "are compared for C25/30 only."))
 
@@ -114,12 +106,13 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         for label, state, term, restraint in FIG14_CASES:
             r = rc.evaluate(geom, mat, cfg.rc, moment, restraint, term, state)
             curves14.setdefault(label, {})[cls] = (ok_c, np.asarray(r.w, float))
-    sec.figures.append(_panel_figure("fig13_steel_stress_vs_cover", "Fig. 13 — maximum steel stress vs concrete cover",
-                                     curves13, "cover [mm]", "σ_s [MPa]", 1e3, 1e-6, ctx.dpi,
-                                     hline=(fy * 1e-6, "f_yk")))
-    sec.figures.append(_panel_figure("fig14_crack_width_vs_cover", "Fig. 14 — crack width vs concrete cover",
-                                     curves14, "cover [mm]", "w [mm]", 1e3, 1e3, ctx.dpi,
-                                     hline=(pv.CRACK_WIDTH_LIMIT_M * 1e3, "limit 0.3 mm")))
+    for name, title, curves, ylabel, scale, hline in (
+        ("fig13_steel_stress_vs_cover", "Fig. 13 — maximum steel stress vs concrete cover", curves13, "σ_s [MPa]",
+         1e-6, (fy * 1e-6, "f_yk")),
+        ("fig14_crack_width_vs_cover", "Fig. 14 — crack width vs concrete cover", curves14, "w [mm]", 1e3,
+         (pv.CRACK_WIDTH_LIMIT_M * 1e3, "limit 0.3 mm")),
+    ):
+        sec.figures.append(_panel_figure(name, title, curves, "cover [mm]", ylabel, 1e3, scale, ctx.dpi, hline=hline))
 
     # --- Figs 15–16: vs steel ratio, C25/30, long term -------------------------------------------
     cls = "C25/30"
@@ -151,7 +144,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
 
     # --- Fig. 17: minimum steel ------------------------------------------------------------------
     ms_rows = []
-    fig, axes = new_figure(2, 1, 5.2, 3.8)
+    fig, axes = rm.new_figure(2, 1, 5.2, 3.8)
     ref = None
     governs: dict[str, list[str]] = {}
     for k, restraint in enumerate(("none", "full")):
@@ -171,51 +164,51 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
             ms_rows.append([restraint, r.bar_diameter_m * 1e3,
                             "none passes" if r.max_spacing_m is None else r.max_spacing_m * 1e3,
                             r.steel_kg_per_panel, r.co2_kg_per_panel, r.governing])
-    sec.figures.append(figure_from_matplotlib(fig, "fig17_min_steel", "Fig. 17 — minimum steel per panel vs bar diameter",
+    sec.figures.append(rm.figure_from_matplotlib(fig, "fig17_min_steel", "Fig. 17 — minimum steel per panel vs bar diameter",
                                               "Steel per 5.2 × 2.6 m panel just meeting fatigue, crack-width and "
                                               "yield limits; CO2 = 0.548 kg/kg × mass.", ctx.dpi))
     sec.tables.append(Table("Fig. 17 — minimum steel per panel (ours)",
                             ["restraint", "φ [mm]", "max spacing [mm]", "steel [kg/panel]", "CO2 [kg/panel]",
                              "governing"], ms_rows))
-    rows = [comparison_row("steel of φ20/140 per panel", ref, pv.STANDARD_STEEL_KG_PER_PANEL,
+    rows = [rm.comparison_row("steel of φ20/140 per panel", ref, pv.STANDARD_STEEL_KG_PER_PANEL,
                            pv.Tol(rel=1e-3), "kg")]
     sec.tables.append(Table("Fig. 17 reference line — ours vs derived value (verification.md R25)",
-                            COMPARISON_COLUMNS, rows))
+                            rm.COMPARISON_COLUMNS, rows))
 
     # --- statements (verification.md R29–R31) ---------------------------------------------------
     st = []
     all_s = np.concatenate([v[1] for d in curves13.values() for v in d.values()])
-    st.append(statement_row("σ_s < 500 MPa in all four Fig. 13 cases", bool(np.nanmax(all_s) < fy),
+    st.append(rm.statement_row("σ_s < 500 MPa in all four Fig. 13 cases", bool(np.nanmax(all_s) < fy),
                             f"max {np.nanmax(all_s) / 1e6:.1f} MPa"))
     a = curves13[FIG13_CASES[0][0]]["C25/30"][1]
     b = curves13[FIG13_CASES[1][0]]["C25/30"][1]
-    st.append(statement_row("State I steel stress falls and State II rises with the cover (C25/30)",
+    st.append(rm.statement_row("State I steel stress falls and State II rises with the cover (C25/30)",
                             bool(a[-1] < a[0] and b[-1] > b[0]),
                             f"I: {a[0] / 1e6:.1f}→{a[-1] / 1e6:.1f}; II: {b[0] / 1e6:.1f}→{b[-1] / 1e6:.1f} MPa"))
     peak = {lab: max(np.nanmax(v[1]) for v in d.values()) for lab, d in curves13.items()}
-    st.append(statement_row("full restraint + long term gives the highest steel stress",
+    st.append(rm.statement_row("full restraint + long term gives the highest steel stress",
                             max(peak, key=peak.get) == FIG13_CASES[3][0],
                             ", ".join(f"{k[:3]} {v / 1e6:.0f}" for k, v in peak.items()) + " MPa"))
     w = np.concatenate([v[1] for d in curves14.values() for v in d.values()])
     wr = curves14[FIG14_CASES[0][0]]["C25/30"][1]
-    st.append(statement_row("crack width rises with the cover and stays < 0.3 mm (Fig. 14)",
+    st.append(rm.statement_row("crack width rises with the cover and stays < 0.3 mm (Fig. 14)",
                             bool(wr[-1] >= wr[0] and np.nanmax(w) < pv.CRACK_WIDTH_LIMIT_M),
                             f"max {np.nanmax(w) * 1e3:.3f} mm"))
     fat_share = np.mean([g == "fatigue" for gs in governs.values() for g in gs]) if governs else 0.0
-    st.append(statement_row("fatigue (steel stress) governs most minimum-steel configurations (Fig. 17)",
+    st.append(rm.statement_row("fatigue (steel stress) governs most minimum-steel configurations (Fig. 17)",
                             bool(fat_share > 0.5), f"{fat_share * 100:.0f} % of configurations"))
     none_mass = [r[3] for r in ms_rows if r[0] == "none" and r[3] is not None]
-    st.append(statement_row("without restraint far less steel than φ20/140 is needed",
+    st.append(rm.statement_row("without restraint far less steel than φ20/140 is needed",
                             bool(none_mass and max(none_mass) < 0.5 * (ref or np.inf)),
                             f"max {max(none_mass):.0f} kg vs {ref:.0f} kg" if none_mass else "no passing configuration"))
-    sec.tables.append(Table("Paper statements (§5.3)", STATEMENT_COLUMNS, st))
+    sec.tables.append(Table("Paper statements (§5.3)", rm.STATEMENT_COLUMNS, st))
     _ = fat_lim
     return sec
 
 
 def _panel_figure(name, title, curves, xlabel, ylabel, xs, ys, dpi, hline=None):
     """One subplot per case, one line per class/spacing."""
-    fig, axes = new_figure(len(curves), 1, 4.2, 3.4)
+    fig, axes = rm.new_figure(len(curves), 1, 4.2, 3.4)
     for ax, (label, lines) in zip(axes[0], curves.items(), strict=True):
         for lname, (x, y) in lines.items():
             ax.plot(np.asarray(x) * xs, np.asarray(y) * ys, label=lname)
@@ -225,4 +218,4 @@ def _panel_figure(name, title, curves, xlabel, ylabel, xs, ys, dpi, hline=None):
         ax.set_xlabel(xlabel)
         ax.set_ylabel(ylabel)
         ax.legend(fontsize=7)
-    return figure_from_matplotlib(fig, name, title, "Ours; compare the trends with the paper's figure.", dpi)
+    return rm.figure_from_matplotlib(fig, name, title, "Ours; compare the trends with the paper's figure.", dpi)

@@ -11,17 +11,9 @@ import xarray as xr
 
 from slabtrack import paper as pv
 from slabtrack.config import SlabtrackConfig
+from slabtrack.report import model as rm
 from slabtrack.report.context import ReportContext, RunResults
-from slabtrack.report.model import (
-    COMPARISON_COLUMNS,
-    STATEMENT_COLUMNS,
-    Section,
-    Table,
-    comparison_row,
-    figure_from_matplotlib,
-    new_figure,
-    statement_row,
-)
+from slabtrack.report.model import Section, Table
 from slabtrack.static import feasibility as studies
 from slabtrack.static import optimise as opt
 
@@ -92,21 +84,21 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         ours.append([cls, float(d.co2_kg_per_m), float(d.t1_m) * 100, float(d.w1_m), float(d.t2_m) * 100,
                      float(d.w2_m), str(d.limiting.values)])
         ref = pv.TABLE5[cls]
-        rows.append(comparison_row(f"{cls}: CO2", float(d.co2_kg_per_m), ref["co2_kg_per_m"],
+        rows.append(rm.comparison_row(f"{cls}: CO2", float(d.co2_kg_per_m), ref["co2_kg_per_m"],
                                    pv.TABLE5_TOL["co2_kg_per_m"], "kg/m"))
-        rows.append(comparison_row(f"{cls}: t1", float(d.t1_m), ref["t1_m"], pv.TABLE5_TOL["t1_m"], "cm", 100))
-        rows.append(comparison_row(f"{cls}: t2", float(d.t2_m), ref["t2_m"], pv.TABLE5_TOL["t2_m"], "cm", 100))
-        rows.append(comparison_row(f"{cls}: w1", float(d.w1_m), ref["w1_m"], pv.TABLE5_TOL["w1_m"], "m"))
-        rows.append(comparison_row(f"{cls}: w2", float(d.w2_m), ref["w2_m"], pv.TABLE5_TOL["w2_m"], "m"))
+        rows.append(rm.comparison_row(f"{cls}: t1", float(d.t1_m), ref["t1_m"], pv.TABLE5_TOL["t1_m"], "cm", 100))
+        rows.append(rm.comparison_row(f"{cls}: t2", float(d.t2_m), ref["t2_m"], pv.TABLE5_TOL["t2_m"], "cm", 100))
+        rows.append(rm.comparison_row(f"{cls}: w1", float(d.w1_m), ref["w1_m"], pv.TABLE5_TOL["w1_m"], "m"))
+        rows.append(rm.comparison_row(f"{cls}: w2", float(d.w2_m), ref["w2_m"], pv.TABLE5_TOL["w2_m"], "m"))
     sec.tables.append(Table(f"Table 5 — optimum per panel class at {ctx.plan.axle_load_t:g} t (ours)",
                             ["class", "CO2 [kg/m]", "t1 [cm]", "w1 [m]", "t2 [cm]", "w2 [m]", "limiting check"],
                             ours))
-    sec.tables.append(Table("Table 5 — ours vs paper", COMPARISON_COLUMNS, rows,
+    sec.tables.append(Table("Table 5 — ours vs paper", rm.COMPARISON_COLUMNS, rows,
                             notes="Targets of issue 2: t1 ±1 cm, t2 ±2 cm, CO2 ±3 %, widths at the lower bounds."))
 
     # Fig. 7
     loads = sorted(by_load)
-    fig, axes = new_figure(2, 1, 5.0, 3.6)
+    fig, axes = rm.new_figure(2, 1, 5.0, 3.6)
     trend_rows = []
     for cls in pv.PANEL_CLASSES:
         t1 = np.array([float(by_load[a].sel(panel_class=cls).t1_m) for a in loads])
@@ -125,7 +117,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     axes[0][1].set_ylabel("CO2 [kg/m]")
     axes[0][1].set_title("(b) CO2 per metre of track")
     axes[0][1].legend(fontsize=8)
-    sec.figures.append(figure_from_matplotlib(fig, "fig7_axle_load_study", "Fig. 7 — optimum against axle load",
+    sec.figures.append(rm.figure_from_matplotlib(fig, "fig7_axle_load_study", "Fig. 7 — optimum against axle load",
                                               "Ours; paper: t1 nearly constant, t2 rising, C25/30 lowest CO2.",
                                               ctx.dpi))
     sec.tables.append(Table("Fig. 7 trends (ours)", ["class", "t1 variation [cm]", "t2 non-decreasing",
@@ -135,7 +127,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     # Fig. 6
     for ds in maps:
         a = float(ds.axle_load_t)
-        fig, axes = new_figure(1, 1, 5.6, 4.4)
+        fig, axes = rm.new_figure(1, 1, 5.6, 4.4)
         ax = axes[0][0]
         from matplotlib.lines import Line2D
 
@@ -151,7 +143,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         ax.set_ylabel("t2 [cm]")
         ax.set_title(f"min SF = 1 boundaries, {a:g} t (pass: upper right)")
         ax.legend(handles=handles, fontsize=8)
-        sec.figures.append(figure_from_matplotlib(
+        sec.figures.append(rm.figure_from_matplotlib(
             fig, f"fig6_pass_fail_{a:g}t", f"Fig. 6 — pass/fail boundary at {a:g} t",
             f"{ds.sizes['t1']} × {ds.sizes['t2']} grid; markers: optima (ours).", ctx.dpi))
 
@@ -162,14 +154,14 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     lowest_all = all(min(pv.PANEL_CLASSES, key=lambda c, a=a: float(by_load[a].sel(panel_class=c).co2_kg_per_m))
                      == "C25/30" for a in loads)
     st = [
-        statement_row("widths converge to their lower bounds 2.6 / 3.2 m", widths_ok),
-        statement_row("C25/30 gives the lowest CO2 at 17 t", min(co2_17, key=co2_17.get) == "C25/30",
+        rm.statement_row("widths converge to their lower bounds 2.6 / 3.2 m", widths_ok),
+        rm.statement_row("C25/30 gives the lowest CO2 at 17 t", min(co2_17, key=co2_17.get) == "C25/30",
                       ", ".join(f"{c} {v:.1f}" for c, v in co2_17.items())),
-        statement_row("C25/30 lowest CO2 over the whole axle-load range (Fig. 7b)", lowest_all),
-        statement_row(f"t1 varies ≤ {pv.FIG7_MAX_T1_VARIATION_M * 100:g} cm over the axle loads (Fig. 7a)",
+        rm.statement_row("C25/30 lowest CO2 over the whole axle-load range (Fig. 7b)", lowest_all),
+        rm.statement_row(f"t1 varies ≤ {pv.FIG7_MAX_T1_VARIATION_M * 100:g} cm over the axle loads (Fig. 7a)",
                       all(r[1] <= pv.FIG7_MAX_T1_VARIATION_M * 100 + 1e-9 for r in trend_rows),
                       ", ".join(f"{r[0]} {r[1]:.2f} cm" for r in trend_rows)),
-        statement_row("t2 increases monotonically with the axle load (Fig. 7a)", all(r[2] for r in trend_rows)),
+        rm.statement_row("t2 increases monotonically with the axle load (Fig. 7a)", all(r[2] for r in trend_rows)),
     ]
-    sec.tables.append(Table("Paper statements (§5.1)", STATEMENT_COLUMNS, st))
+    sec.tables.append(Table("Paper statements (§5.1)", rm.STATEMENT_COLUMNS, st))
     return sec

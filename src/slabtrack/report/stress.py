@@ -16,16 +16,9 @@ import xarray as xr
 from slabtrack import paper as pv
 from slabtrack.codes import ec2
 from slabtrack.config import SlabtrackConfig
+from slabtrack.report import model as rm
 from slabtrack.report.context import ReportContext, RunResults
-from slabtrack.report.model import (
-    COMPARISON_COLUMNS,
-    STATEMENT_COLUMNS,
-    Section,
-    Table,
-    comparison_row,
-    figure_from_matplotlib,
-    statement_row,
-)
+from slabtrack.report.model import Section, Table
 from slabtrack.stress import analysis as stress_api
 from slabtrack.stress.maps import MapGeometry, stacked_map_figure
 from slabtrack.study.tasks import Task
@@ -97,9 +90,9 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
 
     rows = []
     for key, _, title, unit, scale, paper, _ in QUANTITIES:
-        rows.append(comparison_row(title.split(" — ")[1] + f" ({title.split(' — ')[0]})",
+        rows.append(rm.comparison_row(title.split(" — ")[1] + f" ({title.split(' — ')[0]})",
                                    float(first[key]), paper, pv.STRESS_TOL, unit, scale))
-    sec.tables.append(Table("Figs 9–11 — maxima, ours vs paper", COMPARISON_COLUMNS, rows,
+    sec.tables.append(Table("Figs 9–11 — maxima, ours vs paper", rm.COMPARISON_COLUMNS, rows,
                             notes="Target of issue 6: ±25 % (verification.md T1–T3 give ±15 %)."))
 
     # Table 8
@@ -107,10 +100,10 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     if len(data) >= 2:
         for key, _, title, _unit, _scale, _, t8key in QUANTITIES:
             v = np.array([float(d[key]) for d in data])
-            t8.append(comparison_row(title.split(" — ")[1], float(np.std(v, ddof=1) / np.mean(v)), pv.TABLE8[t8key],
+            t8.append(rm.comparison_row(title.split(" — ")[1], float(np.std(v, ddof=1) / np.mean(v)), pv.TABLE8[t8key],
                                      pv.TABLE8_TOL))
         sec.tables.append(Table(f"Table 8 — std/mean over {len(data)} realisations, ours vs paper",
-                                COMPARISON_COLUMNS, t8, notes="Sample std (ddof = 1) / mean, as Tables 6–7."))
+                                rm.COMPARISON_COLUMNS, t8, notes="Sample std (ddof = 1) / mean, as Tables 6–7."))
     per = [[int(r.options["seed"])] + [float(d[k]) * s for k, _, _, _, s, _, _ in QUANTITIES]
            for r, d in zip(runs, data, strict=True)]
     sec.tables.append(Table("Maxima per realisation (ours)", ["seed", "M_xx [kNm/m]", "M_yy [kNm/m]", "σ_I [MPa]"],
@@ -125,28 +118,28 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         rail_y=first["rail_y"].values if "rail_y" in first else None,
     )
     fig = stacked_map_figure(geom, {var: first[var].values for _, var, *_ in QUANTITIES})
-    sec.figures.append(figure_from_matplotlib(
+    sec.figures.append(rm.figure_from_matplotlib(
         fig, "fig9_11_stress_maps", "Figs 9–11 — maxima over the passage",
         "Filled contours on the panel shells of the shell zone, realisation 1 (ours); black outlines: "
         "panels (joints between them), dashed: rails, squares: rail seats, star: the maximum.", ctx.dpi))
 
     # statements
     mxx, myy = float(first["max_moment_longitudinal_Nm_per_m"]), float(first["max_moment_lateral_Nm_per_m"])
-    st = [statement_row("the lateral moment is the largest (M_yy > M_xx)", myy > mxx,
+    st = [rm.statement_row("the lateral moment is the largest (M_yy > M_xx)", myy > mxx,
                         f"{myy / 1e3:.2f} vs {mxx / 1e3:.2f} kNm/m")]
     summ = json.loads(first.attrs.get("stress_summary_json", "{}"))
     seat = cfg.track.layout.seat_spacing
     for key, _, title, *_ in QUANTITIES:
         d = summ.get(key.replace("max_", "distance_to_rail_seat_", 1).rsplit("_", 1)[0] + "_m")
         if d is not None:
-            st.append(statement_row(f"{title.split(' — ')[1]} located under a rail seat",
+            st.append(rm.statement_row(f"{title.split(' — ')[1]} located under a rail seat",
                                     bool(d[0] <= 0.25 * seat and d[1] <= 0.3),
                                     f"distance to the nearest seat dx = {d[0]:.3f} m, dy = {d[1]:.3f} m"))
     fl = ec2.f_ctm_fl
     f_fl = float(fl(cfg.materials.concrete_class(cfg.design.panel_class).f_ctm, cfg.design.t1))
     s1 = float(first["max_principal_stress_Pa"])
-    st.append(statement_row("max principal stress well below f_ctm,fl (no crack initiation)", s1 < f_fl,
+    st.append(rm.statement_row("max principal stress well below f_ctm,fl (no crack initiation)", s1 < f_fl,
                             f"{s1 / 1e6:.2f} MPa vs f_ctm,fl = {f_fl / 1e6:.2f} MPa"))
-    sec.tables.append(Table("Paper statements (§5.2, Figs 9–11)", STATEMENT_COLUMNS, st))
+    sec.tables.append(Table("Paper statements (§5.2, Figs 9–11)", rm.STATEMENT_COLUMNS, st))
     ctx.extra["moment_lateral_max_Nm_per_m"] = max(mxx, myy)
     return sec

@@ -13,15 +13,9 @@ import numpy as np
 
 from slabtrack import paper as pv
 from slabtrack.config import SlabtrackConfig
+from slabtrack.report import model as rm
 from slabtrack.report.context import ReportContext, RunResults
-from slabtrack.report.model import (
-    COMPARISON_COLUMNS,
-    Section,
-    Table,
-    comparison_row,
-    figure_from_matplotlib,
-    new_figure,
-)
+from slabtrack.report.model import Section, Table
 from slabtrack.stress import thickness as thickness_api
 from slabtrack.study.tasks import Task
 
@@ -67,23 +61,23 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                                                               for k in study.bed_moduli], rows))
     t_init = study.crack_initiation_t1_m
     comp = [
-        comparison_row("crack-initiation thickness (interpolated)", t_init, pv.FIG12_CRACK_THICKNESS_M,
+        rm.comparison_row("crack-initiation thickness (interpolated)", t_init, pv.FIG12_CRACK_THICKNESS_M,
                        pv.FIG12_TOL, "cm", 100),
-        comparison_row("smallest crack-free thickness of the grid", study.crack_free_min_t1_m,
+        rm.comparison_row("smallest crack-free thickness of the grid", study.crack_free_min_t1_m,
                        pv.FIG12_CRACK_THICKNESS_M, pv.FIG12_TOL, "cm", 100),
-        comparison_row(f"CO2 saving {study.t1_static * 100:g} cm → crack-free thickness",
+        rm.comparison_row(f"CO2 saving {study.t1_static * 100:g} cm → crack-free thickness",
                        study.co2_reduction_fraction, pv.CO2_SAVING_FRACTION, pv.CO2_SAVING_TOL, "%", 100),
-        comparison_row(f"CO2 saving {study.t1_static * 100:g} cm → crack initiation",
+        rm.comparison_row(f"CO2 saving {study.t1_static * 100:g} cm → crack initiation",
                        study.co2_reduction_fraction_initiation, pv.CO2_SAVING_FRACTION, pv.CO2_SAVING_TOL, "%", 100),
     ]
     co2_10 = thickness_api.co2_per_m(cfg, 0.10)
     eq1 = 1.0 - co2_10 / study.co2_static
-    comp.append(comparison_row("Eq. 1 check: CO2 saving 19 → 10 cm", eq1, pv.CO2_SAVING_EQ1_FRACTION,
+    comp.append(rm.comparison_row("Eq. 1 check: CO2 saving 19 → 10 cm", eq1, pv.CO2_SAVING_EQ1_FRACTION,
                                pv.Tol(abs=0.001, label="±0.1 point"), "%", 100))
-    sec.tables.append(Table("Fig. 12 and §6 — ours vs paper", COMPARISON_COLUMNS, comp,
+    sec.tables.append(Table("Fig. 12 and §6 — ours vs paper", rm.COMPARISON_COLUMNS, comp,
                             notes="Paper: cracks for t1 ≤ 10 cm; 19 → 10 cm saves 35 % of the concrete CO2 "
                                   "(Eq. 1 gives 33.4 %, verification.md T9)."))
-    fig, axes = new_figure(1, 1, 6.0, 4.2)
+    fig, axes = rm.new_figure(1, 1, 6.0, 4.2)
     ax = axes[0][0]
     for i, k in enumerate(study.bed_moduli):
         ax.plot(study.thicknesses * 100, study.sigma1[i] / 1e6, "o-", label=f"k_f = {k / 1e6:g} MN/m³")
@@ -95,7 +89,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     ax.set_ylabel("max principal stress [MPa]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    sec.figures.append(figure_from_matplotlib(fig, "fig12_thickness", "Fig. 12 — max principal stress vs thickness",
+    sec.figures.append(rm.figure_from_matplotlib(fig, "fig12_thickness", "Fig. 12 — max principal stress vs thickness",
                                               "Ours; the panel cracks where σ_I ≥ f_ctm,fl.", ctx.dpi))
     if study.bed_moduli.size > 1:
         spread = np.nanmax(study.sigma1, axis=0) / np.nanmin(study.sigma1, axis=0) - 1

@@ -34,7 +34,7 @@ FIG7_AXLE_LOADS_KG = tuple(float(a) * 1000.0 for a in range(15, 31))
 
 def _save(fig, path: str | Path, inputs: dict[str, Any]) -> Path:
     """Save a figure atomically; PNG files carry the provenance JSON in their metadata."""
-    return save_png(fig, path, metadata={"Description": to_json(provenance(inputs))}, tight=False)
+    return save_png(fig, path, metadata={"Description": to_json(provenance(inputs))})
 
 
 @dataclass(frozen=True)
@@ -149,10 +149,7 @@ class FeasibilityMap:
         ax.set_title(f"Pass (upper right) / fail, axle load {self.axle_load_kg / 1000:g} t; o optimum, x kink")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        out = _save(fig, path, self.inputs)
-        plt.close(fig)
-        return out
+        return _save(fig, path, self.inputs)  # tight layout, written, closed
 
 
 def feasibility_map(
@@ -269,10 +266,7 @@ class AxleLoadStudy:
         a2.legend(fontsize=8)
         for a in (a1, a2):
             a.grid(alpha=0.3)
-        fig.tight_layout()
-        out = _save(fig, path, self.inputs)
-        plt.close(fig)
-        return out
+        return _save(fig, path, self.inputs)  # tight layout, written, closed
 
 
 def axle_load_study(
