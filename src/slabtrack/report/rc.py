@@ -55,6 +55,15 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         sec.notes.append(f"Bending moment: {moment / 1e3:.2f} kNm/m — the maximum lateral moment of OUR stress "
                          f"section (paper: {pv.RC_MOMENT_NM_PER_M / 1e3:.2f} kNm/m).")
 
+    _table9(cfg, sec)
+    curves13, curves14 = _cover_figures(ctx, moment, sec)
+    _ratio_figures(ctx, moment, sec)
+    ms_rows, governs, ref = _min_steel(ctx, moment, sec)
+    _statements(cfg, sec, curves13, curves14, ms_rows, governs, ref)
+    return sec
+
+
+def _table9(cfg, sec: Section) -> None:
     # --- Table 9 ---------------------------------------------------------------------------------
     rows = []
     table9_rows = []
@@ -87,6 +96,10 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                             notes="Only the percentages of Table 9 are legible for all classes; its EI values "
                                   "are compared for C25/30 only."))
 
+
+
+def _cover_figures(ctx: ReportContext, moment: float, sec: Section) -> tuple[dict, dict]:
+    cfg = ctx.config
     # --- Figs 13–14: vs cover ---------------------------------------------------------------------
     n = max(ctx.plan.rc_points, 3)
     covers = _grid(*cfg.rc.cover_range, n_max=n)
@@ -114,6 +127,12 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     ):
         sec.figures.append(_panel_figure(name, title, curves, "cover [mm]", ylabel, 1e3, scale, ctx.dpi, hline=hline))
 
+    return curves13, curves14
+
+
+def _ratio_figures(ctx: ReportContext, moment: float, sec: Section) -> None:
+    cfg = ctx.config
+    n = max(ctx.plan.rc_points, 3)
     # --- Figs 15–16: vs steel ratio, C25/30, long term -------------------------------------------
     cls = "C25/30"
     t1 = float(cfg.rc.study_classes.get(cls, 0.19))
@@ -122,7 +141,6 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     c = cfg.design.reinforcement.cover
     curves15: dict[str, dict[str, Any]] = {}
     curves16: dict[str, dict[str, Any]] = {}
-    fat_lim = None
     for restraint, label in (("none", "(a) no restraint"), ("full", "(b) full restraint")):
         for s in cfg.rc.fig15_spacings:
             ph = phis[(phis < s) & (c + 1.5 * phis < t1 / 2)]
@@ -131,7 +149,6 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
             ratio = np.asarray(rc.steel_ratio(ph, s, t1, cfg.rc.steel_ratio_layers), float)
             curves15.setdefault(label, {})[f"s = {s * 1e3:.0f} mm"] = (ratio, np.asarray(r.sigma_s_max, float))
             curves16.setdefault(label, {})[f"s = {s * 1e3:.0f} mm"] = (ratio, np.asarray(r.w, float))
-            fat_lim = r.fatigue_limit
     from slabtrack.rc.fatigue import swt_max_stress_limit
 
     smax = swt_max_stress_limit(cfg.materials.steel.f_u, cfg.rc.fatigue_k_tot, cfg.rc.fatigue_limit_ratio)
@@ -142,6 +159,10 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                                      curves16, "steel ratio [%]", "w [mm]", 100, 1e3, ctx.dpi,
                                      hline=(pv.CRACK_WIDTH_LIMIT_M * 1e3, "limit 0.3 mm")))
 
+
+
+def _min_steel(ctx: ReportContext, moment: float, sec: Section) -> tuple[list, dict, float | None]:
+    cfg = ctx.config
     # --- Fig. 17: minimum steel ------------------------------------------------------------------
     ms_rows = []
     fig, axes = rm.new_figure(2, 1, 5.2, 3.8)
@@ -175,6 +196,12 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     sec.tables.append(Table("Fig. 17 reference line — ours vs derived value (verification.md R25)",
                             rm.COMPARISON_COLUMNS, rows))
 
+    return ms_rows, governs, ref
+
+
+def _statements(cfg, sec: Section, curves13: dict, curves14: dict, ms_rows: list, governs: dict,
+                ref: float | None) -> None:
+    fy = cfg.materials.steel.f_yk
     # --- statements (verification.md R29–R31) ---------------------------------------------------
     st = []
     all_s = np.concatenate([v[1] for d in curves13.values() for v in d.values()])
@@ -202,8 +229,8 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                             bool(none_mass and max(none_mass) < 0.5 * (ref or np.inf)),
                             f"max {max(none_mass):.0f} kg vs {ref:.0f} kg" if none_mass else "no passing configuration"))
     sec.tables.append(Table("Paper statements (§5.3)", rm.STATEMENT_COLUMNS, st))
-    _ = fat_lim
-    return sec
+
+
 
 
 def _panel_figure(name, title, curves, xlabel, ylabel, xs, ys, dpi, hline=None):
