@@ -28,3 +28,41 @@ def test_mpc_elimination_of_two_springs():
     assert list(retained) == [1]
     np.testing.assert_allclose(Kr.toarray(), [[1.0]])
     assert sp.issparse(Kr)
+
+
+def test_assembler_in_reduced_numbering_matches_full_assembly_then_reduction():
+    """Reference: full assembly followed by Tᵀ K T (the dense-loop-checked path above) — the
+    accumulator that assembles directly in the reduced numbering, with MPC slaves and fixed DOFs,
+    gives the same matrices."""
+    from slabtrack.fe.assembly import SystemAssembler
+
+    rng = np.random.default_rng(3)
+    n = 12
+    ke = rng.standard_normal((9, 4, 4))
+    ke = ke + ke.transpose(0, 2, 1)
+    dofs = np.stack([rng.choice(n, 4, replace=False) for _ in range(9)])
+    T, retained = transformation_matrix(n, [10, 11], [2, 3], [0.5, -2.0], fixed_dofs=[0, 7])
+    asm = SystemAssembler(n, retained, slaves=[10, 11])
+    asm.add(dofs, K=ke, M=2.0 * ke, damping=0.1)
+    K, C, M = asm.matrices(T)
+    Kref = reduce_with_transformation(assemble(ke, dofs, n), T).toarray()
+    np.testing.assert_allclose(K.toarray(), Kref, atol=1e-12)
+    np.testing.assert_allclose(C.toarray(), 0.1 * Kref, atol=1e-12)
+    np.testing.assert_allclose(M.toarray(), 2.0 * Kref, atol=1e-12)
+
+
+def test_shift_factor_satisfies_the_factorisation_protocol():
+    """Reference: Sylvester's law of inertia — the Sturm count ``nu`` of K − σM equals the number
+    of generalised eigenvalues below σ (numpy eigvalsh of the dense pencil)."""
+    from slabtrack.fe.model import ShiftFactorisation
+    from slabtrack.modal.real import ShiftFactor
+
+    n = 30
+    K = sp.diags([0.1 * np.ones(n - 1), np.arange(1.0, n + 1), 0.1 * np.ones(n - 1)], [-1, 0, 1], format="csc")
+    M = sp.identity(n, format="csc")
+    sigma = 10.5
+    fac = ShiftFactor(K, M, sigma, backend="superlu")
+    assert isinstance(fac, ShiftFactorisation)
+    assert fac.nu == int(np.sum(np.linalg.eigvalsh(K.toarray()) < sigma)) == 10
+    b = np.arange(n, dtype=float)
+    np.testing.assert_allclose((K - sigma * M) @ fac.solve(b), b, atol=1e-10)

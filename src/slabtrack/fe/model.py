@@ -19,7 +19,7 @@ DOF maps of the 3D builder, all DOF numbers in the *full* numbering unless state
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sp
@@ -178,6 +178,7 @@ class Track2DParts:
 
 # ----------------------------------------------------------------------------------------------------
 
+@runtime_checkable
 class ShiftFactorisation(Protocol):
     """A factorised ``K − σM`` as the modal solvers use it (``modal.real``, ``modal.cms``).
 
