@@ -14,14 +14,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slabtrack.config import SlabtrackConfig
-from slabtrack.config.materials import PAPER_PANEL_CLASSES
 from slabtrack.errors import SlabtrackInputError, require_positive
-from slabtrack.io.atomic import write_atomic
+from slabtrack.io.figures import save_png
 from slabtrack.io.results import provenance, to_json
 from slabtrack.io.tables import write_csv
 from slabtrack.static.chain import StaticChain
 from slabtrack.static.check import active_checks
 from slabtrack.static.optimise import W_LOWER, OptimalDesign, optimise_class
+from slabtrack.types import PANEL_CLASSES
 
 Array = NDArray[np.float64]
 
@@ -34,9 +34,7 @@ FIG7_AXLE_LOADS_KG = tuple(float(a) * 1000.0 for a in range(15, 31))
 
 def _save(fig, path: str | Path, inputs: dict[str, Any]) -> Path:
     """Save a figure atomically; PNG files carry the provenance JSON in their metadata."""
-    fmt = Path(path).suffix.lstrip(".").lower() or "png"
-    meta = {"Description": to_json(provenance(inputs))} if fmt == "png" else None
-    return write_atomic(path, lambda p: fig.savefig(p, format=fmt, dpi=120, metadata=meta))
+    return save_png(fig, path, metadata={"Description": to_json(provenance(inputs))})
 
 
 @dataclass(frozen=True)
@@ -151,16 +149,13 @@ class FeasibilityMap:
         ax.set_title(f"Pass (upper right) / fail, axle load {self.axle_load_kg / 1000:g} t; o optimum, x kink")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        out = _save(fig, path, self.inputs)
-        plt.close(fig)
-        return out
+        return _save(fig, path, self.inputs)  # tight layout, written, closed
 
 
 def feasibility_map(
     config: SlabtrackConfig,
     axle_load_kg: float | None = None,
-    classes: tuple[str, ...] = PAPER_PANEL_CLASSES,
+    classes: tuple[str, ...] = PANEL_CLASSES,
     n_t1: int = 200,
     n_t2: int = 200,
     t1_range: tuple[float, float] = MAP_T1,
@@ -271,16 +266,13 @@ class AxleLoadStudy:
         a2.legend(fontsize=8)
         for a in (a1, a2):
             a.grid(alpha=0.3)
-        fig.tight_layout()
-        out = _save(fig, path, self.inputs)
-        plt.close(fig)
-        return out
+        return _save(fig, path, self.inputs)  # tight layout, written, closed
 
 
 def axle_load_study(
     config: SlabtrackConfig,
     axle_loads_kg: tuple[float, ...] = FIG7_AXLE_LOADS_KG,
-    classes: tuple[str, ...] = PAPER_PANEL_CLASSES,
+    classes: tuple[str, ...] = PANEL_CLASSES,
 ) -> AxleLoadStudy:
     """Fig. 7: :func:`optimise_class` for every class and axle load."""
     loads = tuple(require_positive("axle_load", a) for a in axle_loads_kg)
