@@ -10,9 +10,9 @@ from slabtrack.config.base import StrictModel
 class Reinforcement(StrictModel):
     """Panel reinforcement: the same mesh at top and bottom, bars in both directions (paper Table 4)."""
 
-    cover: float = Field(default=0.020, gt=0, description="concrete cover to the outer bar, m")
-    bar_diameter: float = Field(default=0.020, gt=0, description="m")
-    spacing: float = Field(default=0.140, gt=0, description="bar spacing, m")
+    cover: float = Field(default=0.020, gt=0, description="concrete cover to the outer bar, m", le=0.2, json_schema_extra={"typical": [0.01, 0.08]})
+    bar_diameter: float = Field(default=0.020, gt=0, description="m", le=0.1, json_schema_extra={"typical": [0.006, 0.04]})
+    spacing: float = Field(default=0.140, gt=0, description="bar spacing, m", le=2.0, json_schema_extra={"typical": [0.05, 0.4]})
 
 
 class SlabTrackDesign(StrictModel):
@@ -20,10 +20,10 @@ class SlabTrackDesign(StrictModel):
     (t2, w2).  Thicknesses and widths in metres.  ``t2 = 0`` is the single-layer variant."""
 
     panel_class: str = "C25/30"
-    t1: float = Field(default=0.19, gt=0, le=2.0, description="panel thickness, m")
-    w1: float = Field(default=2.6, gt=0, le=20.0, description="panel width, m")
-    t2: float = Field(default=0.26, ge=0, le=5.0, description="roadbed thickness, m (0: single layer)")
-    w2: float = Field(default=3.2, gt=0, le=20.0, description="roadbed width, m")
+    t1: float = Field(default=0.19, gt=0, le=2.0, description="panel thickness, m", ge=0.01, json_schema_extra={"typical": [0.08, 0.5]})
+    w1: float = Field(default=2.6, gt=0, le=20.0, description="panel width, m", ge=0.1, json_schema_extra={"typical": [1.5, 4.0]})
+    t2: float = Field(default=0.26, ge=0, le=5.0, description="roadbed thickness, m (0: single layer)", json_schema_extra={"typical": [0.0, 1.0]})
+    w2: float = Field(default=3.2, gt=0, le=20.0, description="roadbed width, m", ge=0.1, json_schema_extra={"typical": [1.5, 6.0]})
     reinforcement: Reinforcement = Reinforcement()
 
     @property

@@ -12,22 +12,23 @@ from slabtrack.config.base import StrictModel
 class VehicleConfig(StrictModel):
     """The 11-DOF bogie of paper Table 2; the half car body is a constant load M_0 g."""
 
-    bogie_mass: float = Field(default=2600.0, gt=0, description="M_b, kg")
-    wheelset_mass: float = Field(default=1800.0, gt=0, description="M_w, kg")
-    car_body_mass: float = Field(default=28000.0, ge=0, description="M_0 (half car body), kg")
+    bogie_mass: float = Field(default=2600.0, gt=0, description="M_b, kg", le=1e5, json_schema_extra={"typical": [500, 10000]})
+    wheelset_mass: float = Field(default=1800.0, gt=0, description="M_w, kg", le=1e5, json_schema_extra={"typical": [300, 5000]})
+    car_body_mass: float = Field(default=28000.0, ge=0, description="M_0 (half car body), kg", le=1e6, json_schema_extra={"typical": [5000, 60000]})
     axle_load: float | None = Field(
-        default=None, gt=0, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it"
+        default=None, gt=0, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it",
+        ge=100, le=1e6, json_schema_extra={"typical": [5000, 40000]},
     )
     bogie_roll_inertia: float = Field(default=1700.0, gt=0, description="J_br, kg·m²")
     bogie_pitch_inertia: float = Field(default=1500.0, gt=0, description="J_bp, kg·m²")
     wheelset_roll_inertia: float = Field(default=1100.0, gt=0, description="J_wr, kg·m²")
-    half_gauge: float = Field(default=0.75, gt=0, description="L, track centre to running circle, m")
-    half_wheelbase: float = Field(default=1.28, gt=0, description="d, m")
+    half_gauge: float = Field(default=0.75, gt=0, description="L, track centre to running circle, m", le=5, json_schema_extra={"typical": [0.5, 1.0]})
+    half_wheelbase: float = Field(default=1.28, gt=0, description="d, m", le=20, json_schema_extra={"typical": [0.8, 2.0]})
     suspension_half_span: float = Field(default=1.00, gt=0, description="Δ, lateral, m")
-    primary_stiffness: float = Field(default=1.2e6, gt=0, description="k per spring, N/m")
-    primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m")
-    hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]")
-    gravity: float = Field(default=9.81, gt=0, description="m/s²")
+    primary_stiffness: float = Field(default=1.2e6, gt=0, description="k per spring, N/m", le=1e12, json_schema_extra={"typical": [100000.0, 100000000.0]})
+    primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m", le=1e9, json_schema_extra={"typical": [0, 100000.0]})
+    hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]", le=1e14, json_schema_extra={"typical": [10000000000.0, 1000000000000.0]})
+    gravity: float = Field(default=9.81, gt=0, description="m/s²", le=100, json_schema_extra={"typical": [9.7, 10.0]})
 
 
 class IrregularityConfig(StrictModel):
@@ -37,12 +38,13 @@ class IrregularityConfig(StrictModel):
     A_v: float = Field(default=4.032e-7, gt=0, description="m·rad (drops out after scaling)")
     Omega_r: float = Field(default=0.0206, gt=0, description="rad/m")
     Omega_c: float = Field(default=0.8246, gt=0, description="rad/m")
-    wavelength_min: float = Field(default=1.0, gt=0, description="m")
-    wavelength_max: float = Field(default=25.0, gt=0, description="m")
-    n_components: int = Field(default=2000, ge=10)
+    wavelength_min: float = Field(default=1.0, gt=0, description="m", le=1000, json_schema_extra={"typical": [0.1, 5]})
+    wavelength_max: float = Field(default=25.0, gt=0, description="m", le=1e4, json_schema_extra={"typical": [5, 200]})
+    n_components: int = Field(default=2000, ge=10, le=1000000, json_schema_extra={"typical": [100, 20000]})
     track_class: Literal["A", "B", "C", "D", "E"] = "C"
     class_sd: dict[str, float] | None = Field(
-        default=None, description="SD per class A–E, m; None: the documented default for the speed range"
+        default=None, description="SD per class A–E, m; None: the documented default for the speed range",
+        json_schema_extra={"items_gt": 0, "typical": [1e-5, 0.02]},
     )
 
 
@@ -52,14 +54,14 @@ class SimulationConfig(StrictModel):
     The bogie centre starts ``run_in`` before the evaluation zone (the shell zone of the 3D model, the
     middle third of the 2D one) and the run ends when the last wheel leaves the zone [assumption]."""
 
-    speed: float = Field(default=250.0 / 3.6, gt=0, description="m/s")
-    seed: int = Field(default=1, ge=0)
-    time_step: float = Field(default=2.0e-5, gt=0, description="s (convergence study: docs/dynamics.md)")
+    speed: float = Field(default=250.0 / 3.6, gt=0, description="m/s", le=200.0, json_schema_extra={"typical": [5.0, 111.2]})
+    seed: int = Field(default=1, ge=0, le=2**32 - 1)
+    time_step: float = Field(default=2.0e-5, gt=0, description="s (convergence study: docs/dynamics.md)", le=0.01, json_schema_extra={"typical": [1e-06, 0.0002]})
     model: Literal["3d", "2d"] = "3d"
-    run_in: float = Field(default=6.0, ge=0, description="bogie-centre distance before the evaluation zone, m")
-    duration: float | None = Field(default=None, gt=0, description="s; None: until the last wheel leaves the zone")
+    run_in: float = Field(default=6.0, ge=0, description="bogie-centre distance before the evaluation zone, m", le=1e4, json_schema_extra={"typical": [0, 100]})
+    duration: float | None = Field(default=None, gt=0, description="s; None: until the last wheel leaves the zone", le=3600)
     eta_stride: int = Field(default=5, ge=1, description="store the modal coordinates every this many steps")
-    t_eval_min: float = Field(default=0.0, ge=0, description="ignore samples before this time, s")
+    t_eval_min: float = Field(default=0.0, ge=0, description="ignore samples before this time, s", le=3600)
     max_time_step_fraction: float = Field(
         default=0.1, gt=0, le=1.0,
         description="refuse h above this fraction of the period of the highest retained mode (1/modal.fmax)",

@@ -53,14 +53,14 @@ class ConcreteClass(StrictModel):
     """One concrete strength class; stresses and moduli in Pa, densities in kg/m³."""
 
     name: str
-    f_ck: float = Field(gt=0)
+    f_ck: float = Field(gt=0, le=1e9, json_schema_extra={"typical": [8000000.0, 120000000.0]})
     f_ck_cube: float = Field(gt=0)
     f_cm: float = Field(gt=0)
-    f_ctm: float = Field(gt=0)
+    f_ctm: float = Field(gt=0, le=1e8, json_schema_extra={"typical": [1000000.0, 8000000.0]})
     f_ctk_005: float = Field(gt=0)
-    E_cm: float = Field(gt=0)
-    cement_content: float | None = Field(default=None, gt=0, description="kg cement per m³")
-    density: float = Field(default=2400.0, gt=0)
+    E_cm: float = Field(gt=0, le=1e12, json_schema_extra={"typical": [15000000000.0, 60000000000.0]})
+    cement_content: float | None = Field(default=None, gt=0, description="kg cement per m³", le=2000, json_schema_extra={"typical": [50, 600]})
+    density: float = Field(default=2400.0, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
     poisson: float = Field(default=0.15, ge=0, lt=0.5)
 
     def E_cm_formula(self) -> float:
@@ -107,14 +107,14 @@ EC2_CONCRETE_CLASSES: dict[str, ConcreteClass] = _ec2_classes()
 class ConcreteOverride(StrictModel):
     """Per-class overrides from TOML (only the given fields change)."""
 
-    f_ck: float | None = Field(default=None, gt=0)
+    f_ck: float | None = Field(default=None, gt=0, le=1e9, json_schema_extra={"typical": [8000000.0, 120000000.0]})
     f_ck_cube: float | None = Field(default=None, gt=0)
     f_cm: float | None = Field(default=None, gt=0)
-    f_ctm: float | None = Field(default=None, gt=0)
+    f_ctm: float | None = Field(default=None, gt=0, le=1e8, json_schema_extra={"typical": [1000000.0, 8000000.0]})
     f_ctk_005: float | None = Field(default=None, gt=0)
-    E_cm: float | None = Field(default=None, gt=0)
-    cement_content: float | None = Field(default=None, gt=0)
-    density: float | None = Field(default=None, gt=0)
+    E_cm: float | None = Field(default=None, gt=0, le=1e12, json_schema_extra={"typical": [15000000000.0, 60000000000.0]})
+    cement_content: float | None = Field(default=None, gt=0, le=2000, json_schema_extra={"typical": [50, 600]})
+    density: float | None = Field(default=None, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
     poisson: float | None = Field(default=None, ge=0, lt=0.5)
 
 
@@ -129,20 +129,20 @@ class RoadbedMaterial(StrictModel):
     """
 
     name: str = "HBL"
-    cement_content: float = Field(default=72.0, gt=0, description="kg/m³, 3 % of 2400 kg/m³ (EN 16432-2 min.)")
-    density: float = Field(default=2400.0, gt=0)
-    E: float = Field(default=10.0 * GPa, gt=0, description="Pa [assumption]")
-    f_flex: float = Field(default=1.5 * MPa, gt=0, description="flexural tensile strength, Pa [assumption]")
+    cement_content: float = Field(default=72.0, gt=0, description="kg/m³, 3 % of 2400 kg/m³ (EN 16432-2 min.)", le=2000, json_schema_extra={"typical": [50, 600]})
+    density: float = Field(default=2400.0, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
+    E: float = Field(default=10.0 * GPa, gt=0, description="Pa [assumption]", le=1e12, json_schema_extra={"typical": [1000000000.0, 60000000000.0]})
+    f_flex: float = Field(default=1.5 * MPa, gt=0, description="flexural tensile strength, Pa [assumption]", le=1e9, json_schema_extra={"typical": [500000.0, 10000000.0]})
     poisson: float = Field(default=0.15, ge=0, lt=0.5)
 
 
 class Steel(StrictModel):
     """Reinforcing steel, paper Table 4."""
 
-    E_s: float = Field(default=210.0 * GPa, gt=0)
-    f_yk: float = Field(default=500.0 * MPa, gt=0)
-    f_u: float = Field(default=540.0 * MPa, gt=0)
-    density: float = Field(default=7800.0, gt=0)
+    E_s: float = Field(default=210.0 * GPa, gt=0, le=1e13, json_schema_extra={"typical": [150000000000.0, 220000000000.0]})
+    f_yk: float = Field(default=500.0 * MPa, gt=0, le=1e10, json_schema_extra={"typical": [200000000.0, 800000000.0]})
+    f_u: float = Field(default=540.0 * MPa, gt=0, le=1e10)
+    density: float = Field(default=7800.0, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
     alpha_s: float = Field(default=0.548, ge=0, description="kg CO2 per kg steel")
 
 

@@ -15,8 +15,8 @@ EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes", "workers")
 
 
 class ModalConfig(StrictModel):
-    fmax: float = Field(default=1000.0, gt=0, description="keep complex modes with |λ|/2π below this, Hz")
-    real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax")
+    fmax: float = Field(default=1000.0, gt=0, description="keep complex modes with |λ|/2π below this, Hz", le=1e5, json_schema_extra={"typical": [100, 3000]})
+    real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax", le=10)
     static_correction: bool = Field(default=False, description="residual flexibility of truncated modes")
     cache_dir: str | None = Field(default=None, description="modal-basis cache folder; None: ~/.cache/slabtrack")
     method: Literal["auto", "dense", "sparse", "cms"] = Field(

@@ -31,8 +31,8 @@ class RCConfig(StrictModel):
     """Options of the reinforced-concrete panel model."""
 
     # --- creep and shrinkage (EC2 3.1.4, Annex B) -------------------------------------------------
-    RH: float = Field(default=80.0, gt=0, lt=100, description="relative humidity, % [assumption]")
-    t0_days: float = Field(default=28.0, gt=0, description="age at loading, days [assumption]")
+    RH: float = Field(default=80.0, gt=0, lt=100, description="relative humidity, % [assumption]", json_schema_extra={"typical": [20, 100]})
+    t0_days: float = Field(default=28.0, gt=0, description="age at loading, days [assumption]", le=1e6)
     t_days: float | None = Field(
         default=None, gt=0, description="age at evaluation, days; None = final values t → ∞"
     )
@@ -71,14 +71,14 @@ class RCConfig(StrictModel):
         default="Es",
         description="E_s as EC2 Eq. 7.9 (default); 'Ec' reproduces the paper's printed typo, comparison only",
     )
-    crack_width_limit: float = Field(default=0.3e-3, gt=0, description="w_k limit, m (paper §5.3)")
+    crack_width_limit: float = Field(default=0.3e-3, gt=0, description="w_k limit, m (paper §5.3)", le=0.01, json_schema_extra={"typical": [5e-05, 0.001]})
     cracking_strength: Literal["f_ctm_fl", "f_ctm"] = Field(
         default="f_ctm_fl",
         description="stress at which the State I extreme fibre cracks (state = 'auto') [assumption]",
     )
 
     # --- external restraint (paper Eqs. 20–23) ----------------------------------------------------
-    l_res: float = Field(default=5.2, gt=0, description="length between restraints, m (panel length) [assumption]")
+    l_res: float = Field(default=5.2, gt=0, description="length between restraints, m (panel length) [assumption]", le=1000, json_schema_extra={"typical": [1, 50]})
     w_mc_coefficient: float = Field(default=0.52, gt=0, description="leading constant of Eq. 21 (mm, MPa)")
     w_mc_exponent: float = Field(
         default=0.75, gt=0, le=1.5, description="exponent p of Eq. 21 (illegible in the paper) [assumption]"
@@ -121,9 +121,10 @@ class RCConfig(StrictModel):
     moment_per_m: float = Field(
         default=PAPER_MAX_LATERAL_MOMENT,
         description="default bending moment per metre, N·m/m: the paper's maximum lateral moment 9.72 kNm/m",
+        ge=-1e7, le=1e7, json_schema_extra={"typical": [-100000.0, 100000.0]},
     )
-    panel_length: float = Field(default=5.2, gt=0, description="panel length, m (8 × 0.65 m) [assumption]")
-    panel_width: float | None = Field(default=None, gt=0, description="panel width, m; None = design.w1 (2.6 m)")
+    panel_length: float = Field(default=5.2, gt=0, description="panel length, m (8 × 0.65 m) [assumption]", le=100, json_schema_extra={"typical": [2, 20]})
+    panel_width: float | None = Field(default=None, gt=0, description="panel width, m; None = design.w1 (2.6 m)", le=20, json_schema_extra={"typical": [1.5, 4]})
     steel_layers_per_panel: int = Field(default=4, ge=1, description="2 directions × top/bottom (Fig. 17)")
     steel_ratio_layers: Literal[1, 2] = Field(
         default=2, description="layers of one direction in the steel ratio of Fig. 15 [assumption]"

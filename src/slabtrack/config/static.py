@@ -21,13 +21,13 @@ from slabtrack.config.base import StrictModel
 class LoadModel(StrictModel):
     """Vehicle load and its distribution (spec §4.1, §4.3)."""
 
-    axle_load: float = Field(default=17000.0, gt=0, le=100000.0, description="axle load, kg [paper]")
-    g: float = Field(default=9.81, gt=0, description="gravity, m/s² [assumption]; 10 is the other option")
-    daf: float = Field(default=1.5, ge=1.0, description="dynamic amplification factor [paper]")
+    axle_load: float = Field(default=17000.0, gt=0, le=100000.0, description="axle load, kg [paper]", ge=100, json_schema_extra={"typical": [5000, 40000]})
+    g: float = Field(default=9.81, gt=0, description="gravity, m/s² [assumption]; 10 is the other option", le=100, json_schema_extra={"typical": [9.7, 10.0]})
+    daf: float = Field(default=1.5, ge=1.0, description="dynamic amplification factor [paper]", le=10, json_schema_extra={"typical": [1.0, 3.0]})
     wheels: Literal["wheelset", "bogie"] = Field(
         default="wheelset", description="load group on the rail: one wheelset or a two-axle bogie [assumption]"
     )
-    wheelbase: float = Field(default=2.5, gt=0, description="bogie wheelbase, m (only for wheels='bogie')")
+    wheelbase: float = Field(default=2.5, gt=0, description="bogie wheelbase, m (only for wheels='bogie')", le=50, json_schema_extra={"typical": [1.5, 4.0]})
     wheel_position: Literal["above_seat", "mid_span"] = Field(
         default="above_seat", description="position of the (first) wheel relative to the seats [assumption]"
     )
@@ -39,9 +39,9 @@ class LoadModel(StrictModel):
 class RailModel(StrictModel):
     """Rail beam on smeared elastic supports (Zimmermann; spec §4.2)."""
 
-    EI: float = Field(default=6.4e6, gt=0, description="rail bending stiffness, N·m² [paper]")
-    seat_spacing: float = Field(default=0.65, gt=0, description="rail seat spacing a, m [paper]")
-    pad_stiffness: float = Field(default=34e6, gt=0, description="rail pad stiffness k_p, N/m [paper]")
+    EI: float = Field(default=6.4e6, gt=0, description="rail bending stiffness, N·m² [paper]", json_schema_extra={"typical": [1000000.0, 20000000.0]})
+    seat_spacing: float = Field(default=0.65, gt=0, description="rail seat spacing a, m [paper]", le=5, json_schema_extra={"typical": [0.5, 0.8]})
+    pad_stiffness: float = Field(default=34e6, gt=0, description="rail pad stiffness k_p, N/m [paper]", le=1e12, json_schema_extra={"typical": [5000000.0, 1000000000.0]})
     support_stiffness: float | None = Field(
         default=None, gt=0, description="optional series support stiffness per seat, N/m [assumption]"
     )
@@ -89,8 +89,8 @@ class TemperatureModel(StrictModel):
     negative_difference: float = Field(
         default=8.0, ge=0, description="top cooler, K (EN 1991-1-5 Table 6.1, concrete slab, ΔT_M,cool)"
     )
-    positive_gradient: float = Field(default=90.0, ge=0, description="top warmer, K/m (0.09 K/mm)")
-    negative_gradient: float = Field(default=45.0, ge=0, description="top cooler, K/m (0.045 K/mm)")
+    positive_gradient: float = Field(default=90.0, ge=0, description="top warmer, K/m (0.09 K/mm)", le=1000, json_schema_extra={"typical": [0, 200]})
+    negative_gradient: float = Field(default=45.0, ge=0, description="top cooler, K/m (0.045 K/mm)", le=1000, json_schema_extra={"typical": [0, 200]})
     acts_on: Literal["none", "panel", "roadbed", "panel_and_roadbed", "composite"] = Field(
         default="panel", description="layer(s) over whose depth the linear gradient acts"
     )
@@ -102,11 +102,11 @@ class TemperatureModel(StrictModel):
         description="radius of relative stiffness of the Bradbury factor: the heated layer alone, or the "
         "bonded composite on the bed modulus [assumption]",
     )
-    panel_length: float = Field(default=5.2, gt=0, description="panel length between joints, m [paper]")
+    panel_length: float = Field(default=5.2, gt=0, description="panel length between joints, m [paper]", le=100, json_schema_extra={"typical": [2, 20]})
     roadbed_length: float = Field(
         default=5.2, gt=0, description="roadbed length between (notched) joints for Bradbury, m [assumption]"
     )
-    alpha_T: float = Field(default=1.0e-5, gt=0, description="thermal expansion coefficient, 1/K")
+    alpha_T: float = Field(default=1.0e-5, gt=0, description="thermal expansion coefficient, 1/K", le=1e-3, json_schema_extra={"typical": [5e-06, 2e-05]})
 
 
 class FatigueRule(StrictModel):
@@ -167,7 +167,7 @@ class StaticConfig(StrictModel):
 
     method_name: str = Field(default="slabtrack-2026.1", description="label of this rule set")
     bond: Literal["full", "none"] = Field(default="full", description="panel-roadbed bond [paper: full]")
-    bed_modulus: float = Field(default=100e6, gt=0, description="Winkler modulus k under the roadbed, N/m³")
+    bed_modulus: float = Field(default=100e6, gt=0, description="Winkler modulus k under the roadbed, N/m³", le=1e12, json_schema_extra={"typical": [1000000.0, 1000000000.0]})
     load: LoadModel = LoadModel()
     rail: RailModel = RailModel()
     slab: SlabModel = SlabModel()

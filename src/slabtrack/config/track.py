@@ -12,22 +12,22 @@ from slabtrack.config.base import StrictModel
 class RailConfig(StrictModel):
     """One rail as a Rayleigh–Timoshenko beam (paper Section 3)."""
 
-    EI: float = Field(default=6.4e6, gt=0, description="bending stiffness, N·m²")
-    kappa_GA: float = Field(default=250e6, gt=0, description="shear stiffness κGA, N")
-    mass_per_length: float = Field(default=60.0, gt=0, description="kg/m")
+    EI: float = Field(default=6.4e6, gt=0, description="bending stiffness, N·m²", json_schema_extra={"typical": [1000000.0, 20000000.0]})
+    kappa_GA: float = Field(default=250e6, gt=0, description="shear stiffness κGA, N", json_schema_extra={"typical": [10000000.0, 10000000000.0]})
+    mass_per_length: float = Field(default=60.0, gt=0, description="kg/m", le=1e4, json_schema_extra={"typical": [30, 100]})
     rotary_inertia: float = Field(default=0.24, ge=0, description="m r², kg·m")
-    lateral_position: float = Field(default=0.75, gt=0, description="|y| of each rail axis, m")
+    lateral_position: float = Field(default=0.75, gt=0, description="|y| of each rail axis, m", le=5, json_schema_extra={"typical": [0.5, 1.0]})
 
 
 class RailPadConfig(StrictModel):
     """Rail pad per seat; distributed over its footprint as n_x × n_y parallel spring–dampers."""
 
     stiffness: float = Field(default=34e6, gt=0, description="N/m per seat")
-    damping: float = Field(default=5.8e3, ge=0, description="N·s/m per seat")
-    footprint_x: float = Field(default=0.15, gt=0, description="m [assumption]")
-    footprint_y: float = Field(default=0.15, gt=0, description="m [assumption]")
-    springs_x: int = Field(default=3, ge=1)
-    springs_y: int = Field(default=3, ge=1)
+    damping: float = Field(default=5.8e3, ge=0, description="N·s/m per seat", le=1e8, json_schema_extra={"typical": [100, 1e5]})
+    footprint_x: float = Field(default=0.15, gt=0, description="m [assumption]", le=5)
+    footprint_y: float = Field(default=0.15, gt=0, description="m [assumption]", le=5)
+    springs_x: int = Field(default=3, ge=1, le=100)
+    springs_y: int = Field(default=3, ge=1, le=100)
 
 
 class SlabMatConfig(StrictModel):
@@ -48,16 +48,16 @@ class FoundationConfig(StrictModel):
 class LayoutConfig(StrictModel):
     """Track length and the zones of shell and beam modelling."""
 
-    seat_spacing: float = Field(default=0.65, gt=0, description="m")
-    n_seats: int = Field(default=120, ge=8, description="rail seats along the model (120 → 78 m)")
-    seats_per_panel: int = Field(default=8, ge=1, description="8 seats → 5.2 m panels")
-    shell_panels: int = Field(default=5, ge=0, description="panels modelled with shells in the middle")
+    seat_spacing: float = Field(default=0.65, gt=0, description="m", le=5, json_schema_extra={"typical": [0.5, 0.8]})
+    n_seats: int = Field(default=120, ge=8, description="rail seats along the model (120 → 78 m)", le=100000, json_schema_extra={"typical": [24, 400]})
+    seats_per_panel: int = Field(default=8, ge=1, description="8 seats → 5.2 m panels", le=1000)
+    shell_panels: int = Field(default=5, ge=0, description="panels modelled with shells in the middle", le=1000)
     end_condition: Literal["clamped", "free"] = "clamped"
 
 
 class MeshConfig(StrictModel):
-    element_size: float = Field(default=0.11, gt=0, description="target shell element size, m")
-    rail_elements_per_bay: int = Field(default=4, ge=1, description="rail elements between two seats")
+    element_size: float = Field(default=0.11, gt=0, description="target shell element size, m", le=5, json_schema_extra={"typical": [0.03, 0.5]})
+    rail_elements_per_bay: int = Field(default=4, ge=1, description="rail elements between two seats", le=100)
     max_memory_bytes: float = Field(default=8 * 2**30, gt=0, description="refuse meshes estimated above this")
 
 
@@ -75,4 +75,4 @@ class TrackConfig(StrictModel):
         default="gross",
         description="mass of a cracked panel (panel_t override): gross section or equivalent thickness [assumption]",
     )
-    concrete_damping: float = Field(default=0.0, ge=0, description="stiffness-proportional β of concrete")
+    concrete_damping: float = Field(default=0.0, ge=0, description="stiffness-proportional β of concrete", le=1.0, json_schema_extra={"typical": [0, 0.001]})
