@@ -124,7 +124,7 @@ def test_expand_product_zip_and_seeds():
         {"name": "s", "task": "test_study:standin_task", "seeds": [1, 2, 3],
          "parameters": {"irregularity.track_class": ["A", "C"]}},
     ])
-    runs = expand_study(cfg)
+    runs = expand_study(cfg, allow_plugin_tasks=True)
     by = {s: [r for r in runs if r.sweep == s] for s in "pzs"}
     assert len(by["p"]) == 6 and len(by["z"]) == 2 and len(by["s"]) == 6
     assert {(r.config["design"]["t1"], r.config["design"]["t2"]) for r in by["z"]} == {(0.15, 0.2), (0.19, 0.3)}
@@ -203,7 +203,7 @@ def test_serial_study_results_store_and_resume(tmp_path):
 
 def test_failures_are_collected_and_others_complete(tmp_path):
     cfg = _config([{"name": "f", "task": "test_study:failing_task", "parameters": {"design.t1": [0.15, 0.19]}}])
-    res = run_study(expand_study(cfg), tmp_path, executor="serial")
+    res = run_study(expand_study(cfg, allow_plugin_tasks=True), tmp_path, executor="serial")
     assert len(res.computed) == 1 and len(res.failed) == 1
     assert "deliberate failure" in next(iter(res.failed.values()))
 
@@ -354,7 +354,7 @@ def test_killed_study_resumes_without_recomputing(tmp_path):
     out = tmp_path / "out"
     exe = Path(sys.executable).with_name("slabtrack")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS_DIR), os.environ.get("PYTHONPATH", "")])}
-    cmd = [str(exe), "study", "--config", str(cfg_file), "--out", str(out), "--serial", "--json"]
+    cmd = [str(exe), "study", "--config", str(cfg_file), "--out", str(out), "--serial", "--json", "--allow-plugin-tasks"]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     runs_dir = out / RUNS_FOLDER
     deadline = time.monotonic() + 60

@@ -12,6 +12,7 @@ the same plan at reduced resolution used by ``slabtrack reproduce --quick``.
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Literal
 
@@ -78,11 +79,25 @@ class SweepConfig(StrictModel):
                 raise ValueError(f"parameter {path!r} has an empty value list")
         return v
 
+    @field_validator("options", "parameters")
+    @classmethod
+    def _finite(cls, v: dict[str, Any]) -> dict[str, Any]:
+        stack: list[Any] = [v]
+        while stack:
+            node = stack.pop()
+            if isinstance(node, float) and not math.isfinite(node):
+                raise ValueError(f"must not contain non-finite numbers (got {node})")
+            if isinstance(node, dict):
+                stack.extend(node.values())
+            elif isinstance(node, list):
+                stack.extend(node)
+        return v
+
     @field_validator("seeds")
     @classmethod
     def _seeds(cls, v: list[int]) -> list[int]:
-        if any(s < 0 for s in v):
-            raise ValueError("seeds must be ≥ 0")
+        if any(s < 0 or s > 2**32 - 1 for s in v):
+            raise ValueError("seeds must be between 0 and 2**32 - 1")
         if len(set(v)) != len(v):
             raise ValueError("seeds must be distinct")
         return v
@@ -204,6 +219,13 @@ class StudyConfig(StrictModel):
     )
     n_workers: int = Field(default=2, ge=1, le=256, description="LocalCluster worker processes")
     threads_per_worker: int = Field(default=1, ge=1, le=64)
+    max_runs: int = Field(
+        default=5000, ge=1, description="a study of more runs needs --yes or confirm_large (runaway guard)"
+    )
+    confirm_large: bool = Field(default=False, description="allow studies of more than max_runs runs")
+    scheduler_timeout_s: float = Field(
+        default=10.0, gt=0, le=600, description="connection timeout to scheduler_address, s"
+    )
     max_parallel_bases: int | None = Field(
         default=None, ge=1, description="at most this many modal bases computed at once (memory); None: no limit"
     )

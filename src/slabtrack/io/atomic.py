@@ -18,11 +18,14 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     On an exception the temporary file is removed and ``target`` is left untouched."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    # the writer's PID in the name: a clean-up of stale temporaries removes only dead writers' files
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.{os.getpid()}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        with open(tmp_path, "rb+") as fh:  # on disk before the rename: a crash leaves old or new, whole
+            os.fsync(fh.fileno())
         os.replace(tmp_path, target)
     finally:
         if tmp_path.exists():
@@ -38,3 +41,12 @@ def write_atomic(target: str | Path, writer: Callable[[Path], None]) -> Path:
 
 def write_text_atomic(target: str | Path, text: str) -> Path:
     return write_atomic(target, lambda p: p.write_text(text, encoding="utf-8"))
+
+
+def temporary_owner(path: Path) -> int | None:
+    """PID of the writer of a temporary made by :func:`atomic_path` (``.<name>.<pid>.<random>.tmp``)."""
+    parts = path.name.split(".")
+    for part in reversed(parts[:-2]):
+        if part.isdigit():
+            return int(part)
+    return None

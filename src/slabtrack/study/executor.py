@@ -17,11 +17,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import logging
+import re
 import time
 import uuid
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,10 +36,13 @@ from slabtrack.io.results import provenance, to_json
 from slabtrack.study.spec import RunSpec, basis_key, check_unique, expand_study
 from slabtrack.study.store import (
     RUNS_FOLDER,
+    FolderLock,
     StudyResult,
+    previous_checksums,
     remove_stale_temporaries,
     run_path,
     store_run,
+    verify_run,
     write_manifest,
 )
 from slabtrack.study.tasks import basis_options_of, basis_sections_of, basis_task_of, resolve_task
@@ -158,6 +163,8 @@ def run_study(
     on_start: Callable[[int], None] | None = None,
     manifest: dict[str, Any] | None = None,
     max_parallel_bases: int | None = None,
+    wait: bool = False,
+    scheduler_timeout: float = 10.0,
 ) -> StudyResult:
     """Execute ``runs`` into ``out_dir/runs/``, skipping completed ones; see the module docstring.
 
@@ -166,35 +173,117 @@ def run_study(
 
     ``on_start(n_pending)`` is called once before the first task (to size a progress bar), then
     ``progress(1)`` after every finished run.  Failures of individual runs are collected in
-    :attr:`StudyResult.failed` (the others still run); bad input raises at once."""
+    :attr:`StudyResult.failed` (the others still run); bad input raises at once.
+
+    The folder is locked for the study (:class:`~slabtrack.study.store.FolderLock`; ``wait``: block
+    until another writer is done instead of failing); run files found there are verified first and
+    recomputed if corrupt; ``scheduler_timeout`` bounds the connection attempt to ``scheduler_address``."""
     out = Path(out_dir)
-    (out / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
     check_unique(runs)
+    if executor not in ("dask", "serial"):
+        raise SlabtrackInputError("study.executor", f"unknown executor {executor!r}; use dask or serial")
+    client = None
+    if scheduler_address is not None:  # before anything is written: a wrong address fails fast
+        client = connect_scheduler(scheduler_address, scheduler_timeout)
+    try:
+        with FolderLock(out, wait=wait):
+            return _run_locked(runs, out, executor, n_workers, threads_per_worker, client, scheduler_address,
+                               progress, on_start, manifest, max_parallel_bases)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client, scheduler_address,
+                progress, on_start, manifest, max_parallel_bases) -> StudyResult:
+    from slabtrack.config.base import warn_input
+
+    (out / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(out / RUNS_FOLDER)
     t0 = time.perf_counter()
     result = StudyResult(out_dir=out, runs=list(runs))
+    recorded = previous_checksums(out)
     pending = []
     for r in runs:
-        if run_path(out, r).exists():
-            result.skipped.append(r.name)
-        else:
-            pending.append(r)
+        path = run_path(out, r)
+        if path.exists():
+            reason, digest = verify_run(path, recorded.get(r.name))
+            if reason is None:
+                result.skipped.append(r.name)
+                result.checksums[r.name] = digest or ""
+                continue
+            result.recomputed_corrupt[r.name] = reason
+            warn_input(f"runs/{path.name}", f"{reason}; recomputing it")
+        pending.append(r)
     groups = _basis_groups(pending)
     if on_start is not None:
         on_start(len(pending) + len(groups))  # progress counts the basis tasks too
     write_manifest(out, result, manifest, status="running")
-    if pending:
-        if executor == "serial" and scheduler_address is None:
-            result.executor = "serial"
-            _run_serial(pending, groups, result, progress)
-        elif executor in ("dask", "serial"):
-            _run_dask(pending, groups, result, progress, n_workers, threads_per_worker, scheduler_address,
-                      max_parallel_bases)
-        else:
-            raise SlabtrackInputError("study.executor", f"unknown executor {executor!r}; use dask or serial")
+    try:
+        if pending:
+            if executor == "serial" and client is None:
+                result.executor = "serial"
+                _run_serial(pending, groups, result, progress, threads_per_worker)
+            else:
+                _run_dask(pending, groups, result, progress, n_workers, threads_per_worker, client,
+                          scheduler_address, max_parallel_bases)
+    except BaseException:
+        result.wall_time_s = time.perf_counter() - t0
+        write_manifest(out, result, manifest, status="interrupted")
+        raise
     result.wall_time_s = time.perf_counter() - t0
     write_manifest(out, result, manifest, status="complete" if result.ok else "failed")
     return result
+
+
+@contextlib.contextmanager
+def kernel_threads(n: int) -> Iterator[None]:
+    """The numerical kernels' thread settings of a Dask worker of :func:`local_cluster` (``n`` BLAS and
+    numba threads), for a serial run in this process: a run's numbers then do not depend on the
+    executor (threaded BLAS reductions sum in another order, ≈1e-11 relative)."""
+    from slabtrack.modal._blas import blas_threads
+
+    numba_old = None
+    try:
+        import numba
+
+        numba_old = numba.get_num_threads()
+        numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
+    except Exception:  # noqa: BLE001 — numba absent or its threading layer unavailable
+        numba_old = None
+    try:
+        with blas_threads(n):
+            yield
+    finally:
+        if numba_old is not None:
+            import numba
+
+            numba.set_num_threads(numba_old)
+
+
+_SCHEDULER = re.compile(r"^(?:(tcp|tls|ucx|ws|wss|inproc)://)?(\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+def check_scheduler_address(address: str, field: str = "--scheduler") -> str:
+    """``address`` if it looks like ``[protocol://]host:port`` (protocol tcp, tls, ucx, ws, wss,
+    inproc), else :class:`SlabtrackInputError` before any connection is attempted."""
+    m = _SCHEDULER.match(address.strip()) if isinstance(address, str) else None
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise SlabtrackInputError(field, f"not a scheduler address: {address!r} (expected e.g. tcp://10.0.0.5:8786)")
+    return address.strip()
+
+
+def connect_scheduler(address: str, timeout_s: float = 10.0, field: str = "--scheduler") -> Any:
+    """A ``distributed.Client`` of the scheduler at ``address``; a bad address or no answer within
+    ``timeout_s`` is one :class:`SlabtrackInputError`."""
+    check_scheduler_address(address, field)
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=f"{float(timeout_s)}s", set_as_default=False)
+    except Exception as err:  # noqa: BLE001 — OSError, TimeoutError, ValueError from comm parsing
+        msg = " ".join(str(err).split())[:200] or type(err).__name__
+        raise SlabtrackInputError(field, f"cannot connect to the scheduler at {address} within {timeout_s:g} s: {msg}") from None
 
 
 def _basis_groups(pending: Sequence[RunSpec]) -> dict[str, tuple[str, dict[str, Any], dict[str, Any]]]:
@@ -212,7 +301,7 @@ def basis_group_of(run: RunSpec) -> str | None:
     return None if task is None else f"{task}|{basis_key(run.config, basis_options_of(run), basis_sections_of(run))}"
 
 
-def _run_serial(pending, groups, result: StudyResult, progress) -> None:
+def _run_serial(pending, groups, result: StudyResult, progress, threads: int = 1) -> None:
     bases: dict[str, Any] = {}
     basis_errors: dict[str, str] = {}
     for run in pending:
@@ -231,7 +320,8 @@ def _run_serial(pending, groups, result: StudyResult, progress) -> None:
             result.failed[run.name] = f"basis: {basis_errors[group]}"
         else:
             try:
-                out, attrs, wall, cpu = _run_task(run.to_dict(), run.name, run.key)
+                with kernel_threads(threads):  # as on a Dask worker (the basis is shared through the cache)
+                    out, attrs, wall, cpu = _run_task(run.to_dict(), run.name, run.key)
                 store_run(result, run, _to_dataset(out, attrs), wall, cpu)
             except SlabtrackInputError:
                 raise
@@ -296,22 +386,19 @@ def _submit_warm_up(client: Any, pending: Sequence[RunSpec]) -> list[Any]:
             for i, w in enumerate(workers)]
 
 
-def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, address,
+def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, client, address,
               max_parallel_bases: int | None = None) -> None:
     from distributed import Client, as_completed
 
     cluster = None
+    own_client = client is None
     # set_as_default=False: do not hijack the caller's default client (nor make xarray use
     # distributed locks for our writes, see local_write_locks)
-    if address is None:
+    if client is None:
         cluster = local_cluster(n_workers, threads_per_worker)
         client = Client(cluster, set_as_default=False)
         result.executor = f"dask LocalCluster ({n_workers} workers × {threads_per_worker} thread)"
     else:
-        try:
-            client = Client(address, timeout="20s", set_as_default=False)
-        except OSError as err:
-            raise SlabtrackInputError("study.scheduler_address", f"cannot connect to {address}: {err}") from None
         result.executor = f"dask scheduler {address}"
     try:
         _warm_up_futures = _submit_warm_up(client, pending)  # held until the end (a released future may be cancelled)
@@ -349,7 +436,8 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
         result.bases_computed = sum(1 for f in basis_futures.values()
                                     if f.status == "finished" and not f.result().get("error"))
     finally:
-        client.close()
+        if own_client:
+            client.close()
         if cluster is not None:
             cluster.close()
 
@@ -366,10 +454,14 @@ def run_config_study(
     executor: str | None = None,
     progress: Callable[[int], None] | None = None,
     on_start: Callable[[int], None] | None = None,
+    allow_plugin_tasks: bool = False,
+    confirm_large: bool = False,
+    wait: bool = False,
 ) -> StudyResult:
-    """Expand and run the ``[[study.sweeps]]`` of ``config`` with its ``[study]`` executor settings."""
+    """Expand and run the ``[[study.sweeps]]`` of ``config`` with its ``[study]`` executor settings
+    (plugin tasks and the run limit: :func:`~slabtrack.study.spec.expand_study`)."""
     st = config.study
-    runs = expand_study(config)
+    runs = expand_study(config, allow_plugin_tasks=allow_plugin_tasks, confirm_large=confirm_large)
     return run_study(
         runs,
         out_dir if out_dir is not None else st.output_dir,
@@ -381,6 +473,8 @@ def run_config_study(
         on_start=on_start,
         manifest={"config": config.model_dump(mode="json")},
         max_parallel_bases=st.max_parallel_bases,
+        wait=wait,
+        scheduler_timeout=st.scheduler_timeout_s,
     )
 
 

@@ -11,14 +11,16 @@ from typing import Any
 import xarray as xr
 
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.io.results import to_json
+from slabtrack.io.results import to_json, verify_netcdf
 from slabtrack.io.tables import write_csv
 from slabtrack.study.store import RUNS_FOLDER
 
 
-def list_runs(out_dir: str | Path) -> list[dict[str, Any]]:
+def list_runs(out_dir: str | Path, verify: bool = True) -> list[dict[str, Any]]:
     """One row per stored run of a study folder: name, sweep, task, parameters, seed, wall time, version,
-    and every scalar (0-d) data variable.  Reads attributes and scalars only (files are opened lazily)."""
+    every scalar (0-d) data variable, and ``status``: ``ok``, or ``corrupt`` with the reason in
+    ``error`` (a truncated, empty or garbage file, damaged attributes, data that do not match the
+    recorded checksum — checked when ``verify``)."""
     folder = Path(out_dir)
     runs_dir = folder / RUNS_FOLDER if (folder / RUNS_FOLDER).is_dir() else folder
     if not runs_dir.is_dir():
@@ -27,27 +29,41 @@ def list_runs(out_dir: str | Path) -> list[dict[str, Any]]:
     for path in sorted(runs_dir.glob("*.nc")):
         if path.name.startswith("."):
             continue
-        with xr.open_dataset(path) as ds:
-            attrs = dict(ds.attrs)
-            row: dict[str, Any] = {
-                "name": attrs.get("run_name", path.stem),
-                "sweep": attrs.get("sweep", ""),
-                "task": attrs.get("task", ""),
-            }
-            for k, v in json.loads(attrs.get("params_json", "{}")).items():
-                row[k] = v if not isinstance(v, (dict, list)) else to_json(v)
-            for k, v in json.loads(attrs.get("options_json", "{}")).items():
-                row[f"option.{k}"] = v if not isinstance(v, (dict, list)) else to_json(v)
-            row["seed"] = attrs.get("seed")
-            row["wall_time_s"] = attrs.get("wall_time_s")
-            row["slabtrack_version"] = attrs.get("slabtrack_version")
-            row["created_utc"] = attrs.get("created_utc")
-            for var in ds.data_vars:
-                if ds[var].ndim == 0:
-                    val = ds[var].values.item()
-                    row[str(var)] = val.decode() if isinstance(val, bytes) else val
+        reason = verify_netcdf(path) if verify else None
+        row = None
+        if reason is None:
+            try:
+                row = _row(path)
+            except Exception as err:  # noqa: BLE001 — a damaged file is reported, not fatal
+                reason = f"unreadable ({type(err).__name__}: {' '.join(str(err).split())[:120]})"
+        if row is None:
+            row = {"name": path.stem, "status": "corrupt", "error": reason}
         rows.append(row)
     return rows
+
+
+def _row(path: Path) -> dict[str, Any]:
+    with xr.open_dataset(path) as ds:
+        attrs = dict(ds.attrs)
+        row: dict[str, Any] = {
+            "name": attrs.get("run_name", path.stem),
+            "sweep": attrs.get("sweep", ""),
+            "task": attrs.get("task", ""),
+        }
+        for k, v in json.loads(attrs.get("params_json", "{}")).items():
+            row[k] = v if not isinstance(v, (dict, list)) else to_json(v)
+        for k, v in json.loads(attrs.get("options_json", "{}")).items():
+            row[f"option.{k}"] = v if not isinstance(v, (dict, list)) else to_json(v)
+        row["seed"] = attrs.get("seed")
+        row["wall_time_s"] = attrs.get("wall_time_s")
+        row["slabtrack_version"] = attrs.get("slabtrack_version")
+        row["created_utc"] = attrs.get("created_utc")
+        for var in ds.data_vars:
+            if ds[var].ndim == 0:
+                val = ds[var].values.item()
+                row[str(var)] = val.decode() if isinstance(val, bytes) else val
+    row["status"] = "ok"
+    return row
 
 
 def write_summary_csv(rows: Sequence[dict[str, Any]], target: str | Path) -> Path:

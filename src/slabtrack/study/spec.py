@@ -21,7 +21,7 @@ from slabtrack.config.modal import EXECUTION_ONLY_FIELDS
 from slabtrack.config.study import SweepConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.io.results import to_json
-from slabtrack.study.tasks import resolve_task
+from slabtrack.study.tasks import check_task_allowed, resolve_task
 
 #: Config sections that define the dynamic track model and therefore its modal basis (a task adds
 #: its own with a ``basis_sections(options)`` attribute, e.g. ``rc`` for a cracked panel).
@@ -121,27 +121,39 @@ def make_run(
     params: dict[str, Any] | None = None,
     options: dict[str, Any] | None = None,
     field_prefix: str = "",
+    allow_plugin_tasks: bool = True,
 ) -> RunSpec:
     """Validate ``base`` with the dotted ``params`` applied and return the run; bad values raise
-    :class:`SlabtrackInputError` naming ``<field_prefix>.<field>``."""
+    :class:`SlabtrackInputError` naming ``<field_prefix>.<field>``.  ``allow_plugin_tasks=False``
+    refuses a task outside slabtrack before importing it (configs read from files)."""
     params = dict(params or {})
+    task_field = f"{field_prefix}.task" if field_prefix else "task"
+    check_task_allowed(task, allow_plugin_tasks, task_field)
     try:
         cfg = base.updated(nested_changes(params)) if params else base
     except SlabtrackInputError as err:
         field_name = f"{field_prefix}.{err.field}" if field_prefix else err.field
         raise SlabtrackInputError(field_name, err.message) from None
-    resolve_task(task, field=f"{field_prefix}.task" if field_prefix else "task")
+    resolve_task(task, field=task_field)
     dump = cfg.model_dump(mode="json")
     dump.pop("study", None)
     return RunSpec(sweep=sweep, task=task, params=params, config=dump, options=dict(options or {}))
 
 
-def expand_sweep(base: SlabtrackConfig, sweep: SweepConfig) -> list[RunSpec]:
-    """All runs of one sweep (product or zip of the parameter lists, times the seeds)."""
+def expand_sweep(base: SlabtrackConfig, sweep: SweepConfig, allow_plugin_tasks: bool = False,
+                 max_runs: int | None = None) -> list[RunSpec]:
+    """All runs of one sweep (product or zip of the parameter lists, times the seeds); more than
+    ``max_runs`` raises before any run is built."""
     names = list(sweep.parameters)
     lists = [sweep.parameters[n] for n in names]
     combos: Iterable[tuple[Any, ...]] = itertools.product(*lists) if sweep.combine == "product" else zip(*lists, strict=True)
     prefix = f"study.sweeps.{sweep.name}"
+    check_task_allowed(sweep.task, allow_plugin_tasks, f"{prefix}.task")
+    n = sweep_size(sweep)
+    if max_runs is not None and n > max_runs:
+        raise SlabtrackInputError(
+            f"study.sweeps.{sweep.name}", f"{n} runs exceed study.max_runs = {max_runs}; pass --yes "
+            "(or set study.confirm_large = true) to run them")
     runs = []
     for combo in combos:
         params = dict(zip(names, combo, strict=True))
@@ -149,16 +161,40 @@ def expand_sweep(base: SlabtrackConfig, sweep: SweepConfig) -> list[RunSpec]:
             p = dict(params)
             if seed is not None:
                 p["simulation.seed"] = seed
-            runs.append(make_run(base, sweep.name, sweep.task, p, sweep.options, field_prefix=prefix))
+            runs.append(make_run(base, sweep.name, sweep.task, p, sweep.options, field_prefix=prefix,
+                                 allow_plugin_tasks=allow_plugin_tasks))
     return runs
 
 
-def expand_study(config: SlabtrackConfig, sweeps: Sequence[str] | None = None) -> list[RunSpec]:
-    """The runs of the config's ``[[study.sweeps]]`` (optionally only the named ones)."""
+def sweep_size(sweep: SweepConfig) -> int:
+    """Number of runs of a sweep, without building them."""
+    lengths = [len(v) for v in sweep.parameters.values()]
+    if sweep.combine == "product":
+        n = 1
+        for k in lengths:
+            n *= k
+    else:
+        n = lengths[0] if lengths else 1
+    return n * max(len(sweep.seeds), 1)
+
+
+def expand_study(config: SlabtrackConfig, sweeps: Sequence[str] | None = None, *,
+                 allow_plugin_tasks: bool = False, confirm_large: bool = False) -> list[RunSpec]:
+    """The runs of the config's ``[[study.sweeps]]`` (optionally only the named ones).
+
+    A task outside slabtrack needs ``allow_plugin_tasks`` (a config file must not run code); more than
+    ``study.max_runs`` runs need ``confirm_large`` (or ``study.confirm_large``)."""
     chosen = [s for s in config.study.sweeps if sweeps is None or s.name in sweeps]
     if not chosen:
         raise SlabtrackInputError("study.sweeps", "no sweep defined (add a [[study.sweeps]] table)")
-    runs = [r for s in chosen for r in expand_sweep(config, s)]
+    st = config.study
+    limit = None if (confirm_large or st.confirm_large) else st.max_runs
+    total = sum(sweep_size(s) for s in chosen)
+    if limit is not None and total > limit:
+        raise SlabtrackInputError(
+            "study.sweeps", f"{total} runs exceed study.max_runs = {limit}; pass --yes (or set "
+            "study.confirm_large = true) to run them")
+    runs = [r for s in chosen for r in expand_sweep(config, s, allow_plugin_tasks, limit)]
     check_unique(runs)
     return runs
 

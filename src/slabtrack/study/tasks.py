@@ -8,6 +8,11 @@ of the :class:`Task`, not attributes stuck on a function.
 Tasks are named by string, so only strings cross process boundaries: a built-in short name
 (:data:`BUILTIN_TASKS`, e.g. ``"simulate"``) or ``"package.module:attribute"`` naming a :class:`Task`
 object (the report's sections define theirs that way).
+
+A config file must not be able to run code: a task outside slabtrack (``"package.module:function"``)
+is run only by consent — ``--allow-plugin-tasks`` (``allow_plugins=True``) or a registration in the
+Python entry-point group :data:`PLUGIN_GROUP` (its name is then usable like a built-in one).  Inside
+the slabtrack package only :class:`Task` objects are accepted (:func:`check_task_allowed`).
 """
 
 from __future__ import annotations
@@ -57,10 +62,58 @@ BUILTIN_TASKS: dict[str, str] = {
 }
 
 
+#: Entry-point group through which installed packages register tasks (name → "module:attribute").
+PLUGIN_GROUP = "slabtrack.tasks"
+
+
+def registered_tasks() -> dict[str, str]:
+    """Tasks registered by installed packages in the :data:`PLUGIN_GROUP` entry-point group."""
+    from importlib.metadata import entry_points
+
+    try:
+        return {ep.name: ep.value for ep in entry_points(group=PLUGIN_GROUP)}
+    except Exception:  # noqa: BLE001 — broken package metadata must not break the built-in tasks
+        return {}
+
+
+def _own_module(module_name: str) -> bool:
+    return module_name == "slabtrack" or module_name.startswith("slabtrack.")
+
+
+def check_task_allowed(name: str, allow_plugins: bool = False, field: str = "task") -> None:
+    """Raise :class:`SlabtrackInputError` unless ``name`` may run without importing foreign code: a
+    built-in or registered name, a :class:`Task` object of the slabtrack package, or (with
+    ``allow_plugins``) any ``package.module:function``.  Nothing outside slabtrack is imported here."""
+    if not isinstance(name, str):
+        raise SlabtrackInputError(field, f"must be a task name, got {name!r}")
+    if name in BUILTIN_TASKS or allow_plugins:
+        return
+    registered = registered_tasks()
+    if name in registered or name in registered.values():
+        return
+    module_name, sep, attr = name.partition(":")
+    if not sep or not module_name or not attr:
+        return  # resolve_task reports the unknown name
+    if _own_module(module_name):
+        try:
+            obj = getattr(importlib.import_module(module_name), attr)
+        except (ImportError, AttributeError):
+            return  # resolve_task reports it
+        if isinstance(obj, Task):
+            return
+        raise SlabtrackInputError(field, f"{name!r} is not a slabtrack task")
+    raise SlabtrackInputError(
+        field, f"task {name!r} would import and run code from {module_name!r}; pass --allow-plugin-tasks "
+        f"to allow it, or register it in the {PLUGIN_GROUP!r} entry-point group")
+
+
 def resolve_task(name: str, field: str = "task") -> Task:
-    """The :class:`Task` for a built-in short name or ``"package.module:attribute"``.  A plain function
-    found there becomes a task without a basis."""
-    target = BUILTIN_TASKS.get(name, name)
+    """The :class:`Task` for a built-in or registered short name or ``"package.module:attribute"``.  A
+    plain function found there becomes a task without a basis.  (Consent is checked before, by
+    :func:`check_task_allowed`: this imports the module.)"""
+    target = BUILTIN_TASKS.get(name)
+    if target is None:
+        target = registered_tasks().get(name, name) if ":" not in name else name
     module_name, sep, attr = target.partition(":")
     if not sep or not module_name or not attr:
         known = ", ".join(BUILTIN_TASKS)
