@@ -1,9 +1,14 @@
 """The ``slabtrack`` command line.  Each command parses options, calls the library and formats the
-result; no physics here.  Bad input becomes one line on stderr and exit code 2, never a traceback."""
+result; no physics here.  Bad input becomes one line on stderr and exit code 2, a failed numerical
+self-check exit code 3, never a traceback (``SLABTRACK_DEBUG=1`` shows one for an internal error, which
+exits 1).  Every command uses one idiom: ``register(app)`` adding functions whose options are
+``Annotated[..., typer.Option(...)]``."""
 
 from __future__ import annotations
 
+import os
 import sys
+from typing import Annotated
 
 import click
 import typer
@@ -18,6 +23,8 @@ from slabtrack.cli import (
     study_cmds,
     track_cmds,
 )
+from slabtrack.cli.common import set_cli_quiet
+from slabtrack.config.base import buffer_warnings, flush_warnings
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 
 try:  # typer >= 0.2x vendors its own click: catch its exception classes as well as click's.
@@ -41,8 +48,11 @@ app = typer.Typer(
 
 @app.callback(invoke_without_command=True)
 def _root(
-    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+    version: Annotated[bool, typer.Option("--version", help="Print the version and exit.", is_eager=True)] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No warnings or progress on stderr.")] = False,
 ) -> None:
+    if quiet:
+        set_cli_quiet(True)
     if version:
         typer.echo(__version__)
         raise typer.Exit()
@@ -53,22 +63,87 @@ for _module in (static_cmds, rc_cmds, track_cmds, mesh_cmds, dynamics_cmds, stre
 
 
 def _fail(message: str, code: int = 2) -> int:
+    _failed[0] = code in (2, 3)
     sys.stderr.write(f"error: {' '.join(message.split())}\n")
     return code
 
 
+def _repeated_option(command: click.Command, args: list[str]) -> str | None:
+    """The first option given twice that takes one value (click would silently keep the last)."""
+    ctx_cmd = command
+    seen: set[str] = set()
+    for arg in args:
+        if arg == "--":
+            break
+        if isinstance(ctx_cmd, click.Group) and not arg.startswith("-"):
+            sub = ctx_cmd.commands.get(arg)
+            if sub is not None:
+                ctx_cmd, seen = sub, set()
+                continue
+        if not arg.startswith("--"):
+            continue
+        name = arg.split("=", 1)[0]
+        param = next((p for p in ctx_cmd.params if name in getattr(p, "opts", ()) + getattr(p, "secondary_opts", ())), None)
+        if param is None or getattr(param, "multiple", False):
+            continue
+        if param.name in seen:
+            return name
+        seen.add(param.name)
+    return None
+
+
+def _missing_message(err: click.exceptions.MissingParameter) -> str:
+    param = err.param
+    if param is None:
+        return err.format_message()
+    if isinstance(param, click.Argument):
+        name = (param.metavar or param.name or "argument").upper()
+        return f"{name}: missing argument; pass {name}"
+    flag = param.opts[0]
+    meta = "FOLDER" if flag == "--out" else ("FILE" if flag == "--config" else "VALUE")
+    return f"{flag}: is required; pass {flag} {meta}"
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit code."""
+    """Entry point of the console script; returns the exit code.  Warnings about unusual values are
+    held back until the input is accepted (a rejected input prints its error line only)."""
+    buffer_warnings(True)
+    try:
+        code = _main(argv)
+    finally:
+        if _failed[0]:
+            flush_warnings(discard=True)
+        buffer_warnings(False)
+    return code
+
+
+_failed = [False]
+
+
+def _main(argv: list[str] | None) -> int:
     command = typer.main.get_command(app)
-    args = sys.argv[1:] if argv is None else argv
+    args = list(sys.argv[1:] if argv is None else argv)
     if not args:
         args = ["--help"]
+    # --quiet is accepted after the command name too (it is an option of the root command)
+    head, sep, tail = (args[: args.index("--")], ["--"], args[args.index("--") + 1:]) if "--" in args else (args, [], [])
+    quiet = "--quiet" in head
+    args = [a for a in head if a != "--quiet"] + sep + tail
+    set_cli_quiet(quiet)
+    _failed[0] = False
+    if quiet and not args:
+        args = ["--help"]
     try:
+        twice = _repeated_option(command, args)
+        if twice is not None:
+            return _fail(f"{twice}: given more than once")
         result = command.main(args=args, prog_name="slabtrack", standalone_mode=False)
     except SlabtrackInputError as err:
         return _fail(f"{err.field}: {err.message}")
     except _exc("NoSuchOption") as err:
         return _fail(err.format_message())
+    except _exc("MissingParameter") as err:
+        return _fail(_missing_message(err))
     except _exc("BadParameter") as err:
         name = err.param.opts[0] if err.param is not None and err.param.opts else (err.param_hint or "")
         return _fail(f"{name}: {err.message}" if name else err.format_message())
@@ -80,6 +155,17 @@ def main(argv: list[str] | None = None) -> int:
         return err.exit_code
     except NumericalCheckError as err:
         return _fail(str(err), 3)
+    except KeyboardInterrupt:
+        return _fail("interrupted", 130)
+    except OSError as err:  # a file system problem met while writing results (disk full, permissions)
+        if os.environ.get("SLABTRACK_DEBUG"):
+            raise
+        where = err.filename or "output"
+        return _fail(f"{where}: {err.strerror or err}")
+    except Exception as err:  # noqa: BLE001 — a bug: one line, the traceback on request
+        if os.environ.get("SLABTRACK_DEBUG"):
+            raise
+        return _fail(f"internal error ({type(err).__name__}: {err}); rerun with SLABTRACK_DEBUG=1 for the traceback", 1)
     if isinstance(result, int):
         return result
     return 0

@@ -9,16 +9,36 @@ from typing import Annotated, Any
 
 import typer
 
-from slabtrack.cli.common import config_from_options, console, emit_json, progress_bar
+from slabtrack.cli.common import (
+    check_cache_dir,
+    check_output_dir,
+    config_from_options,
+    console,
+    emit_json,
+    progress_bar,
+)
 from slabtrack.errors import SlabtrackInputError
 
 _STATES = ("uncracked", "cracked_short", "cracked_long")
+
+#: Passages of a contact study above which ``--yes`` is needed (runaway guard; ≈ 1 s each in 2D).
+MAX_PASSAGES = 5000
+#: Largest speed accepted at the CLI, km/h (the config's hard limit is 200 m/s = 720 km/h).
+MAX_SPEED_KMH = 720.0
 
 
 def _check_speed(v: float, field: str = "--speed") -> float:
     if not v > 0 or v != v or v == float("inf"):
         raise SlabtrackInputError(field, f"must be a finite speed > 0 km/h, got {v}")
+    if v > MAX_SPEED_KMH:
+        raise SlabtrackInputError(field, f"must be ≤ {MAX_SPEED_KMH:g} km/h, got {v:g}")
     return v / 3.6
+
+
+def _check_seed(seed: int | None, field: str = "--seed") -> int | None:
+    if seed is not None and not 0 <= seed <= 2**32 - 1:
+        raise SlabtrackInputError(field, f"must be an integer between 0 and 2**32 - 1, got {seed}")
+    return seed
 
 
 def _check_class(c: str) -> str:
@@ -70,8 +90,9 @@ def register(app: typer.Typer) -> None:
         cls = _check_class(track_class) if track_class is not None else None
         mdl = _check_model(model)
         state = _check_state(panel_state)
-        if time_step is not None and not time_step > 0:
-            raise SlabtrackInputError("--time-step", f"must be > 0, got {time_step}")
+        _check_seed(seed)
+        if time_step is not None and not (time_step > 0 and time_step < float("inf")):
+            raise SlabtrackInputError("--time-step", f"must be a finite number > 0, got {time_step}")
         cfg = config_from_options(
             config,
             design={"panel_class": panel_class, "t1": t1, "t2": t2},
@@ -83,10 +104,12 @@ def register(app: typer.Typer) -> None:
         except SlabtrackInputError as err:
             raise SlabtrackInputError("--time-step" if time_step is not None else err.field, err.message) from None
         sim = cfg.simulation
-        with progress_bar("modal basis", None, enabled=not json_out):
+        check_output_dir(out, "--out")
+        check_cache_dir(cfg)
+        with progress_bar("modal basis", None):
             tb = track_and_basis(cfg, state, sim.model)
         n_chunks = 20
-        with progress_bar("passage", n_chunks, enabled=not json_out) as advance:
+        with progress_bar("passage", n_chunks) as advance:
             passage = run_passage(cfg, cfg.irregularity.track_class, sim.speed, sim.seed, state, sim.model,
                                   track_basis=tb, progress=advance, n_chunks=n_chunks)
         s = passage.summary()
@@ -131,6 +154,7 @@ def register(app: typer.Typer) -> None:
         classes: Annotated[str, typer.Option("--classes", help="Track classes, e.g. ABCDE.")] = "ABCDE",
         panel_states: Annotated[str, typer.Option("--panel-states", help="Comma-separated panel states.")] = ",".join(_STATES),
         base_seed: Annotated[int, typer.Option("--seed", help="Seed of realisation 1 (then +1, +2, …).")] = 1,
+        yes: Annotated[bool, typer.Option("--yes", help=f"Run more than {MAX_PASSAGES} passages.")] = False,
         json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
     ) -> int:
         """Paper Fig. 8 and Tables 6–7: max contact force / P_0 for track classes A–E, speeds and panel
@@ -146,6 +170,7 @@ def register(app: typer.Typer) -> None:
         mdl = _check_model(model)
         if realisations < 2:
             raise SlabtrackInputError("--realisations", f"must be ≥ 2 (a standard deviation is reported), got {realisations}")
+        _check_seed(base_seed)
         try:
             v_list = [_check_speed(float(s)) * 3.6 for s in speeds.split(",") if s.strip()]
         except ValueError:
@@ -154,12 +179,25 @@ def register(app: typer.Typer) -> None:
             raise SlabtrackInputError("--speeds", "no speed given")
         cls_list = [_check_class(c) for c in classes.replace(",", "") if c.strip()]
         st_list = [_check_state(s.strip()) for s in panel_states.split(",") if s.strip()]
+        if not cls_list:
+            raise SlabtrackInputError("--classes", "no track class given")
+        if not st_list:
+            raise SlabtrackInputError("--panel-states", "no panel state given")
+        if len(set(v_list)) != len(v_list) or len(set(cls_list)) != len(cls_list) or len(set(st_list)) != len(st_list):
+            raise SlabtrackInputError("--speeds", "speeds, classes and panel states must each be distinct")
+        n_passages = realisations * len(v_list) * len(cls_list) * len(st_list)
+        _check_seed(base_seed + realisations - 1, "--seed")
+        if not yes and n_passages > MAX_PASSAGES:
+            raise SlabtrackInputError("--realisations", f"{realisations} realisations make {n_passages} passages "
+                                      f"(more than {MAX_PASSAGES}); pass --yes to run them")
         cfg = config_from_options(config)
         check_time_step(cfg)
+        check_output_dir(out, "--out")
+        check_cache_dir(cfg)
         tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,
                                     realisations=realisations, base_seed=base_seed, model=mdl)
         records = []
-        with progress_bar("contact study", len(tasks), enabled=not json_out) as advance:
+        with progress_bar("contact study", len(tasks)) as advance:
             for task in tasks:
                 tb = track_and_basis(cfg, task["panel_state"], mdl)
                 kw = {k: v for k, v in task.items() if k != "realisation"}

@@ -9,7 +9,7 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from slabtrack.cli.common import config_from_options, console, emit_json
+from slabtrack.cli.common import check_output_dir, config_from_options, console, emit_json, status
 from slabtrack.errors import SlabtrackInputError
 
 
@@ -69,6 +69,8 @@ def register(app: typer.Typer) -> None:
             design={"panel_class": panel_class, "t1": t1, "t2": t2},
             track={"mesh": {"element_size": element_size}} if element_size is not None else None,
         )
+        check_output_dir(out, "--out")
+        status("export-vtk: building the 3D track model")
         model = build_track3d(cfg)
         files = [str(vtk.write_mesh(out / "track_mesh.vtu", model))]
         summary: dict = {"n_dofs": int(model.n_dofs), "files": files}

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
-from slabtrack.cli.common import console, emit_json
+from slabtrack.cli.common import check_output_dir, console, emit_json, status
 from slabtrack.config import SlabtrackConfig, load_config
 from slabtrack.errors import SlabtrackInputError
+
+#: |moment| accepted, N·m/m (as the hard limit of ``rc.moment_per_m``).
+MAX_MOMENT = 1e7
 
 rc_app = typer.Typer(
     help="Reinforced-concrete panel (Eurocode 2): cracked stiffness, steel stress, crack width, restraint, "
@@ -40,21 +43,20 @@ class StateOpt(StrEnum):
     II = "II"
 
 
-_CONFIG = typer.Option(None, "--config", help="TOML config file (defaults: the paper's case).")
-_CLASS = typer.Option(None, "--panel-class", help="Panel concrete class, e.g. C25/30.")
-_T1 = typer.Option(None, "--t1", help="Panel thickness, m.")
-_COVER = typer.Option(None, "--cover", help="Concrete cover to the outer bars, m.")
-_PHI = typer.Option(None, "--bar-diameter", help="Bar diameter, m.")
-_SPACING = typer.Option(None, "--spacing", help="Bar spacing, m.")
-_JSON = typer.Option(False, "--json", help="Print one JSON document.")
-_RESTRAINT = typer.Option(RestraintOpt.none, "--restraint", help="External restraint bound.")
-_TERM = typer.Option(TermOpt.long, "--term", help="Short- or long-term (creep, shrinkage, k_t).")
-_STATE = typer.Option(StateOpt.auto, "--state", help="auto (cracks if f_ctm,fl is reached), I or II.")
-_OUT = typer.Option(Path("rc_studies"), "--out", help="Output directory for CSV and PNG files.")
-_NO_PLOTS = typer.Option(False, "--no-plots", help="Write the CSV files only.")
-_MOMENT = typer.Option(
-    None, "--moment", help="Bending moment per metre width, N·m/m (default 9720: the paper's max. lateral moment)."
-)
+_Config = Annotated[Path | None, typer.Option("--config", help="TOML config file (defaults: the paper's case).")]
+_Class = Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")]
+_T1 = Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")]
+_Cover = Annotated[float | None, typer.Option("--cover", help="Concrete cover to the outer bars, m.")]
+_Phi = Annotated[float | None, typer.Option("--bar-diameter", help="Bar diameter, m.")]
+_Spacing = Annotated[float | None, typer.Option("--spacing", help="Bar spacing, m.")]
+_Json = Annotated[bool, typer.Option("--json", help="Print one JSON document.")]
+_Restraint = Annotated[RestraintOpt, typer.Option("--restraint", help="External restraint bound.")]
+_Term = Annotated[TermOpt, typer.Option("--term", help="Short- or long-term (creep, shrinkage, k_t).")]
+_State = Annotated[StateOpt, typer.Option("--state", help="auto (cracks if f_ctm,fl is reached), I or II.")]
+_Out = Annotated[Path, typer.Option("--out", help="Output directory for CSV and PNG files.")]
+_NoPlots = Annotated[bool, typer.Option("--no-plots", help="Write the CSV files only.")]
+_Moment = Annotated[float | None, typer.Option(
+    "--moment", help="Bending moment per metre width, N·m/m (default 9720: the paper's max. lateral moment).")]
 
 
 def _config(
@@ -81,18 +83,24 @@ def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
     M = cfg.rc.moment_per_m if value is None else value
     if M != M or M in (float("inf"), float("-inf")):
         raise SlabtrackInputError("moment", f"must be a finite number, got {value!r}")
+    if abs(M) > MAX_MOMENT:
+        raise SlabtrackInputError("moment", f"must be within ±{MAX_MOMENT:g} N·m/m (the limit of rc.moment_per_m), got {M:g}")
+    if value is not None:
+        from slabtrack.config.base import warn_if_unusual
+
+        warn_if_unusual("--moment", float(M), (-1e5, 1e5), "N·m/m")
     return float(M)
 
 
 @rc_app.command("stiffness")
 def stiffness_cmd(
-    panel_class: str = _CLASS,
-    t1: float = _T1,
-    cover: float = _COVER,
-    bar_diameter: float = _PHI,
-    spacing: float = _SPACING,
-    config: Path = _CONFIG,
-    json_out: bool = _JSON,
+    panel_class: _Class = None,
+    t1: _T1 = None,
+    cover: _Cover = None,
+    bar_diameter: _Phi = None,
+    spacing: _Spacing = None,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Bending stiffness per metre, State I and State II short/long term (paper Table 9)."""
     from slabtrack.rc.section import section_stiffness
@@ -128,17 +136,17 @@ def stiffness_cmd(
 
 @rc_app.command("check")
 def check_cmd(
-    panel_class: str = _CLASS,
-    t1: float = _T1,
-    moment: float = _MOMENT,
-    restraint: RestraintOpt = _RESTRAINT,
-    term: TermOpt = _TERM,
-    state: StateOpt = _STATE,
-    cover: float = _COVER,
-    bar_diameter: float = _PHI,
-    spacing: float = _SPACING,
-    config: Path = _CONFIG,
-    json_out: bool = _JSON,
+    panel_class: _Class = None,
+    t1: _T1 = None,
+    moment: _Moment = None,
+    restraint: _Restraint = RestraintOpt.none,
+    term: _Term = TermOpt.long,
+    state: _State = StateOpt.auto,
+    cover: _Cover = None,
+    bar_diameter: _Phi = None,
+    spacing: _Spacing = None,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre."""
     from slabtrack.rc.check import check_panel
@@ -163,13 +171,13 @@ def check_cmd(
 
 @rc_app.command("min-steel")
 def min_steel_cmd(
-    panel_class: str = _CLASS,
-    t1: float = _T1,
-    moment: float = _MOMENT,
-    restraint: RestraintOpt = _RESTRAINT,
-    cover: float = _COVER,
-    config: Path = _CONFIG,
-    json_out: bool = _JSON,
+    panel_class: _Class = None,
+    t1: _T1 = None,
+    moment: _Moment = None,
+    restraint: _Restraint = RestraintOpt.none,
+    cover: _Cover = None,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Minimum steel per panel and its CO2 for each bar diameter (paper Fig. 17)."""
     from slabtrack.rc.min_steel import min_steel_search
@@ -196,10 +204,10 @@ def min_steel_cmd(
 
 @rc_app.command("equivalent")
 def equivalent_cmd(
-    panel_class: str = _CLASS,
-    t1: float = _T1,
-    config: Path = _CONFIG,
-    json_out: bool = _JSON,
+    panel_class: _Class = None,
+    t1: _T1 = None,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Equivalent homogeneous panel (E, t) for the dynamic model: uncracked, cracked short/long term."""
     from slabtrack.rc.equivalent import equivalent_panel_properties
@@ -215,17 +223,20 @@ def equivalent_cmd(
 
 @rc_app.command("studies")
 def studies_cmd(
-    out: Path = _OUT,
-    moment: float = _MOMENT,
-    no_plots: bool = _NO_PLOTS,
-    config: Path = _CONFIG,
-    json_out: bool = _JSON,
+    out: _Out = Path("rc_studies"),
+    moment: _Moment = None,
+    no_plots: _NoPlots = False,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Table 9 and Figs. 13–17 of the paper as CSV + PNG."""
     from slabtrack.rc.parametric import write_studies
 
     cfg = _config(config)
-    paths = write_studies(cfg, out, _moment(moment, cfg), plots=not no_plots)
+    m = _moment(moment, cfg)
+    check_output_dir(out, "--out")
+    status("rc studies: Table 9 and Figs 13–17")
+    paths = write_studies(cfg, out, m, plots=not no_plots)
     if json_out:
         emit_json({"files": [str(p) for p in paths]})
         return

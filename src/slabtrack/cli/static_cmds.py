@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.table import Table
 
-from slabtrack.cli.common import config_from_options, console, emit_json
+from slabtrack.cli.common import check_output_dir, config_from_options, conflict, console, emit_json, status
 from slabtrack.errors import SlabtrackInputError
 
 #: Paper Table 5 (17 t): class -> (CO2 kg/m, t1 cm, w1 m, t2 cm, w2 m).
@@ -19,9 +20,13 @@ PAPER_TABLE5 = {
     "C50/60": (152.0, 18.0, 2.6, 9.0, 3.2),
 }
 
-_CONFIG_OPT = typer.Option(None, "--config", help="TOML config file (see docs/config_reference.md).")
-_JSON_OPT = typer.Option(False, "--json", help="Print one JSON document on stdout.")
-_OUT_OPT = typer.Option(..., "--out", help="Output directory for PNG + CSV (+ JSON with --json).")
+_Config = Annotated[Path | None, typer.Option("--config", help="TOML config file (see docs/config_reference.md).")]
+_Json = Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout.")]
+_Out = Annotated[Path, typer.Option("--out", help="Output directory for PNG + CSV (+ JSON with --json).")]
+_AxleLoad = Annotated[float | None, typer.Option("--axle-load", help="Axle load, tonnes (default: [static.load], 17 t).")]
+
+#: Axle loads accepted at the CLI, tonnes (the config's hard limits are 0.1–100 t).
+AXLE_LOAD_RANGE_T = (0.1, 100.0)
 
 
 def _short(name: str) -> str:
@@ -33,6 +38,9 @@ def _short(name: str) -> str:
 def _axle_kg(tonnes: float, name: str = "--axle-load") -> float:
     if not (isinstance(tonnes, (int, float)) and math.isfinite(tonnes) and tonnes > 0):
         raise SlabtrackInputError(name, f"axle load must be a finite number of tonnes > 0, got {tonnes!r}")
+    lo, hi = AXLE_LOAD_RANGE_T
+    if not lo <= tonnes <= hi:
+        raise SlabtrackInputError(name, f"axle load must be between {lo:g} and {hi:g} t, got {tonnes:g}")
     return float(tonnes) * 1000.0
 
 
@@ -45,25 +53,26 @@ def _positive(name: str, value: float | None) -> float | None:
 
 
 def _out_dir(out: Path) -> Path:
-    if out.exists() and not out.is_dir():
-        raise SlabtrackInputError("--out", f"{out} exists and is not a directory")
+    check_output_dir(out, "--out")
     return out
 
 
 def check_cmd(
-    panel_class: str = typer.Option(None, "--panel-class", help="Panel concrete class, e.g. C25/30."),
-    t1: float = typer.Option(None, "--t1", help="Panel thickness, m."),
-    t2: float = typer.Option(None, "--t2", help="Roadbed thickness, m (use --single-layer for none)."),
-    w1: float = typer.Option(None, "--w1", help="Panel width, m (default 2.6)."),
-    w2: float = typer.Option(None, "--w2", help="Roadbed width, m (default 3.2)."),
-    axle_load: float = typer.Option(None, "--axle-load", help="Axle load, tonnes (default: [static.load], 17 t)."),
-    single_layer: bool = typer.Option(False, "--single-layer", help="Single-layer variant (no roadbed)."),
-    config: Path = _CONFIG_OPT,
-    json_out: bool = _JSON_OPT,
+    panel_class: Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")] = None,
+    t1: Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")] = None,
+    t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m (use --single-layer for none).")] = None,
+    w1: Annotated[float | None, typer.Option("--w1", help="Panel width, m (default 2.6).")] = None,
+    w2: Annotated[float | None, typer.Option("--w2", help="Roadbed width, m (default 3.2).")] = None,
+    axle_load: _AxleLoad = None,
+    single_layer: Annotated[bool, typer.Option("--single-layer", help="Single-layer variant (no roadbed).")] = False,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2."""
     from slabtrack.static.check import check_design
 
+    if single_layer and t2 is not None:
+        raise conflict("--single-layer", "--t2", "the single-layer variant has no roadbed")
     if axle_load is not None:
         _axle_kg(axle_load)
     given = {"--t1": _positive("--t1", t1), "--t2": _positive("--t2", t2), "--w1": _positive("--w1", w1),
@@ -101,9 +110,9 @@ def check_cmd(
 
 
 def optimise_cmd(
-    axle_load: float = typer.Option(None, "--axle-load", help="Axle load, tonnes (default: [static.load], 17 t)."),
-    config: Path = _CONFIG_OPT,
-    json_out: bool = _JSON_OPT,
+    axle_load: _AxleLoad = None,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours."""
     from slabtrack.static.optimise import best_design, optimise_classes
@@ -144,11 +153,11 @@ def optimise_cmd(
 
 
 def feasibility_map_cmd(
-    out: Path = _OUT_OPT,
-    axle_load: float = typer.Option(None, "--axle-load", help="Axle load, tonnes (default: [static.load], 17 t)."),
-    points: int = typer.Option(200, "--points", help="Grid points per axis."),
-    config: Path = _CONFIG_OPT,
-    json_out: bool = _JSON_OPT,
+    out: _Out,
+    axle_load: _AxleLoad = None,
+    points: Annotated[int, typer.Option("--points", help="Grid points per axis.")] = 200,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Paper Fig. 6: pass/fail map in (t1, t2) per panel class with boundaries, kinks and optima."""
     from slabtrack.static.feasibility import feasibility_map
@@ -157,9 +166,10 @@ def feasibility_map_cmd(
         _axle_kg(axle_load)
     if points < 2 or points > 2000:
         raise SlabtrackInputError("--points", f"must be between 2 and 2000, got {points}")
-    out = _out_dir(out)
     cfg = config_from_options(config)
+    out = _out_dir(out)
     axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
+    status(f"feasibility-map: {points} × {points} designs per panel class")
     fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
     stem = f"fig6_feasibility_{axle / 1000:g}t"
     files = [fm.plot(out / f"{stem}.png"), fm.to_csv(out / f"{stem}.csv")]
@@ -178,12 +188,12 @@ def feasibility_map_cmd(
 
 
 def axle_load_study_cmd(
-    out: Path = _OUT_OPT,
-    min_load: float = typer.Option(15.0, "--min", help="Smallest axle load, tonnes."),
-    max_load: float = typer.Option(30.0, "--max", help="Largest axle load, tonnes."),
-    step: float = typer.Option(1.0, "--step", help="Axle-load step, tonnes."),
-    config: Path = _CONFIG_OPT,
-    json_out: bool = _JSON_OPT,
+    out: _Out,
+    min_load: Annotated[float, typer.Option("--min", help="Smallest axle load, tonnes.")] = 15.0,
+    max_load: Annotated[float, typer.Option("--max", help="Largest axle load, tonnes.")] = 30.0,
+    step: Annotated[float, typer.Option("--step", help="Axle-load step, tonnes.")] = 1.0,
+    config: _Config = None,
+    json_out: _Json = False,
 ) -> None:
     """Paper Fig. 7: optimal t1, t2 and CO2 per panel class against the axle load."""
     import numpy as np
@@ -195,11 +205,13 @@ def axle_load_study_cmd(
         raise SlabtrackInputError("--max", "must not be below --min")
     if not (math.isfinite(step) and step > 0):
         raise SlabtrackInputError("--step", f"must be > 0, got {step!r}")
+    n_loads = math.floor((hi - lo + 1e-6) / (step * 1000.0)) + 1  # before allocating anything
+    if n_loads > 200:
+        raise SlabtrackInputError("--step", f"{n_loads} axle loads requested (at most 200)")
     loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * 1000.0))
-    if len(loads) > 200:
-        raise SlabtrackInputError("--step", "more than 200 axle loads requested")
-    out = _out_dir(out)
     cfg = config_from_options(config)
+    out = _out_dir(out)
+    status(f"axle-load-study: {len(loads)} axle loads")
     st = axle_load_study(cfg, loads)
     files = [st.plot(out / "fig7_axle_load_study.png"), st.to_csv(out / "fig7_axle_load_study.csv")]
     if json_out:

@@ -4,24 +4,32 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
-from slabtrack.cli.common import config_from_options, console, emit_json, progress_bar
+from slabtrack.cli.common import (
+    check_cache_dir,
+    check_output_dir,
+    config_from_options,
+    console,
+    emit_json,
+    progress_bar,
+)
 from slabtrack.errors import SlabtrackInputError
 
-_CONFIG = typer.Option(None, "--config", help="TOML configuration file.")
-_OUT_STRESS = typer.Option(None, "--out", help="Folder for maps (PNG), VTK and netCDF.")
-_OUT_STUDY = typer.Option(None, "--out", help="Folder for Fig. 12 (PNG), CSV and JSON.")
+_Config = Annotated[Path | None, typer.Option("--config", help="TOML configuration file.")]
+_Json = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
 
 
 def _check_common(track_class: str | None, speed: float | None) -> None:
+    from slabtrack.cli.dynamics_cmds import MAX_SPEED_KMH
     from slabtrack.dynamics.irregularity import TRACK_CLASSES
 
     if track_class is not None and track_class not in TRACK_CLASSES:
-        raise SlabtrackInputError("track-class", f"unknown track class {track_class!r} (expected A–E)")
-    if speed is not None and not speed > 0:
-        raise SlabtrackInputError("speed", f"must be > 0 km/h, got {speed}")
+        raise SlabtrackInputError("--track-class", f"unknown track class {track_class!r} (expected A–E)")
+    if speed is not None and not (0 < speed <= MAX_SPEED_KMH):
+        raise SlabtrackInputError("--speed", f"must be a finite speed > 0 and ≤ {MAX_SPEED_KMH:g} km/h, got {speed}")
 
 
 def register(app: typer.Typer) -> None:
@@ -29,18 +37,18 @@ def register(app: typer.Typer) -> None:
 
     @app.command("stress")
     def stress(
-        config: Path | None = _CONFIG,
-        panel_class: str | None = typer.Option(None, "--panel-class", help="Panel concrete class, e.g. C25/30."),
-        t1: float | None = typer.Option(None, "--t1", help="Panel thickness, m."),
-        t2: float | None = typer.Option(None, "--t2", help="Roadbed thickness, m."),
-        track_class: str | None = typer.Option(None, "--track-class", help="Track class A–E (EN 13848-6)."),
-        speed: float | None = typer.Option(None, "--speed", help="Vehicle speed, km/h."),
-        seed: int | None = typer.Option(None, "--seed", help="Irregularity seed."),
-        element_size: float | None = typer.Option(None, "--element-size", help="Shell element size, m."),
-        panel_state: str = typer.Option("uncracked", "--panel-state", help="uncracked, cracked_short, cracked_long."),
-        table8: bool = typer.Option(False, "--table8", help="Also run the realisations of Table 8."),
-        out: Path | None = _OUT_STRESS,
-        json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+        config: _Config = None,
+        panel_class: Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")] = None,
+        t1: Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")] = None,
+        t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")] = None,
+        track_class: Annotated[str | None, typer.Option("--track-class", help="Track class A–E (EN 13848-6).")] = None,
+        speed: Annotated[float | None, typer.Option("--speed", help="Vehicle speed, km/h.")] = None,
+        seed: Annotated[int | None, typer.Option("--seed", help="Irregularity seed.")] = None,
+        element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")] = None,
+        panel_state: Annotated[str, typer.Option("--panel-state", help="uncracked, cracked_short, cracked_long.")] = "uncracked",
+        table8: Annotated[bool, typer.Option("--table8", help="Also run the realisations of Table 8.")] = False,
+        out: Annotated[Path | None, typer.Option("--out", help="Folder for maps (PNG), VTK and netCDF.")] = None,
+        json_out: _Json = False,
     ) -> None:
         """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11)."""
         from slabtrack.codes.ec2 import f_ctm_fl
@@ -49,8 +57,8 @@ def register(app: typer.Typer) -> None:
 
         t0 = time.perf_counter()
         _check_common(track_class, speed)
-        if seed is not None and seed < 0:
-            raise SlabtrackInputError("seed", f"must be ≥ 0, got {seed}")
+        if seed is not None and not 0 <= seed <= 2**32 - 1:
+            raise SlabtrackInputError("--seed", f"must be an integer between 0 and 2**32 - 1, got {seed}")
         cfg = config_from_options(
             config,
             design={"panel_class": panel_class, "t1": t1, "t2": t2},
@@ -61,8 +69,11 @@ def register(app: typer.Typer) -> None:
         from slabtrack.dynamics.passage import PANEL_STATES
 
         if panel_state not in PANEL_STATES:
-            raise SlabtrackInputError("panel-state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
-        field = stress_analysis(cfg, panel_state=panel_state)
+            raise SlabtrackInputError("--panel-state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
+        check_output_dir(out, "--out")
+        check_cache_dir(cfg)
+        with progress_bar("stress: modal basis and passage", None):
+            field = stress_analysis(cfg, panel_state=panel_state)
         s = field.summary()
         cc = cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
         fct = float(f_ctm_fl(cc.f_ctm, cfg.design.t1))
@@ -80,7 +91,7 @@ def register(app: typer.Typer) -> None:
             "meta": field.meta,
         }
         if table8:
-            with progress_bar("Table 8 realisations", cfg.stress.realisations, enabled=not json_out) as adv:
+            with progress_bar("Table 8 realisations", cfg.stress.realisations) as adv:
                 result["table8"] = run_table8(cfg, panel_state=panel_state, progress=adv).to_dict()
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
@@ -100,10 +111,10 @@ def register(app: typer.Typer) -> None:
 
     @app.command("thickness-study")
     def thickness_study_cmd(
-        config: Path | None = _CONFIG,
-        element_size: float | None = typer.Option(None, "--element-size", help="Shell element size of the study, m."),
-        out: Path | None = _OUT_STUDY,
-        json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+        config: _Config = None,
+        element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size of the study, m.")] = None,
+        out: Annotated[Path | None, typer.Option("--out", help="Folder for Fig. 12 (PNG), CSV and JSON.")] = None,
+        json_out: _Json = False,
     ) -> None:
         """Fig. 12: max principal stress vs panel thickness for three bed moduli, against f_ctm,fl."""
         from slabtrack.io.atomic import write_text_atomic
@@ -113,7 +124,9 @@ def register(app: typer.Typer) -> None:
         t0 = time.perf_counter()
         cfg = config_from_options(config, stress={"study_element_size": element_size})
         n = len(cfg.stress.thicknesses) * len(cfg.stress.bed_moduli)
-        with progress_bar("thickness study", n, enabled=not json_out) as adv:
+        check_output_dir(out, "--out")
+        check_cache_dir(cfg)
+        with progress_bar("thickness study", n) as adv:
             study = thickness_study(cfg, progress=adv)
         result = study.to_dict()
         if out is not None:

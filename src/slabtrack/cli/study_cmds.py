@@ -8,8 +8,19 @@ from typing import Annotated, Any
 
 import typer
 
-from slabtrack.cli.common import console, emit_json, err_console, progress_bar
+from slabtrack.cli.common import (
+    check_cache_dir,
+    check_output_dir,
+    check_output_file,
+    conflict,
+    console,
+    emit_json,
+    err_console,
+    progress_bar,
+    status,
+)
 from slabtrack.config import load_config
+from slabtrack.config.base import warn_input
 from slabtrack.errors import SlabtrackInputError
 
 
@@ -38,8 +49,21 @@ class _Bar:
             self._advance = None
 
 
-def _executor(serial: bool) -> str | None:
+def _executor(serial: bool, scheduler: str | None) -> str | None:
+    if serial and scheduler is not None:
+        raise conflict("--serial", "--scheduler", "one runs in this process, the other on a cluster")
+    if scheduler is not None:
+        from slabtrack.study.executor import check_scheduler_address
+
+        check_scheduler_address(scheduler)
     return "serial" if serial else None
+
+
+_Config = Annotated[Path, typer.Option("--config", help="TOML file with study.sweeps tables.")]
+_Scheduler = Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")]
+_Serial = Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")]
+_Wait = Annotated[bool, typer.Option("--wait", help="If another process writes to --out, wait for it instead of failing.")]
+_Json = Annotated[bool, typer.Option("--json", help="Print a JSON summary.")]
 
 
 def register(app: typer.Typer) -> None:
@@ -47,22 +71,36 @@ def register(app: typer.Typer) -> None:
 
     @app.command("study")
     def study_cmd(
-        config: Annotated[Path, typer.Option("--config", help="TOML file with study.sweeps tables.")],
+        config: _Config,
         out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: study.output_dir).")] = None,
-        scheduler: Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")] = None,
-        serial: Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")] = False,
-        json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
+        scheduler: _Scheduler = None,
+        serial: _Serial = False,
+        allow_plugin_tasks: Annotated[bool, typer.Option(
+            "--allow-plugin-tasks", help="Allow sweep tasks named 'package.module:function' (runs that code).")] = False,
+        yes: Annotated[bool, typer.Option("--yes", help="Run a study larger than study.max_runs.")] = False,
+        wait: _Wait = False,
+        json_out: _Json = False,
     ) -> int:
-        """Run the parameter sweeps of a config; completed runs are skipped (resumable)."""
+        """Run the parameter sweeps of a config; completed runs are verified and skipped (resumable)."""
         from slabtrack.study import expand_study, run_config_study
 
+        executor = _executor(serial, scheduler)
         cfg = load_config(config)
-        n_runs = len(expand_study(cfg))
-        bar = _Bar(f"study ({n_runs} runs)", enabled=not json_out)
+        runs = expand_study(cfg, allow_plugin_tasks=allow_plugin_tasks, confirm_large=yes)
+        target = check_output_dir(out if out is not None else Path(cfg.study.output_dir), "--out")
+        if cfg.study.scheduler_address is not None and scheduler is None:
+            from slabtrack.study.executor import check_scheduler_address
+
+            check_scheduler_address(cfg.study.scheduler_address, "study.scheduler_address")
+        if any(r.task in ("simulate", "stress") for r in runs):
+            check_cache_dir(cfg)
+        status(f"study: {len(runs)} runs into {target}")
+        bar = _Bar(f"study ({len(runs)} runs)")
         try:
             res = run_config_study(
-                cfg, out, scheduler_address=scheduler, executor=_executor(serial),
-                progress=bar.advance, on_start=bar.start,
+                cfg, target, scheduler_address=scheduler, executor=executor,
+                progress=bar.advance, on_start=bar.start, allow_plugin_tasks=allow_plugin_tasks,
+                confirm_large=yes, wait=wait,
             )
         finally:
             bar.close()
@@ -73,6 +111,7 @@ def register(app: typer.Typer) -> None:
             "n_skipped": len(res.skipped),
             "n_failed": len(res.failed),
             "failed": res.failed,
+            "recomputed_corrupt": res.recomputed_corrupt,
             "bases_computed": res.bases_computed,
             "executor": res.executor,
             "wall_time_s": res.wall_time_s,
@@ -90,16 +129,29 @@ def register(app: typer.Typer) -> None:
 
     @app.command("results")
     def results_cmd(
-        directory: Annotated[Path, typer.Argument(help="A study (or reproduce) output folder.")],
+        directory: Annotated[Path, typer.Argument(help="A study (or reproduce) output folder.", metavar="DIR")],
         csv: Annotated[Path | None, typer.Option("--csv", help="Write a summary table (one row per run) here.")] = None,
+        strict: Annotated[bool, typer.Option("--strict", help="Exit 2 if any run file is corrupt.")] = False,
         json_out: Annotated[bool, typer.Option("--json", help="Print the runs as a JSON list.")] = False,
     ) -> int:
-        """List the runs stored in a study folder and export a summary CSV."""
+        """List the runs stored in a study folder (corrupt files marked as such) and export a summary CSV."""
         from slabtrack.study import list_runs, write_summary_csv
+        from slabtrack.study.store import manifest_status
 
         if not directory.is_dir():
             raise SlabtrackInputError("DIR", f"not a folder: {directory}")
+        check_output_file(csv, "--csv")
         rows = list_runs(directory)
+        corrupt = [r["name"] for r in rows if r.get("status") == "corrupt"]
+        if corrupt and strict:
+            raise SlabtrackInputError("DIR", f"{len(corrupt)} corrupt run file(s): {', '.join(corrupt[:5])}"
+                                      + (" …" if len(corrupt) > 5 else ""))
+        if corrupt:
+            warn_input("DIR", f"{len(corrupt)} corrupt run file(s), listed with status 'corrupt': "
+                       f"{', '.join(corrupt[:5])}" + (" …" if len(corrupt) > 5 else ""))
+        state = manifest_status(directory)
+        if state == "interrupted":
+            warn_input("DIR", "the study writing this folder was interrupted; run it again to complete it")
         if csv is not None:
             write_summary_csv(rows, csv)
         if json_out:
@@ -107,13 +159,13 @@ def register(app: typer.Typer) -> None:
             return 0
         from rich.table import Table
 
-        table = Table(title=f"{len(rows)} runs in {directory}")
-        for col in ("name", "task", "seed", "wall_time_s"):
+        table = Table(title=f"{len(rows)} runs in {directory}" + (f" ({state})" if state else ""))
+        for col in ("name", "task", "seed", "wall_time_s", "status"):
             table.add_column(col)
         for row in rows:
             wt = row.get("wall_time_s")
             table.add_row(str(row["name"]), str(row.get("task", "")), str(row.get("seed") or ""),
-                          f"{float(wt):.2f}" if wt is not None else "")
+                          f"{float(wt):.2f}" if wt is not None else "", str(row.get("status", "")))
         console.print(table)
         if csv is not None:
             console.print(f"summary written to {csv}")
@@ -124,22 +176,29 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path, typer.Option("--out", help="Output folder (report, figures, run files).")],
         config: Annotated[Path | None, typer.Option("--config", help="TOML config (default: the built-in paper case = examples/paper.toml).")] = None,
         quick: Annotated[bool, typer.Option("--quick", help="Reduced plan (the study.quick table): ≤ 10 min on 2 cores.")] = False,
-        scheduler: Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")] = None,
-        serial: Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")] = False,
-        json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
+        scheduler: _Scheduler = None,
+        serial: _Serial = False,
+        wait: _Wait = False,
+        json_out: _Json = False,
     ) -> int:
         """Run the paper's whole chain and write the reproduction report (HTML + Markdown)."""
         from slabtrack.report import reproduce
+        from slabtrack.study.store import FolderLock
 
+        executor = _executor(serial, scheduler)
         cfg = load_config(config)
-        bar = _Bar("reproduce: runs", enabled=not json_out)
-        try:
-            rep = reproduce(
-                cfg, out, quick=quick, scheduler_address=scheduler, executor=_executor(serial),
-                progress=bar.advance, on_start=bar.start, config_path=config,
-            )
-        finally:
-            bar.close()
+        check_output_dir(out, "--out")
+        check_cache_dir(cfg)
+        status(f"reproduce{' --quick' if quick else ''}: writing to {out}")
+        bar = _Bar("reproduce: runs")
+        with FolderLock(out, wait=wait):
+            try:
+                rep = reproduce(
+                    cfg, out, quick=quick, scheduler_address=scheduler, executor=executor,
+                    progress=bar.advance, on_start=bar.start, config_path=config,
+                )
+            finally:
+                bar.close()
         summary = rep.summary()
         if json_out:
             emit_json(summary)

@@ -9,12 +9,21 @@ from typing import Annotated, Any
 import numpy as np
 import typer
 
-from slabtrack.cli.common import config_from_options, console, emit_json, progress_bar
+from slabtrack.cli.common import (
+    check_cache_dir,
+    check_finite,
+    check_output_dir,
+    config_from_options,
+    conflict,
+    console,
+    emit_json,
+    progress_bar,
+)
 from slabtrack.errors import SlabtrackInputError
 
 
 def _build_model(cfg: Any, model: str, regression: bool = False) -> Any:
-    """The TrackModel of ``cfg``: the 2D beam variant, the 3D model, or the spec §9.3 regression track."""
+    """The TrackModel of ``cfg``: the 2D beam variant, the 3D model, or the 2D regression track."""
     if regression:
         from slabtrack.fe.track2d import build_regression_track2d
 
@@ -45,10 +54,24 @@ def _config(config: Path | None, panel_class, t1, t2, element_size, fmax) -> Any
     )
 
 
-def _solve(cfg: Any, model: Any, show: bool) -> Any:
+def _regression_conflicts(regression: bool, model: str | None, **given: Any) -> None:
+    """The regression track is fixed: options that describe another track cannot go with it."""
+    if model is not None and model.lower() not in ("2d", "3d"):
+        raise SlabtrackInputError("--model", f"must be '2d' or '3d', got {model!r}")
+    if not regression:
+        return
+    if model is not None and model.lower() == "3d":
+        raise conflict("--regression", "--model 3d", "the regression track is a 2D model")
+    for flag, value in given.items():
+        if value is not None:
+            raise conflict("--regression", flag, "the regression track is fixed")
+
+
+def _solve(cfg: Any, model: Any, show: bool = True) -> Any:
     from slabtrack.modal import modal_basis
 
-    with progress_bar("modal basis (real modes)", None, enabled=show) as advance:
+    check_cache_dir(cfg)
+    with progress_bar("modal basis (real modes)", None) as advance:
         return modal_basis(model, cfg.modal, cache=True, progress=advance)
 
 
@@ -63,15 +86,19 @@ def register(app: typer.Typer) -> None:
         t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")] = None,
         element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")] = None,
         fmax: Annotated[float | None, typer.Option("--fmax", help="Cutoff of the complex modes, Hz.")] = None,
-        model: Annotated[str, typer.Option("--model", help="Track model: 3d or 2d.")] = "3d",
-        regression: Annotated[bool, typer.Option("--regression", help="Use the spec §9.3 2D regression track.")] = False,
+        model: Annotated[str | None, typer.Option("--model", help="Track model: 3d (default) or 2d.")] = None,
+        regression: Annotated[bool, typer.Option("--regression", help="Use the 2D regression track of docs/verification.md.")] = False,
         json_out: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
     ) -> int:
         """Complex modal basis of the track below fmax (cached): counts, frequencies, damping ratios."""
         t0 = time.perf_counter()
+        _regression_conflicts(regression, model, **{"--element-size": element_size, "--panel-class": panel_class,
+                                                    "--t1": t1, "--t2": t2})
+        model = model or "3d"
+        check_finite("--fmax", fmax)
         cfg = _config(config, panel_class, t1, t2, element_size, fmax)
         track = _build_model(cfg, model.lower(), regression)
-        basis = _solve(cfg, track, show=not json_out)
+        basis = _solve(cfg, track)
         f = basis.frequencies_hz
         out = {
             "n_dofs": int(track.n_dofs),
@@ -100,8 +127,8 @@ def register(app: typer.Typer) -> None:
     def receptance_cmd(
         out: Annotated[Path, typer.Option("--out", help="Output folder for receptance.csv and receptance.png.")],
         config: Annotated[Path | None, typer.Option("--config", help="TOML configuration file.")] = None,
-        model: Annotated[str, typer.Option("--model", help="Track model: 2d or 3d.")] = "2d",
-        regression: Annotated[bool, typer.Option("--regression", help="Use the spec §9.3 2D regression track.")] = False,
+        model: Annotated[str | None, typer.Option("--model", help="Track model: 2d (default) or 3d.")] = None,
+        regression: Annotated[bool, typer.Option("--regression", help="Use the 2D regression track of docs/verification.md.")] = False,
         x: Annotated[list[float] | None, typer.Option("--x", help="Response point(s) on rail 0, m (repeatable).")] = None,
         x_force: Annotated[float | None, typer.Option("--x-force", help="Force point, m (default: each --x, point FRF).")] = None,
         f_min: Annotated[float, typer.Option("--f-min", help="Lowest frequency, Hz.")] = 10.0,
@@ -116,13 +143,20 @@ def register(app: typer.Typer) -> None:
         from slabtrack.io.results import provenance, to_json
         from slabtrack.modal.receptance import receptance_direct, receptance_modal, write_receptance
 
-        if not f_min > 0:
-            raise SlabtrackInputError("--f-min", f"must be > 0, got {f_min}")
+        _regression_conflicts(regression, model, **{"--element-size": element_size})
+        model = model or "2d"
+        check_finite("--f-min", f_min, positive=True, unit="Hz")
+        check_finite("--f-max", f_max, maximum=1e6, unit="Hz")
         if not f_max > f_min:
             raise SlabtrackInputError("--f-max", f"must be > --f-min, got {f_max}")
-        if n_freq < 2:
-            raise SlabtrackInputError("--n-freq", f"must be ≥ 2, got {n_freq}")
+        if n_freq < 2 or n_freq > 100_000:
+            raise SlabtrackInputError("--n-freq", f"must be between 2 and 100000, got {n_freq}")
+        check_finite("--fmax", fmax)
+        check_finite("--x-force", x_force)
+        for xv in x or []:
+            check_finite("--x", xv)
         cfg = _config(config, None, None, None, element_size, fmax)
+        check_output_dir(out, "--out")
         track = _build_model(cfg, model.lower(), regression)
         rail = track.rails[0]
         if not x:
@@ -133,7 +167,7 @@ def register(app: typer.Typer) -> None:
         for xv in [*x, *([x_force] if x_force is not None else [])]:
             if not rail.x[0] <= xv <= rail.x[-1]:
                 raise SlabtrackInputError("--x", f"{xv} m is outside the rail ({rail.x[0]:g}–{rail.x[-1]:g} m)")
-        basis = _solve(cfg, track, show=not json_out)
+        basis = _solve(cfg, track)
         freqs = np.geomspace(f_min, f_max, n_freq)
         curves = {}
         for xv in x:

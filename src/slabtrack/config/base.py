@@ -79,6 +79,7 @@ class StrictModel(BaseModel):
 # ------------------------------------------------------------------------------------ warnings
 _warned: set[str] = set()
 _quiet = False
+_pending: list[str] | None = None  # buffered warnings (the CLI prints them once the input is accepted)
 
 
 def set_quiet(quiet: bool) -> None:
@@ -93,7 +94,33 @@ def warn_input(field: str, message: str) -> None:
     if _quiet or text in _warned:
         return
     _warned.add(text)
-    sys.stderr.write(f"warning: {text}\n")
+    if _pending is not None:
+        _pending.append(text)
+    else:
+        sys.stderr.write(f"warning: {text}\n")
+
+
+def buffer_warnings(on: bool) -> None:
+    """Hold warnings back until :func:`flush_warnings` (``on``), or print them at once (off, the
+    default).  The CLI holds them while it validates, so bad input gives only its error line."""
+    global _pending
+    if on:
+        _pending = []
+        _warned.clear()
+    else:
+        flush_warnings()
+        _pending = None
+
+
+def flush_warnings(discard: bool = False) -> None:
+    """Print (or with ``discard`` drop) the buffered warnings."""
+    if _pending is None:
+        return
+    if not discard:
+        for text in _pending:
+            sys.stderr.write(f"warning: {text}\n")
+        sys.stderr.flush()
+    _pending.clear()
 
 
 def warn_if_unusual(field: str, value: Any, typical: tuple[float, float] | list[float] | None, unit: str = "") -> None:
