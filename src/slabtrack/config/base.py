@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, model_serializer
 
 from slabtrack.errors import SlabtrackInputError
 
@@ -20,6 +20,22 @@ class StrictModel(BaseModel):
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+class KeyNeutralModel(StrictModel):
+    """A section whose later-added options leave its dump unchanged while they hold the value that
+    reproduces the earlier behaviour, so that run and modal-cache keys (hashes of the dumped config)
+    of existing results stay valid.  ``NEUTRAL`` maps such a field to that value."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {}
+
+    @model_serializer(mode="wrap")
+    def _drop_neutral(self, handler):
+        data = handler(self)
+        for key, value in self.NEUTRAL.items():
+            if key in data and data[key] == value:
+                del data[key]
+        return data
 
 
 def validation_error_to_input_error(err: ValidationError, prefix: str = "") -> SlabtrackInputError:

@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
+from slabtrack.config.base import KeyNeutralModel as _KeyNeutral
 from slabtrack.config.base import StrictModel
 
 
-class VehicleConfig(StrictModel):
-    """The 11-DOF bogie of paper Table 2; the half car body is a constant load M_0 g."""
+class VehicleConfig(_KeyNeutral):
+    """The 11-DOF bogie of paper Table 2; the half car body is a constant load M_0 g.
+
+    ``type = "moving_load"`` replaces the bogie by one constant vertical force per rail (no mass, no
+    Hertz spring) moving at the speed of the run, for checks against closed forms."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"type": "bogie", "moving_load": None}
+
+    type: Literal["bogie", "moving_load"] = Field(default="bogie", description="vehicle model")
+    moving_load: float | None = Field(
+        default=None, gt=0, le=1e7, json_schema_extra={"typical": [1e4, 3e5]},
+        description="magnitude of the constant moving load per rail, N; None: the static wheel load P_0 of the bogie",
+    )
 
     bogie_mass: float = Field(default=2600.0, gt=0, description="M_b, kg")
     wheelset_mass: float = Field(default=1800.0, gt=0, description="M_w, kg")
@@ -30,8 +42,36 @@ class VehicleConfig(StrictModel):
     gravity: float = Field(default=9.81, gt=0, description="m/s²")
 
 
-class IrregularityConfig(StrictModel):
-    """Vertical track irregularity (longitudinal level) as a sum of sines, scaled to a track class."""
+class SineConfig(StrictModel):
+    """One deterministic component r(x) = amplitude · sin(2πx/wavelength + phase) (r > 0 is a dip)."""
+
+    amplitude: float = Field(ge=-0.05, le=0.05, json_schema_extra={"typical": [-0.005, 0.005]}, description="m")
+    wavelength: float = Field(gt=0, le=1e4, json_schema_extra={"typical": [0.03, 200.0]}, description="m")
+    phase: float = Field(default=0.0, ge=-100.0, le=100.0, description="rad")
+
+
+class DipConfig(StrictModel):
+    """A local dip (depth > 0) or bump (depth < 0) of cosine shape:
+    r = depth · ½(1 + cos(2π(x − position)/length)) for |x − position| < length/2, else 0."""
+
+    position: float = Field(ge=-1e5, le=1e5, description="centre of the dip along the track, m")
+    depth: float = Field(ge=-0.05, le=0.05, json_schema_extra={"typical": [-0.01, 0.01]}, description="m")
+    length: float = Field(gt=0, le=1e3, json_schema_extra={"typical": [0.05, 50.0]}, description="m")
+    shape: Literal["cosine"] = "cosine"
+
+
+class IrregularityConfig(_KeyNeutral):
+    """Vertical track irregularity (longitudinal level): a random sum of sines scaled to a track class,
+    or a measured profile (``file``), plus deterministic ``sines`` and ``dips``.
+
+    ``scaling`` (docs/dynamics.md, "Irregularity scaling"): ``psd`` — the PSD amplitudes are scaled so
+    that the process SD over the wavelength band equals the class value; ``long`` — one realisation of
+    ``long_length`` is scaled to exactly the class SD and the simulated stretch is cut from it at a
+    seed-dependent offset; ``sample`` — each simulated sample is scaled to its own SD (earlier default)."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"long_length": 1000.0, "random": True, "file": None,
+                                         "file_bandpass": True, "file_scale_to_class": False,
+                                         "sines": [], "dips": []}
 
     psd: Literal["claus_schiehlen", "fra"] = "claus_schiehlen"
     A_v: float = Field(default=4.032e-7, gt=0, description="m·rad (drops out after scaling)")
@@ -44,9 +84,28 @@ class IrregularityConfig(StrictModel):
     class_sd: dict[str, float] | None = Field(
         default=None, description="SD per class A–E, m; None: the documented default for the speed range"
     )
+    scaling: Literal["psd", "long", "sample"] = Field(
+        default="psd", description="how a random realisation is scaled to the class SD (docs/dynamics.md)"
+    )
+    long_length: float = Field(
+        default=1000.0, gt=0, le=1e5, json_schema_extra={"typical": [1000.0, 10000.0]},
+        description="length of the long realisation of scaling = 'long', m",
+    )
+    random: bool = Field(default=True, description="include the random PSD realisation (if no file is given)")
+    file: str | None = Field(
+        default=None, description="measured profile: CSV (x_m,left_m[,right_m]) or netCDF; replaces the random part"
+    )
+    file_bandpass: bool = Field(
+        default=True, description="band-pass the measured profile to [wavelength_min, wavelength_max]"
+    )
+    file_scale_to_class: bool = Field(
+        default=False, description="rescale the measured profile so its SD over the model equals the class SD"
+    )
+    sines: list[SineConfig] = Field(default_factory=list, description="deterministic sine components (all rails)")
+    dips: list[DipConfig] = Field(default_factory=list, description="local dips or bumps (all rails)")
 
 
-class SimulationConfig(StrictModel):
+class SimulationConfig(_KeyNeutral):
     """Coupled vehicle–track time integration (spec §6; interaction.py).
 
     The bogie centre starts ``run_in`` before the evaluation zone (the shell zone of the 3D model, the
@@ -65,3 +124,10 @@ class SimulationConfig(StrictModel):
         description="refuse h above this fraction of the period of the highest retained mode (1/modal.fmax)",
     )
     backend: Literal["numba", "numpy"] = "numba"
+    evaluation: Literal["shell_zone", "middle", "whole"] = Field(
+        default="shell_zone",
+        description="samples of the statistics: contacts over the shell zone (3D; the same x-range in 2D), "
+                    "over the middle third of the model, or the whole simulated history (docs/dynamics.md)",
+    )
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"evaluation": "shell_zone"}

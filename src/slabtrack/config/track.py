@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from slabtrack.config.base import StrictModel
+from slabtrack.config.base import KeyNeutralModel, StrictModel
 
 
 class RailConfig(StrictModel):
@@ -61,7 +61,13 @@ class MeshConfig(StrictModel):
     max_memory_bytes: float = Field(default=8 * 2**30, gt=0, description="refuse meshes estimated above this")
 
 
-class TrackConfig(StrictModel):
+class TrackConfig(KeyNeutralModel):
+    """``base = "rigid"``: the rails on their pads on a rigid base (no panel, roadbed or soil), for
+    rail-on-pads checks (``slabtrack.fe.rigid_base``); ``"slab"``: the slab track of the paper."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"base": "slab"}
+
+    base: Literal["slab", "rigid"] = Field(default="slab", description="what carries the rail pads")
     rail: RailConfig = RailConfig()
     pad: RailPadConfig = RailPadConfig()
     slab_mat: SlabMatConfig = SlabMatConfig()

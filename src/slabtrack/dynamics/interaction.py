@@ -124,7 +124,9 @@ class Passage:
             data["lam_imag"] = (("mode",), self.lam.imag)
             data["mode_weight"] = (("mode",), self.weight)
             coords["time_eta"] = self.t_eta
-        attrs = provenance(self.inputs, self.seed, static_wheel_load_N=float(self.static_wheel_load),
+        irr = {k: self.inputs[k] for k in ("irregularity_scaling", "realised_sd_m", "evaluation")
+               if self.inputs.get(k) is not None}
+        attrs = provenance(self.inputs, self.seed, static_wheel_load_N=float(self.static_wheel_load), **irr,
                            summary=self.summary(), n_newton_failures=int(self.n_newton_failures),
                            modal_equations="deta/dt = lam eta + phi^T f; q = sum weight Re(phi eta)")
         return xr.Dataset(data, coords=coords, attrs=attrs)
@@ -203,7 +205,7 @@ def _irregularity_at(irr: Irregularity, rails: np.ndarray, x: np.ndarray, dx: fl
         cols = np.flatnonzero(rails == rail)
         prof = irr.rails[int(rail)]
         xs = x[:, cols]
-        if xs.size * prof.omega.size <= 2e6:
+        if xs.size * prof.n_terms <= 2e6:
             r[:, cols] = prof(xs)
             continue
         x0 = xs.min() - 2 * dx
@@ -474,9 +476,9 @@ def simulate_newmark(
     F_out[0], w_out[0], x_out[0] = F, B0 @ q, xv
     ch = vehicle.hertz_constant
     n_fail = 0
-    from slabtrack.dynamics.kernels import _contact_newton, _contact_newton_np
+    from slabtrack.dynamics.kernels import contact_newton, contact_newton_np
 
-    newton = _contact_newton if HAVE_NUMBA else _contact_newton_np
+    newton = contact_newton if HAVE_NUMBA else contact_newton_np
 
     def predictor(q, vq, aq):
         return lu.solve(M @ (c4 * q + 2 * c2 * vq + aq) + C @ (c2 * q + vq))

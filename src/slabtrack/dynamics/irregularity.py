@@ -9,9 +9,16 @@ Spec dynamic_model.md §7, paper §5.2.
   band [λ_min, λ_max] (default 1–25 m).  Ω_k are the bin midpoints jittered uniformly inside each bin
   (so the profile is not periodic) and φ_k ~ U(0, 2π) [assumption]; both from a ``numpy.random.Generator``
   seeded explicitly.  The two rails get independent draws.
-* Each rail profile is scaled so that its sample standard deviation over the scaling stretch equals
-  the EN 13848-6 class limit for the speed range [paper].  The class table is configuration; the
-  defaults are documented in :data:`DEFAULT_CLASS_SD`.
+* Scaling to the EN 13848-6 class limit for the speed range [paper] (``IrregularityConfig.scaling``,
+  docs/dynamics.md "Irregularity scaling"):
+  ``psd`` — the amplitudes are scaled so that the *process* SD √∫S dΩ over the band equals the class
+  value (each finite sample then has its own, naturally varying SD);
+  ``long`` — one realisation of ``long_length`` is scaled so that its SD equals the class value
+  exactly, and the simulated stretch is cut from it at a seed-dependent offset;
+  ``sample`` — each simulated sample is scaled to its own SD (the earlier default, kept for comparison).
+  The class table is configuration; the defaults are documented in :data:`DEFAULT_CLASS_SD`.
+* Measured profiles (:func:`read_profile_file`), deterministic sines and cosine dips are further
+  :class:`Irregularity` sources (:func:`irregularity_from_config`).
 * Sign: r > 0 is a dip (the contact point moves down; z positive downward).
 """
 
@@ -26,6 +33,7 @@ from slabtrack.config.dynamics import IrregularityConfig
 from slabtrack.errors import SlabtrackInputError
 
 TRACK_CLASSES = ("A", "B", "C", "D", "E")
+SCALING_MODES = ("psd", "long", "sample")
 
 #: EN 13848-6 standard deviation of the longitudinal level per track class A–E, m, by speed band (km/h).
 #: Rows 80–120 and 120–160 (classes A–D) from the secondary source cited in the spec (Krug);
@@ -106,11 +114,93 @@ class RailProfile:
     def scaled(self, factor: float) -> RailProfile:
         return RailProfile(self.omega, self.amplitude * factor, self.phase)
 
+    def shifted(self, offset: float) -> RailProfile:
+        """The profile seen from ``offset`` further along: r'(x) = r(x + offset)."""
+        return RailProfile(self.omega, self.amplitude, self.phase + self.omega * offset)
+
+    @property
+    def n_terms(self) -> int:
+        """Cost of one evaluation in cosines (decides direct sum or spline in the simulation)."""
+        return int(self.omega.size)
+
     @classmethod
     def from_sines(cls, amplitudes, wavelengths, phases) -> RailProfile:
         """Σ A sin(2πx/λ + φ) written as cosines (for deterministic test profiles, spec §9.3)."""
         a = np.asarray(amplitudes, float)
         return cls(2 * np.pi / np.asarray(wavelengths, float), a, np.asarray(phases, float) - np.pi / 2)
+
+
+@dataclass(frozen=True)
+class GridProfile:
+    """r(x) from values on a uniform grid (a measured profile), cubic-spline interpolated; 0 outside
+    is refused (the simulation checks the range first)."""
+
+    x0: float
+    dx: float
+    values: np.ndarray
+
+    @property
+    def n_terms(self) -> int:
+        return 1
+
+    @property
+    def x_end(self) -> float:
+        return self.x0 + (self.values.size - 1) * self.dx
+
+    def __call__(self, x: np.ndarray | float) -> np.ndarray:
+        from scipy.interpolate import CubicSpline
+
+        xs = np.asarray(x, dtype=float)
+        grid = self.x0 + np.arange(self.values.size) * self.dx
+        out = CubicSpline(grid, self.values, extrapolate=False)(xs)
+        return np.nan_to_num(out, nan=0.0) if np.ndim(x) else float(np.nan_to_num(out, nan=0.0))
+
+    def sample_uniform(self, x0: float, dx: float, n: int, block: int | None = None) -> np.ndarray:
+        return self(x0 + np.arange(n) * dx)
+
+    def scaled(self, factor: float) -> GridProfile:
+        return GridProfile(self.x0, self.dx, self.values * factor)
+
+
+@dataclass(frozen=True)
+class DipProfile:
+    """Cosine dips: r = d · ½(1 + cos(2π(x − x_c)/L)) for |x − x_c| < L/2 (d > 0 a dip, < 0 a bump)."""
+
+    position: np.ndarray
+    depth: np.ndarray
+    length: np.ndarray
+
+    @property
+    def n_terms(self) -> int:
+        return int(self.position.size)
+
+    def __call__(self, x: np.ndarray | float) -> np.ndarray:
+        xs = np.asarray(x, dtype=float)
+        out = np.zeros(xs.shape)
+        for xc, d, L in zip(self.position, self.depth, self.length, strict=True):
+            u = xs - xc
+            out += np.where(np.abs(u) < L / 2, d * 0.5 * (1 + np.cos(2 * np.pi * u / L)), 0.0)
+        return out if np.ndim(x) else float(out)
+
+    def sample_uniform(self, x0: float, dx: float, n: int, block: int | None = None) -> np.ndarray:
+        return self(x0 + np.arange(n) * dx)
+
+
+@dataclass(frozen=True)
+class SumProfile:
+    """The sum of several rail profiles (random or measured part + sines + dips)."""
+
+    parts: tuple
+
+    @property
+    def n_terms(self) -> int:
+        return int(sum(p.n_terms for p in self.parts))
+
+    def __call__(self, x: np.ndarray | float) -> np.ndarray:
+        return sum(p(x) for p in self.parts)
+
+    def sample_uniform(self, x0: float, dx: float, n: int, block: int | None = None) -> np.ndarray:
+        return sum(p.sample_uniform(x0, dx, n) for p in self.parts)
 
 
 @dataclass(frozen=True)
@@ -138,6 +228,11 @@ def synthesise_rail(cfg: IrregularityConfig, rng: np.random.Generator) -> RailPr
     return RailProfile(omega, amp, phase)
 
 
+def _sd_over(prof, x0: float, x1: float, dx: float) -> float:
+    n = int(np.floor((x1 - x0) / dx + 0.5)) + 1
+    return float(np.std(prof.sample_uniform(x0, dx, n)))
+
+
 def generate(
     cfg: IrregularityConfig,
     *,
@@ -147,24 +242,49 @@ def generate(
     n_rails: int = 2,
     scale_range: tuple[float, float] = (0.0, 78.0),
     scale_dx: float = 0.05,
+    scaling: str | None = None,
 ) -> Irregularity:
-    """Independent realisations for ``n_rails`` rails, each scaled so that its sample SD over
-    ``scale_range`` (m, sampled every ``scale_dx``) equals the class limit (spec §7) [assumption: the
-    scaling stretch is the track model; mean not removed since the band excludes λ > 25 m]."""
+    """Independent realisations for ``n_rails`` rails scaled to the class limit by ``scaling``
+    (default ``cfg.scaling``; see the module docstring).  ``scale_range`` is the simulated stretch
+    (m): the ``sample`` mode scales each rail's sample SD over it (sampled every ``scale_dx``), the
+    ``long`` mode cuts it from the long realisation; every mode records the realised SD of each rail
+    over it in ``meta["realised_sd_m"]`` [assumption: mean not removed since the band excludes
+    λ > 25 m].  The random draws (Ω_k, φ_k per rail) are the same in every mode for one seed, so the
+    modes can be compared realisation by realisation; ``long`` draws its offset after them."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise SlabtrackInputError("seed", f"must be an integer, got {seed!r}")
+    mode = scaling or cfg.scaling
+    if mode not in SCALING_MODES:
+        raise SlabtrackInputError("irregularity.scaling", f"must be one of {', '.join(SCALING_MODES)}, got {mode!r}")
     cls = track_class or cfg.track_class
     target = class_sd(cls, speed, cfg)
     if cfg.wavelength_min >= cfg.wavelength_max:
         raise SlabtrackInputError("irregularity.wavelength_min", "must be below wavelength_max")
     rng = np.random.default_rng(int(seed))
-    n = int(np.floor((scale_range[1] - scale_range[0]) / scale_dx + 0.5)) + 1
-    rails = []
-    for _ in range(n_rails):
-        prof = synthesise_rail(cfg, rng)
-        sd = float(np.std(prof.sample_uniform(scale_range[0], scale_dx, n)))
-        rails.append(prof.scaled(target / sd))
-    meta = {"psd": cfg.psd, "scale_range": list(scale_range), "sign": "r > 0 is a dip (downward)"}
+    x0, x1 = float(scale_range[0]), float(scale_range[1])
+    raw = [synthesise_rail(cfg, rng) for _ in range(n_rails)]
+    meta: dict = {"psd": cfg.psd, "scaling": mode, "scale_range": [x0, x1], "sign": "r > 0 is a dip (downward)"}
+    if mode == "psd":
+        # Σ a_k²/2 estimates ∫S dΩ without bias (Ω_k jittered uniformly in its bin), so one factor for
+        # the band σ of the PSD makes the process SD the class value.
+        factor = target / psd_sigma(cfg, cfg.wavelength_min, cfg.wavelength_max)
+        rails = [p.scaled(factor) for p in raw]
+        meta["scale_factor"] = [factor] * n_rails
+    elif mode == "sample":
+        factors = [target / _sd_over(p, x0, x1, scale_dx) for p in raw]
+        rails = [p.scaled(f) for p, f in zip(raw, factors, strict=True)]
+        meta["scale_factor"] = factors
+    else:
+        L = cfg.long_length
+        if L < (x1 - x0):
+            raise SlabtrackInputError("irregularity.long_length",
+                                      f"{L:g} m is shorter than the simulated stretch ({x1 - x0:g} m)")
+        factors = [target / _sd_over(p, 0.0, L, scale_dx) for p in raw]
+        offset = float(rng.uniform(0.0, L - (x1 - x0)))
+        # the simulated x0 sees the long realisation at `offset`
+        rails = [p.scaled(f).shifted(offset - x0) for p, f in zip(raw, factors, strict=True)]
+        meta.update({"scale_factor": factors, "long_length_m": L, "long_offset_m": offset})
+    meta["realised_sd_m"] = [_sd_over(p, x0, x1, scale_dx) for p in rails]
     return Irregularity(tuple(rails), int(seed), cls, target, meta)
 
 
@@ -179,3 +299,164 @@ def excitation_frequencies(speed: float, seat_spacing: float = 0.65, panel_lengt
         "band_high": speed / wavelength_min,
         "wheelbase_delay_s": 2 * half_wheelbase / speed,
     }
+
+
+# ---------------------------------------------------------------------------------------------------
+# measured and deterministic profiles
+
+#: A measured longitudinal level above this (m) is taken as a unit error (mm given as m).
+MAX_PLAUSIBLE_LEVEL = 0.05
+#: Grid on which a measured profile is resampled and filtered, m (≥ 100 points per 1 m wavelength).
+MEASURED_DX = 0.01
+
+
+def _file_error(path, message: str) -> SlabtrackInputError:
+    return SlabtrackInputError("irregularity.file", f"{path}: {message}")
+
+
+def _read_columns(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, left, right) from a CSV with header ``x_m,left_m[,right_m]`` or a netCDF file with the
+    variables ``left_m`` (and ``right_m``) on the coordinate ``x_m``."""
+    from pathlib import Path
+
+    p = Path(path)
+    if not p.is_file():
+        raise _file_error(p, "file not found")
+    if p.suffix.lower() in (".nc", ".nc4", ".netcdf"):
+        import xarray as xr
+
+        try:
+            with xr.open_dataset(p) as ds:
+                cols = {k: np.asarray(ds[k].values, dtype=float) for k in ("x_m", "left_m", "right_m")
+                        if k in ds.variables}
+        except (OSError, ValueError) as err:
+            raise _file_error(p, f"not a readable netCDF file ({err})") from None
+    else:
+        lines = [ln.strip() for ln in p.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+        if not lines:
+            raise _file_error(p, "empty file")
+        head = [h.strip() for h in lines[0].split(",")]
+        try:
+            data = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]], dtype=float)
+        except ValueError:
+            raise _file_error(p, "non-numeric value (a header x_m,left_m[,right_m] is required)") from None
+        if data.ndim != 2 or data.shape[0] == 0 or data.shape[1] != len(head):
+            raise _file_error(p, f"every row must have {len(head)} values like the header")
+        cols = {h: data[:, i] for i, h in enumerate(head)}
+    for need in ("x_m", "left_m"):
+        if need not in cols:
+            raise _file_error(p, f"missing column {need!r} (expected x_m,left_m[,right_m])")
+    right = cols.get("right_m", cols["left_m"])
+    return cols["x_m"], cols["left_m"], right
+
+
+def bandpass(values: np.ndarray, dx: float, wavelength_min: float, wavelength_max: float) -> np.ndarray:
+    """Zero-phase band-pass to wavelengths [λ_min, λ_max]: 4th-order Butterworth applied forward and
+    backward (``scipy.signal.sosfiltfilt``; |H|² of an 8th-order filter, −6 dB at the band edges, no
+    phase shift), on the uniform grid ``dx``."""
+    from scipy.signal import butter, sosfiltfilt
+
+    nyq = 0.5 / dx
+    sos = butter(4, [1.0 / wavelength_max / nyq, min(1.0 / wavelength_min / nyq, 0.99)], btype="band", output="sos")
+    return sosfiltfilt(sos, values - values.mean())
+
+
+def read_profile_file(path, cfg: IrregularityConfig, *, x_range: tuple[float, float], n_rails: int,
+                      target_sd: float | None = None) -> tuple[tuple[GridProfile, ...], dict]:
+    """A measured profile resampled (cubic spline) to a grid of :data:`MEASURED_DX`, optionally
+    band-passed (:func:`bandpass`, ``cfg.file_bandpass``) and rescaled to ``target_sd`` over
+    ``x_range``.  Bad files raise :class:`SlabtrackInputError` naming the file and the problem."""
+    from scipy.interpolate import CubicSpline
+
+    x, left, right = _read_columns(path)
+    for name, arr in (("x_m", x), ("left_m", left), ("right_m", right)):
+        if not np.all(np.isfinite(arr)):
+            raise _file_error(path, f"column {name} contains NaN or infinite values")
+    if x.size < 4:
+        raise _file_error(path, f"only {x.size} rows (need at least 4)")
+    dxs = np.diff(x)
+    if np.any(dxs == 0):
+        raise _file_error(path, f"duplicate x at {float(x[1:][dxs == 0][0]):g} m")
+    if np.any(dxs < 0):
+        raise _file_error(path, f"x is not increasing (at {float(x[1:][dxs < 0][0]):g} m)")
+    zmax = float(max(np.abs(left).max(), np.abs(right).max()))
+    if zmax > MAX_PLAUSIBLE_LEVEL:
+        raise _file_error(path, f"|level| up to {zmax:g} m > {MAX_PLAUSIBLE_LEVEL:g} m: wrong units suspected "
+                                "(values must be in m)")
+    lo, hi = x_range
+    if x[0] > lo or x[-1] < hi:
+        raise _file_error(path, f"covers {x[0]:g}–{x[-1]:g} m, too short for the run ({lo:g}–{hi:g} m)")
+    n = int(np.floor((x[-1] - x[0]) / MEASURED_DX)) + 1
+    grid = x[0] + np.arange(n) * MEASURED_DX
+    rails, raw_sd = [], []
+    for col in (left, right)[: max(1, min(n_rails, 2))]:
+        v = CubicSpline(x, col)(grid)
+        if cfg.file_bandpass:
+            v = bandpass(v, MEASURED_DX, cfg.wavelength_min, cfg.wavelength_max)
+        rails.append(GridProfile(float(x[0]), MEASURED_DX, v))
+    if n_rails > 2:
+        raise _file_error(path, "a measured profile gives two rails at most")
+    meta = {"file": str(path), "bandpass_m": [cfg.wavelength_min, cfg.wavelength_max] if cfg.file_bandpass else None,
+            "resample_dx_m": MEASURED_DX}
+    if target_sd is not None:
+        raw_sd = [_sd_over(p, lo, hi, 0.05) for p in rails]
+        rails = [p.scaled(target_sd / sd) if sd > 0 else p for p, sd in zip(rails, raw_sd, strict=True)]
+        meta["scale_factor"] = [target_sd / sd if sd > 0 else 1.0 for sd in raw_sd]
+    return tuple(rails), meta
+
+
+def write_profile_csv(path, x: np.ndarray, left: np.ndarray, right: np.ndarray | None = None):
+    """Write a profile in the CSV format :func:`read_profile_file` reads (m)."""
+    from slabtrack.io.atomic import write_text_atomic
+
+    cols = ["x_m", "left_m"] + (["right_m"] if right is not None else [])
+    arrs = [x, left] + ([right] if right is not None else [])
+    body = "\n".join(",".join(f"{a[i]:.12g}" for a in arrs) for i in range(len(x)))
+    return write_text_atomic(path, ",".join(cols) + "\n" + body + "\n")
+
+
+def deterministic_parts(cfg: IrregularityConfig) -> list:
+    """Profiles of ``cfg.sines`` and ``cfg.dips`` (the same on every rail)."""
+    parts: list = []
+    if cfg.sines:
+        parts.append(RailProfile.from_sines([s.amplitude for s in cfg.sines], [s.wavelength for s in cfg.sines],
+                                            [s.phase for s in cfg.sines]))
+    if cfg.dips:
+        parts.append(DipProfile(np.array([d.position for d in cfg.dips], float),
+                                np.array([d.depth for d in cfg.dips], float),
+                                np.array([d.length for d in cfg.dips], float)))
+    return parts
+
+
+def irregularity_from_config(cfg: IrregularityConfig, *, seed: int, track_class: str | None, speed: float,
+                             n_rails: int, x_range: tuple[float, float]) -> Irregularity:
+    """The irregularity of a run: the random realisation (:func:`generate`) or the measured profile
+    (``cfg.file``), or neither (``cfg.random = false``), plus the deterministic sines and dips."""
+    cls = track_class or cfg.track_class
+    meta: dict
+    if cfg.file is not None:
+        target = class_sd(cls, speed, cfg) if cfg.file_scale_to_class else None
+        base, meta = read_profile_file(cfg.file, cfg, x_range=x_range, n_rails=n_rails, target_sd=target)
+        if len(base) < n_rails:
+            base = base * n_rails
+        meta["scaling"] = "file" + ("+class" if target is not None else "")
+        parts_per_rail = [[b] for b in base]
+        target_sd = target
+    elif cfg.random:
+        irr = generate(cfg, seed=seed, track_class=cls, speed=speed, n_rails=n_rails, scale_range=x_range)
+        parts_per_rail = [[r] for r in irr.rails]
+        meta, target_sd = dict(irr.meta or {}), irr.target_sd
+    else:
+        parts_per_rail = [[] for _ in range(n_rails)]
+        meta, target_sd = {"scaling": "none"}, None
+    det = deterministic_parts(cfg)
+    if det:
+        meta["deterministic"] = {"sines": len(cfg.sines), "dips": len(cfg.dips)}
+    rails = []
+    for parts in parts_per_rail:
+        allp = parts + det
+        rails.append(allp[0] if len(allp) == 1 else SumProfile(tuple(allp)) if allp else
+                     DipProfile(np.zeros(0), np.zeros(0), np.zeros(0)))
+    meta["realised_sd_m"] = [_sd_over(p, x_range[0], x_range[1], 0.05) for p in rails]
+    meta.setdefault("sign", "r > 0 is a dip (downward)")
+    return Irregularity(tuple(rails), int(seed), cls, target_sd, meta)

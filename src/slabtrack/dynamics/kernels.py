@@ -75,7 +75,7 @@ def _solve_small(A, b):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _contact_newton(d, A, c_h, delta0, tol, maxit):  # pragma: no cover - compiled
+def contact_newton(d, A, c_h, delta0, tol, maxit):  # pragma: no cover - compiled
     """Solve δ + A f(δ) = d, f(δ) = C_H⟨δ⟩^{3/2}; returns (δ, F, iterations)."""
     nc = d.size
     delta = delta0.copy()
@@ -168,7 +168,7 @@ def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff
     # the static correction needs F_0, which needs w: one Newton solve at t = 0
     hx = H @ x
     d0 = hx - w_out[0] - r[0]
-    delta, F0, _ = _contact_newton(d0, Rres[0].copy(), c_h, d0.copy(), tol, maxit)
+    delta, F0, _ = contact_newton(d0, Rres[0].copy(), c_h, d0.copy(), tol, maxit)
     for j in range(nc):
         for k in range(nc):
             w_out[0, j] += Rres[0, j, k] * F0[k]
@@ -208,7 +208,7 @@ def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff
         hs = H @ xs
         dvec = hs - wpred - r[n + 1]
         Atot = Av + At
-        delta, F, its = _contact_newton(dvec, Atot, c_h, delta, tol, maxit)
+        delta, F, its = contact_newton(dvec, Atot, c_h, delta, tol, maxit)
         if its > maxit:
             n_fail += 1
         for m in range(nm):
@@ -235,7 +235,7 @@ def passage_loop_numba(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff
 # vectorised NumPy fallback / oracle
 
 
-def _contact_newton_np(d, A, c_h, delta0, tol, maxit):
+def contact_newton_np(d, A, c_h, delta0, tol, maxit):
     delta = delta0.copy()
     for it in range(maxit):
         dp = np.maximum(delta, 0.0)
@@ -277,7 +277,7 @@ def passage_loop_numpy(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff
     G = build_G(0)
     w_out[0] = (wgt * (G * eta).real).sum(axis=1)
     d0 = H @ x - w_out[0] - r[0]
-    _, F0, _ = _contact_newton_np(d0, Rres[0], c_h, d0.copy(), tol, maxit)
+    _, F0, _ = contact_newton_np(d0, Rres[0], c_h, d0.copy(), tol, maxit)
     w_out[0] = w_out[0] + Rres[0] @ F0
     d_out[0] = H @ x - w_out[0] - r[0]
     F_out[0] = c_h * np.maximum(d_out[0], 0) ** 1.5
@@ -294,7 +294,7 @@ def passage_loop_numpy(E, a1, a2, wgt, shapes, enode, Nw, rail_of, r, Rres, Keff
         At = ((G * (wgt * a2)) @ G.T).real + Rres[n + 1]
         xs = Keff_inv @ (fext + M @ (c4 * x + 2 * c2 * v + a) + C @ (c2 * x + v))
         dvec = H @ xs - wpred - r[n + 1]
-        delta, F, its = _contact_newton_np(dvec, Av + At, c_h, delta, tol, maxit)
+        delta, F, its = contact_newton_np(dvec, Av + At, c_h, delta, tol, maxit)
         n_fail += its > maxit
         u = F @ G
         eta = ep + a2 * u

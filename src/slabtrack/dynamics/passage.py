@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
-from slabtrack.dynamics.irregularity import TRACK_CLASSES, generate
+from slabtrack.dynamics.irregularity import TRACK_CLASSES, irregularity_from_config
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.errors import SlabtrackInputError
 
@@ -121,7 +121,7 @@ def check_time_step(config) -> None:
 
 
 def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunGeometry:
-    """Run-in over the beam zone, evaluation over the shell zone (spec §6, last bullet)."""
+    """Run-in over the beam zone, evaluation over :func:`statistics_zone` (the shell zone by default)."""
     if not speed > 0:
         raise SlabtrackInputError("speed", f"must be > 0, got {speed}")
     sim = config.simulation
@@ -134,7 +134,22 @@ def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunG
     if x_end > rail_x[-1]:
         duration = (rail_x[-1] - 0.05 - vehicle.contact_offset.max() - x_start) / speed
     return RunGeometry(speed=speed, x_start=x_start, duration=duration, time_step=sim.time_step,
-                       eval_zone=(z0, z1), t_eval_min=sim.t_eval_min, eta_stride=sim.eta_stride)
+                       eval_zone=statistics_zone(track, config), t_eval_min=sim.t_eval_min,
+                       eta_stride=sim.eta_stride)
+
+
+def statistics_zone(track, config) -> tuple[float, float] | None:
+    """The x-range of the contacts whose samples enter the statistics (``simulation.evaluation``):
+    ``shell_zone`` — :func:`evaluation_zone` (default); ``middle`` — the middle third of the model;
+    ``whole`` — None, every sample of the simulated history (docs/dynamics.md, "Evaluation window")."""
+    mode = config.simulation.evaluation
+    if mode == "whole":
+        return None
+    if mode == "middle":
+        x = track.rails[0].x
+        third = (x[-1] - x[0]) / 3
+        return float(x[0] + third), float(x[-1] - third)
+    return evaluation_zone(track, config)
 
 
 def _rail_props(track, config) -> tuple[float, float]:
@@ -170,8 +185,8 @@ def run_passage(
     vehicle = vehicle_for(config, model)
     geo = passage_geometry(config, track, vehicle, speed)
     rail_x = track.rails[0].x
-    irr = generate(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
-                   n_rails=len(track.rails), scale_range=(float(rail_x[0]), float(rail_x[-1])))
+    irr = irregularity_from_config(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
+                                   n_rails=len(track.rails), x_range=(float(rail_x[0]), float(rail_x[-1])))
     EI, kGA = _rail_props(track, config)
     inputs = {
         "config": config.model_dump(mode="json"),
@@ -180,8 +195,12 @@ def run_passage(
         "panel_state": panel_state,
         "model": model,
         "irregularity_sd_m": irr.target_sd,
+        "irregularity_scaling": (irr.meta or {}).get("scaling"),
+        "realised_sd_m": (irr.meta or {}).get("realised_sd_m"),
+        "irregularity_meta": irr.meta,
+        "evaluation": config.simulation.evaluation,
         "geometry": {"x_start": geo.x_start, "duration": geo.duration, "time_step": geo.time_step,
-                     "eval_zone": list(geo.eval_zone or ())},
+                     "eval_zone": list(geo.eval_zone or ()), "evaluation": config.simulation.evaluation},
         "modal": {"n_modes": basis.n_modes, "cache_key": basis.meta.get("cache_key")},
         "integrator": "exponential (first-order hold) modal + Newmark vehicle + Newton on Hertz",
     }
