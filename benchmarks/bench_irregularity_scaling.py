@@ -42,7 +42,7 @@ def _done(path: Path) -> set[tuple]:
                 for r in csv.DictReader(fh)}
 
 
-def run(cells: list[tuple[float, str]], modes: list[str], seeds: int, out: Path, state: str = "uncracked") -> None:
+def run(cells: list[tuple[float, str]], modes: list[str], seeds: int, out: Path, states: tuple[str, ...] = ("uncracked",)) -> None:
     from slabtrack.config import load_config
     from slabtrack.dynamics.passage import run_passage, track_and_basis
 
@@ -50,14 +50,13 @@ def run(cells: list[tuple[float, str]], modes: list[str], seeds: int, out: Path,
     done = _done(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     new = not out.is_file()
-    tb = None
     with out.open("a", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=FIELDS)
         if new:
             w.writeheader()
-        for mode in modes:
+        for state, mode in [(s, m) for s in states for m in modes]:
             cfg = base.updated({"irregularity": {"scaling": mode}})
-            tb = tb or track_and_basis(cfg, state, "2d")
+            tb = track_and_basis(cfg, state, "2d")
             for v, cls in cells:
                 for seed in range(1, seeds + 1):
                     if (mode, float(v), cls, state, seed) in done:
@@ -148,13 +147,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--cells", default="250:C,300:C", help="speed:class pairs, comma-separated")
     ap.add_argument("--modes", default="sample,psd")
+    ap.add_argument("--states", default="uncracked", help="panel states, comma-separated")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--analyse-only", action="store_true")
     args = ap.parse_args()
     cells = [(float(c.split(":")[0]), c.split(":")[1]) for c in args.cells.split(",")]
     if not args.analyse_only:
         t0 = time.perf_counter()
-        run(cells, args.modes.split(","), args.seeds, args.out)
+        run(cells, args.modes.split(","), args.seeds, args.out, tuple(args.states.split(",")))
         print(f"passages done in {time.perf_counter() - t0:.0f} s")
     print(json.dumps(analyse(load(args.out)), indent=1))
 

@@ -93,6 +93,11 @@ def test_contact_study_writes_csv_and_png(small_config, tmp_path, capsys):
     # the same two phase sets, scaled to a larger SD, give a larger mean maximum (trend of Fig. 8)
     assert g["E"]["mean_max_ratio"] > g["A"]["mean_max_ratio"]
     assert g["A"]["paper_std_over_mean"] == 0.027
+    for row in g.values():  # the 90 % intervals hold their point values
+        lo, hi = row["std_over_mean_ci90"]
+        assert lo < row["std_over_mean"] < hi
+        lo, hi = row["mean_max_ratio_ci90"]
+        assert lo < row["mean_max_ratio"] < hi
 
 
 def test_panel_states_use_rc_equivalent_thickness():
@@ -120,3 +125,53 @@ def test_study_aggregation_definition():
     assert g["mean_max_ratio"] == pytest.approx(1.3)
     assert g["std_over_mean"] == pytest.approx(0.1 / 1.3)
     assert g["paper_std_over_mean"] == 0.050
+
+
+def test_simulate_measured_profile_and_scaling_fields(small_config, tmp_path, capsys):
+    """``--irregularity FILE``: a CSV profile drives the run (JSON reports ``irregularity_scaling`` =
+    file and ``realised_sd_m`` per rail, equal to the SD of the given profile over the model after the
+    band-pass, which leaves a 6 m wave unchanged to < 1 %); the netCDF records them; a bad file is a
+    one-line error naming the file, exit 2."""
+    import numpy as np
+
+    from slabtrack.dynamics.irregularity import write_profile_csv
+
+    x = np.arange(-10.0, 40.0, 0.05)
+    prof = 1e-3 * np.sin(2 * np.pi * x / 6.0)
+    path = write_profile_csv(tmp_path / "level.csv", x, prof)
+    out = tmp_path / "run"
+    code = main(["simulate", "--config", str(small_config), "--irregularity", str(path), "--json", "--out", str(out)])
+    assert code == 0
+    res = _json(capsys)
+    assert res["irregularity_scaling"] == "file"
+    assert len(res["realised_sd_m"]) == 1
+    assert res["realised_sd_m"][0] == pytest.approx(1e-3 / np.sqrt(2), rel=0.02)
+    ds = read_netcdf(out / "passage.nc")
+    assert ds.attrs["irregularity_scaling"] == "file"
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x_m,left_m\n0,0\n1,0\n1,0\n3,0\n")
+    code = main(["simulate", "--config", str(small_config), "--irregularity", str(bad), "--json"])
+    err = capsys.readouterr().err
+    assert code == 2 and "bad.csv" in err and "duplicate x" in err and len(err.strip().splitlines()) == 1
+
+
+def test_simulate_reports_default_psd_scaling(small_config, capsys):
+    """The default random irregularity is scaled by the PSD (``irregularity_scaling`` = psd)."""
+    main(["simulate", "--config", str(small_config), "--json", "--seed", "2"])
+    res = _json(capsys)
+    assert res["irregularity_scaling"] == "psd" and len(res["realised_sd_m"]) == 1
+    assert 0.3e-3 < res["realised_sd_m"][0] < 2e-3  # class C, 0.9 mm process SD, one short sample
+    assert res["evaluation"] == "shell_zone"
+
+
+def test_check_truncation_reports_changes(small_config, capsys):
+    """``--check-truncation``: both variants are rerun with the same irregularity and their relative
+    changes are consistent with the values they report."""
+    main(["simulate", "--config", str(small_config), "--json", "--seed", "2", "--check-truncation"])
+    res = _json(capsys)
+    tr = res["truncation"]
+    assert set(tr["variants"]) == {"static_correction", "fmax_x1.5"}
+    for var in tr["variants"].values():
+        ch = var["relative_change"]["max_contact_force_ratio"]
+        assert var["max_contact_force_ratio"] == pytest.approx(res["max_contact_force_ratio"] * (1 + ch), rel=1e-12)
+    assert tr["variants"]["fmax_x1.5"]["n_modes"] > res["n_modes"]

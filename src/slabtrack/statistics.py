@@ -68,6 +68,7 @@ def _pivots(n: int, family: str) -> tuple[np.ndarray, np.ndarray]:
     return s / sd_pop, (z.mean(axis=1) - mean_pop) / s
 
 
+@lru_cache(maxsize=256)
 def pivot_quantiles(n: int, level: float = 0.90, family: str = "gumbel") -> dict[str, tuple[float, float]]:
     """Lower and upper (1 ± level)/2 quantiles of S/σ (``"sd"``) and (X̄ − E X)/S (``"mean"``)."""
     if n < 2:
@@ -83,7 +84,7 @@ def std_over_mean_interval(x, level: float = 0.90, family: str = "gumbel") -> tu
     """Interval of the population std/mean from the sample ``x`` (module docstring)."""
     a = _values(x)
     cv = std_over_mean(a)
-    lo, hi = pivot_quantiles(a.size, level, family)["sd"]
+    lo, hi = pivot_quantiles(int(a.size), float(level), family)["sd"]
     return cv / hi, cv / lo
 
 
@@ -91,10 +92,11 @@ def mean_interval(x, level: float = 0.90, family: str = "gumbel") -> tuple[float
     """Interval of the population mean from the sample ``x`` (module docstring)."""
     a = _values(x)
     s = float(np.std(a, ddof=1))
-    lo, hi = pivot_quantiles(a.size, level, family)["mean"]
+    lo, hi = pivot_quantiles(int(a.size), float(level), family)["mean"]
     return float(a.mean() - hi * s), float(a.mean() - lo * s)
 
 
+@lru_cache(maxsize=64)
 def ratio_of_two_estimates_range(n: int, level: float = 0.90, family: str = "gumbel") -> tuple[float, float]:
     """Range of the ratio of two independent n-sample std estimates of the same process (S₁/S₂), the
     spread two honest n-realisation studies of one process show between them."""

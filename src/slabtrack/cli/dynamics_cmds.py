@@ -60,10 +60,14 @@ def register(app: typer.Typer) -> None:
         time_step: Annotated[float | None, typer.Option("--time-step", help="Time step, s.")] = None,
         out: Annotated[Path | None, typer.Option("--out", help="Folder for the netCDF result (passage.nc).")] = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+        irregularity: Annotated[Path | None, typer.Option(
+            "--irregularity", help="Measured profile: CSV x_m,left_m[,right_m] or netCDF (m).")] = None,
+        check_truncation: Annotated[bool, typer.Option(
+            "--check-truncation", help="Rerun with the static correction and with 1.5 × modal.fmax; print the changes.")] = False,
     ) -> int:
-        """One vehicle passage over the track with a random irregularity: contact-force statistics
-        over the evaluation (shell) zone, normalised by the static wheel load P_0."""
-        from slabtrack.dynamics.passage import check_time_step, run_passage, track_and_basis
+        """One vehicle passage over the track with a random (or measured, --irregularity) irregularity:
+        contact-force statistics over the evaluation (shell) zone, normalised by the static wheel load P_0."""
+        from slabtrack.dynamics.passage import check_time_step, run_passage, track_and_basis, truncation_check
 
         t0 = time.perf_counter()
         v = _check_speed(speed) if speed is not None else None
@@ -76,8 +80,10 @@ def register(app: typer.Typer) -> None:
             config,
             design={"panel_class": panel_class, "t1": t1, "t2": t2},
             simulation={"speed": v, "seed": seed, "model": mdl, "time_step": time_step},
-            irregularity={"track_class": cls},
+            irregularity={"track_class": cls, "file": str(irregularity) if irregularity is not None else None},
         )
+        if irregularity is not None and not irregularity.is_file():
+            raise SlabtrackInputError("--irregularity", f"{irregularity}: file not found")
         try:
             check_time_step(cfg)  # before any expensive work
         except SlabtrackInputError as err:
@@ -103,7 +109,14 @@ def register(app: typer.Typer) -> None:
             "model": sim.model,
             "panel_state": state,
             "n_newton_failures": s["n_newton_failures"],
+            "irregularity_scaling": passage.inputs.get("irregularity_scaling"),
+            "realised_sd_m": passage.inputs.get("realised_sd_m"),
+            "evaluation": cfg.simulation.evaluation,
         }
+        if check_truncation:
+            with progress_bar("truncation check", None, enabled=not json_out):
+                result["truncation"] = truncation_check(cfg, cfg.irregularity.track_class, sim.speed, sim.seed, state,
+                                                        sim.model, reference=passage)
         if out is not None:
             path = passage.save(Path(out) / "passage.nc")
             result["netcdf"] = str(path)
@@ -117,6 +130,14 @@ def register(app: typer.Typer) -> None:
                 f"(P0 = {result['static_wheel_load_N'] / 1e3:.3f} kN, {result['n_modes']} modes, "
                 f"{result['wall_time_s']:.1f} s)"
             )
+            if check_truncation:
+                tr = result["truncation"]
+                for name, var in tr["variants"].items():
+                    ch = var["relative_change"]
+                    console.print(
+                        f"{name} ({var['n_modes']} modes): change of max {ch['max_contact_force_ratio'] * 100:+.2f} %, "
+                        f"min {ch['min_contact_force_ratio'] * 100:+.2f} %, std {ch['std_contact_force_ratio'] * 100:+.2f} %"
+                        + (f"  > {tr['tolerance'] * 100:g} %" if var["exceeds_tolerance"] else ""))
             if out is not None:
                 console.print(f"written {result['netcdf']}")
         return 0

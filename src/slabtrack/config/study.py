@@ -120,6 +120,14 @@ class ReproduceConfig(StrictModel):
     n_realisations: int = Field(default=5, ge=1, le=100, description="irregularity realisations per case")
     first_seed: int = Field(default=1, ge=0, description="realisation k uses seed first_seed + k")
     dynamics_model: Literal["3d", "2d"] = Field(default="3d", description="track model of Fig. 8/Tables 6–7")
+    large_sample_realisations_2d: int = Field(
+        default=50, ge=0, le=1000,
+        description="Tables 6–7 large-sample column: realisations per cell on the 2D model (0: none)",
+    )
+    large_sample_realisations_3d: int = Field(
+        default=20, ge=0, le=1000,
+        description="large-sample realisations on the 3D model, class C, both speeds, uncracked (0: none)",
+    )
     element_size: float | None = Field(
         default=None, gt=0, description="shell element size of the 3D runs, m; None: track.mesh.element_size"
     )
@@ -161,6 +169,8 @@ def _quick_plan() -> ReproduceConfig:
         rc_points=11,
         dynamics_model="2d",
         n_realisations=5,
+        large_sample_realisations_2d=0,
+        large_sample_realisations_3d=0,
         element_size=0.22,
         config_overrides={
             "track": {"layout": {"n_seats": 72, "shell_panels": 3}},

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from slabtrack import statistics as st
 from slabtrack.dynamics.interaction import Passage
 from slabtrack.dynamics.irregularity import TRACK_CLASSES
 from slabtrack.dynamics.passage import PANEL_STATES, run_passage
@@ -88,14 +89,20 @@ class ContactStudy:
             # std of the maxima with ddof = 1 (sample std, Matlab's default) [assumption]
             sd = float(np.std(m, ddof=1)) if m.size > 1 else float("nan")
             paper = PAPER_TABLES_6_7.get((int(round(v)), state), {}).get(cls)
+            nan2 = [float("nan"), float("nan")]
+            # 90 % sampling intervals for n realisations (slabtrack.statistics, docs/dynamics.md)
+            cv_ci = list(st.std_over_mean_interval(m)) if m.size > 1 else nan2
+            mean_ci = list(st.mean_interval(m)) if m.size > 1 else nan2
             out.append({"model": model, "panel_state": state, "speed_kmh": v, "track_class": cls,
-                        "n": int(m.size), "mean_max_ratio": float(m.mean()), "max_max_ratio": float(m.max()),
-                        "std_over_mean": sd / float(m.mean()), "paper_std_over_mean": paper})
+                        "n": int(m.size), "mean_max_ratio": float(m.mean()), "mean_max_ratio_ci90": mean_ci,
+                        "max_max_ratio": float(m.max()), "std_over_mean": sd / float(m.mean()),
+                        "std_over_mean_ci90": cv_ci, "paper_std_over_mean": paper})
         return out
 
     def to_csv(self, folder: str | Path) -> tuple[Path, Path]:
         """``contact_study_runs.csv`` (one row per passage) and ``contact_study_summary.csv``
-        (Fig. 8 means and Tables 6–7 beside the paper's values); written atomically."""
+        (Fig. 8 means and Tables 6–7 beside the paper's values, with the 90 % intervals as
+        ``*_ci90_low`` / ``*_ci90_high``); written atomically."""
         folder = Path(folder)
         runs = _csv(self.records)
         summary = _csv(self.groups())
@@ -121,15 +128,17 @@ class ContactStudy:
                 if not rows:
                     continue
                 rows.sort(key=lambda r: r["track_class"])
-                ax.plot([r["track_class"] for r in rows], [r["mean_max_ratio"] for r in rows],
-                        linestyle=styles[state], marker=markers.get(v, "^"), color=colours.get(v),
+                y = np.array([r["mean_max_ratio"] for r in rows])
+                ci = np.array([r["mean_max_ratio_ci90"] for r in rows])
+                ax.errorbar([r["track_class"] for r in rows], y, yerr=[y - ci[:, 0], ci[:, 1] - y], capsize=2,
+                            linestyle=styles[state], marker=markers.get(v, "^"), color=colours.get(v),
                         label=f"{v:g} km/h, {state.replace('cracked_short', 'cracked st').replace('cracked_long', 'cracked lt')}")
         ax.axhline(DAF_EN16432, color="k", lw=1.0)
         ax.text(0.02, DAF_EN16432 + 0.005, "DAF 1.5 (EN 16432-2)", transform=ax.get_yaxis_transform())
         ax.set_xlabel("track class (EN 13848-6)")
         ax.set_ylabel("mean max contact force / P$_0$")
         models = sorted({r["model"] for r in g})
-        ax.set_title(f"Fig. 8 reproduction ({', '.join(models)} model)")
+        ax.set_title(f"Fig. 8 reproduction ({', '.join(models)} model; bars: 90 % interval of the mean)")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
         return save_png(fig, path, dpi=130)
@@ -138,12 +147,24 @@ class ContactStudy:
 def _csv(rows: list[dict[str, Any]]) -> str:
     if not rows:
         return ""
+    rows = [_flat(r) for r in rows]
     cols = list(rows[0].keys())
     lines = [",".join(cols)]
     for r in rows:
         lines.append(",".join("" if r[c] is None else (f"{r[c]:.10g}" if isinstance(r[c], float) else str(r[c]))
                               for c in cols))
     return "\n".join(lines) + "\n"
+
+
+def _flat(row: dict[str, Any]) -> dict[str, Any]:
+    """Two-element interval columns as ``<name>_low`` and ``<name>_high``."""
+    out: dict[str, Any] = {}
+    for k, v in row.items():
+        if isinstance(v, (list, tuple)) and len(v) == 2:
+            out[f"{k}_low"], out[f"{k}_high"] = float(v[0]), float(v[1])
+        else:
+            out[k] = v
+    return out
 
 
 def aggregate_contact_study(records: Iterable[dict[str, Any]]) -> ContactStudy:

@@ -208,3 +208,34 @@ def run_passage(
                           rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
                           progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
                           static_correction=config.modal.static_correction, rails_dofs=track.rails)
+
+
+#: Statistic changes above this (relative) count as "the truncation matters" (docs/dynamics.md).
+TRUNCATION_TOLERANCE = 0.005
+
+
+def truncation_check(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+                     model: str = "2d", *, reference: Passage | None = None,
+                     fmax_factor: float = 1.5) -> dict[str, Any]:
+    """Modal truncation made visible: the passage rerun (same irregularity) with the static correction
+    of the truncated modes and with ``fmax_factor`` × ``modal.fmax``; per variant the relative change
+    of max/min/std of F/P_0 against ``reference`` (the run of ``config``; computed if None) and whether
+    any exceeds :data:`TRUNCATION_TOLERANCE`."""
+    if not fmax_factor > 1:
+        raise SlabtrackInputError("fmax_factor", f"must be > 1, got {fmax_factor}")
+    ref = reference or run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
+    keys = ("max_contact_force_ratio", "min_contact_force_ratio", "std_contact_force_ratio")
+    base = ref.summary()
+    variants = {}
+    if not config.modal.static_correction:
+        variants["static_correction"] = config.updated({"modal": {"static_correction": True}})
+    variants[f"fmax_x{fmax_factor:g}"] = config.updated({"modal": {"fmax": fmax_factor * config.modal.fmax}})
+    out: dict[str, Any] = {"reference": {k: base[k] for k in keys}, "tolerance": TRUNCATION_TOLERANCE,
+                           "fmax_hz": config.modal.fmax, "variants": {}}
+    for name, cfg in variants.items():
+        p = run_passage(cfg, track_class, speed, seed, panel_state, model, n_chunks=1)
+        s = p.summary()
+        change = {k: (s[k] / base[k] - 1.0) if base[k] else float("nan") for k in keys}
+        out["variants"][name] = {"n_modes": p.n_modes, **{k: s[k] for k in keys}, "relative_change": change,
+                                 "exceeds_tolerance": bool(any(abs(c) > TRUNCATION_TOLERANCE for c in change.values()))}
+    return out

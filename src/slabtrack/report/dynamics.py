@@ -21,7 +21,6 @@ from slabtrack.report.model import (
     STATEMENT_COLUMNS,
     Section,
     Table,
-    comparison_row,
     figure_from_matplotlib,
     new_figure,
     statement_row,
@@ -70,33 +69,108 @@ def _tasks(ctx: ReportContext) -> list[dict[str, Any]]:
                                   realisations=p.n_realisations, base_seed=p.first_seed, model=p.dynamics_model)
 
 
+def _large_tasks(ctx: ReportContext) -> list[dict[str, Any]]:
+    """The large-sample runs: every cell on the 2D model, and class C at every speed (uncracked) on
+    the 3D model, with seeds first_seed, first_seed + 1, … (the 5-realisation seeds come first)."""
+    ds = require("slabtrack.dynamics.contact_study", *_STUDY_API)
+    p = ctx.plan
+    out = []
+    if p.large_sample_realisations_2d > 0:
+        out += ds.contact_study_tasks(speeds_kmh=p.speeds_kmh, classes=p.track_classes, panel_states=p.panel_states,
+                                      realisations=p.large_sample_realisations_2d, base_seed=p.first_seed, model="2d")
+    if p.large_sample_realisations_3d > 0 and "C" in p.track_classes:
+        out += ds.contact_study_tasks(speeds_kmh=p.speeds_kmh, classes=["C"], panel_states=["uncracked"],
+                                      realisations=p.large_sample_realisations_3d, base_seed=p.first_seed, model="3d")
+    return out
+
+
+def _run(ctx: ReportContext, t: dict[str, Any]):
+    opts = {"track_class": t["track_class"], "speed": t["speed"], "seed": t["seed"],
+            "panel_state": t["panel_state"], "model": t["model"], "realisation": t["realisation"]}
+    return ctx.run("contact", "slabtrack.report.dynamics:task_passage", options=opts)
+
+
 def plan(ctx: ReportContext) -> list:
     if ctx.plan.dynamics_model == "3d":
         require("slabtrack.fe.track3d", "build_track3d")
-    runs = []
-    for t in _tasks(ctx):
-        opts = {"track_class": t["track_class"], "speed": t["speed"], "seed": t["seed"],
-                "panel_state": t["panel_state"], "model": t["model"], "realisation": t["realisation"]}
-        runs.append(ctx.run("contact", "slabtrack.report.dynamics:task_passage", options=opts))
+    runs = [_run(ctx, t) for t in _tasks(ctx)]
+    names = {r.name for r in runs}
+    for t in _large_tasks(ctx):  # the runs shared with the 5-realisation set are not repeated
+        r = _run(ctx, t)
+        if r.name not in names:
+            names.add(r.name)
+            runs.append(r)
     return runs
 
 
-def build(ctx: ReportContext, results: RunResults) -> Section:
-    ds_mod = require("slabtrack.dynamics.contact_study", *_STUDY_API)
-    runs = plan(ctx)
-    datasets = results.require(runs)
+def _records(runs, datasets) -> list[dict[str, Any]]:
     records = []
     for r, d in zip(runs, datasets, strict=True):
         rec = {k: (d[k].values.item() if d[k].ndim == 0 else None) for k in d.data_vars}
         rec = {k: v for k, v in rec.items() if v is not None}
         rec.update({"model": r.options["model"], "panel_state": r.options["panel_state"],
-                    "track_class": r.options["track_class"], "speed_kmh": round(r.options["speed"] * 3.6, 6)})
+                    "track_class": r.options["track_class"], "speed_kmh": round(r.options["speed"] * 3.6, 6),
+                    "seed": int(r.options["seed"])})
         records.append(rec)
+    return records
+
+
+def _spread_rows(v: float, states, classes, small: dict, large: dict, paper: dict, model: str,
+                 n_small: int) -> tuple[list[list[Any]], dict[str, int]]:
+    """Per cell: ours (n realisations) with its 90 % interval, the large-sample value, the paper's,
+    ratio ours/paper, the 90 % range of the ratio of two independent n-realisation estimates of our own
+    process (from the large sample of the cell, else the Gumbel pivot) and whether the ratio is inside."""
+    st = require("slabtrack.statistics", "std_over_mean", "ratio_range_from_sample", "ratio_of_two_estimates_range")
+    rows, count = [], {"cells": 0, "inside_range": 0, "within_30pct": 0}
+    for cls in classes:
+        for s in states:
+            g = small.get((v, s, cls))
+            if g is None or math.isnan(g["std_over_mean"]):
+                continue
+            ref = paper[cls][pv.PANEL_STATES.index(s)]
+            big = large.get((model, v, s, cls)) or large.get(("2d", v, s, cls))
+            if big is not None and big["n"] >= 2 * n_small:
+                lo, hi = st.ratio_range_from_sample(big["values"], n=n_small)
+                src = f"{big['model'].upper()} large sample"
+                big_txt = f"{big['std_over_mean']:.4f} ({big['model'].upper()}, n = {big['n']})"
+            else:
+                lo, hi = st.ratio_of_two_estimates_range(n_small)
+                src, big_txt = "Gumbel pivot", "n/a"
+            ratio = g["std_over_mean"] / ref
+            ci = g["std_over_mean_ci90"]
+            inside = lo <= ratio <= hi
+            near = abs(ratio - 1.0) <= 0.30
+            count["cells"] += 1
+            count["inside_range"] += int(inside)
+            count["within_30pct"] += int(near)
+            rows.append([f"class {cls}, {pv.PANEL_STATE_LABELS[s]}", g["std_over_mean"], f"{ci[0]:.4f}–{ci[1]:.4f}",
+                         big_txt, ref, ratio, f"{lo:.2f}–{hi:.2f} ({src})", "yes" if inside else "NO",
+                         "yes" if near else "no"])
+    return rows, count
+
+
+SPREAD_COLUMNS = ["case", "ours", "ours 90 % interval", "ours, large sample", "paper", "ours/paper",
+                  "90 % range of the ratio of two 5-estimates", "ratio inside range", "within ±30 %"]
+
+
+def build(ctx: ReportContext, results: RunResults) -> Section:
+    ds_mod = require("slabtrack.dynamics.contact_study", *_STUDY_API)
+    runs = plan(ctx)
+    all_records = _records(runs, results.require(runs))
+    seeds5 = set(ctx.plan.seeds)
+    model = ctx.plan.dynamics_model
+    records = [r for r in all_records if r["model"] == model and r["seed"] in seeds5]
     study = ds_mod.aggregate_contact_study(records)
     groups = study.groups()
+    large: dict[tuple, dict[str, Any]] = {}
+    # the large sample of a cell: all its runs on one model (the 5-realisation seeds included)
+    for g in ds_mod.aggregate_contact_study(all_records).groups():
+        key = (g["model"], g["speed_kmh"], g["panel_state"], g["track_class"])
+        if g["n"] > ctx.plan.n_realisations:
+            large[key] = {**g, "values": [r["max_ratio"] for r in all_records
+                                          if (r["model"], r["speed_kmh"], r["panel_state"], r["track_class"]) == key]}
     sec = Section(KEY, TITLE, PAPER_REF)
-    sec.seeds = sorted({int(r.options["seed"]) for r in runs})
-    model = ctx.plan.dynamics_model
+    sec.seeds = sorted({int(r["seed"]) for r in records})
     n_modes = sorted({int(rec.get("n_modes", 0)) for rec in records})
     sec.notes.append(f"Track model: {model.upper()}; {len(runs)} passages; {ctx.plan.n_realisations} realisations "
                      f"per case (seeds {sec.seeds}); modes below {ctx.config.modal.fmax:g} Hz: {n_modes}.")
@@ -116,26 +190,46 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     sec.tables.append(Table("Fig. 8 — mean of the maximum contact force / static wheel load (ours)", cols, rows,
                             notes=f"The paper gives Fig. 8 only as a plot; compare with the DAF {pv.DAF} line."))
 
+    if large:
+        sizes = sorted({(k[0], g["n"]) for k, g in large.items()})
+        sec.notes.append("Large-sample column: " + ", ".join(f"{m.upper()} n = {n}" for m, n in sizes)
+                         + " realisations per cell, seeds from the first one on (the same seeds in every cell).")
+    # Fig. 8 intervals (90 %, slabtrack.statistics)
+    ci_rows = []
+    for cls in ctx.plan.track_classes:
+        row = [cls]
+        for v in speeds:
+            for s in states:
+                g = mean.get((v, s, cls))
+                if g is None:
+                    row.append("n/a")
+                    continue
+                lo, hi = g["mean_max_ratio_ci90"]
+                big = large.get((model, v, s, cls)) or large.get(("2d", v, s, cls))
+                row.append(f"{lo:.3f}–{hi:.3f}" + (f"; {big['mean_max_ratio']:.3f} ({big['model'].upper()}, "
+                                                   f"n = {big['n']})" if big else ""))
+        ci_rows.append(row)
+    sec.tables.append(Table("Fig. 8 — 90 % interval of the mean maximum contact force / P0 (ours; large-sample "
+                            "mean beside)", cols, ci_rows,
+                            notes=f"Interval for {ctx.plan.n_realisations} realisations from the Gumbel pivot "
+                                  "(docs/dynamics.md, 'Sampling intervals')."))
+
     # Tables 6-7
     for v in speeds:
         paper = pv.SPREAD_TABLES.get(float(round(v)))
         if paper is None:
             continue
-        trows = []
-        for cls in ctx.plan.track_classes:
-            for s in states:
-                g = mean.get((v, s, cls))
-                if g is None:
-                    continue
-                ours = g["std_over_mean"]
-                ref = paper[cls][pv.PANEL_STATES.index(s)]
-                trows.append(comparison_row(f"class {cls}, {pv.PANEL_STATE_LABELS[s]}",
-                                            None if math.isnan(ours) else ours, ref, pv.SPREAD_TOL))
+        trows, count = _spread_rows(v, states, ctx.plan.track_classes, mean, large, paper, model,
+                                    ctx.plan.n_realisations)
         num = "6" if round(v) == 250 else "7"
-        sec.tables.append(Table(f"Table {num} — std/mean of the maximum contact force, {v:g} km/h — ours vs paper",
-                                ["case", "unit", "ours", "paper", "deviation", "target", "within target"], trows,
-                                notes=f"Same definition as the paper: sample std (ddof = 1) of the {ctx.plan.n_realisations} "
-                                      "maxima divided by their mean."))
+        sec.tables.append(Table(
+            f"Table {num} — std/mean of the maximum contact force, {v:g} km/h — ours vs paper", SPREAD_COLUMNS, trows,
+            notes=f"Sample std (ddof = 1) of the {ctx.plan.n_realisations} maxima over their mean, as the paper. "
+                  "The paper's values are themselves 5-realisation estimates: a cell agrees when ours/paper lies "
+                  "inside the 90 % range of the ratio of two independent 5-realisation estimates of our own "
+                  f"process. {count['inside_range']} of {count['cells']} cells inside that range; "
+                  f"{count['within_30pct']} of {count['cells']} within ±30 %."))
+        ctx.extra[f"table{num}_cells_inside_range"] = [count["inside_range"], count["cells"]]
 
     # figure
     fig, axes = new_figure(1, 1, 6.6, 4.2)
