@@ -25,7 +25,7 @@ import numpy as np
 
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import TRACK_CLASSES, irregularity_from_config
-from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
+from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
 from slabtrack.errors import SlabtrackInputError
 
 PANEL_STATES = ("uncracked", "cracked_short", "cracked_long")
@@ -56,6 +56,12 @@ def panel_properties(config, panel_state: str) -> tuple[float | None, float | No
 def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
     """The track model of ``config`` with the panel in ``panel_state`` (2D beams or 3D shells)."""
     _check_model(model)
+    if config.track.base == "rigid":
+        if panel_state != "uncracked":
+            raise SlabtrackInputError("panel_state", "the rigid-base track has no panel (use uncracked)")
+        from slabtrack.fe.rigid_base import build_rigid_base_track
+
+        return build_rigid_base_track(config, n_rails=1 if model == "2d" else 2)
     E, t, rho = panel_properties(config, panel_state)
     if model == "3d":
         from slabtrack.fe.track3d import build_track3d
@@ -84,8 +90,11 @@ def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", p
 
 
 def vehicle_for(config, model: str) -> VehicleModel:
-    """The 11-DOF bogie on the 3D track, the one-rail half bogie on the 2D (half-track) model."""
+    """The 11-DOF bogie on the 3D track, the one-rail half bogie on the 2D (half-track) model; with
+    ``vehicle.type = "moving_load"`` a constant load per rail (:func:`~slabtrack.dynamics.vehicle.build_moving_load`)."""
     _check_model(model)
+    if config.vehicle.type == "moving_load":
+        return build_moving_load(config.vehicle, 1 if model == "2d" else 2)
     return build_bogie(config.vehicle) if model == "3d" else build_half_bogie_2d(config.vehicle)
 
 

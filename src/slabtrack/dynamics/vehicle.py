@@ -222,3 +222,24 @@ def eq4_matrices(veh: VehicleModel, delta: np.ndarray) -> tuple[np.ndarray, np.n
     K[nc:, :nc] = K[:nc, nc:].T
     f = np.concatenate([np.zeros(nc), veh.f_ext])
     return M, C, K, f
+
+
+#: Mass of the carrier of a moving load, kg: small enough that F stays within a few per cent of the
+#: load over a random irregularity (F − P = m r̈), large enough that the carrier–Hertz resonance
+#: (√(k_H/m)/2π ≈ 1.8 kHz) is resolved by the default step (≈ 27 steps per period).
+MOVING_LOAD_CARRIER_MASS = 10.0
+
+
+def build_moving_load(cfg: VehicleConfig, n_rails: int) -> VehicleModel:
+    """A constant vertical load per rail (``vehicle.moving_load``, default the bogie's P_0) moving at the
+    run's speed, carried by a light mass (:data:`MOVING_LOAD_CARRIER_MASS`) on the Hertz contact so that
+    the same integrators apply; at rest and on a smooth rail the contact force equals the load."""
+    if n_rails not in (1, 2):
+        raise SlabtrackInputError("track", f"a moving load needs 1 or 2 rails, got {n_rails}")
+    P = float(cfg.moving_load) if cfg.moving_load is not None else build_half_bogie_2d(cfg).static_wheel_load
+    n = n_rails
+    m = MOVING_LOAD_CARRIER_MASS
+    side = np.zeros(1) if n == 1 else np.array([1.0, -1.0])
+    names = ("1",) if n == 1 else ("L", "R")
+    return VehicleModel(np.eye(n) * m, np.zeros((n, n)), np.zeros((n, n)), np.full(n, P),
+                        np.eye(n), side, np.zeros(n), cfg.hertz_constant, tuple(f"z_{s}" for s in names), names)

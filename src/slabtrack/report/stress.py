@@ -107,15 +107,34 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     sec.tables.append(Table("Figs 9–11 — maxima, ours vs paper", COMPARISON_COLUMNS, rows,
                             notes="Target of issue 6: ±25 % (verification.md T1–T3 give ±15 %)."))
 
-    # Table 8
-    t8 = []
+    # Table 8, and the mean maxima of Figs 9-11, with their 90 % sampling intervals
     if len(data) >= 2:
-        for key, _, title, _unit, _scale, _, t8key in QUANTITIES:
+        stats = require("slabtrack.statistics", "std_over_mean", "std_over_mean_interval", "mean_interval",
+                        "ratio_of_two_estimates_range")
+        lo_r, hi_r = stats.ratio_of_two_estimates_range(len(data))
+        t8, means = [], []
+        for key, _, title, unit, scale, paper_max, t8key in QUANTITIES:
             v = np.array([float(d[key]) for d in data])
-            t8.append(comparison_row(title.split(" — ")[1], float(np.std(v, ddof=1) / np.mean(v)), pv.TABLE8[t8key],
-                                     pv.TABLE8_TOL))
-        sec.tables.append(Table(f"Table 8 — std/mean over {len(data)} realisations, ours vs paper",
-                                COMPARISON_COLUMNS, t8, notes="Sample std (ddof = 1) / mean, as Tables 6–7."))
+            cv = stats.std_over_mean(v)
+            c_lo, c_hi = stats.std_over_mean_interval(v)
+            ratio = cv / pv.TABLE8[t8key]
+            t8.append([title.split(" — ")[1], cv, f"{c_lo:.4f}–{c_hi:.4f}", pv.TABLE8[t8key], ratio,
+                       f"{lo_r:.2f}–{hi_r:.2f} (Gumbel pivot)", "yes" if lo_r <= ratio <= hi_r else "NO",
+                       "yes" if abs(ratio - 1) <= 0.30 else "no"])
+            m_lo, m_hi = stats.mean_interval(v)
+            means.append([title, unit, float(v.mean()) * scale, f"{m_lo * scale:.3f}–{m_hi * scale:.3f}",
+                          paper_max * scale])
+        sec.tables.append(Table(
+            f"Table 8 — std/mean over {len(data)} realisations, ours vs paper",
+            ["quantity", "ours", "ours 90 % interval", "paper", "ours/paper",
+             f"90 % range of the ratio of two {len(data)}-estimates", "ratio inside range", "within ±30 %"], t8,
+            notes="Sample std (ddof = 1) / mean, as Tables 6–7. No large stress sample is run (3D, expensive): "
+                  "the range is the Gumbel pivot's (docs/dynamics.md, 'Sampling intervals'), which the "
+                  "contact-force large samples reproduce."))
+        sec.tables.append(Table(f"Figs 9–11 — mean of the maxima over {len(data)} realisations with its 90 % "
+                                "interval (the paper's values are one realisation)",
+                                ["quantity", "unit", "ours, mean", "ours 90 % interval", "paper (one realisation)"],
+                                means))
     per = [[int(r.options["seed"])] + [float(d[k]) * s for k, _, _, _, s, _, _ in QUANTITIES]
            for r, d in zip(runs, data, strict=True)]
     sec.tables.append(Table("Maxima per realisation (ours)", ["seed", "M_xx [kNm/m]", "M_yy [kNm/m]", "σ_I [MPa]"],
