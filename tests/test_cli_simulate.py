@@ -175,3 +175,28 @@ def test_check_truncation_reports_changes(small_config, capsys):
         ch = var["relative_change"]["max_contact_force_ratio"]
         assert var["max_contact_force_ratio"] == pytest.approx(res["max_contact_force_ratio"] * (1 + ch), rel=1e-12)
     assert tr["variants"]["fmax_x1.5"]["n_modes"] > res["n_modes"]
+
+
+def test_receivers_saved_and_plotted(tmp_path, capsys):
+    """``[[simulation.receivers]]``: the rail deflection history at a fixed x is saved in the netCDF and
+    plotted; when the leading wheel passes the receiver, the receiver's deflection equals the rail
+    deflection under that wheel (the same modal field read two ways; 1 % of it)."""
+    import numpy as np
+
+    cfg = tmp_path / "rec.toml"
+    cfg.write_text(
+        "[track.layout]\nn_seats = 24\nshell_panels = 1\n"
+        f"[modal]\ncache_dir = \"{tmp_path / 'cache'}\"\n"
+        "[simulation]\nmodel = \"2d\"\nrun_in = 3.0\neta_stride = 1\n"
+        "[[simulation.receivers]]\nx = 7.8\nname = \"mid\"\n"
+    )
+    out, png = tmp_path / "run", tmp_path / "run.png"
+    assert main(["simulate", "--config", str(cfg), "--json", "--out", str(out), "--plot", str(png)]) == 0
+    res = _json(capsys)
+    assert png.stat().st_size > 0 and "mid" in res["receivers"]
+    ds = read_netcdf(out / "passage.nc")
+    w_rec = ds["receiver_displacement"].values[:, 0]
+    x_lead = ds["contact_x"].values[:, 0]
+    k = int(np.argmin(np.abs(x_lead - 7.8)))
+    assert w_rec[k] == pytest.approx(ds["rail_displacement"].values[k, 0], rel=0.01)
+    assert w_rec.max() > 0.5e-3  # the wheels load the rail there

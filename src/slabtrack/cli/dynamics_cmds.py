@@ -62,6 +62,8 @@ def register(app: typer.Typer) -> None:
         json_out: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
         irregularity: Annotated[Path | None, typer.Option(
             "--irregularity", help="Measured profile: CSV x_m,left_m[,right_m] or netCDF (m).")] = None,
+        plot: Annotated[Path | None, typer.Option(
+            "--plot", help="PNG of the contact forces and the receiver time histories.")] = None,
         check_truncation: Annotated[bool, typer.Option(
             "--check-truncation", help="Rerun with the static correction and with 1.5 × modal.fmax; print the changes.")] = False,
     ) -> int:
@@ -120,6 +122,12 @@ def register(app: typer.Typer) -> None:
         if out is not None:
             path = passage.save(Path(out) / "passage.nc")
             result["netcdf"] = str(path)
+        if plot is not None:
+            result["png"] = str(passage.plot(plot))
+        if passage.receivers is not None:
+            result["receivers"] = {n: {"max_displacement_m": float(passage.receivers.displacement[:, k].max()),
+                                       "max_abs_acceleration_m_s2": float(abs(passage.receivers.acceleration[:, k]).max())}
+                                   for k, n in enumerate(passage.receivers.names)}
         if json_out:
             emit_json(result)
         else:

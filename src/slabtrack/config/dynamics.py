@@ -105,6 +105,15 @@ class IrregularityConfig(_KeyNeutral):
     dips: list[DipConfig] = Field(default_factory=list, description="local dips or bumps (all rails)")
 
 
+class ReceiverConfig(StrictModel):
+    """A fixed sensor on a rail: deflection, velocity and acceleration at ``x`` (and the rail nearest
+    ``y`` in 3D; None: the first rail)."""
+
+    x: float = Field(ge=-1e5, le=1e5, description="position along the track, m")
+    y: float | None = Field(default=None, ge=-10.0, le=10.0, description="lateral position (3D: nearest rail), m")
+    name: str | None = Field(default=None, description="label in the output; None: x (and y)")
+
+
 class SimulationConfig(_KeyNeutral):
     """Coupled vehicle–track time integration (spec §6; interaction.py).
 
@@ -130,4 +139,8 @@ class SimulationConfig(_KeyNeutral):
                     "over the middle third of the model, or the whole simulated history (docs/dynamics.md)",
     )
 
-    NEUTRAL: ClassVar[dict[str, Any]] = {"evaluation": "shell_zone"}
+    receivers: list[ReceiverConfig] = Field(
+        default_factory=list, description="fixed rail sensors whose time histories are saved with the passage"
+    )
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"evaluation": "shell_zone", "receivers": []}

@@ -77,6 +77,7 @@ class Passage:
     wall_time_s: float = 0.0
     inputs: dict[str, Any] = field(default_factory=dict)
     seed: int | None = None
+    receivers: Receivers | None = None
 
     @property
     def n_modes(self) -> int:
@@ -124,6 +125,16 @@ class Passage:
             data["lam_imag"] = (("mode",), self.lam.imag)
             data["mode_weight"] = (("mode",), self.weight)
             coords["time_eta"] = self.t_eta
+        if self.receivers is not None:
+            rc = self.receivers
+            data["receiver_displacement"] = (("time_eta", "receiver"), rc.displacement,
+                                             {"units": "m", "sign": "downward positive"})
+            data["receiver_velocity"] = (("time_eta", "receiver"), rc.velocity, {"units": "m/s"})
+            data["receiver_acceleration"] = (("time_eta", "receiver"), rc.acceleration, {"units": "m/s2"})
+            data["receiver_x"] = (("receiver",), rc.x, {"units": "m"})
+            data["receiver_rail"] = (("receiver",), rc.rail.astype(np.int32))
+            coords["receiver"] = list(rc.names)
+            coords.setdefault("time_eta", rc.t)
         irr = {k: self.inputs[k] for k in ("irregularity_scaling", "realised_sd_m", "evaluation")
                if self.inputs.get(k) is not None}
         attrs = provenance(self.inputs, self.seed, static_wheel_load_N=float(self.static_wheel_load), **irr,
@@ -134,6 +145,72 @@ class Passage:
     def save(self, path) -> Any:
         """Write the netCDF file atomically (``slabtrack.io.results.write_netcdf``)."""
         return write_netcdf(self.to_dataset(), path)
+
+    def plot(self, path) -> Any:
+        """Contact forces F/P_0 against the contact position (evaluation zone shaded) and, if any, the
+        receiver deflections, velocities and accelerations against time."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from slabtrack.io.figures import save_png
+
+        n = 1 if self.receivers is None else 4
+        fig, axes = plt.subplots(n, 1, figsize=(7.0, 2.4 * n), squeeze=False)
+        ax = axes[0, 0]
+        for j, name in enumerate(self.contact_names):
+            ax.plot(self.contact_x[:, j], self.contact_force[:, j] / self.static_wheel_load, lw=0.7, label=f"wheel {name}")
+        ev = self.contact_x[self.eval_mask]
+        if ev.size:
+            ax.axvspan(ev.min(), ev.max(), color="0.9", zorder=0, label="evaluation")
+        ax.set_xlabel("contact position x [m]")
+        ax.set_ylabel("F / P$_0$ [-]")
+        ax.legend(fontsize=7)
+        if self.receivers is not None:
+            rc = self.receivers
+            for ax, vals, lab in zip(axes[1:, 0], (rc.displacement * 1e3, rc.velocity, rc.acceleration),
+                                     ("rail deflection [mm]", "rail velocity [m/s]", "rail acceleration [m/s²]"),
+                                     strict=True):
+                for k, name in enumerate(rc.names):
+                    ax.plot(rc.t, vals[:, k], lw=0.7, label=name)
+                ax.set_ylabel(lab)
+                ax.set_xlabel("time [s]")
+                ax.legend(fontsize=7)
+        fig.tight_layout()
+        return save_png(fig, path, dpi=120)
+
+
+@dataclass
+class Receivers:
+    """Time histories at fixed rail points (every ``eta_stride`` steps): deflection from the retained
+    modes, velocity and acceleration by central differences of it (second order; one-sided at the ends)."""
+
+    names: tuple[str, ...]
+    x: np.ndarray
+    rail: np.ndarray
+    t: np.ndarray
+    displacement: np.ndarray  # (n_t, n_receivers)
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+
+def receiver_histories(basis: ModalBasis, passage: Passage, x: np.ndarray, rail: np.ndarray, names,
+                       *, rail_EI: float, rail_kappa_GA: float) -> Receivers:
+    """Rail deflection w(x_k, t) = Σ weight Re(N_w(x_k)·φ η(t)) at fixed points (the quasi-static part
+    of the truncated modes is not included), from the stored η of ``passage``."""
+    if passage.eta is None or passage.t_eta is None:
+        raise SlabtrackInputError("simulation.receivers", "the passage has no modal coordinates")
+    x = np.asarray(x, dtype=float)
+    rail = np.asarray(rail, dtype=np.int64)
+    _check_on_rail(x[None, :], basis.rail_x)
+    nodes, Nw = rail_point_weights(basis.rail_x, x, rail_EI, rail_kappa_GA)
+    G = _G_at(np.asarray(basis.rail_shapes), rail, nodes[..., 0], Nw)
+    w = ((passage.eta * basis.weight) @ G.T).real
+    t = passage.t_eta
+    v = np.gradient(w, t, axis=0, edge_order=2) if t.size > 2 else np.zeros_like(w)
+    a = np.gradient(v, t, axis=0, edge_order=2) if t.size > 2 else np.zeros_like(w)
+    return Receivers(tuple(names), x, rail, t, w, v, a)
 
 
 # ---------------------------------------------------------------------------------------------------

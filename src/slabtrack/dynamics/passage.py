@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
+from slabtrack.dynamics.interaction import Passage, RunGeometry, receiver_histories, simulate_modal
 from slabtrack.dynamics.irregularity import TRACK_CLASSES, irregularity_from_config
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
 from slabtrack.errors import SlabtrackInputError
@@ -213,10 +213,18 @@ def run_passage(
         "modal": {"n_modes": basis.n_modes, "cache_key": basis.meta.get("cache_key")},
         "integrator": "exponential (first-order hold) modal + Newmark vehicle + Newton on Hertz",
     }
-    return simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
-                          rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
-                          progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
-                          static_correction=config.modal.static_correction, rails_dofs=track.rails)
+    passage = simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
+                             rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
+                             progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
+                             static_correction=config.modal.static_correction, rails_dofs=track.rails)
+    recs = config.simulation.receivers
+    if recs:
+        ys = np.array([rl.y for rl in track.rails])
+        rail = np.array([0 if r.y is None else int(np.argmin(np.abs(ys - r.y))) for r in recs])
+        names = [r.name or (f"x={r.x:g}" + ("" if r.y is None else f",y={r.y:g}")) for r in recs]
+        passage.receivers = receiver_histories(basis, passage, np.array([r.x for r in recs]), rail, names,
+                                               rail_EI=EI, rail_kappa_GA=kGA)
+    return passage
 
 
 #: Statistic changes above this (relative) count as "the truncation matters" (docs/dynamics.md).
