@@ -214,6 +214,22 @@ def _describe_input(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
+class KeyNeutralModel(StrictModel):
+    """A section whose later-added options leave its dump unchanged while they hold the value that
+    reproduces the earlier behaviour, so that run and modal-cache keys (hashes of the dumped config)
+    of existing results stay valid.  ``NEUTRAL`` maps such a field to that value."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {}
+
+    @model_serializer(mode="wrap")
+    def _drop_neutral(self, handler):
+        data = handler(self)
+        for key, value in self.NEUTRAL.items():
+            if key in data and data[key] == value:
+                del data[key]
+        return data
+
+
 def validation_error_to_input_error(err: ValidationError, prefix: str = "") -> SlabtrackInputError:
     """Turn the first pydantic error into a :class:`SlabtrackInputError` naming the dotted field."""
     first = err.errors()[0]

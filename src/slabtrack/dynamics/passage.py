@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
-from slabtrack.dynamics.irregularity import generate
-from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
+from slabtrack.dynamics.interaction import Passage, RunGeometry, receiver_histories, simulate_modal
+from slabtrack.dynamics.irregularity import irregularity_from_config
+from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -57,6 +57,12 @@ def panel_properties(config, panel_state: str) -> tuple[float | None, float | No
 def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
     """The track model of ``config`` with the panel in ``panel_state`` (2D beams or 3D shells)."""
     _check_model(model)
+    if config.track.base == "rigid":
+        if panel_state != "uncracked":
+            raise SlabtrackInputError("panel_state", "the rigid-base track has no panel (use uncracked)")
+        from slabtrack.fe.rigid_base import build_rigid_base_track
+
+        return build_rigid_base_track(config, n_rails=1 if model == "2d" else 2)
     E, t, rho = panel_properties(config, panel_state)
     if model == "3d":
         from slabtrack.fe.track3d import build_track3d
@@ -85,8 +91,11 @@ def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", p
 
 
 def vehicle_for(config, model: str) -> VehicleModel:
-    """The 11-DOF bogie on the 3D track, the one-rail half bogie on the 2D (half-track) model."""
+    """The 11-DOF bogie on the 3D track, the one-rail half bogie on the 2D (half-track) model; with
+    ``vehicle.type = "moving_load"`` a constant load per rail (:func:`~slabtrack.dynamics.vehicle.build_moving_load`)."""
     _check_model(model)
+    if config.vehicle.type == "moving_load":
+        return build_moving_load(config.vehicle, 1 if model == "2d" else 2)
     return build_bogie(config.vehicle) if model == "3d" else build_half_bogie_2d(config.vehicle)
 
 
@@ -122,7 +131,7 @@ def check_time_step(config) -> None:
 
 
 def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunGeometry:
-    """Run-in over the beam zone, evaluation over the shell zone (spec §6, last bullet)."""
+    """Run-in over the beam zone, evaluation over :func:`statistics_zone` (the shell zone by default)."""
     if not speed > 0:
         raise SlabtrackInputError("speed", f"must be > 0, got {speed}")
     sim = config.simulation
@@ -135,7 +144,22 @@ def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunG
     if x_end > rail_x[-1]:
         duration = (rail_x[-1] - 0.05 - vehicle.contact_offset.max() - x_start) / speed
     return RunGeometry(speed=speed, x_start=x_start, duration=duration, time_step=sim.time_step,
-                       eval_zone=(z0, z1), t_eval_min=sim.t_eval_min, eta_stride=sim.eta_stride)
+                       eval_zone=statistics_zone(track, config), t_eval_min=sim.t_eval_min,
+                       eta_stride=sim.eta_stride)
+
+
+def statistics_zone(track, config) -> tuple[float, float] | None:
+    """The x-range of the contacts whose samples enter the statistics (``simulation.evaluation``):
+    ``shell_zone`` — :func:`evaluation_zone` (default); ``middle`` — the middle third of the model;
+    ``whole`` — None, every sample of the simulated history (docs/dynamics.md, "Evaluation window")."""
+    mode = config.simulation.evaluation
+    if mode == "whole":
+        return None
+    if mode == "middle":
+        x = track.rails[0].x
+        third = (x[-1] - x[0]) / 3
+        return float(x[0] + third), float(x[-1] - third)
+    return evaluation_zone(track, config)
 
 
 def run_passage(
@@ -166,8 +190,8 @@ def run_passage(
     vehicle = vehicle_for(config, model)
     geo = passage_geometry(config, track, vehicle, speed)
     rail_x = track.rails[0].x
-    irr = generate(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
-                   n_rails=len(track.rails), scale_range=(float(rail_x[0]), float(rail_x[-1])))
+    irr = irregularity_from_config(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
+                                   n_rails=len(track.rails), x_range=(float(rail_x[0]), float(rail_x[-1])))
     rs = rail_section(track, config)
     EI, kGA = rs.EI, rs.kappa_GA
     inputs = {
@@ -177,12 +201,55 @@ def run_passage(
         "panel_state": panel_state,
         "model": model,
         "irregularity_sd_m": irr.target_sd,
+        "irregularity_scaling": (irr.meta or {}).get("scaling"),
+        "realised_sd_m": (irr.meta or {}).get("realised_sd_m"),
+        "irregularity_meta": irr.meta,
+        "evaluation": config.simulation.evaluation,
         "geometry": {"x_start": geo.x_start, "duration": geo.duration, "time_step": geo.time_step,
-                     "eval_zone": list(geo.eval_zone or ())},
+                     "eval_zone": list(geo.eval_zone or ()), "evaluation": config.simulation.evaluation},
         "modal": {"n_modes": basis.n_modes, "cache_key": basis.meta.get("cache_key")},
         "integrator": "exponential (first-order hold) modal + Newmark vehicle + Newton on Hertz",
     }
-    return simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
-                          rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
-                          progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
-                          static_correction=config.modal.static_correction, rails_dofs=track.rails)
+    passage = simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
+                             rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
+                             progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
+                             static_correction=config.modal.static_correction, rails_dofs=track.rails)
+    recs = config.simulation.receivers
+    if recs:
+        ys = np.array([rl.y for rl in track.rails])
+        rail = np.array([0 if r.y is None else int(np.argmin(np.abs(ys - r.y))) for r in recs])
+        names = [r.name or (f"x={r.x:g}" + ("" if r.y is None else f",y={r.y:g}")) for r in recs]
+        passage.receivers = receiver_histories(basis, passage, np.array([r.x for r in recs]), rail, names,
+                                               rail_EI=EI, rail_kappa_GA=kGA)
+    return passage
+
+
+#: Statistic changes above this (relative) count as "the truncation matters" (docs/dynamics.md).
+TRUNCATION_TOLERANCE = 0.005
+
+
+def truncation_check(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+                     model: str = "2d", *, reference: Passage | None = None,
+                     fmax_factor: float = 1.5) -> dict[str, Any]:
+    """Modal truncation made visible: the passage rerun (same irregularity) with the static correction
+    of the truncated modes and with ``fmax_factor`` × ``modal.fmax``; per variant the relative change
+    of max/min/std of F/P_0 against ``reference`` (the run of ``config``; computed if None) and whether
+    any exceeds :data:`TRUNCATION_TOLERANCE`."""
+    if not fmax_factor > 1:
+        raise SlabtrackInputError("fmax_factor", f"must be > 1, got {fmax_factor}")
+    ref = reference or run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
+    keys = ("max_contact_force_ratio", "min_contact_force_ratio", "std_contact_force_ratio")
+    base = ref.summary()
+    variants = {}
+    if not config.modal.static_correction:
+        variants["static_correction"] = config.updated({"modal": {"static_correction": True}})
+    variants[f"fmax_x{fmax_factor:g}"] = config.updated({"modal": {"fmax": fmax_factor * config.modal.fmax}})
+    out: dict[str, Any] = {"reference": {k: base[k] for k in keys}, "tolerance": TRUNCATION_TOLERANCE,
+                           "fmax_hz": config.modal.fmax, "variants": {}}
+    for name, cfg in variants.items():
+        p = run_passage(cfg, track_class, speed, seed, panel_state, model, n_chunks=1)
+        s = p.summary()
+        change = {k: (s[k] / base[k] - 1.0) if base[k] else float("nan") for k in keys}
+        out["variants"][name] = {"n_modes": p.n_modes, **{k: s[k] for k in keys}, "relative_change": change,
+                                 "exceeds_tolerance": bool(any(abs(c) > TRUNCATION_TOLERANCE for c in change.values()))}
+    return out
