@@ -11,7 +11,7 @@ from slabtrack.config.base import StrictModel
 #: Fields that choose where or how a basis is computed but not its result (the dense and the
 #: Arnoldi complex solvers return the same eigenpairs): left out of study run keys, so changing
 #: them does not invalidate completed runs.
-EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes", "workers")
+EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes", "workers", "keep_full")
 
 
 class ModalConfig(StrictModel):
@@ -71,5 +71,11 @@ class ModalConfig(StrictModel):
     complex_coverage_damping: float = Field(
         default=0.3, gt=0, le=1.0,
         description="Arnoldi path: strip depth searched, as a fraction of ω_cut (≈ max damping ratio) [assumption]",
+    )
+    keep_full: bool = Field(
+        default=False,
+        description="also keep the full real basis Φ (all DOFs; 5.7 GB at the 0.11 m reference mesh) as a "
+        "memory-mapped file in the modal cache, e.g. for mode-shape output; off: only the rows the consumers "
+        "need (rail DOFs, kept DOFs, per-mode stress resultants) are expanded, and Φ is never assembled",
     )
     lanczos_tol: float = Field(default=1e-8, gt=0, lt=1e-3, description="ARPACK relative tolerance")

@@ -35,6 +35,20 @@ class StressConfig(StrictModel):
         default=2.0, ge=0, description="m; rail nodes within this distance of the shell zone carry load cases"
     )
     chunk_size: int = Field(default=512, ge=1, description="time steps per BLAS block")
+    maxima_method: Literal["refine", "brute"] = Field(
+        default="refine",
+        description="maxima over time: 'refine' evaluates every coarse_stride-th saved step, then exactly only "
+        "the steps around coarse samples that can hold a peak of a response band-limited to refine_band_hz "
+        "(Bernstein bound); 'brute' every saved step (the reference)",
+    )
+    coarse_stride: int = Field(
+        default=4, ge=2, le=32, json_schema_extra={"typical": [2, 8]},
+        description="refine: saved steps per coarse sample",
+    )
+    refine_band_hz: float | None = Field(
+        default=None, gt=0, json_schema_extra={"typical": [200.0, 2000.0]},
+        description="refine: band limit (Hz) of the stress response in the interpolation bound; None: modal.fmax",
+    )
     precision: Literal["float32", "float64"] = Field(
         default="float32", description="arithmetic of the superposition matmuls (maxima are float64)"
     )

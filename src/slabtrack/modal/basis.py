@@ -33,6 +33,8 @@ class ModalBasis:
     real_shapes: np.ndarray | None = None  # (n_keep, n_real) real Φ at ``real_dofs`` (M-orthonormal)
     residual_dofs: np.ndarray | None = None  # (n_res,) reduced DOFs of ``residual_flexibility`` rows/cols
     extras: dict[str, np.ndarray] = field(default_factory=dict)  # per-mode data from a caller's hook
+    # (the streamed ones memory-mapped from the cache: read rows with modal.stream.take_rows)
+    full_shapes: np.ndarray | None = None  # (n_dofs, n_real) full real Φ, only with modal.keep_full (mapped)
 
     def shapes_at(self, dofs: np.ndarray) -> np.ndarray:
         """Complex φ at reduced ``dofs`` (each must be in ``real_dofs``): Φ[dofs] Z, (n, n_modes)."""

@@ -96,8 +96,17 @@ def save_basis(basis: ModalBasis, key: str, cache_dir: str | Path | None = None)
         value = getattr(basis, name)
         if value is not None:
             arrays[name] = np.asarray(value)
+    files = []
     for name, value in basis.extras.items():
-        arrays[f"extra__{name}"] = np.asarray(value)
+        if _mapped_at(value, _side_file(key, cache_dir, name)):
+            files.append(name)  # streamed into the cache already: the .npz names it
+        else:
+            arrays[f"extra__{name}"] = np.asarray(value)
+    if basis.full_shapes is not None:
+        if not _mapped_at(basis.full_shapes, _side_file(key, cache_dir, "Phi")):
+            np.save(_side_file(key, cache_dir, "Phi"), np.asarray(basis.full_shapes))
+        arrays["full_shapes_file"] = np.frombuffer(b"Phi", dtype=np.uint8)
+    arrays["extras_files_json"] = np.frombuffer(json.dumps(files).encode(), dtype=np.uint8)
     meta = dict(basis.meta)
     meta.pop("cache_hit", None)
     arrays["meta_json"] = np.frombuffer(to_json(meta).encode(), dtype=np.uint8)
@@ -122,8 +131,24 @@ def load_basis(key: str, cache_dir: str | Path | None = None) -> ModalBasis | No
             fields = {name: data[name] for name in _ARRAY_FIELDS if name in data.files}
             extras = {name[7:]: data[name] for name in data.files if name.startswith("extra__")}
             meta = json.loads(bytes(data["meta_json"]).decode())
+            side = json.loads(bytes(data["extras_files_json"]).decode()) if "extras_files_json" in data.files else []
+            has_full = "full_shapes_file" in data.files
+        # streamed extras (and the full Φ) are side files, mapped, never read whole; a missing one
+        # is a miss (a consumer never gets a basis lacking its rows)
+        for name in side:
+            extras[name] = np.load(_side_file(key, cache_dir, name), mmap_mode="r")
+        full = np.load(_side_file(key, cache_dir, "Phi"), mmap_mode="r") if has_full else None
     except Exception:  # noqa: BLE001 - a corrupt cache file is a miss, never an error
         return None
     for name in ("projection", "residual_flexibility", "real_dofs", "real_shapes", "residual_dofs"):
         fields.setdefault(name, None)
-    return ModalBasis(meta=meta, extras=extras, **fields)
+    return ModalBasis(meta=meta, extras=extras, full_shapes=full, **fields)
+
+
+def _side_file(key: str, cache_dir: str | Path | None, name: str) -> Path:
+    return cache_path(key, cache_dir) / f"modal-{key}.{name}.npy"
+
+
+def _mapped_at(value: Any, path: Path) -> bool:
+    fn = getattr(value, "filename", None)
+    return isinstance(value, np.memmap) and fn is not None and Path(fn).resolve() == path.resolve()

@@ -46,7 +46,7 @@ import scipy.linalg as la
 import scipy.sparse as sp
 
 from slabtrack.errors import NumericalCheckError
-from slabtrack.modal.real import RealModes, ShiftFactor, _sliced_modes, check_m_orthonormal, real_modes
+from slabtrack.modal.real import RealModes, ShiftFactor, check_m_orthonormal, real_modes, sliced_modes
 
 #: Reduced models up to this many DOFs are solved dense (LAPACK ``syevr`` of the standard form, O(N³));
 #: larger ones by spectrum slicing with Schur-complement factorisations (:func:`_reduced_modes_sliced`,
@@ -393,7 +393,7 @@ class _ReducedModel:
 
 class _ReducedMass:
     """M_r of a :class:`_ReducedModel` as an operator (``M @ X``, ``shape``): the block Lanczos of
-    :func:`slabtrack.modal.real._sliced_modes` needs no more.  Cost per column n_η + 2·nnz(B) + n_Γ²."""
+    :func:`slabtrack.modal.real.sliced_modes` needs no more.  Cost per column n_η + 2·nnz(B) + n_Γ²."""
 
     def __init__(self, red: _ReducedModel):
         self.red = red
@@ -431,7 +431,7 @@ class _SchurShiftFactor:
       alike (ν = #(μ_far < σ) + ν of the bordered block).
 
     Interface of :class:`slabtrack.modal.real.ShiftFactor` (``nu``, ``nnz``, ``backend``,
-    ``solve``, ``free``), for :func:`slabtrack.modal.real._sliced_modes`."""
+    ``solve``, ``free``), for :func:`slabtrack.modal.real.sliced_modes`."""
 
     backend = "schur-ldl"
 
@@ -603,7 +603,7 @@ def _reduced_modes_sliced(
 ) -> tuple[np.ndarray, np.ndarray, list]:
     """Eigenpairs ≤ ``lam_max`` of the Craig–Bampton model by spectrum slicing in the reduced space.
 
-    The block shift-invert Lanczos driver of :func:`slabtrack.modal.real._sliced_modes` (Sturm check
+    The block shift-invert Lanczos driver of :func:`slabtrack.modal.real.sliced_modes` (Sturm check
     per slice and at λ_max, M-orthogonalisation between slices) with one :class:`_SchurShiftFactor`
     per shift; no N × N matrix anywhere.  ``form``:
 
@@ -620,12 +620,12 @@ def _reduced_modes_sliced(
     if form not in ("standard", "pencil"):
         raise ValueError(f"unknown form {form!r}")
     if form == "pencil":
-        modes = _sliced_modes(None, Mr, lam_max, modes_per_slice, tol, progress, progress_total, None,
+        modes = sliced_modes(None, Mr, lam_max, modes_per_slice, tol, progress, progress_total, None,
                               factor=lambda s: _SchurShiftFactor(red, s))
         X = modes.Phi
     else:
         chol = _MassCholesky(red)
-        modes = _sliced_modes(None, _Identity(red.shape[0]), lam_max, modes_per_slice, tol, progress,
+        modes = sliced_modes(None, _Identity(red.shape[0]), lam_max, modes_per_slice, tol, progress,
                               progress_total, None, factor=lambda s: _StandardShiftFactor(chol, s))
         X = chol.solve_Lt(modes.Phi)
     omega2, X = _reduced_rayleigh_ritz(red, X, Mr @ X)

@@ -282,7 +282,7 @@ def real_modes(
     if method == "dense" or (method == "auto" and n <= dense_max_dofs):
         modes = _dense_modes(K, M, lam_max)
     elif method in ("sparse", "auto"):
-        modes = _sliced_modes(
+        modes = sliced_modes(
             K, M, lam_max, modes_per_slice, tol, progress, progress_total, _drop_slice, backend, lanczos
         )
     else:
@@ -301,7 +301,7 @@ def _dense_modes(K: sp.csc_matrix, M: sp.csc_matrix, lam_max: float) -> RealMode
     return RealModes(w[keep], np.ascontiguousarray(V[:, keep]), lam_max, nu, meta={"method": "dense"})
 
 
-def _sliced_modes(
+def sliced_modes(
     K: sp.csc_matrix | None,
     M: Any,
     lam_max: float,

@@ -3,8 +3,12 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -14,11 +18,12 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import TrackModel
 from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
-from slabtrack.modal.cache import cache_key, load_basis, save_basis
+from slabtrack.modal.cache import cache_key, cache_path, load_basis, save_basis
 from slabtrack.modal.cms import cms_modes, track_cuts
 from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
 from slabtrack.modal.real import RealModes, real_modes
-from slabtrack.modal.symmetric import class_workers, symmetric_real_modes, verified_symmetries
+from slabtrack.modal.stream import ModeOperator, assemble, stream_part
+from slabtrack.modal.symmetric import LeanRequest, class_workers, symmetric_real_modes, verified_symmetries
 
 
 def rail_dofs(model: TrackModel) -> np.ndarray:
@@ -93,6 +98,8 @@ def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | 
             opts["cms_cuts_per_panel"] = cfg.cms_cuts_per_panel
     if symmetry:  # per-class CMS substructures give a different Ritz basis
         opts["symmetry"] = [g.name for g in symmetry]  # the candidates (see modal_basis)
+    if cfg.keep_full:  # the key names what is stored: a basis with the full Φ is another entry
+        opts["keep_full"] = True
     return opts
 
 
@@ -102,7 +109,7 @@ def modal_basis(
     cache: bool = True,
     *,
     keep_dofs: np.ndarray | None = None,
-    extras: Callable[[RealModes], dict[str, np.ndarray]] | None = None,
+    extras: ModeOperator | Callable[[RealModes], dict[str, np.ndarray]] | None = None,
     extras_key: str | None = None,
     progress: Callable[[int], None] | None = None,
     progress_total: Callable[[int], None] | None = None,
@@ -124,7 +131,14 @@ def modal_basis(
     :class:`RealModes` and returns named arrays stored in ``ModalBasis.extras`` (and in the cache;
     ``extras_key`` must then identify the hook's output, it is part of the cache key).
     ``residual_flexibility`` (static correction, option) is given at the rail DOFs
-    (``residual_dofs``).  ``meta`` records n_dofs, n_real, Sturm count, wall time and ``cache_hit``."""
+    (``residual_dofs``).  ``meta`` records n_dofs, n_real, Sturm count, wall time and ``cache_hit``.
+
+    Streamed (docs/modal.md, "Memory"): with ``extras`` a :class:`ModeOperator` (linear in the mode
+    shape) and a symmetric solve, Φ is never assembled — each parity class returns only its kept
+    rows and the operator's outputs, which are written to the cache folder and come back
+    memory-mapped.  A plain callable ``extras(real)`` gets the assembled Φ (small models).
+    ``config.keep_full``: the full Φ is kept as ``full_shapes``, written to a memory-mapped file in
+    the cache (not held in memory)."""
     cfg = config if config is not None else ModalConfig()
     if extras is not None and not extras_key:
         raise ValueError("extras_key is required with an extras hook")
@@ -170,28 +184,22 @@ def modal_basis(
         )
 
     dof_x = model.parts.get("dof_x") if isinstance(model.parts, dict) else None
-    if symmetry:
-        # the complex step runs per parity class, where the class was solved (module doc of
-        # slabtrack.modal.symmetric): C couples no two classes, so this is the same decomposition
-        workers = class_workers(cfg.workers, 2 ** len(symmetry))
-        real, per_class = symmetric_real_modes(
-            model.K, model.M, symmetry, dof_x, solve, project=model.C,
-            after=lambda r, Cr: complex_step(r, projection=Cr), workers=workers, progress=progress,
-        )
-        # wall time of the class stage (real modes and, inside it, each class's complex step; the
-        # per-class seconds of both are in meta["symmetry"]["classes"])
-        t_real = float(real.meta["time_symmetric_s"])
-        cm = merge_complex_modes(per_class, real.n_modes)
-        del per_class
-    else:
-        real = solve(model.K, model.M, dof_x, progress, progress_total)
-        t_real = time.perf_counter() - t0
-        cm = complex_step(real, model.C)
-    t_complex = time.perf_counter() - t0 - t_real
-    real_shapes = np.ascontiguousarray(real.Phi[keep])
+    streamed = isinstance(extras, ModeOperator)
+    sink = _sink_dir(key, cfg) if cache and (streamed or cfg.keep_full) else None
+    try:
+        out = _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink,
+                                  progress, progress_total, t0)
+        real, cm, real_shapes, extra_arrays, full, t_real, t_complex = out
+        if sink is not None:  # move the streamed files into the cache under this key
+            extra_arrays = {k: _settle(v, _extra_file(key, cfg, k)) for k, v in extra_arrays.items()}
+            if full is not None:
+                full = _settle(full, _extra_file(key, cfg, "Phi"))
+    finally:
+        if sink is not None:
+            shutil.rmtree(sink, ignore_errors=True)
 
     def phi_of(d: np.ndarray) -> np.ndarray:
-        return real.Phi[d] @ cm.Z
+        return real_shapes[np.searchsorted(keep, d)] @ cm.Z
 
     rail_x = model.rails[0].x
     shapes = _rail_shapes(model, phi_of, cm.lam.size)
@@ -199,7 +207,6 @@ def modal_basis(
     if cfg.static_correction:
         res_dofs = rail_dofs(model)
         res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight)
-    extra_arrays = extras(real) if extras is not None else {}
     meta = {
         "n_dofs": model.n_dofs,
         "n_real": real.n_modes,
@@ -220,15 +227,97 @@ def modal_basis(
         "rail_kappa_GA": rail_properties(model)[1],
         "cache_key": key,
         "static_correction": cfg.static_correction,
+        "streamed": bool(streamed and symmetry),
+        "keep_full": bool(cfg.keep_full),
     }
     basis = ModalBasis(
         lam=cm.lam, weight=cm.weight, rail_x=rail_x, rail_shapes=shapes,
         real_frequencies_hz=real.frequencies_hz, projection=cm.Z, residual_flexibility=res,
         meta=meta, real_dofs=keep, real_shapes=real_shapes, residual_dofs=res_dofs, extras=extra_arrays,
+        full_shapes=full,
     )
     if cache:
         save_basis(basis, key, cfg.cache_dir)
     return _replace(basis, meta=meta | {"cache_hit": False})
+
+
+def _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink, progress,
+                        progress_total, t0):
+    """Real and complex modes with the kept rows and the extras; the full Φ only where needed."""
+    streamed = isinstance(extras, ModeOperator)
+    full = None
+    if symmetry:
+        # the complex step runs per parity class, where the class was solved (module doc of
+        # slabtrack.modal.symmetric): C couples no two classes, so this is the same decomposition
+        workers = class_workers(cfg.workers, 2 ** len(symmetry))
+        lean = None
+        if not cfg.keep_full and (extras is None or streamed):
+            lean = LeanRequest(keep=keep, operator=extras if streamed else None, sink=sink)
+        real, per_class = symmetric_real_modes(
+            model.K, model.M, symmetry, dof_x, solve, project=model.C,
+            after=lambda r, Cr: complex_step(r, projection=Cr), workers=workers, progress=progress, lean=lean,
+            phi_out=_full_on_disk(sink / "Phi.npy") if cfg.keep_full and sink is not None else None,
+        )
+        # wall time of the class stage (real modes and, inside it, each class's complex step; the
+        # per-class seconds of both are in meta["symmetry"]["classes"])
+        t_real = float(real.meta["time_symmetric_s"])
+        cm = merge_complex_modes(per_class, real.n_modes)
+        del per_class
+        if lean is not None:
+            got = real.meta.pop("lean")
+            t_complex = time.perf_counter() - t0 - t_real
+            return real, cm, got["keep_shapes"], got["outputs"], None, t_real, t_complex
+    else:
+        real = solve(model.K, model.M, dof_x, progress, progress_total)
+        t_real = time.perf_counter() - t0
+        cm = complex_step(real, model.C)
+    t_complex = time.perf_counter() - t0 - t_real
+    real_shapes = np.ascontiguousarray(real.Phi[keep])
+    if streamed:
+        m = real.n_modes
+        parts = {name: [(v, np.arange(m))] for name, v in
+                 stream_part(extras, lambda a, b: real.Phi[:, a:b], m, None).items()}
+        extra_arrays = {name: assemble(p, extras.shapes[name], m, extras.dtype,
+                                       None if sink is None else sink / f"{name}.npy") for name, p in parts.items()}
+    else:
+        extra_arrays = extras(real) if extras is not None else {}
+    if cfg.keep_full and sink is not None and not isinstance(real.Phi, np.memmap):
+        path = sink / "Phi.npy"
+        np.save(path, real.Phi)
+        full = np.load(path, mmap_mode="r")
+    elif cfg.keep_full and sink is not None:
+        full = real.Phi
+    elif cfg.keep_full:
+        full = real.Phi
+    return real, cm, real_shapes, extra_arrays, full, t_real, t_complex
+
+
+def _full_on_disk(path: Path) -> Callable[[int, int], np.ndarray]:
+    def make(n: int, m: int) -> np.ndarray:
+        return np.lib.format.open_memmap(path, mode="w+", dtype=np.float64, shape=(n, m))
+
+    return make
+
+
+def _sink_dir(key: str, cfg: ModalConfig) -> Path:
+    """A private folder inside the cache folder (same file system: the files are moved, not copied)."""
+    base = cache_path(key, cfg.cache_dir)
+    base.mkdir(parents=True, exist_ok=True)
+    return Path(tempfile.mkdtemp(prefix=f"tmp-{key[:12]}-", dir=base))
+
+
+def _extra_file(key: str, cfg: ModalConfig, name: str) -> Path:
+    return cache_path(key, cfg.cache_dir) / f"modal-{key}.{name}.npy"
+
+
+def _settle(arr: np.ndarray, target: Path) -> np.ndarray:
+    """Move a memory-mapped array's file to ``target`` and map it from there."""
+    if isinstance(arr, np.memmap) and getattr(arr, "filename", None):
+        src = arr.filename
+        del arr
+        os.replace(src, target)
+        return np.load(target, mmap_mode="r")
+    return arr
 
 
 def _cms_meta(meta: dict[str, Any]) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of
 from slabtrack.modal._blas import blas_threads
 from slabtrack.modal.complex import project_damping
 from slabtrack.modal.real import RealModes, check_m_orthonormal
+from slabtrack.modal.stream import ModeOperator, assemble, remove_parts, stream_part
 
 ClassSolver = Callable[[sp.csr_matrix, sp.csr_matrix, np.ndarray], RealModes]
 
@@ -56,7 +57,8 @@ def symmetric_real_modes(
     K: sp.spmatrix, M: sp.spmatrix, generators: list[SignedPermutation], dof_x: np.ndarray,
     solve: ClassSolver, *, project: sp.spmatrix | None = None,
     after: Callable[[RealModes, np.ndarray | None], Any] | None = None, workers: int = 1,
-    progress: Callable[[int], None] | None = None,
+    progress: Callable[[int], None] | None = None, lean: LeanRequest | None = None,
+    phi_out: Callable[[int, int], np.ndarray] | None = None,
 ) -> tuple[RealModes, list[tuple[Any, np.ndarray]] | None]:
     """Real modes of (K, M) from the parity subspaces of ``generators`` (module doc).
 
@@ -75,13 +77,20 @@ def symmetric_real_modes(
     each (:func:`class_workers`).  Why processes: SciPy's LAPACK eigensolvers hold the GIL, and the
     dense eigensolvers that dominate a class solve gain only ≈ 1.3× from a second BLAS thread, while
     two classes side by side gain ≈ 2×.  ``progress(n)`` is called with each class's mode count as
-    it finishes."""
+    it finishes.
+
+    ``lean`` (:class:`LeanRequest`): the full Φ is not assembled (``Phi`` of the result is None);
+    each class worker returns only Φ at ``lean.keep`` and the outputs of ``lean.operator`` applied
+    to its expanded columns V_χ Φ_χ (module :mod:`slabtrack.modal.stream`), and the result's
+    ``meta["lean"]`` holds ``keep_shapes`` (n_keep × m) and ``outputs`` {name: (*shape, m)}
+    assembled in the global mode order (on disk in ``lean.sink`` when given).  ``phi_out(n, m)``:
+    makes the (n, m) array (e.g. a memory-mapped file) the full Φ is scattered into."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
     n = K.shape[0]
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
-    jobs = [_ClassJob(cls, K, M, project, solve, after) for cls in classes]
+    jobs = [_ClassJob(cls, K, M, project, solve, after, lean) for cls in classes]
     # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance)
     order_jobs = sorted(range(len(jobs)), key=lambda k: -jobs[k].cls.n_dofs)
     solutions: list[_ClassSolution | None] = [None] * len(jobs)
@@ -96,19 +105,47 @@ def symmetric_real_modes(
     order = np.argsort(omega2, kind="stable")
     position = np.empty_like(order)
     position[order] = np.arange(order.size)
-    Phi = np.empty((n, omega2.size))
-    start = 0
     outputs = []
-    for k in range(len(solutions)):
-        sol = solutions[k]
-        solutions[k] = None  # each class basis is freed once it is scattered (peak memory)
-        m_c = sol.omega2.size
-        rows = position[start : start + m_c]
-        scatter_modes(Phi, rows, classes[k].basis, sol.Phi)
-        start += m_c
-        outputs.append((sol.output, rows))
-        del sol
-    orth_err = check_m_orthonormal(Phi, M, 1e-6)
+    lean_meta: dict[str, Any] | None = None
+    start = 0
+    if lean is None:
+        Phi = np.empty((n, omega2.size)) if phi_out is None else phi_out(n, omega2.size)
+        for k in range(len(solutions)):
+            sol = solutions[k]
+            solutions[k] = None  # each class basis is freed once it is scattered (peak memory)
+            m_c = sol.omega2.size
+            rows = position[start : start + m_c]
+            scatter_modes(Phi, rows, classes[k].basis, sol.Phi)
+            start += m_c
+            outputs.append((sol.output, rows))
+            del sol
+        orth_err = check_m_orthonormal(Phi, M, 1e-6)
+    else:
+        # V_χ orthonormal and mutually orthogonal, Φ_χ M_χ-orthonormal (checked by each class solver)
+        # ⇒ ΦᵀMΦ = I: the class checks stand for the whole basis, which is never formed.
+        Phi = None
+        m = omega2.size
+        keep_shapes = np.empty((lean.keep.size, m))
+        parts: dict[str, list] = {name: [] for name in (lean.operator.shapes if lean.operator else {})}
+        for sol in solutions:
+            m_c = sol.omega2.size
+            rows = position[start : start + m_c]
+            start += m_c
+            keep_shapes[:, rows] = sol.keep_shapes
+            for name in parts:
+                parts[name].append((sol.op_outputs[name], rows))
+            outputs.append((sol.output, rows))
+        solutions = []
+        final = {}
+        try:
+            for name, plist in parts.items():
+                target = None if lean.sink is None else lean.sink / f"{name}.npy"
+                final[name] = assemble(plist, lean.operator.shapes[name], m, lean.operator.dtype, target)
+        finally:
+            for plist in parts.values():
+                remove_parts(plist)
+        orth_err = max((float(rec["meta"].get("orthonormality_error") or 0.0) for rec in records), default=0.0)
+        lean_meta = {"keep_shapes": keep_shapes, "outputs": final}
     first = records[0]["meta"] if records else {}
     meta: dict[str, Any] = {
         "method": first.get("method"),
@@ -120,6 +157,8 @@ def symmetric_real_modes(
         "slices": [s for rec in records for s in rec["meta"].get("slices", [])],
         "time_symmetric_s": time.perf_counter() - t0,
     }
+    if lean_meta is not None:
+        meta["lean"] = lean_meta
     real = RealModes(omega2[order], Phi, lam_max, int(sum(rec["sturm_count"] for rec in records)), meta=meta)
     return real, (outputs if after is not None else None)
 
@@ -132,6 +171,7 @@ class _ClassJob:
     project: sp.spmatrix | None
     solve: ClassSolver
     after: Callable[[RealModes, np.ndarray | None], Any] | None
+    lean: LeanRequest | None = None
 
     def run(self) -> _ClassSolution:
         ts = time.perf_counter()
@@ -145,19 +185,40 @@ class _ClassJob:
             projected = project_damping(r.Phi, 0.5 * (Ac + Ac.T))
         ta = time.perf_counter()
         output = self.after(r, projected) if self.after is not None else None
+        keep_shapes = op_outputs = None
+        Phi = r.Phi
+        if self.lean is not None:
+            lean = self.lean
+            keep_shapes = np.asarray(sp.csr_matrix(V)[lean.keep] @ r.Phi)
+            if lean.operator is not None:
+                Vr = sp.csr_matrix(V)
+                op_outputs = stream_part(lean.operator, lambda a, b: Vr @ r.Phi[:, a:b], r.n_modes, lean.sink)
+            Phi = None  # only the rows the consumers asked for leave the worker
         te = time.perf_counter()
         record = {"name": self.cls.name, "n_dofs": self.cls.n_dofs, "n_modes": r.n_modes,
                   "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
-        return _ClassSolution(r.omega2, r.Phi, r.lambda_max, output, record)
+        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs)
 
 
 @dataclass
 class _ClassSolution:
     omega2: np.ndarray
-    Phi: np.ndarray
+    Phi: np.ndarray | None
     lambda_max: float
     output: Any
     record: dict[str, Any]
+    keep_shapes: np.ndarray | None = None
+    op_outputs: dict[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class LeanRequest:
+    """What the consumers of a lean symmetric solve need: Φ at the ``keep`` DOFs, and the outputs
+    of ``operator`` (None: none); ``sink`` the folder of the on-disk outputs (None: in memory)."""
+
+    keep: np.ndarray
+    operator: ModeOperator | None = None
+    sink: Any = None
 
 
 def class_workers(requested: int | None, n_classes: int) -> int:

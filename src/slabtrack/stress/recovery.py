@@ -24,7 +24,6 @@ stores the resultants of every *real* mode (the complex ones are ``S_real @ Z``)
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,6 +33,7 @@ import scipy.sparse as sp
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.elements import shell8
 from slabtrack.fe.model import TrackModel
+from slabtrack.modal.stream import ModeOperator
 
 #: Components kept per point, in this order (shell8.RESULTANTS without the transverse shears).
 COMPONENTS = ("Nxx", "Nyy", "Nxy", "Mxx", "Myy", "Mxy")
@@ -112,13 +112,16 @@ class ShellRecovery:
             out[:, :, s : s + chunk] = (self.averaging @ r).reshape(self.n_points, N_COMP, blk.shape[1])
         return out[:, :, 0] if single else out
 
-    def modal_extras(self, dtype: Any = np.float32) -> Callable[[Any], dict[str, np.ndarray]]:
-        """Hook for :func:`slabtrack.modal.modal_basis`: per-real-mode resultants (n_pts, 6, n_real)."""
+    def modal_extras(self, dtype: Any = np.float32) -> ModeOperator:
+        """The streamed hook for :func:`slabtrack.modal.modal_basis`: per-real-mode resultants
+        (n_pts, 6, n_real), computed from column blocks of Φ as they are expanded (the full Φ is
+        never formed, :mod:`slabtrack.modal.stream`)."""
 
-        def hook(real) -> dict[str, np.ndarray]:
-            return {"stress_resultants": self.resultants(real.Phi, dtype=dtype)}
+        def apply(block: np.ndarray) -> dict[str, np.ndarray]:
+            return {"stress_resultants": self.resultants(block, dtype=dtype)}
 
-        return hook
+        return ModeOperator(shapes={"stress_resultants": (self.n_points, N_COMP)}, dtype=np.dtype(dtype),
+                            apply=apply, block=64)
 
 
 def _select_elements(shell: dict[str, Any], parts: tuple[str, ...]) -> np.ndarray:

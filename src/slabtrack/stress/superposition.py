@@ -31,9 +31,12 @@ from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.elements.beam import rail_point_weights
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
+from slabtrack.modal.stream import take_rows
 from slabtrack.stress.recovery import N_COMP, ShellRecovery, principal_max
 
 EXTRAS_NAME = "stress_resultants"
+#: Points per block when all rows of the (possibly memory-mapped) per-mode resultants are read.
+ROW_BLOCK = 2048
 
 
 def passage_samples(passage, stride: int = 1) -> np.ndarray:
@@ -51,9 +54,32 @@ def modal_coordinates(basis: ModalBasis, eta: np.ndarray, dtype: Any = np.float6
         raise NumericalCheckError("modal basis", "the basis keeps no projection Z")
     Z = basis.projection
     we = (eta * basis.weight[None, :]).T  # (n_modes, n_t)
-    A = np.concatenate([Z.real, -Z.imag], axis=1).astype(dtype)
-    B = np.concatenate([we.real, we.imag], axis=0).astype(dtype)
-    return A @ B
+    out = np.zeros((Z.shape[0], we.shape[1]), dtype=dtype)
+    # Z of a parity-class basis is block diagonal (each class's complex modes combine only its real
+    # modes): one product per block costs ≈ 1/4 of the whole.
+    for r, c in _projection_blocks(Z):
+        A = np.concatenate([Z[np.ix_(r, c)].real, -Z[np.ix_(r, c)].imag], axis=1).astype(dtype)
+        B = np.concatenate([we[c].real, we[c].imag], axis=0).astype(dtype)
+        out[r] = A @ B
+    return out
+
+
+def _projection_blocks(Z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(real rows, complex columns) of the connected blocks of the nonzero pattern of Z."""
+    from scipy.sparse.csgraph import connected_components
+
+    nr, nc = Z.shape
+    A = sp.csr_matrix(Z != 0)
+    n_comp, lab = connected_components(sp.bmat([[None, A], [A.T, None]]), directed=False)
+    if n_comp == 1:
+        return [(np.arange(nr), np.arange(nc))]
+    out = []
+    for k in range(n_comp):
+        r = np.flatnonzero(lab[:nr] == k)
+        c = np.flatnonzero(lab[nr:] == k)
+        if r.size and c.size:
+            out.append((r, c))
+    return out
 
 
 def rail_load_matrix(
@@ -111,7 +137,10 @@ def static_correction_operator(
     phi = basis.shapes_at(rail_dofs)  # (n_rd, n_modes)
     lam, w = basis.lam, basis.weight
     Xs = (basis.projection @ ((-w / lam)[:, None] * phi.T)).real  # (n_real, n_rd)
-    out -= (S.reshape(n_pts * N_COMP, -1).astype(np.float64) @ Xs).reshape(n_pts, N_COMP, -1)
+    for p0 in range(0, n_pts, ROW_BLOCK):  # row blocks: S may be memory-mapped (never read whole)
+        rows = slice(p0, min(n_pts, p0 + ROW_BLOCK))
+        Sb = take_rows(S, rows).astype(np.float64)
+        out[rows] -= (Sb.reshape(-1, Sb.shape[2]) @ Xs).reshape(Sb.shape[0], N_COMP, -1)
     return out
 
 
@@ -130,6 +159,14 @@ class Maxima:
     t_max_sigma1: np.ndarray
     n_steps: int
     flops: float
+    n_coarse_steps: int = 0  # point-group steps evaluated in the coarse pass ("refine")
+    n_exact_steps: int = 0  # point-group steps evaluated exactly
+    n_window_steps: int = 0  # point-group steps of the windows (what "brute" evaluates)
+
+    @property
+    def refine_fraction(self) -> float:
+        """Share of the window steps evaluated exactly (1 for "brute")."""
+        return float(self.n_exact_steps / self.n_window_steps) if self.n_window_steps else 1.0
 
 
 #: Default x-extent (m) of the window groups of :func:`superpose_maxima` (one rail-seat spacing).
@@ -193,6 +230,9 @@ def superpose_maxima(
     panel_length: float = 5.2,
     x0: float = 0.0,
     backend: str = "numba",
+    method: str = "brute",
+    coarse_stride: int = 4,
+    band_hz: float = 1000.0,
     progress: Callable[[int], None] | None = None,
 ) -> Maxima:
     """Maxima over the saved steps of M_xx, M_yy and σ_I (both faces) at every output point.
@@ -207,11 +247,23 @@ def superpose_maxima(
     ``window_margin`` of the point.  ``window_margin=None``: every point at every saved step (exact).
 
     ``backend``: "numba" (fused one-pass reduction, :func:`slabtrack.stress._kernels.reduce_block`)
-    or "numpy" (the original vectorised reduction; reference and benchmark baseline)."""
+    or "numpy" (the original vectorised reduction; reference and benchmark baseline).
+
+    ``method``: "brute" evaluates every (windowed) saved step — the reference.  "refine" first
+    evaluates every ``coarse_stride``-th step of a group's window, then exactly only the steps
+    around coarse samples that can hold a maximum (:func:`_refine_steps`): for a response
+    band-limited to ``band_hz`` the excess of a peak over the larger of its two neighbouring
+    samples Δ apart is at most (Δ²/8)·sup|R''| ≤ ((π f_b Δ)²/2)·A (Bernstein's inequality, A the
+    half range of the response), so every coarse interval whose samples lie more than that below
+    the coarse maximum is skipped.  Each maximum is then the brute-force one (the same steps are
+    evaluated exactly) whenever the response is band-limited to f_b; ``Maxima.refine_fraction``
+    records the share of steps evaluated exactly."""
     from slabtrack.stress._kernels import HAVE_NUMBA, reduce_block
 
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be 'numba' or 'numpy', got {backend!r}")
+    if method not in ("brute", "refine"):
+        raise ValueError(f"method must be 'brute' or 'refine', got {method!r}")
     S = basis.extras.get(EXTRAS_NAME)
     if S is None or S.shape[0] != recovery.n_points:
         raise NumericalCheckError("modal basis", "the basis holds no stress resultants for this recovery")
@@ -238,6 +290,8 @@ def superpose_maxima(
     flops = 0.0
     steps = 0
     t_all = np.arange(n_t)
+    t_s = passage.t[idx]
+    n_coarse = n_exact = n_window = 0
     for rows in np.split(order, bounds):
         if window_margin is None:
             times = t_all
@@ -247,10 +301,22 @@ def superpose_maxima(
             times = t_all[near]
         if times.size == 0:
             continue
-        contiguous = times[-1] - times[0] + 1 == times.size
-        Sg = np.ascontiguousarray(Sop[rows].reshape(rows.size * N_COMP, n_cols), dtype=dtype)
+        Sg = np.ascontiguousarray(_rows(Sop, rows, S if correction is None else None).reshape(
+            rows.size * N_COMP, n_cols), dtype=dtype)
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
+        n_window += times.size
+        if method == "refine" and times.size > 2 * coarse_stride:
+            coarse = times[::coarse_stride]
+            Rc = Sg @ X[:, coarse]
+            flops += 2.0 * Sg.shape[0] * n_cols * coarse.size
+            n_coarse += coarse.size
+            dt = float(np.max(np.diff(t_s[coarse]))) if coarse.size > 1 else 0.0
+            kappa = 0.5 * (np.pi * band_hz * dt) ** 2
+            times = times[_refine_steps(Rc.reshape(rows.size, N_COMP, -1), t_inv, t_inv2, kappa,
+                                        coarse_stride, times.size)]
+        n_exact += times.size
+        contiguous = times[-1] - times[0] + 1 == times.size
         for s in range(0, times.size, chunk):
             tt = times[s : s + chunk]
             Xt = X[:, tt[0] : tt[-1] + 1] if contiguous else X[:, tt]
@@ -265,12 +331,49 @@ def superpose_maxima(
                               out, targ, face)
             if progress is not None:
                 progress(tt.size)
-    t_s = passage.t[idx]
     return Maxima(
         max_Mxx=out["max_Mxx"], min_Mxx=out["min_Mxx"], max_Myy=out["max_Myy"], min_Myy=out["min_Myy"],
         max_sigma1=out["max_sigma1"], face_sigma1=face, t_max_Mxx=t_s[targ["Mxx"]], t_max_Myy=t_s[targ["Myy"]],
         t_max_sigma1=t_s[targ["sigma1"]], n_steps=steps, flops=flops,
+        n_coarse_steps=n_coarse, n_exact_steps=n_exact, n_window_steps=n_window,
     )
+
+
+def _rows(Sop: np.ndarray, rows: np.ndarray, S: np.ndarray | None) -> np.ndarray:
+    """Rows of the operator; read from the stored (possibly mapped) resultants ``S`` when given."""
+    return take_rows(S, rows) if S is not None else Sop[rows]
+
+
+def _refine_steps(Rc: np.ndarray, t_inv: np.ndarray, t_inv6: np.ndarray, kappa: float, stride: int,
+                  n_times: int) -> np.ndarray:
+    """Positions (into the group's window steps) to evaluate exactly after the coarse pass.
+
+    ``Rc`` (n_p, 6, n_c): resultants at every ``stride``-th window step.  For each point and each
+    maximised quantity (±M_xx, ±M_yy, σ_I on both faces), the coarse samples within
+    δ = κ·(max − min)/2 of the coarse maximum are candidates (κ = (π f_b Δ)²/2, see
+    :func:`superpose_maxima`); every step strictly between a candidate's two neighbouring coarse
+    samples is evaluated, for the whole group (one block product)."""
+    Rc = Rc.astype(np.float64)
+    a = t_inv.astype(np.float64)[:, None]
+    c = t_inv6.astype(np.float64)[:, None]
+    mxx, myy = Rc[:, 3], Rc[:, 4]
+    sig = []
+    for sg in (-1.0, 1.0):
+        sx = Rc[:, 0] * a + sg * mxx * c
+        sy = Rc[:, 1] * a + sg * myy * c
+        txy = Rc[:, 2] * a + sg * Rc[:, 5] * c
+        sig.append(principal_max(sx, sy, txy))
+    cand = np.zeros(Rc.shape[2], dtype=bool)
+    for q in (mxx, -mxx, myy, -myy, np.maximum(sig[0], sig[1])):
+        hi = q.max(axis=1, keepdims=True)
+        lo = q.min(axis=1, keepdims=True)
+        cand |= np.any(q >= hi - kappa * 0.5 * (hi - lo), axis=0)
+    k = np.flatnonzero(cand)
+    mask = np.zeros(n_times + stride, dtype=bool)
+    for off in range(-stride + 1, stride):
+        pos = k * stride + off
+        mask[pos[(pos >= 0) & (pos < n_times)]] = True
+    return np.flatnonzero(mask[:n_times])
 
 
 def superpose_history(
@@ -278,11 +381,14 @@ def superpose_history(
 ) -> np.ndarray:
     """Resultants (n_t, n_pts, 6) at the saved samples ``samples`` (indices into ``passage.t_eta``;
     None: all) by modal superposition, float64 (frames, tests)."""
-    S = basis.extras[EXTRAS_NAME].astype(np.float64)
+    S = basis.extras[EXTRAS_NAME]
     n_pts = S.shape[0]
     sel = np.arange(passage.t_eta.size) if samples is None else np.asarray(samples)
     X = modal_coordinates(basis, passage.eta[sel])
-    R = S.reshape(n_pts * N_COMP, -1) @ X
+    R = np.empty((n_pts * N_COMP, X.shape[1]))
+    for p0 in range(0, n_pts, ROW_BLOCK):  # row blocks: S may be memory-mapped (never read whole)
+        p1 = min(n_pts, p0 + ROW_BLOCK)
+        R[p0 * N_COMP : p1 * N_COMP] = take_rows(S, slice(p0, p1)).reshape(-1, S.shape[2]).astype(np.float64) @ X
     if correction is not None:
         R_res, f = correction
         R += R_res.reshape(n_pts * N_COMP, -1) @ f
