@@ -78,4 +78,15 @@ class ModalConfig(StrictModel):
         "memory-mapped file in the modal cache, e.g. for mode-shape output; off: only the rows the consumers "
         "need (rail DOFs, kept DOFs, per-mode stress resultants) are expanded, and Φ is never assembled",
     )
+    reuse: Literal["auto", "off"] = Field(
+        default="off",
+        description="auto: seed the real modes of a symmetric 3D track from the nearest cached basis of the same "
+        "mesh and options (Rayleigh–Ritz on its modes plus shift-invert residual vectors), certified per parity "
+        "class by the Sturm count at fmax and residual norms, else solved afresh; the seed is recorded in the "
+        "basis meta; off: every basis from scratch (results independent of the cache state)",
+    )
+    reuse_residual_tol: float = Field(
+        default=0.1, gt=0, lt=1, json_schema_extra={"typical": [0.01, 0.2]},
+        description="reuse certificate: largest Jacobi-scaled residual ‖D(Kφ − λMφ)‖/‖DKφ‖ of a mode below fmax",
+    )
     lanczos_tol: float = Field(default=1e-8, gt=0, lt=1e-3, description="ARPACK relative tolerance")

@@ -100,6 +100,8 @@ def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | 
         opts["symmetry"] = [g.name for g in symmetry]  # the candidates (see modal_basis)
     if cfg.keep_full:  # the key names what is stored: a basis with the full Φ is another entry
         opts["keep_full"] = True
+    if cfg.reuse != "off":  # a reused basis is another (certified) basis: never confused with a fresh one
+        opts["reuse"] = {"mode": cfg.reuse, "residual_tol": cfg.reuse_residual_tol}
     return opts
 
 
@@ -185,15 +187,19 @@ def modal_basis(
 
     dof_x = model.parts.get("dof_x") if isinstance(model.parts, dict) else None
     streamed = isinstance(extras, ModeOperator)
-    sink = _sink_dir(key, cfg) if cache and (streamed or cfg.keep_full) else None
+    reusing = cfg.reuse == "auto" and cache and bool(symmetry)
+    sink = _sink_dir(key, cfg) if cache and (streamed or cfg.keep_full or reusing) else None
+    seeding = _Seeding(model, cfg, key, options, keep, sink, f_real) if reusing else None
     try:
         out = _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink,
-                                  progress, progress_total, t0)
+                                  progress, progress_total, t0, seeding)
         real, cm, real_shapes, extra_arrays, full, t_real, t_complex = out
         if sink is not None:  # move the streamed files into the cache under this key
             extra_arrays = {k: _settle(v, _extra_file(key, cfg, k)) for k, v in extra_arrays.items()}
             if full is not None:
                 full = _settle(full, _extra_file(key, cfg, "Phi"))
+        if seeding is not None:
+            seeding.settle()
     finally:
         if sink is not None:
             shutil.rmtree(sink, ignore_errors=True)
@@ -228,6 +234,7 @@ def modal_basis(
         "cache_key": key,
         "static_correction": cfg.static_correction,
         "streamed": bool(streamed and symmetry),
+        "reuse": seeding.provenance(real.meta) if seeding is not None else None,
         "keep_full": bool(cfg.keep_full),
     }
     basis = ModalBasis(
@@ -238,11 +245,61 @@ def modal_basis(
     )
     if cache:
         save_basis(basis, key, cfg.cache_dir)
+        if seeding is not None:
+            seeding.record()
     return _replace(basis, meta=meta | {"cache_hit": False})
 
 
+class _Seeding:
+    """Basis reuse for one ``modal_basis`` call (:mod:`slabtrack.modal.reuse`): the nearest cached
+    seed, the per-class reuse solver, and the storing of this basis's own class bases as seeds."""
+
+    def __init__(self, model, cfg, key, options, keep, sink, f_real):
+        from slabtrack.modal import reuse as ru
+
+        self.ru, self.cfg, self.key, self.sink, self.f_real = ru, cfg, key, sink, f_real
+        self.dir = cache_path(key, cfg.cache_dir)
+        import hashlib
+
+        kept = hashlib.blake2b(np.ascontiguousarray(keep, dtype=np.int64).tobytes(), digest_size=16).hexdigest()
+        extra = {k: v for k, v in options.items() if k != "reuse"} | {"keep": kept}
+        dof_x = model.parts.get("dof_x") if isinstance(model.parts, dict) else None
+        self.signature = ru.layout_signature(model.n_dofs, dof_x, extra)
+        self.diag = ru.diagonals(model.K, model.M)
+        self.seed = ru.nearest_seed(self.dir, self.signature, self.diag, exclude=key)
+        self.classes: list[str] = []
+
+    def reuse(self, Kc, Mc, name):
+        if self.seed is None:
+            return None, None
+        seed = np.load(self.ru.seed_file(self.dir, self.seed["key"], name))
+        return self.ru.reuse_modes(Kc, Mc, seed, self.f_real, self.cfg.fmax,
+                                   residual_tol=self.cfg.reuse_residual_tol)
+
+    def seed_out(self, name, Phi):
+        self.ru.save_seed(self.sink / f"seed-{name}.npy", Phi)
+
+    def settle(self):
+        for f in self.sink.glob("seed-*.npy"):
+            name = f.name[len("seed-") : -len(".npy")]
+            os.replace(f, self.ru.seed_file(self.dir, self.key, name))
+            self.classes.append(name)
+
+    def record(self):
+        if self.classes:
+            self.ru.record_seed(self.dir, self.key, self.signature, self.diag, sorted(self.classes))
+
+    def provenance(self, real_meta):
+        per = {rec["name"]: rec.get("reuse") for rec in real_meta.get("classes", [])}
+        return {"seed_key": None if self.seed is None else self.seed["key"],
+                "seed_distance": None if self.seed is None else self.seed["distance"],
+                "classes": per,
+                "reused_classes": [k for k, v in per.items() if v and v.get("passed")],
+                "fallback_classes": [k for k, v in per.items() if v and not v.get("passed")]}
+
+
 def _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink, progress,
-                        progress_total, t0):
+                        progress_total, t0, seeding=None):
     """Real and complex modes with the kept rows and the extras; the full Φ only where needed."""
     streamed = isinstance(extras, ModeOperator)
     full = None
@@ -257,6 +314,7 @@ def _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, 
             model.K, model.M, symmetry, dof_x, solve, project=model.C,
             after=lambda r, Cr: complex_step(r, projection=Cr), workers=workers, progress=progress, lean=lean,
             phi_out=_full_on_disk(sink / "Phi.npy") if cfg.keep_full and sink is not None else None,
+            reuse=None if seeding is None else seeding.reuse, seed_out=None if seeding is None else seeding.seed_out,
         )
         # wall time of the class stage (real modes and, inside it, each class's complex step; the
         # per-class seconds of both are in meta["symmetry"]["classes"])

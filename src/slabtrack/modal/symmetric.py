@@ -59,6 +59,8 @@ def symmetric_real_modes(
     after: Callable[[RealModes, np.ndarray | None], Any] | None = None, workers: int = 1,
     progress: Callable[[int], None] | None = None, lean: LeanRequest | None = None,
     phi_out: Callable[[int, int], np.ndarray] | None = None,
+    reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None,
+    seed_out: Callable[[str, np.ndarray], None] | None = None,
 ) -> tuple[RealModes, list[tuple[Any, np.ndarray]] | None]:
     """Real modes of (K, M) from the parity subspaces of ``generators`` (module doc).
 
@@ -84,13 +86,16 @@ def symmetric_real_modes(
     to its expanded columns V_χ Φ_χ (module :mod:`slabtrack.modal.stream`), and the result's
     ``meta["lean"]`` holds ``keep_shapes`` (n_keep × m) and ``outputs`` {name: (*shape, m)}
     assembled in the global mode order (on disk in ``lean.sink`` when given).  ``phi_out(n, m)``:
-    makes the (n, m) array (e.g. a memory-mapped file) the full Φ is scattered into."""
+    makes the (n, m) array (e.g. a memory-mapped file) the full Φ is scattered into.
+    ``reuse(K_χ, M_χ, name)`` → (modes or None, certificate): a class basis from a neighbour's seed
+    (:mod:`slabtrack.modal.reuse`), the class solved afresh when it returns None; ``seed_out(name,
+    Φ_χ)`` stores each class basis as a seed for later designs."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
     n = K.shape[0]
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
-    jobs = [_ClassJob(cls, K, M, project, solve, after, lean) for cls in classes]
+    jobs = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out) for cls in classes]
     # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance)
     order_jobs = sorted(range(len(jobs)), key=lambda k: -jobs[k].cls.n_dofs)
     solutions: list[_ClassSolution | None] = [None] * len(jobs)
@@ -172,13 +177,20 @@ class _ClassJob:
     solve: ClassSolver
     after: Callable[[RealModes, np.ndarray | None], Any] | None
     lean: LeanRequest | None = None
+    reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None
+    seed_out: Callable[[str, np.ndarray], None] | None = None
 
     def run(self) -> _ClassSolution:
         ts = time.perf_counter()
         V = self.cls.basis
         Kc = (V.T @ self.K @ V).tocsr()
         Mc = (V.T @ self.M @ V).tocsr()
-        r = self.solve(0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T), self.cls.dof_x)
+        Kc, Mc = 0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T)
+        r, cert = (None, None) if self.reuse is None else self.reuse(Kc, Mc, self.cls.name)
+        if r is None:  # no seed, or its certificate failed: the full class solve
+            r = self.solve(Kc, Mc, self.cls.dof_x)
+        if self.seed_out is not None:
+            self.seed_out(self.cls.name, r.Phi)
         projected = None
         if self.project is not None:
             Ac = (V.T @ self.project @ V).tocsr()
@@ -197,6 +209,8 @@ class _ClassJob:
         te = time.perf_counter()
         record = {"name": self.cls.name, "n_dofs": self.cls.n_dofs, "n_modes": r.n_modes,
                   "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
+        if cert is not None:
+            record["reuse"] = cert
         return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs)
 
 

@@ -117,6 +117,9 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         "time_window_margin_m": sc.time_window_margin, "output_stride": sc.output_stride,
         "precision": sc.precision, "passage_wall_time_s": float(passage.wall_time_s),
         "modal_cache_hit": bool(basis.meta.get("cache_hit", False)),
+        "modal_cache_key": basis.meta.get("cache_key"),
+        # provenance of a reused basis (modal.reuse = "auto"): the seed basis and the certificate
+        "modal_reuse": basis.meta.get("reuse"),
     }
     pads = track.parts.get("pads", {})
     return StressField(

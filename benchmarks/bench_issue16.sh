@@ -1,0 +1,31 @@
+#!/bin/bash
+# One benchmark run for the lean-basis / fast-maxima targets: the old commit (worktree OLD) and this
+# tree (NEW), same machine, same session, each command under benchmarks/memtree.py (peak RSS and PSS
+# summed over the process tree).  Cold = a fresh, empty modal cache folder.
+#   OLD=/tmp/old-i16 NEW=/work/wt/i16 OUT=/tmp/i16b/run benchmarks/bench_issue16.sh [steps...]
+set -u
+OLD=${OLD:-/tmp/old-i16}; NEW=${NEW:-/work/wt/i16}; OUT=${OUT:-/tmp/i16b/run}
+PY=/work/main/.venv/bin/python
+mkdir -p "$OUT"
+STEPS=${*:-"gemm old_modes new_modes old_stress new_stress maxima"}
+run() {  # label tree cache -- args
+  local label=$1 tree=$2 cache=$3; shift 3
+  SLABTRACK_CACHE_DIR=$cache PYTHONPATH=$tree/src $PY $NEW/benchmarks/memtree.py --label "$label" \
+    --json "$OUT/$label.json" -- /work/main/.venv/bin/slabtrack "$@" 2>>"$OUT/$label.stderr"
+  tail -1 "$OUT/$label.stderr"
+}
+for s in $STEPS; do case $s in
+gemm) $PY -c "
+import numpy as np, time, json
+a=np.random.default_rng(0).standard_normal((4096,4096)).astype(np.float32); b=a.copy(); a@b
+t=time.perf_counter(); [a@b for _ in range(5)]; dt=(time.perf_counter()-t)/5
+print(json.dumps({'gemm_f32_4096_gflops': 2*4096**3/dt/1e9}))" | tee "$OUT/gemm.json";;
+old_modes) rm -rf "$OUT/c-old-modes"; run old-modes-cold $OLD "$OUT/c-old-modes" modes --element-size 0.11 --json;;
+new_modes) rm -rf "$OUT/c-new-modes"; run new-modes-cold $NEW "$OUT/c-new-modes" modes --element-size 0.11 --json;;
+old_stress) rm -rf "$OUT/c-old-stress"; run old-stress-cold $OLD "$OUT/c-old-stress" stress --seed 1 --json
+            run old-stress-warm $OLD "$OUT/c-old-stress" stress --seed 2 --json;;
+new_stress) rm -rf "$OUT/c-new-stress"; run new-stress-cold $NEW "$OUT/c-new-stress" stress --seed 1 --json
+            run new-stress-warm $NEW "$OUT/c-new-stress" stress --seed 2 --json;;
+maxima) SLABTRACK_CACHE_DIR="$OUT/c-new-stress" PYTHONPATH=$NEW/src $PY $NEW/benchmarks/memtree.py --label maxima \
+          --json "$OUT/maxima.json" -- $PY $NEW/benchmarks/bench_stress_maxima.py --seed 2 --strides 4 6 8 2>>"$OUT/maxima.stderr";;
+esac; done

@@ -1,0 +1,87 @@
+"""Stress maxima on the real reference passage: brute force (every saved step) vs coarse-to-fine.
+
+    python benchmarks/bench_stress_maxima.py [--element-size 0.11] [--strides 4 6 8] [--band 1000]
+
+Uses the cached stress setup of the default config (builds it if missing), one passage (class C,
+250 km/h, seed 1), then times ``superpose_maxima`` with ``method="brute"`` and ``"refine"`` for each
+coarse stride, and prints the error of the refined maxima against the brute force per point type
+(panel σ_I on the top / bottom face, panel and roadbed M_xx, M_yy, σ_I) and the largest per-point
+error (relative to the type's maximum).  JSON on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+
+def _types(rec, mx):
+    panel = rec.point_panel >= 0
+    out = {}
+    for name, sel in (("panel", panel), ("roadbed", ~panel)):
+        if not sel.any():
+            continue
+        out[f"{name}_Mxx"] = (mx.max_Mxx, sel)
+        out[f"{name}_Myy"] = (mx.max_Myy, sel)
+        out[f"{name}_sigma1"] = (mx.max_sigma1, sel)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--element-size", type=float, default=None)
+    ap.add_argument("--strides", type=int, nargs="+", default=[4, 6, 8])
+    ap.add_argument("--band", type=float, nargs="+", default=[1000.0])
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+
+    from slabtrack.config import load_config
+    from slabtrack.dynamics.passage import run_passage
+    from slabtrack.stress.analysis import stress_setup
+    from slabtrack.stress.superposition import superpose_maxima
+
+    over = {} if a.element_size is None else {"track": {"mesh": {"element_size": a.element_size}}}
+    cfg = load_config(None, over)
+    t0 = time.perf_counter()
+    track, rec, basis = stress_setup(cfg)
+    t_setup = time.perf_counter() - t0
+    passage = run_passage(cfg, "C", cfg.simulation.speed, a.seed, "uncracked", "3d", track_basis=(track, basis))
+    lay = track.parts["layout"]
+    sc = cfg.stress
+    kw = {"stride": sc.output_stride, "chunk": sc.chunk_size, "dtype": np.dtype(sc.precision),
+          "window_margin": sc.time_window_margin, "panel_length": float(lay["panel_length"]),
+          "x0": float(lay["shell_x"][0])}
+    res = {"n_points": rec.n_points, "n_real": int(basis.extras["stress_resultants"].shape[2]),
+           "n_modes": basis.n_modes, "n_saved_steps": int(passage.t_eta.size), "setup_s": t_setup,
+           "cache_hit": bool(basis.meta.get("cache_hit"))}
+    t0 = time.perf_counter()
+    ref = superpose_maxima(rec, basis, passage, method="brute", **kw)
+    res["brute"] = {"s": time.perf_counter() - t0, "gflop": ref.flops / 1e9}
+    types = _types(rec, ref)
+    for f_b in a.band:
+        for s in a.strides:
+            t0 = time.perf_counter()
+            got = superpose_maxima(rec, basis, passage, method="refine", coarse_stride=s, band_hz=f_b, **kw)
+            dt = time.perf_counter() - t0
+            errs = {}
+            for name, (arr_ref, sel) in types.items():
+                arr = {"Mxx": got.max_Mxx, "Myy": got.max_Myy, "sigma1": got.max_sigma1}[name.split("_")[1]]
+                top = float(arr_ref[sel].max())
+                errs[name] = {"max_rel_err": float((arr_ref[sel].max() - arr[sel].max()) / abs(top)),
+                              "pointwise_max_err_rel_to_max": float(np.max(np.abs(arr_ref[sel] - arr[sel])) / abs(top))}
+            for face, fname in ((0, "top"), (1, "bottom")):
+                sel = (rec.point_panel >= 0) & (ref.face_sigma1 == face)
+                if sel.any():
+                    errs[f"panel_sigma1_{fname}"] = {
+                        "max_rel_err": float((ref.max_sigma1[sel].max() - got.max_sigma1[sel].max())
+                                             / ref.max_sigma1[sel].max())}
+            res[f"refine_s{s}_band{int(f_b)}"] = {"s": dt, "gflop": got.flops / 1e9, "speedup": res["brute"]["s"] / dt,
+                                                  "refine_fraction": got.refine_fraction, "errors": errs}
+    print(json.dumps(res, indent=1))
+
+
+if __name__ == "__main__":
+    main()
