@@ -169,6 +169,10 @@ class Maxima:
         return float(self.n_exact_steps / self.n_window_steps) if self.n_window_steps else 1.0
 
 
+#: Points per sub-block of the refinement (each evaluates its own candidate steps; 64 points = 384
+#: operator rows keep the block products efficient).
+REFINE_POINTS = 64
+
 #: Default x-extent (m) of the window groups of :func:`superpose_maxima` (one rail-seat spacing).
 WINDOW_BIN = 0.65
 
@@ -258,7 +262,7 @@ def superpose_maxima(
     the coarse maximum is skipped.  Each maximum is then the brute-force one (the same steps are
     evaluated exactly) whenever the response is band-limited to f_b; ``Maxima.refine_fraction``
     records the share of steps evaluated exactly."""
-    from slabtrack.stress._kernels import HAVE_NUMBA, reduce_block
+    from slabtrack.stress._kernels import HAVE_NUMBA
 
     if backend not in ("numba", "numpy"):
         raise ValueError(f"backend must be 'numba' or 'numpy', got {backend!r}")
@@ -305,7 +309,6 @@ def superpose_maxima(
             rows.size * N_COMP, n_cols), dtype=dtype)
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
-        n_window += times.size
         if method == "refine" and times.size > 2 * coarse_stride:
             coarse = times[::coarse_stride]
             Rc = Sg @ X[:, coarse]
@@ -313,24 +316,22 @@ def superpose_maxima(
             n_coarse += coarse.size
             dt = float(np.max(np.diff(t_s[coarse]))) if coarse.size > 1 else 0.0
             kappa = 0.5 * (np.pi * band_hz * dt) ** 2
-            times = times[_refine_steps(Rc.reshape(rows.size, N_COMP, -1), t_inv, t_inv2, kappa,
-                                        coarse_stride, times.size)]
-        n_exact += times.size
-        contiguous = times[-1] - times[0] + 1 == times.size
-        for s in range(0, times.size, chunk):
-            tt = times[s : s + chunk]
-            Xt = X[:, tt[0] : tt[-1] + 1] if contiguous else X[:, tt]
-            R = Sg @ Xt
-            flops += 2.0 * Sg.shape[0] * n_cols * tt.size
-            steps += tt.size
-            if fused:
-                reduce_block(R, rows, t_inv, t_inv2, tt, out["max_Mxx"], out["min_Mxx"], targ["Mxx"],
-                             out["max_Myy"], out["min_Myy"], targ["Myy"], out["max_sigma1"], targ["sigma1"], face)
-            else:
-                _reduce_numpy(R.reshape(rows.size, N_COMP, tt.size), rows, tt, t_inv[:, None], t_inv2[:, None],
-                              out, targ, face)
-            if progress is not None:
-                progress(tt.size)
+            Rc = Rc.reshape(rows.size, N_COMP, -1)
+            # sub-blocks of points, each with the union of its own candidate steps (points of one
+            # group peak at different times; one union for the whole group would be wider)
+            for p0 in range(0, rows.size, REFINE_POINTS):
+                sl = slice(p0, min(rows.size, p0 + REFINE_POINTS))
+                tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], kappa, coarse_stride, times.size)]
+                n_exact += tt_all.size * (sl.stop - sl.start)
+                n_window += times.size * (sl.stop - sl.start)
+                flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], X, tt_all, rows[sl], t_inv[sl],
+                                     t_inv2[sl], chunk, fused, out, targ, face, progress)
+                steps += tt_all.size
+            continue
+        n_exact += times.size * rows.size
+        n_window += times.size * rows.size
+        flops += _exact_pass(Sg, X, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
+        steps += times.size
     return Maxima(
         max_Mxx=out["max_Mxx"], min_Mxx=out["min_Mxx"], max_Myy=out["max_Myy"], min_Myy=out["min_Myy"],
         max_sigma1=out["max_sigma1"], face_sigma1=face, t_max_Mxx=t_s[targ["Mxx"]], t_max_Myy=t_s[targ["Myy"]],
@@ -342,6 +343,31 @@ def superpose_maxima(
 def _rows(Sop: np.ndarray, rows: np.ndarray, S: np.ndarray | None) -> np.ndarray:
     """Rows of the operator; read from the stored (possibly mapped) resultants ``S`` when given."""
     return take_rows(S, rows) if S is not None else Sop[rows]
+
+
+def _exact_pass(Sg, X, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress) -> float:
+    """Resultants of the points ``rows`` (operator rows ``Sg``) at the saved steps ``times``, reduced
+    into the running maxima; returns the flops."""
+    from slabtrack.stress._kernels import reduce_block
+
+    if times.size == 0:
+        return 0.0
+    contiguous = times[-1] - times[0] + 1 == times.size
+    flops = 0.0
+    for s in range(0, times.size, chunk):
+        tt = times[s : s + chunk]
+        Xt = X[:, tt[0] : tt[-1] + 1] if contiguous else X[:, tt]
+        R = Sg @ Xt
+        flops += 2.0 * Sg.shape[0] * Sg.shape[1] * tt.size
+        if fused:
+            reduce_block(R, rows, t_inv, t_inv2, tt, out["max_Mxx"], out["min_Mxx"], targ["Mxx"],
+                         out["max_Myy"], out["min_Myy"], targ["Myy"], out["max_sigma1"], targ["sigma1"], face)
+        else:
+            _reduce_numpy(R.reshape(rows.size, N_COMP, tt.size), rows, tt, t_inv[:, None], t_inv2[:, None],
+                          out, targ, face)
+        if progress is not None:
+            progress(tt.size)
+    return flops
 
 
 def _refine_steps(Rc: np.ndarray, t_inv: np.ndarray, t_inv6: np.ndarray, kappa: float, stride: int,
