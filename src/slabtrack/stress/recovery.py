@@ -121,7 +121,7 @@ class ShellRecovery:
             return {"stress_resultants": self.resultants(block, dtype=dtype)}
 
         return ModeOperator(shapes={"stress_resultants": (self.n_points, N_COMP)}, dtype=np.dtype(dtype),
-                            apply=apply, block=64)
+                            apply=apply, block=32)
 
 
 def _select_elements(shell: dict[str, Any], parts: tuple[str, ...]) -> np.ndarray:
