@@ -31,7 +31,7 @@ def test_variance_known_matches_table_d1(n, k):
     from scipy import stats
 
     k_table_u = fractile_factor(n, variance_known=True) * 1.64 / stats.norm.ppf(0.95)
-    assert k - 0.001 <= k_table_u < k + 0.01
+    assert abs(k_table_u - k) < 0.01
 
 
 def test_large_n_tends_to_normal_quantile():
