@@ -11,6 +11,7 @@ from typing import Any
 
 from slabtrack.config.base import StrictModel, read_toml, validate_model
 from slabtrack.config.design import SlabTrackDesign
+from slabtrack.config.dynamic_design import DynamicDesignConfig
 from slabtrack.config.dynamics import IrregularityConfig, SimulationConfig, VehicleConfig
 from slabtrack.config.materials import MaterialsConfig
 from slabtrack.config.modal import ModalConfig
@@ -33,6 +34,7 @@ class SlabtrackConfig(StrictModel):
     simulation: SimulationConfig = SimulationConfig()
     stress: StressConfig = StressConfig()
     study: StudyConfig = StudyConfig()
+    dynamic_design: DynamicDesignConfig = DynamicDesignConfig()
 
     def updated(self, changes: dict[str, Any]) -> SlabtrackConfig:
         """A validated copy with nested changes, e.g. ``{"design": {"t1": 0.18}}``."""

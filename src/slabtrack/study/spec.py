@@ -73,7 +73,8 @@ class RunSpec:
 def hashable_config(config: dict[str, Any]) -> dict[str, Any]:
     """The config without fields that do not change a result (where the modal cache lives, which
     complex solver runs: ``config.modal.EXECUTION_ONLY_FIELDS``)."""
-    out = {k: v for k, v in config.items() if k != "study"}
+    # [dynamic_design] only steers `slabtrack design`; no study run reads it
+    out = {k: v for k, v in config.items() if k not in ("study", "dynamic_design")}
     out["modal"] = {k: v for k, v in out.get("modal", {}).items() if k not in EXECUTION_ONLY_FIELDS}
     return out
 

@@ -1,0 +1,155 @@
+"""``run_design``: the CO2-optimal slab track of every configured class under the chosen constraints
+(docs/design.md).  Total CO2 per metre = cement CO2 of panel + roadbed (paper Eq. 1) + reinforcement CO2."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from slabtrack import __version__
+from slabtrack.design import constraints as cons
+from slabtrack.design.evaluate import StudyEvaluator
+from slabtrack.design.result import ClassDesign, DesignResult, StaticOptimum
+from slabtrack.design.search import Problem, boundary_search, class_search, drive, evaluate_point, gather
+from slabtrack.errors import SlabtrackInputError
+
+Evaluator = Callable[[list], list]
+
+
+def validate_request(config) -> None:
+    """Bad input of a design request, raised before anything is computed or written."""
+    dd = config.dynamic_design
+    for name in dd.concrete_classes:
+        config.materials.concrete_class(name, field="dynamic_design.concrete_classes")
+        try:
+            config.materials.concrete_class(name).require_cement_content()
+        except SlabtrackInputError as err:
+            raise SlabtrackInputError("dynamic_design.concrete_classes", err.message) from None
+    if dd.t2_values and max(dd.t2_values) > 2.0:
+        raise SlabtrackInputError("dynamic_design.t2_values", "must be ≤ 2 m")
+    dd.k()  # N ≥ 2 for the EN 1990 factor (the config validator already rejects N = 1 with k > 0)
+
+
+def static_optimum(config, cls: str, prob: Problem) -> StaticOptimum:
+    """The static-standard optimum (``static.optimise.optimise_class``) and its EC2 minimum steel."""
+    from slabtrack.static.optimise import optimise_class
+
+    o = optimise_class(config, cls)
+    if not o.feasible:
+        return StaticOptimum(None, None, None, None, "none")
+    r = cons.minimum_reinforcement(config, cls, o.t1_m, o.w1_m, prob.bar_diameters, prob.continuous)
+    return StaticOptimum(o.t1_m, o.t2_m, o.co2_kg_per_m, r.co2_kg_per_m, o.limiting)
+
+
+def static_boundary(config, cls: str, prob: Problem) -> list[tuple[float, float]]:
+    """(t1, smallest statically feasible t2) on the t1 grid: the Fig. 6 boundary."""
+    from slabtrack.static.chain import StaticChain
+    from slabtrack.static.check import active_checks
+    from slabtrack.static.optimise import min_feasible_t2
+
+    chain = StaticChain(config.static, config.materials, cls)
+    t1 = prob.t1_grid
+    t2 = min_feasible_t2(chain, active_checks(config), t1, prob.w1, prob.w2, config.static.optimise.t2_max)
+    return [(float(a), float(b)) for a, b in zip(t1, t2, strict=True) if np.isfinite(b)]
+
+
+def _sensitivity(prob: Problem, cls: str, best, extra_k, extra_v):
+    """Boundary searches at the optimum t2 with one bed modulus / one speed at a time."""
+    jobs = []
+    ks = sorted(set(prob.bed_moduli) | set(extra_k))
+    vs = sorted(set(prob.speeds_kmh) | set(extra_v))
+    if len(ks) > 1:
+        jobs += [("bed_modulus", k, prob.with_(bed_moduli=(k,))) for k in ks]
+    if len(vs) > 1:
+        jobs += [("speed", v, prob.with_(speeds_kmh=(v,))) for v in vs]
+    found = yield from gather([boundary_search(p, cls, best.t2, best.t1) for _, _, p in jobs])
+    rows = []
+    for (kind, x, p), b in zip(jobs, found, strict=True):
+        pt = b.point
+        rows.append({"kind": kind, "bed_modulus_N_per_m3": p.bed_moduli[0] if kind == "bed_modulus" else None,
+                     "speed_kmh": p.speeds_kmh[0] if kind == "speed" else None, "value": x, "t2_m": best.t2,
+                     "t1_m": None if pt is None else pt.t1,
+                     "co2_total_kg_per_m": None if pt is None else pt.co2_total,
+                     "governing": None if pt is None else pt.governing,
+                     "dynamic_evaluated": bool(pt is not None and pt.dynamic_evaluated)})
+    return rows
+
+
+def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False,
+               evaluator: Evaluator | None = None, reference_evaluator: Evaluator | None = None,
+               progress: Callable[[int], None] | None = None) -> DesignResult:
+    """Optimise every class of ``[dynamic_design]``; evaluations go to ``out_dir/evaluations`` (study store)
+    unless an ``evaluator`` is given.  With ``quick`` the search runs on the study-size model and each
+    optimum is re-evaluated on the reference model (``dynamic_design.verify``)."""
+    t0 = time.perf_counter()
+    validate_request(config)
+    dd = config.dynamic_design
+    prob = Problem.from_config(config)
+    if evaluator is None:
+        if out_dir is None:
+            raise SlabtrackInputError("out", "an output folder is needed for the evaluation store")
+        evaluator = StudyEvaluator(config, Path(out_dir) / "evaluations", quick=quick, progress=progress)
+    classes = list(dd.concrete_classes)
+    with_dyn_only = dd.dynamic_only and "static" in prob.constraints and bool(prob.dynamic)
+    prob_dyn = prob.with_(constraints=tuple(c for c in prob.constraints if c != "static")) if with_dyn_only else None
+
+    statics = {c: static_optimum(config, c, prob) for c in classes}
+    # with the static constraint the static optimum's t2 is where its boundary kinks (Fig. 6)
+    kink = {c: (statics[c].t2,) if "static" in prob.constraints and statics[c].t2 else () for c in classes}
+
+    def all_searches():
+        gens = [class_search(prob, c, kink[c]) for c in classes]
+        if prob_dyn is not None:
+            gens += [class_search(prob_dyn, c) for c in classes]
+        found = yield from gather(gens)
+        main, dyn = found[:len(classes)], found[len(classes):]
+        sens = yield from gather([_sensitivity(prob, s.panel_class, s.best, dd.sensitivity_bed_moduli,
+                                               dd.sensitivity_speeds_kmh)
+                                  for s in main if s.best is not None and prob.dynamic])
+        return main, dyn, sens
+
+    main, dyn, sens = drive(all_searches(), evaluator, dd.max_evaluations)
+    sens_iter = iter(sens)
+    designs = []
+    for i, s in enumerate(main):
+        cd = ClassDesign(s.panel_class, s, statics[s.panel_class],
+                         dynamic_only=dyn[i] if dyn else None,
+                         static_boundary=static_boundary(config, s.panel_class, prob))
+        if s.best is not None and prob.dynamic:
+            cd.sensitivity = next(sens_iter)
+        designs.append(cd)
+    t_search = time.perf_counter() - t0
+    verified = False
+    if quick and dd.verify and prob.dynamic:
+        ref = reference_evaluator
+        if ref is None and out_dir is not None:
+            ref = StudyEvaluator(config, Path(out_dir) / "evaluations", quick=False, progress=progress)
+        todo = [d for d in designs if d.best is not None]
+        if ref is not None and todo:
+            res = drive(gather([evaluate_point(prob, d.panel_class, d.best.t1, d.best.t2, screen=False)
+                                for d in todo]), ref)
+            for d, r in zip(todo, res, strict=True):
+                d.verification = r
+            verified = True
+    stats = getattr(evaluator, "stats", None)
+    meta: dict[str, Any] = {
+        "slabtrack_version": __version__,
+        "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+        "mode": "quick (study-size model)" if quick else "reference model",
+        "constraints": list(prob.constraints), "always": ["reinforcement fit and EC2 minimum steel"],
+        "panel_min_thickness_applies": "static" in prob.constraints,
+        "fractile_factor_k": prob.k, "realisations": len(prob.seeds), "seeds": list(prob.seeds),
+        "track_classes": list(prob.track_classes), "speeds_kmh": list(prob.speeds_kmh),
+        "bed_moduli_N_per_m3": list(prob.bed_moduli), "temperature": prob.temperature, "gamma_ct": prob.gamma_ct,
+        "roadbed_stress_limit_Pa": prob.roadbed_limit, "t1_step_m": float(dd.t1_step), "t2_step_m": dd.t2_step,
+        "verified_on_reference_model": verified,
+        "evaluations": None if stats is None else stats.to_dict(),
+        "search_wall_time_s": t_search, "wall_time_s": time.perf_counter() - t0,
+        "config": config.model_dump(mode="json"),
+    }
+    return DesignResult(designs, meta)
