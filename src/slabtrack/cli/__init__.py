@@ -10,6 +10,7 @@ import typer
 
 from slabtrack import __version__
 from slabtrack.cli import (
+    design_cmds,
     dynamics_cmds,
     mesh_cmds,
     rc_cmds,
@@ -48,7 +49,7 @@ def _root(
         raise typer.Exit()
 
 
-for _module in (static_cmds, rc_cmds, track_cmds, mesh_cmds, dynamics_cmds, stress_cmds, study_cmds):
+for _module in (static_cmds, rc_cmds, track_cmds, mesh_cmds, dynamics_cmds, stress_cmds, study_cmds, design_cmds):
     _module.register(app)
 
 

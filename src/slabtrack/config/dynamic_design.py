@@ -85,6 +85,11 @@ class DynamicDesignConfig(StrictModel):
     rc_max_iterations: int = Field(
         default=4, ge=1, le=20, description="dynamic_rc: iterations of the cracked-stiffness fixed point"
     )
+    monotonicity_check_steps: int = Field(
+        default=2, ge=0, le=20,
+        description="one extra trial this many t1 steps above a dynamic boundary to check that the margin "
+        "keeps rising (0: off)",
+    )
     verify: bool = Field(default=True, description="--quick: re-evaluate each optimum on the reference model")
     dynamic_only: bool = Field(
         default=True, description="also report the optimum without the static constraint"

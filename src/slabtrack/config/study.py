@@ -36,7 +36,7 @@ SWEEPABLE_SECTIONS = (
     "stress",
 )
 
-SectionName = Literal["static", "rc", "dynamics", "stress", "thickness"]
+SectionName = Literal["static", "rc", "dynamics", "stress", "thickness", "design"]
 ALL_SECTIONS: tuple[str, ...] = ("static", "rc", "dynamics", "stress", "thickness")
 
 

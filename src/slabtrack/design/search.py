@@ -11,7 +11,9 @@ mechanics instead of a grid:
    bracket without any dynamic run;
 3. monotonicity is checked on every trial; where it fails, a coarse scan of the whole t1 range is
    evaluated in one batch and the smallest t1 above which every trial is feasible is bisected;
-4. the boundary t1*(t2) is found on the ``t2_values`` first, then the CO2 along it is minimised by
+4. with ``dynamic_rc`` the steel falls as t1 grows, so the CO2 is followed upwards from the boundary
+   (doubling steps) while it falls;
+5. the boundary t1*(t2) is found on the ``t2_values`` first, then the CO2 along it is minimised by
    zooming on the best t2 (the Fig. 6 kink logic of ``slabtrack.static.optimise``) down to ``t2_step``,
    each new t2 warm-started between its neighbours' t1*.
 
@@ -60,6 +62,7 @@ class Problem:
     t2_values: tuple[float, ...]
     t2_step: float
     rc_max_iterations: int
+    confirm_step: int = 2
     w1: float = 2.6
     w2: float = 3.2
 
@@ -78,7 +81,7 @@ class Problem:
             continuous=dd.spacing == "continuous", temperature=dd.temperature, gamma_ct=dd.gamma_ct,
             roadbed_limit=float(dd.roadbed_stress_limit or config.materials.roadbed.f_flex), t1_grid=grid,
             t2_values=tuple(dd.t2_values), t2_step=dd.t2_step, rc_max_iterations=dd.rc_max_iterations,
-            w1=W_LOWER[0], w2=W_LOWER[1])
+            confirm_step=dd.monotonicity_check_steps, w1=W_LOWER[0], w2=W_LOWER[1])
 
     def with_(self, **changes) -> Problem:
         return replace(self, **changes)
@@ -298,6 +301,7 @@ class Boundary:
     monotone: bool
     fallback: bool
     lower_bound_t1: float | None  #: the closed-form constraints' smallest t1
+    critical_t1: float | None = None  #: smallest feasible grid t1 (the boundary; ``point`` may lie above it)
 
     @property
     def t1(self) -> float | None:
@@ -387,6 +391,11 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
             j = (lo + hi) // 2
         i = int(np.clip(j, lo + 1, hi - 1))
         last_width = width
+    if hi is not None and hi > i0 and prob.confirm_step > 0:
+        # one trial above the boundary, so that a margin falling again with t1 is seen
+        j = min(n - 1, hi + prob.confirm_step)
+        if j not in known:
+            yield from ev(j)
     mono = _monotone(prob, known)
     fallback = False
     if not mono:
@@ -395,22 +404,37 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
         scan = [j for j in range(i0, n, stride)] + [n - 1]
         yield from gather([ev(j) for j in dict.fromkeys(scan) if j not in known])
         while True:
-            idx = sorted(known)
-            hi = None
-            for j in reversed(idx):
-                if known[j].feasible:
-                    hi = j
-                else:
-                    break
+            hi = _lowest_all_feasible_above(known)
             if hi is None:
                 break
-            below = [j for j in idx if j < hi]
+            below = [j for j in sorted(known) if j < hi]
             lo = below[-1] if below else i0 - 1
             if hi == lo + 1:
                 break
             yield from ev((lo + hi) // 2)
-    point = known[hi] if hi is not None and hi in known else None
-    return Boundary(t2, point, [known[i] for i in sorted(known)], mono, fallback, float(grid[i0]))
+    if hi is not None and "dynamic_rc" in prob.dynamic:
+        # the steel of a cracked panel falls with t1: follow the CO2 upwards while it falls
+        step, cur = 1, hi
+        while cur < n - 1:
+            j = min(n - 1, cur + step)
+            r = yield from ev(j)
+            if not r.feasible or r.co2_total >= known[cur].co2_total:
+                break
+            cur, step = j, step * 2
+    point = None
+    if hi is not None and hi in known:
+        point = min((known[j] for j in known if j >= hi and known[j].feasible), key=lambda p: p.co2_total)
+    return Boundary(t2, point, [known[i] for i in sorted(known)], mono, fallback, float(grid[i0]),
+                    None if hi is None else float(grid[hi]))
+
+
+def _lowest_all_feasible_above(known: dict[int, PointResult]) -> int | None:
+    hi = None
+    for j in sorted(known, reverse=True):
+        if not known[j].feasible:
+            break
+        hi = j
+    return hi
 
 
 # ----------------------------------------------------------------------------------------- CO2 along t2
@@ -435,7 +459,7 @@ def _snap(t2: float, step: float) -> float:
 
 
 def class_search(prob: Problem, cls: str, extra_t2: Sequence[float] = ()) -> Search:
-    """CO2 optimum of one class along the critical t1(t2) boundary (module docstring, step 4).
+    """CO2 optimum of one class along the critical t1(t2) boundary (module docstring, step 5).
 
     ``extra_t2``: further first nodes, e.g. the static optimum's t2 (the kink of the static boundary)."""
     bounds: dict[float, Boundary] = {}

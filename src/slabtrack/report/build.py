@@ -31,10 +31,11 @@ SECTION_MODULES: dict[str, str] = {
     "dynamics": "slabtrack.report.dynamics",
     "stress": "slabtrack.report.stress",
     "thickness": "slabtrack.report.thickness",
+    "design": "slabtrack.report.design",
 }
 #: Sections are built in this order (the RC section uses the stress section's maximum moment) and shown
 #: in the configured order.
-BUILD_ORDER = ("static", "dynamics", "stress", "thickness", "rc")
+BUILD_ORDER = ("static", "dynamics", "stress", "thickness", "rc", "design")
 
 
 @dataclass

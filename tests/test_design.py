@@ -1,0 +1,222 @@
+"""Dynamic CO2 design (docs/design.md): search against a brute-force grid, re-evaluation of optima,
+monotonicity fallback, infeasible requests, the cracked-panel fixed point and the evaluation store.
+
+The dynamic model is replaced by closed-form surrogates (plate bending σ = 6 M/t1², a moment that falls
+with the roadbed thickness): the search logic is what is verified here, against an exhaustive grid over
+the same constraint functions.  The 3D model's agreement with the thickness study is checked through
+the identity of the request's configuration with ``stress.thickness.study_config``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from slabtrack.config import load_config
+from slabtrack.design import constraints as cons
+from slabtrack.design.evaluate import FunctionEvaluator, PassageRequest, request_config
+from slabtrack.design.optimise import run_design
+from slabtrack.design.search import Problem, boundary_search, drive, evaluate_point
+
+
+def surrogate(r: PassageRequest) -> dict[str, float]:
+    """σ_I ∝ t1^−1.25 scaled to the thickness study's 3.6 MPa at 10 cm (×1.4), falling with t2, rising with
+    speed, seeds scattering ±4 %; moments M = σ t1²/6; the roadbed stress falls with t2² (governs thin t2)."""
+    sig = 1.4 * 3.6e6 * (0.10 / r.t1) ** 1.25 * (0.26 / (r.t2 + 0.1)) ** 0.5 * (r.speed_kmh / 250.0) ** 0.5
+    sig *= (1.0 + 0.04 * ((r.seed % 3) - 1)) * (r.bed_modulus / 100e6) ** -0.1
+    if r.panel_state != "uncracked":
+        sig *= 0.8
+    M = sig * r.t1**2 / 6.0
+    return {"max_principal_stress_Pa": sig, "max_moment_longitudinal_Nm_per_m": M,
+            "max_moment_lateral_Nm_per_m": 1.1 * M,
+            "roadbed_max_principal_stress_Pa": 1.6e6 * (0.2 / r.t2) ** 2 * (0.12 / r.t1) ** 0.5}
+
+
+def config(**dd):
+    base = {"realisations": 3, "concrete_classes": ["C25/30"], "speeds_kmh": [250.0], "t2_values": [0.20, 0.32],
+            "t2_step": 0.02, "t1_step": 0.005, "sensitivity_speeds_kmh": [], "dynamic_only": False}
+    base.update(dd)
+    return load_config(None, {"dynamic_design": base})
+
+
+def brute_force(cfg, t2_grid) -> tuple[float, tuple[float, float]]:
+    """Every (t1, t2) of the grids through the same constraint functions (no search)."""
+    prob = Problem.from_config(cfg)
+    ev = FunctionEvaluator(surrogate)
+    best = (math.inf, (math.nan, math.nan))
+    for t2 in t2_grid:
+        for t1 in prob.t1_grid:
+            p = drive(evaluate_point(prob, "C25/30", float(t1), float(t2)), ev)
+            if p.feasible and p.co2_total < best[0]:
+                best = (p.co2_total, (float(t1), float(t2)))
+    return best
+
+
+@pytest.mark.parametrize("constraints", [["dynamic_uncracked", "roadbed"], ["static", "dynamic_uncracked", "roadbed"]])
+def test_optimum_within_one_grid_step_of_brute_force(constraints):
+    """Reference: exhaustive grid over (t1, t2) (t1 step 5 mm, t2 step 2 cm) of the same constraints."""
+    cfg = config(constraints=constraints, t1_step=0.01, t1_min=0.06, t1_max=0.30)
+    ev = FunctionEvaluator(surrogate)
+    res = run_design(cfg, evaluator=ev)
+    best = res.classes[0].best
+    t2_grid = np.round(np.arange(0.20, 0.32 + 1e-9, 0.02), 10)
+    co2_bf, (t1_bf, t2_bf) = brute_force(cfg, t2_grid)
+    # one grid step of CO2: a t1 step or a t2 step at the optimum
+    step = max(cons.co2_concrete(cfg, "C25/30", best.t1 + 0.01, best.t2, 2.6, 3.2) - cons.co2_concrete(cfg, "C25/30", best.t1, best.t2, 2.6, 3.2),
+               cons.co2_concrete(cfg, "C25/30", best.t1, best.t2 + 0.02, 2.6, 3.2) - cons.co2_concrete(cfg, "C25/30", best.t1, best.t2, 2.6, 3.2))
+    assert best.co2_total <= co2_bf + step + 1e-9
+    assert best.co2_total >= co2_bf - step - 1e-9  # cannot beat the grid by more than the static kink
+    # and it is frugal: far fewer design points than the grid
+    assert len(ev.stats.points_computed) < 0.3 * prob_points(cfg, t2_grid)
+
+
+def prob_points(cfg, t2_grid) -> int:
+    return Problem.from_config(cfg).t1_grid.size * len(t2_grid)
+
+
+def test_returned_optimum_satisfies_constraints_when_re_evaluated():
+    """Reference: a fresh evaluator (no cache) at the returned design gives the same, non-negative margins."""
+    cfg = config(constraints=["static", "dynamic_uncracked", "roadbed"], dynamic_only=True,
+                 speeds_kmh=[250.0, 300.0])
+    res = run_design(cfg, evaluator=FunctionEvaluator(surrogate))
+    for c in res.classes:
+        for best, constraints in ((c.best, cfg.dynamic_design.constraints),
+                                  (c.dynamic_only.best, ("dynamic_uncracked", "roadbed"))):
+            prob = Problem.from_config(cfg, constraints)
+            again = drive(evaluate_point(prob, c.panel_class, best.t1, best.t2, screen=False), FunctionEvaluator(surrogate))
+            assert again.feasible
+            assert again.margins == pytest.approx(best.margins)
+            assert min(again.margins.values()) >= 0
+            # one t1 step thinner violates a constraint (the optimum is on the boundary or the lower limit)
+            thinner = drive(evaluate_point(prob, c.panel_class, best.t1 - cfg.dynamic_design.t1_step, best.t2,
+                                           screen=False), FunctionEvaluator(surrogate))
+            assert not thinner.feasible
+
+
+def test_characteristic_value_and_interval():
+    """Reference: hand computation, values 1, 2, 3: mean 2, s = 1, k = 2.33 → 4.33; t(0.975, 2) = 4.303."""
+    c = cons.characteristic([1.0, 2.0, 3.0], 2.33)
+    assert c.mean == pytest.approx(2.0) and c.std == pytest.approx(1.0) and c.value == pytest.approx(4.33)
+    assert c.mean_interval == pytest.approx((2 - 4.3027 / math.sqrt(3), 2 + 4.3027 / math.sqrt(3)), rel=1e-4)
+    one = cons.characteristic([5.0], 0.0)
+    assert one.value == 5.0 and one.std == 0.0
+
+
+def test_default_k_is_en1990_for_five_realisations():
+    """Reference: EN 1990 Table D1, n = 5, V_X unknown: 2.33."""
+    assert load_config().dynamic_design.k() == pytest.approx(2.33, abs=0.006)
+
+
+def test_non_monotone_response_falls_back_to_a_scan():
+    """A resonance-like bump (stress × 1.4 for 11.5 cm ≤ t1 ≤ 12.5 cm) just above the boundary (11 cm):
+    the check trial above the boundary sees it, the search scans and returns the smallest t1 above which
+    every grid point is feasible (reference: that definition evaluated on the whole grid)."""
+    def bumpy(r):
+        out = surrogate(r)
+        if 0.115 - 1e-9 <= r.t1 <= 0.125 + 1e-9:
+            out["max_principal_stress_Pa"] *= 1.4
+        return out
+
+    cfg = config(constraints=["dynamic_uncracked"], t2_values=[0.26], realisations=1, fractile_factor=0.0,
+                 temperature=False)
+    prob = Problem.from_config(cfg)
+    b = drive(boundary_search(prob, "C25/30", 0.26), FunctionEvaluator(bumpy))
+    ev = FunctionEvaluator(bumpy)
+    feas = [drive(evaluate_point(prob, "C25/30", float(t), 0.26), ev).feasible for t in prob.t1_grid]
+    i = len(feas) - 1
+    while i > 0 and feas[i - 1]:
+        i -= 1
+    assert not b.monotone and b.fallback
+    assert b.t1 == pytest.approx(prob.t1_grid[i])
+
+
+def test_consistent_with_thickness_study_crossing():
+    """With N = 1, k = 0, no curling stress, t2 fixed, one class/speed/bed modulus, the optimum is the
+    smallest grid t1 above the crossing σ_I(t1) = f_ctm,fl(t1) — the thickness study's
+    ``crack_initiation`` on the same σ_I(t1) — so within one t1 step (5 mm) of it."""
+    from slabtrack.codes.ec2 import f_ctm_fl
+    from slabtrack.stress.thickness import crack_initiation
+
+    cfg = config(constraints=["dynamic_uncracked"], t2_values=[0.26], realisations=1, fractile_factor=0.0,
+                 temperature=False, track_classes=["C"], speeds_kmh=[250.0], bed_moduli=[100e6])
+    res = run_design(cfg, evaluator=FunctionEvaluator(surrogate))
+    ts = np.round(np.arange(0.06, 0.30 + 1e-9, 0.02), 10)
+    f = cfg.materials.concrete_class("C25/30")
+    sig = np.array([surrogate(PassageRequest("C25/30", t, 0.26, 2.6, 3.2, 100e6, "C", 250.0, 1))["max_principal_stress_Pa"]
+                    for t in ts])
+    _, t_init = crack_initiation(ts, sig - f_ctm_fl(f.f_ctm, ts))
+    t1 = res.classes[0].best.t1
+    assert res.classes[0].best.governing in ("dynamic_uncracked", "reinforcement")
+    assert abs(t1 - t_init) <= 0.005 + 1e-9
+
+
+def test_quick_request_is_the_thickness_study_model():
+    """Reference: ``stress.thickness.study_config`` (the Fig. 12 model): a quick design request for the same
+    t1, t2, bed modulus and class is the same configuration (so the same basis, seed and passage)."""
+    from slabtrack.stress.thickness import study_config
+
+    base = load_config()
+    req = PassageRequest("C25/30", 0.11, base.design.t2, base.design.w1, base.design.w2, 100e6, "C", 250.0, 1)
+    assert request_config(base, req, quick=True) == study_config(base, 0.11, 100e6)
+    full = request_config(base, req, quick=False)
+    assert full.track.mesh.element_size == base.track.mesh.element_size
+
+
+def test_infeasible_request_reports_least_violated_constraint():
+    """w_max = 0.001 mm cannot be met by any mesh under the surrogate's moments: the run ends infeasible
+    with exit code 4 and names the least-violated constraint."""
+    cfg = config(constraints=["dynamic_rc"], t2_values=[0.26]).updated({"rc": {"crack_width_limit": 1e-6}})
+    res = run_design(cfg, evaluator=FunctionEvaluator(surrogate))
+    assert not res.feasible and res.exit_code == 4
+    lv = res.least_violated()
+    assert lv["constraint"] == "dynamic_rc" and lv["margin"] < 0
+    s = res.summary()[0]
+    assert s["t1_m"] is None and s["least_violated"]["constraint"] == "dynamic_rc"
+
+
+def test_cracked_panel_fixed_point_converges_and_is_reported():
+    """dynamic_rc alone: the mesh is chosen by the minimum-steel search under the cracked-panel moments
+    and iterated until it no longer changes."""
+    cfg = config(constraints=["dynamic_rc"], t2_values=[0.26])
+    res = run_design(cfg, evaluator=FunctionEvaluator(surrogate))
+    b = res.classes[0].best
+    assert b is not None and b.feasible
+    assert b.info["rc_converged"] and 1 <= len(b.info["rc_iterations"]) <= cfg.dynamic_design.rc_max_iterations
+    assert b.margins["dynamic_rc"] >= 0 and b.reinforcement.qualified
+
+
+def test_minimum_reinforcement_meets_ec2_and_fits():
+    """Reference: EC2 Eq. 7.1 / 9.2.1.1 by hand for C25/30, t1 = 0.19 m: k_c 0.4, k 1.0, f_ctm 2.6 MPa,
+    A_ct 0.095 m²/m, f_yk 500 MPa → 1.976 cm²/m; 9.2.1.1: 0.26·2.6/500·d, d = 0.19 − 0.02 − 0.015."""
+    cfg = load_config()
+    a = cons.minimum_area(cfg, "C25/30", 0.19, 0.010)
+    assert a == pytest.approx(max(0.4 * 1.0 * 2.6e6 * 0.095 / 500e6, 0.26 * 2.6 / 500 * 0.155), rel=1e-9)
+    r = cons.minimum_reinforcement(cfg, "C25/30", 0.19, 2.6, (0.010, 0.012, 0.016))
+    assert r.qualified and r.area_per_layer_m2_per_m >= r.area_min_m2_per_m and r.spacing_m <= 0.25
+    thin = cons.minimum_reinforcement(cfg, "C25/30", 0.08, 2.6, (0.010,))
+    assert not thin.fits and thin.margin < 0  # 20 mm cover + 2 × 10 mm reaches mid-depth of 8 cm
+
+
+def test_evaluation_store_is_resumable(tmp_path, monkeypatch):
+    """Every evaluation is a run in the study store: a second run computes nothing."""
+    from slabtrack.design import evaluate
+    from slabtrack.design.evaluate import StudyEvaluator
+    from slabtrack.study.tasks import Task
+
+    def fake_passage(config, track_class, speed_kmh, seed, panel_state="uncracked"):
+        d = config.design
+        return surrogate(PassageRequest(d.panel_class, d.t1, d.t2, d.w1, d.w2, config.track.foundation.stiffness,
+                                        track_class, speed_kmh, seed, panel_state))
+
+    monkeypatch.setattr(evaluate, "passage_task", Task(run=fake_passage))
+    cfg = config(constraints=["dynamic_uncracked"], t2_values=[0.26], realisations=2).updated(
+        {"study": {"executor": "serial"}})
+    ev1 = StudyEvaluator(cfg, tmp_path / "evaluations", quick=True)
+    r1 = run_design(cfg, evaluator=ev1)
+    ev2 = StudyEvaluator(cfg, tmp_path / "evaluations", quick=True)
+    r2 = run_design(cfg, evaluator=ev2)
+    assert ev1.stats.passages_computed > 0 and ev2.stats.passages_computed == 0
+    assert r1.classes[0].best.t1 == r2.classes[0].best.t1
+    assert len(list((tmp_path / "evaluations" / "runs").glob("*.nc"))) == ev1.stats.passages_computed
