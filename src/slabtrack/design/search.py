@@ -65,6 +65,8 @@ class Problem:
     confirm_step: int = 2
     w1: float = 2.6
     w2: float = 3.2
+    #: memo of the closed-form constraints (shared by copies from :meth:`with_`; keyed by the constraints)
+    memo: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def from_config(cls, config, constraints: Sequence[str] | None = None) -> Problem:
@@ -211,7 +213,16 @@ def _aggregate(prob: Problem, reqs: list[PassageRequest], res: list[dict[str, fl
 
 
 def cheap_point(prob: Problem, cls: str, t1: float, t2: float) -> PointResult:
-    """The point with the closed-form constraints only (static, reinforcement)."""
+    """The point with the closed-form constraints only (static, reinforcement); a fresh copy each call."""
+    import copy
+
+    key = ("cheap", prob.constraints, cls, round(float(t1), 9), round(float(t2), 9))
+    if key not in prob.memo:
+        prob.memo[key] = _cheap_point(prob, cls, t1, t2)
+    return copy.deepcopy(prob.memo[key])
+
+
+def _cheap_point(prob: Problem, cls: str, t1: float, t2: float) -> PointResult:
     cfg = prob.config
     with_static = "static" in prob.constraints
     m_static, sf, sig_t = cons.static_margins(cfg, cls, t1, t2, prob.w1, prob.w2, with_static)
@@ -311,13 +322,18 @@ class Boundary:
 def cheap_lower_index(prob: Problem, cls: str, t2: float) -> int | None:
     """Smallest grid index above which every t1 passes the closed-form constraints (None: none does)."""
     grid = prob.t1_grid
+    key = ("lower", prob.constraints, cls, round(float(t2), 9))
+    if key in prob.memo:
+        return prob.memo[key]
     ok = np.array([cheap_point(prob, cls, t, t2).feasible for t in grid])
-    if not ok[-1]:
-        return None
     i = grid.size - 1
-    while i > 0 and ok[i - 1]:
-        i -= 1
-    return int(i)
+    if not ok[-1]:
+        i = None
+    else:
+        while i > 0 and ok[i - 1]:
+            i -= 1
+    prob.memo[key] = None if i is None else int(i)
+    return prob.memo[key]
 
 
 def _predict(prob: Problem, known: dict[int, PointResult], lo: int | None, hi: int | None) -> float | None:
