@@ -58,6 +58,15 @@ def static_boundary(config, cls: str, prob: Problem) -> list[tuple[float, float]
     return [(float(a), float(b)) for a, b in zip(t1, t2, strict=True) if np.isfinite(b)]
 
 
+def _hints(search) -> dict[float, list[float]]:
+    """t1 values with dynamic runs per t2 of a finished class search."""
+    out: dict[float, list[float]] = {}
+    for p in search.trials():
+        if p.dynamic_evaluated:
+            out.setdefault(p.t2, []).append(p.t1)
+    return out
+
+
 def _sensitivity(prob: Problem, cls: str, best, extra_k, extra_v):
     """Boundary searches at the optimum t2 with one bed modulus / one speed at a time."""
     jobs = []
@@ -103,11 +112,11 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
     kink = {c: (statics[c].t2,) if "static" in prob.constraints and statics[c].t2 else () for c in classes}
 
     def all_searches():
-        gens = [class_search(prob, c, kink[c]) for c in classes]
+        main = yield from gather([class_search(prob, c, kink[c]) for c in classes])
+        dyn = []
         if prob_dyn is not None:
-            gens += [class_search(prob_dyn, c) for c in classes]
-        found = yield from gather(gens)
-        main, dyn = found[:len(classes)], found[len(classes):]
+            # the dynamic margins do not depend on the static constraint: start from the trials already run
+            dyn = yield from gather([class_search(prob_dyn, s.panel_class, (), _hints(s)) for s in main])
         sens = yield from gather([_sensitivity(prob, s.panel_class, s.best, dd.sensitivity_bed_moduli,
                                                dd.sensitivity_speeds_kmh)
                                   for s in main if s.best is not None and prob.dynamic])

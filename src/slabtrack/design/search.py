@@ -248,6 +248,7 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
     cfg = prob.config
     info = p.info
     reinf = p.reinforcement
+    parts: dict[str, float] = {}  # dynamic demand of each stress constraint (for the search's predictor)
     if "dynamic_rc" in dyn and "dynamic_uncracked" not in dyn:
         # cracked panel: equivalent-panel stiffness of the current mesh → dynamic moments → minimum steel
         history = []
@@ -282,6 +283,7 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
             sig_t = info["curling_stress_Pa"] if prob.temperature else 0.0
             s = demand["panel_sigma1_Pa"] + sig_t
             p.margins["dynamic_uncracked"] = cons.margin(s, info["f_ctm_fl_Pa"] / prob.gamma_ct)
+            parts["dynamic_uncracked"] = demand["panel_sigma1_Pa"]
             info["dynamic_stress_Pa"] = s
             info["margin_f_ctk_005"] = cons.margin(s, info["f_ctk_005_fl_Pa"])
         if "dynamic_rc" in dyn:
@@ -292,8 +294,10 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
             p.margins["dynamic_rc"] = min(rcm.values())
     if "roadbed" in dyn:
         p.margins["roadbed"] = cons.margin(demand["roadbed_sigma1_Pa"], prob.roadbed_limit)
+        parts["roadbed"] = demand["roadbed_sigma1_Pa"]
         info["roadbed_stress_Pa"] = demand["roadbed_sigma1_Pa"]
     info["demand"] = demand
+    info["dynamic_parts"] = parts
     p.reinforcement = reinf
     p.co2_steel = reinf.co2_kg_per_m
     p.statistics = stats
@@ -336,9 +340,55 @@ def cheap_lower_index(prob: Problem, cls: str, t2: float) -> int | None:
     return prob.memo[key]
 
 
+def _fit_power(pts: list[tuple[float, float]], p_default: float) -> Callable[[float], float] | None:
+    """D(t) = D_a (t/t_a)^−p through the two given points (or with ``p_default`` through one)."""
+    pts = [(t, d) for t, d in pts if d > 0 and np.isfinite(d)]
+    if not pts:
+        return None
+    p = p_default
+    if len(pts) == 2 and pts[0][0] != pts[1][0] and pts[0][1] != pts[1][1]:
+        (ta, da), (tb, db) = pts
+        p = float(np.clip(-math.log(db / da) / math.log(tb / ta), 0.0, 4.0))
+    ta, da = pts[-1]
+    return lambda t: da * (t / ta) ** (-p)
+
+
+def _predict_index(prob: Problem, cls: str, t2: float, known: dict[int, PointResult], lo: int | None,
+                   hi: int | None, lo_bound: int, hi_bound: int) -> int | None:
+    """Smallest grid index in [lo_bound, hi_bound] predicted feasible: each stress constraint's dynamic
+    demand follows a power law in t1 fitted through the trials nearest the bracket (p = 1.25 from one
+    trial, the thickness study's slope); the curling stress and the strengths are exact closed forms."""
+    near = [i for i in (lo, hi) if i is not None and i in known and known[i].dynamic_evaluated]
+    if not near:
+        return None
+    grid = prob.t1_grid
+    laws = {}
+    for c in ("dynamic_uncracked", "roadbed"):
+        if c in prob.dynamic:
+            pts = [(float(grid[i]), known[i].info.get("dynamic_parts", {}).get(c, np.nan)) for i in near]
+            law = _fit_power(pts, 1.25 if c == "dynamic_uncracked" else 0.5)
+            if law is None:
+                return None
+            laws[c] = law
+    if not laws or "dynamic_rc" in prob.dynamic:
+        return None
+    for j in range(lo_bound, hi_bound + 1):
+        t = float(grid[j])
+        cp = cheap_point(prob, cls, t, t2)
+        ok = True
+        if "dynamic_uncracked" in laws:
+            sig = laws["dynamic_uncracked"](t) + (cp.info["curling_stress_Pa"] if prob.temperature else 0.0)
+            ok = sig <= cp.info["f_ctm_fl_Pa"] / prob.gamma_ct
+        if ok and "roadbed" in laws:
+            ok = laws["roadbed"](t) <= prob.roadbed_limit
+        if ok:
+            return j
+    return hi_bound
+
+
 def _predict(prob: Problem, known: dict[int, PointResult], lo: int | None, hi: int | None) -> float | None:
-    """t1 where the governing dynamic margin vanishes, from σ ∝ t1^−p through the two trials nearest
-    to the bracket (p = 2 from one trial)."""
+    """t1 where the governing margin vanishes, from (demand/capacity) ∝ t1^−p through the two trials
+    nearest to the bracket (p = 2 from one trial); the fallback predictor of ``dynamic_rc``."""
     pts = [(prob.t1_grid[i], 1.0 - known[i].dynamic_margin()) for i in (lo, hi)
            if i is not None and i in known and known[i].dynamic_margin() is not None]
     pts = [(t, r) for t, r in pts if r > 0 and np.isfinite(r)]
@@ -363,8 +413,12 @@ def _monotone(prob: Problem, known: dict[int, PointResult]) -> bool:
     return all(m[j + 1] >= m[j] - _MONO_TOL for j in range(len(m) - 1))
 
 
-def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None = None) -> Search:
-    """Bracket and bisect the smallest feasible grid t1 at ``t2`` (module docstring, steps 1–3)."""
+def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None = None,
+                    hints: Sequence[float] = ()) -> Search:
+    """Bracket and bisect the smallest feasible grid t1 at ``t2`` (module docstring, steps 1–3).
+
+    ``hints``: t1 values whose passages are already known (e.g. from the search with the static
+    constraint at the same t2); they are evaluated first, in one batch, to start from their bracket."""
     grid = prob.t1_grid
     n = grid.size
     i0 = cheap_lower_index(prob, cls, t2)
@@ -380,29 +434,48 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
 
     lo, hi = i0 - 1, None  # lo: infeasible (i0 − 1 by the closed-form constraints, virtual)
     i = i0 if guess_t1 is None else int(np.clip(np.searchsorted(grid, guess_t1 - 1e-9), i0, n - 1))
+    hinted = sorted({int(np.searchsorted(grid, t - 1e-9)) for t in hints} & set(range(i0, n)))
+    if hinted:
+        yield from gather([ev(j) for j in hinted])
+        feas = [j for j in hinted if known[j].feasible]
+        infeas = [j for j in hinted if not known[j].feasible and (not feas or j < min(feas))]
+        if feas:
+            hi = min(feas)
+        if infeas:
+            lo = max(infeas)
+        i = hi if hi is not None else lo
+        if hi is not None and hi == lo + 1 or (hi is None and lo >= n - 1):
+            i = None
     step, last_width = 1, None
-    while True:
+    while i is not None:
         r = yield from ev(i)
         if r.feasible:
-            hi = i
+            hi = i if hi is None else min(hi, i)
         else:
-            lo = i
+            lo = max(lo, i)
         if not _monotone(prob, known):
             break
         if hi is not None and hi == lo + 1:
             break
         if hi is None and lo >= n - 1:
             break
-        t_pred = _predict(prob, known, lo if lo >= i0 else None, hi)
-        j = None if t_pred is None else int(np.searchsorted(grid, t_pred - 1e-9))
-        if hi is None:  # expand upwards, at least doubling the step
-            j = lo + step if j is None else max(j, lo + 1)
-            if j <= lo + step // 2:
+        lo_k = lo if lo >= i0 else None
+        if hi is None:  # expand upwards: the predicted crossing, at least doubling the step
+            j = _predict_index(prob, cls, t2, known, lo_k, None, lo + 1, n - 1)
+            if j is None:
+                t_pred = _predict(prob, known, lo_k, None)
+                j = lo + step if t_pred is None else int(np.searchsorted(grid, t_pred - 1e-9)) + 1
+            j = max(j, lo + 1)
+            if step > 1 and j <= lo + step // 2:
                 j = lo + step
             step *= 2
             i = int(min(j, n - 1))
             continue
         width = hi - lo
+        j = _predict_index(prob, cls, t2, known, lo_k, hi, lo + 1, hi - 1)
+        if j is None:
+            t_pred = _predict(prob, known, lo_k, hi)
+            j = None if t_pred is None else int(np.searchsorted(grid, t_pred - 1e-9))
         if j is None or (last_width is not None and width > last_width / 2):
             j = (lo + hi) // 2
         i = int(np.clip(j, lo + 1, hi - 1))
@@ -474,13 +547,16 @@ def _snap(t2: float, step: float) -> float:
     return float(np.round(round(t2 / step) * step, 10))
 
 
-def class_search(prob: Problem, cls: str, extra_t2: Sequence[float] = ()) -> Search:
+def class_search(prob: Problem, cls: str, extra_t2: Sequence[float] = (),
+                 hints: dict[float, Sequence[float]] | None = None) -> Search:
     """CO2 optimum of one class along the critical t1(t2) boundary (module docstring, step 5).
 
-    ``extra_t2``: further first nodes, e.g. the static optimum's t2 (the kink of the static boundary)."""
+    ``extra_t2``: further first nodes, e.g. the static optimum's t2 (the kink of the static boundary);
+    ``hints``: t2 → t1 values already run (see :func:`boundary_search`); their t2 become nodes too."""
     bounds: dict[float, Boundary] = {}
-    first = sorted({float(np.round(t, 10)) for t in (*prob.t2_values, *extra_t2)})
-    found = yield from gather([boundary_search(prob, cls, t2) for t2 in first])
+    hints = dict(hints or {})
+    first = sorted({float(np.round(t, 10)) for t in (*prob.t2_values, *extra_t2, *hints)})
+    found = yield from gather([boundary_search(prob, cls, t2, hints=hints.get(t2, ())) for t2 in first])
     bounds.update({b.t2: b for b in found})
     while True:
         feas = [b for b in bounds.values() if b.point is not None]
@@ -503,7 +579,7 @@ def class_search(prob: Problem, cls: str, extra_t2: Sequence[float] = ()) -> Sea
             new.append((mid, float(np.mean(ts)) if ts else None))
         if not new:
             break
-        found = yield from gather([boundary_search(prob, cls, t2, g) for t2, g in new])
+        found = yield from gather([boundary_search(prob, cls, t2, g, hints.get(t2, ())) for t2, g in new])
         bounds.update({b.t2: b for b in found})
     feas = [b.point for b in bounds.values() if b.point is not None]
     best_point = min(feas, key=lambda p: p.co2_total) if feas else None
