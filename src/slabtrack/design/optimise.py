@@ -30,8 +30,10 @@ def validate_request(config) -> None:
             config.materials.concrete_class(name).require_cement_content()
         except SlabtrackInputError as err:
             raise SlabtrackInputError("dynamic_design.concrete_classes", err.message) from None
-    if dd.t2_values and max(dd.t2_values) > 2.0:
-        raise SlabtrackInputError("dynamic_design.t2_values", "must be ≤ 2 m")
+    if "roadbed" in dd.constraints and "roadbed" not in config.stress.parts:
+        raise SlabtrackInputError("stress.parts", "the roadbed constraint needs 'roadbed' in stress.parts")
+    if any(c in dd.constraints for c in ("dynamic_uncracked", "dynamic_rc")) and "panel" not in config.stress.parts:
+        raise SlabtrackInputError("stress.parts", "the dynamic panel constraints need 'panel' in stress.parts")
     dd.k()  # N ≥ 2 for the EN 1990 factor (the config validator already rejects N = 1 with k > 0)
 
 
