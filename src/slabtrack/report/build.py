@@ -21,7 +21,7 @@ from typing import Any
 from slabtrack import __version__
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.report import dynamics, rc, static, stress, thickness
+from slabtrack.report import design, dynamics, rc, static, stress, thickness
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import Section, SectionUnavailable
 from slabtrack.report.render import write_report
@@ -33,10 +33,11 @@ SECTION_MODULES: dict[str, ModuleType] = {
     "dynamics": dynamics,
     "stress": stress,
     "thickness": thickness,
+    "design": design,
 }
 #: Sections are built in this order (the RC section uses the stress section's maximum moment) and shown
 #: in the configured order.
-BUILD_ORDER = ("static", "dynamics", "stress", "thickness", "rc")
+BUILD_ORDER = ("static", "dynamics", "stress", "thickness", "rc", "design")
 
 
 @dataclass
