@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from tests.test_design import surrogate
+from test_design import surrogate
 
 from slabtrack.cli import main
 from slabtrack.design import optimise

@@ -81,9 +81,14 @@ def cache_key(model: TrackModel, options: dict[str, Any], keep_dofs: np.ndarray 
     return h.hexdigest()
 
 
+def cache_folder(cache_dir: str | Path | None = None) -> Path:
+    """The cache folder: ``cache_dir``, or :func:`default_cache_dir` when it is None."""
+    return Path(cache_dir) if cache_dir is not None else default_cache_dir()
+
+
 def cache_path(key: str, cache_dir: str | Path | None = None) -> Path:
     """The cache file of ``key`` in ``cache_dir`` (default: :func:`default_cache_dir`)."""
-    return (Path(cache_dir) if cache_dir is not None else default_cache_dir()) / f"modal-{key}.npz"
+    return cache_folder(cache_dir) / f"modal-{key}.npz"
 
 
 def save_basis(basis: ModalBasis, key: str, cache_dir: str | Path | None = None) -> Path:
@@ -143,7 +148,7 @@ def load_basis(key: str, cache_dir: str | Path | None = None) -> ModalBasis | No
 
 
 def _side_file(key: str, cache_dir: str | Path | None, name: str) -> Path:
-    return cache_path(key, cache_dir) / f"modal-{key}.{name}.npy"
+    return cache_folder(cache_dir) / f"modal-{key}.{name}.npy"
 
 
 def _mapped_at(value: Any, path: Path) -> bool:

@@ -18,7 +18,7 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import TrackModel, rail_section
 from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
-from slabtrack.modal.cache import cache_key, cache_path, load_basis, save_basis
+from slabtrack.modal.cache import cache_folder, cache_key, load_basis, save_basis
 from slabtrack.modal.cms import cms_modes, track_cuts
 from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
 from slabtrack.modal.real import RealModes, real_modes
@@ -253,7 +253,7 @@ class _Seeding:
         from slabtrack.modal import reuse as ru
 
         self.ru, self.cfg, self.key, self.sink, self.f_real = ru, cfg, key, sink, f_real
-        self.dir = cache_path(key, cfg.cache_dir)
+        self.dir = cache_folder(cfg.cache_dir)
         import hashlib
 
         kept = hashlib.blake2b(np.ascontiguousarray(keep, dtype=np.int64).tobytes(), digest_size=16).hexdigest()
@@ -354,13 +354,13 @@ def _full_on_disk(path: Path) -> Callable[[int, int], np.ndarray]:
 
 def _sink_dir(key: str, cfg: ModalConfig) -> Path:
     """A private folder inside the cache folder (same file system: the files are moved, not copied)."""
-    base = cache_path(key, cfg.cache_dir)
+    base = cache_folder(cfg.cache_dir)
     base.mkdir(parents=True, exist_ok=True)
     return Path(tempfile.mkdtemp(prefix=f"tmp-{key[:12]}-", dir=base))
 
 
 def _extra_file(key: str, cfg: ModalConfig, name: str) -> Path:
-    return cache_path(key, cfg.cache_dir) / f"modal-{key}.{name}.npy"
+    return cache_folder(cfg.cache_dir) / f"modal-{key}.{name}.npy"
 
 
 def _settle(arr: np.ndarray, target: Path) -> np.ndarray:
