@@ -133,12 +133,13 @@ FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M = 8.54e3
 FIG10_MAX_MOMENT_LATERAL_NM_PER_M = 9.72e3
 FIG11_MAX_PRINCIPAL_STRESS_PA = 1.63e6
 STRESS_TOL = Tol(rel=0.25)
-#: The three maxima under the field names of a stress result (N·m/m, N·m/m, Pa).
+#: Field name of each stress quantity in a stress result (``StressField.summary``).
 STRESS_FIELDS = {
     "moment_longitudinal": "max_moment_longitudinal_Nm_per_m",
     "moment_lateral": "max_moment_lateral_Nm_per_m",
     "principal_stress": "max_principal_stress_Pa",
 }
+#: The three maxima of Figs 9–11 under those field names (N·m/m, N·m/m, Pa).
 STRESS_MAXIMA = dict(zip(STRESS_FIELDS.values(), (FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M,
                                                   FIG10_MAX_MOMENT_LATERAL_NM_PER_M,
                                                   FIG11_MAX_PRINCIPAL_STRESS_PA), strict=True))
