@@ -1,7 +1,7 @@
 """Clause functions of the reconstructed EN 16432-2 static method for the concrete parts.
 
-The standard's text is not public; each function implements one step of the reconstruction specified in
-``shared/spec/static_method.md`` (cited as "spec §x") with classical formulas.  All functions are pure and
+The standard's text is not public; each function implements one step of the reconstruction documented in
+``docs/static_method.md`` (§1 calculation chain, §2 method model) with classical formulas.  All functions are pure and
 broadcast over NumPy arrays (the design grid of Fig. 6 is evaluated in one call).  SI units; sign
 conventions: loads and deflections positive downward, sagging moments positive, tensile stresses positive,
 ``z`` measured upward from the bottom of the roadbed.
@@ -18,39 +18,39 @@ Array = NDArray[np.float64]
 
 # --------------------------------------------------------------------------------------------- loads (§4.1)
 def design_wheel_load(axle_load_kg: ArrayLike, g: float = 9.81, daf: float = 1.5) -> Array:
-    """Q_dyn = φ_dyn · m_ax g / 2 (spec §4.1; DAF 1.5 [paper §2.1]), N."""
+    """Q_dyn = φ_dyn · m_ax g / 2 (docs/static_method.md, §1 design wheel load; DAF 1.5 [paper §2.1]), N."""
     return daf * np.asarray(axle_load_kg, dtype=float) * g / 2.0
 
 
 # ---------------------------------------------------------------------------------- rail (§4.2, Zimmermann)
 def zimmermann_eta(xi: ArrayLike) -> Array:
-    """η(ξ) = e^(−ξ) (cos ξ + sin ξ), deflection influence line of a beam on Winkler springs (spec §4.2)."""
+    """η(ξ) = e^(−ξ) (cos ξ + sin ξ), deflection influence line of a beam on Winkler springs (docs/static_method.md, §1 rail seat loads)."""
     xi = np.abs(np.asarray(xi, dtype=float))
     return np.exp(-xi) * (np.cos(xi) + np.sin(xi))
 
 
 def zimmermann_mu(xi: ArrayLike) -> Array:
-    """μ(ξ) = e^(−ξ) (cos ξ − sin ξ), moment influence line of a beam on Winkler springs (spec §4.2)."""
+    """μ(ξ) = e^(−ξ) (cos ξ − sin ξ), moment influence line of a beam on Winkler springs (docs/static_method.md, §1 rail seat loads)."""
     xi = np.abs(np.asarray(xi, dtype=float))
     return np.exp(-xi) * (np.cos(xi) - np.sin(xi))
 
 
 def rail_support_stiffness(pad_stiffness: float, support_stiffness: float | None = None) -> float:
-    """Seat stiffness: the pad, optionally in series with a support stiffness 1/k = 1/k_p + 1/k_s (spec §4.2)."""
+    """Seat stiffness: the pad, optionally in series with a support stiffness 1/k = 1/k_p + 1/k_s (docs/static_method.md, §1 rail seat loads)."""
     if support_stiffness is None:
         return float(pad_stiffness)
     return 1.0 / (1.0 / pad_stiffness + 1.0 / support_stiffness)
 
 
 def rail_characteristic_length(EI_r: float, seat_spacing: float, seat_stiffness: float) -> float:
-    """L_r = (4 EI_r a / k_p)^(1/4), smeared supports (spec §4.2, Zimmermann)."""
+    """L_r = (4 EI_r a / k_p)^(1/4), smeared supports (docs/static_method.md, §1 rail seat loads, Zimmermann)."""
     return float((4.0 * EI_r * seat_spacing / seat_stiffness) ** 0.25)
 
 
 def rail_seat_loads(
     wheel_loads: ArrayLike, wheel_x: ArrayLike, seat_x: ArrayLike, L_r: float, seat_spacing: float
 ) -> Array:
-    """Seat loads F_j = a/(2 L_r) Σ_i Q_i η(|x_j − x_i|/L_r) (spec §4.2), N, one per seat position."""
+    """Seat loads F_j = a/(2 L_r) Σ_i Q_i η(|x_j − x_i|/L_r) (docs/static_method.md, §1 rail seat loads), N, one per seat position."""
     Q = np.atleast_1d(np.asarray(wheel_loads, dtype=float))
     xw = np.atleast_1d(np.asarray(wheel_x, dtype=float))
     xs = np.asarray(seat_x, dtype=float)
@@ -59,7 +59,7 @@ def rail_seat_loads(
 
 
 def rail_moment(wheel_loads: ArrayLike, wheel_x: ArrayLike, x: ArrayLike, L_r: float) -> Array:
-    """Rail bending moment M_r(x) = L_r/4 Σ_i Q_i μ(|x − x_i|/L_r) (spec §4.2), N·m (sagging positive)."""
+    """Rail bending moment M_r(x) = L_r/4 Σ_i Q_i μ(|x − x_i|/L_r) (docs/static_method.md, §1 rail seat loads), N·m (sagging positive)."""
     Q = np.atleast_1d(np.asarray(wheel_loads, dtype=float))
     xw = np.atleast_1d(np.asarray(wheel_x, dtype=float))
     xx = np.atleast_1d(np.asarray(x, dtype=float))
@@ -69,7 +69,7 @@ def rail_moment(wheel_loads: ArrayLike, wheel_x: ArrayLike, x: ArrayLike, L_r: f
 def rail_deflection(
     wheel_loads: ArrayLike, wheel_x: ArrayLike, x: ArrayLike, L_r: float, seat_spacing: float, seat_stiffness: float
 ) -> Array:
-    """Rail deflection w(x) = a/(2 k_p L_r) Σ_i Q_i η(|x − x_i|/L_r) (spec §4.2), m."""
+    """Rail deflection w(x) = a/(2 k_p L_r) Σ_i Q_i η(|x − x_i|/L_r) (docs/static_method.md, §1 rail seat loads), m."""
     Q = np.atleast_1d(np.asarray(wheel_loads, dtype=float))
     xw = np.atleast_1d(np.asarray(wheel_x, dtype=float))
     xx = np.atleast_1d(np.asarray(x, dtype=float))
@@ -80,7 +80,7 @@ def rail_deflection(
 def composite_neutral_axis(
     E1: ArrayLike, w1: ArrayLike, t1: ArrayLike, E2: ArrayLike, w2: ArrayLike, t2: ArrayLike
 ) -> Array:
-    """z_na = [A1 (t2 + t1/2) + A2 t2/2] / (A1 + A2), A_k = E_k w_k t_k, from the roadbed bottom (spec §5.1)."""
+    """z_na = [A1 (t2 + t1/2) + A2 t2/2] / (A1 + A2), A_k = E_k w_k t_k, from the roadbed bottom (docs/static_method.md, §1 composite section)."""
     A1 = np.asarray(E1) * np.asarray(w1) * np.asarray(t1)
     A2 = np.asarray(E2) * np.asarray(w2) * np.asarray(t2)
     t1 = np.asarray(t1, dtype=float)
@@ -91,7 +91,7 @@ def composite_neutral_axis(
 def composite_bending_stiffness(
     E1: ArrayLike, w1: ArrayLike, t1: ArrayLike, E2: ArrayLike, w2: ArrayLike, t2: ArrayLike
 ) -> Array:
-    """EI_c of the fully bonded two-layer rectangle about z_na (spec §5.1, parallel-axis theorem), N·m²."""
+    """EI_c of the fully bonded two-layer rectangle about z_na (docs/static_method.md, §1 composite section, parallel-axis theorem), N·m²."""
     E1, w1, t1, E2, w2, t2 = (np.asarray(v, dtype=float) for v in (E1, w1, t1, E2, w2, t2))
     z = composite_neutral_axis(E1, w1, t1, E2, w2, t2)
     A1, A2 = E1 * w1 * t1, E2 * w2 * t2
@@ -106,7 +106,7 @@ def composite_bending_stiffness(
 def unbonded_bending_stiffness(
     E1: ArrayLike, w1: ArrayLike, t1: ArrayLike, E2: ArrayLike, w2: ArrayLike, t2: ArrayLike
 ) -> Array:
-    """Σ E_k I_k of two layers bending independently (no bond, spec §5.1), N·m²."""
+    """Σ E_k I_k of two layers bending independently (no bond, docs/static_method.md, §1 composite section), N·m²."""
     return (
         np.asarray(E1) * np.asarray(w1) * np.asarray(t1) ** 3 / 12.0
         + np.asarray(E2) * np.asarray(w2) * np.asarray(t2) ** 3 / 12.0
@@ -114,13 +114,13 @@ def unbonded_bending_stiffness(
 
 
 def fibre_stress(M: ArrayLike, z_na: ArrayLike, z: ArrayLike, E: ArrayLike, EI: ArrayLike) -> Array:
-    """Navier: σ(z) = M (z_na − z) E(z)/EI, tension positive, sagging M positive (spec §5.1), Pa."""
+    """Navier: σ(z) = M (z_na − z) E(z)/EI, tension positive, sagging M positive (docs/static_method.md, §1 composite section), Pa."""
     return np.asarray(M) * (np.asarray(z_na) - np.asarray(z)) * np.asarray(E) / np.asarray(EI)
 
 
 # ------------------------------------------------------------------------------- longitudinal beam (§5.2)
 def beam_characteristic_length(EI: ArrayLike, bed_modulus: float, width: ArrayLike) -> Array:
-    """L_s = (4 EI / (k w))^(1/4) of a beam of width w on Winkler modulus k (spec §5.2), m."""
+    """L_s = (4 EI / (k w))^(1/4) of a beam of width w on Winkler modulus k (docs/static_method.md, §1 beam model), m."""
     return (4.0 * np.asarray(EI, dtype=float) / (bed_modulus * np.asarray(width, dtype=float))) ** 0.25
 
 
@@ -128,7 +128,7 @@ def beam_characteristic_length(EI: ArrayLike, bed_modulus: float, width: ArrayLi
 def westergaard_equivalent_radius(pad_length: float, pad_width: float, h: ArrayLike) -> Array:
     """Westergaard's equivalent radius b: a = √(A/π); b = √(1.6 a² + h²) − 0.675 h if a < 1.724 h, else a.
 
-    [standard] Westergaard (1926) interior-load correction; spec §5.3 b."""
+    [standard] Westergaard (1926) interior-load correction; docs/static_method.md, §1 slab model."""
     a = np.sqrt(pad_length * pad_width / np.pi)
     h = np.asarray(h, dtype=float)
     b = np.sqrt(1.6 * a**2 + h**2) - 0.675 * h
@@ -136,7 +136,7 @@ def westergaard_equivalent_radius(pad_length: float, pad_width: float, h: ArrayL
 
 
 def plate_radius_of_stiffness(D: ArrayLike, bed_modulus: float) -> Array:
-    """ℓ = (D/k)^(1/4), radius of relative stiffness of a plate on a Winkler foundation (spec §5.3), m."""
+    """ℓ = (D/k)^(1/4), radius of relative stiffness of a plate on a Winkler foundation (docs/static_method.md, §1 slab model), m."""
     return (np.asarray(D, dtype=float) / bed_modulus) ** 0.25
 
 
@@ -146,7 +146,7 @@ def plate_point_load_moments(P: ArrayLike, dx: ArrayLike, dy: ArrayLike, ell: Ar
 
     M_r = P/(2π) [ker ρ − (1−ν) kei'(ρ)/ρ], M_t = P/(2π) [ν ker ρ + (1−ν) kei'(ρ)/ρ], ρ = r/ℓ,
 
-    rotated to x, y (spec §5.3 b, Kelvin-function superposition), N·m/m, sagging positive."""
+    rotated to x, y (docs/static_method.md, §1 slab model, Kelvin-function superposition), N·m/m, sagging positive."""
     dx = np.asarray(dx, dtype=float)
     dy = np.asarray(dy, dtype=float)
     r = np.hypot(dx, dy)
@@ -163,7 +163,7 @@ def plate_point_load_moments(P: ArrayLike, dx: ArrayLike, dy: ArrayLike, ell: Ar
 
 def westergaard_interior_moment(P: ArrayLike, ell: ArrayLike, b: ArrayLike, nu: float) -> Array:
     """Moment under the centre of a circular load: m = (1+ν) P/(4π) [ln(ℓ/b) + 0.6159] (Westergaard 1926,
-    interior case; spec §5.3 b), N·m/m, both directions."""
+    interior case; docs/static_method.md, §1 slab model), N·m/m, both directions."""
     return (1.0 + nu) * np.asarray(P) / (4.0 * np.pi) * (np.log(np.asarray(ell) / np.asarray(b)) + 0.6159)
 
 
@@ -202,7 +202,7 @@ def lateral_beam_moments(
 ) -> tuple[Array, Array]:
     """Free-free lateral beam on Winkler springs k_s (per unit length), symmetric about the track centre,
     stiffness EI_inner over |y| ≤ w1/2 (composite) and EI_outer beyond (roadbed alone), two loads P at
-    ±s_g/2 (spec §5.4).  Exact transfer-matrix solution of the half beam with symmetry at y = 0 and a free end.
+    ±s_g/2 (docs/static_method.md, §1 lateral model).  Exact transfer-matrix solution of the half beam with symmetry at y = 0 and a free end.
 
     Returns (M under the load, M at the centre), sagging positive, N·m (per the beam's width)."""
     P = np.asarray(P, dtype=float)
@@ -230,7 +230,7 @@ def lateral_beam_moments(
 
 # ------------------------------------------------------------------------------------- temperature (§5.5)
 def bradbury_coefficient(lam: ArrayLike) -> Array:
-    """C(λ) = 1 − 2 cos λ cosh λ (tan λ + tanh λ)/(sin 2λ + sinh 2λ) (Bradbury 1938; spec §5.5)."""
+    """C(λ) = 1 − 2 cos λ cosh λ (tan λ + tanh λ)/(sin 2λ + sinh 2λ) (Bradbury 1938; docs/static_method.md, §1 temperature)."""
     lam = np.asarray(lam, dtype=float)
     lam_c = np.minimum(lam, 30.0)  # C → 1 for long slabs; avoid overflow of cosh
     num = 2.0 * (np.cos(lam_c) * np.cosh(lam_c)) * (np.tan(lam_c) + np.tanh(lam_c))
@@ -239,7 +239,7 @@ def bradbury_coefficient(lam: ArrayLike) -> Array:
 
 
 def bradbury_lambda(length: ArrayLike, ell: ArrayLike) -> Array:
-    """λ = L/(√8 ℓ) (Bradbury; spec §5.5)."""
+    """λ = L/(√8 ℓ) (Bradbury; docs/static_method.md, §1 temperature)."""
     return np.asarray(length, dtype=float) / (np.sqrt(8.0) * np.asarray(ell, dtype=float))
 
 
@@ -251,7 +251,7 @@ def curling_stress(
     C_main: ArrayLike = 1.0,
     C_cross: ArrayLike = 1.0,
 ) -> Array:
-    """Curling stress of a slab with a linear temperature difference ΔT over its depth (spec §5.5):
+    """Curling stress of a slab with a linear temperature difference ΔT over its depth (docs/static_method.md, §1 temperature):
     σ = E α_T ΔT/2 · (C_main + ν C_cross)/(1 − ν²) (Bradbury); with C = 1 it is the restrained-plate value
     E α_T ΔT/(2(1−ν)).  Pa, tension at the cooler face."""
     return (
@@ -264,24 +264,24 @@ def composite_restrained_temperature_stress(
     E: ArrayLike, alpha_T: float, gradient: float, z_na: ArrayLike, z: ArrayLike, nu: float
 ) -> Array:
     """σ_T(z) = E(z) α_T g (z_na − z)/(1 − ν): restrained curling of the full-bond composite with a linear
-    gradient g over its whole depth (top warmer for g > 0; spec §5.5), Pa."""
+    gradient g over its whole depth (top warmer for g > 0; docs/static_method.md, §1 temperature), Pa."""
     return np.asarray(E) * alpha_T * gradient * (np.asarray(z_na) - np.asarray(z)) / (1.0 - nu)
 
 
 # ------------------------------------------------------------------------- strength, fatigue, SF (§6, §7)
 def size_effect_flexural_strength(f_ctm: ArrayLike, h: ArrayLike) -> Array:
-    """f_ctm,fl = max((1.6 − h) f_ctm, f_ctm), h in m (EN 1992-1-1 Eq. 3.23; spec §6), Pa."""
+    """f_ctm,fl = max((1.6 − h) f_ctm, f_ctm), h in m (EN 1992-1-1 Eq. 3.23; docs/static_method.md, §1 strength), Pa."""
     return np.maximum((1.6 - np.asarray(h)) * np.asarray(f_ctm), np.asarray(f_ctm))
 
 
 def goodman_fatigue_limit(f: ArrayLike, sigma_min: ArrayLike, a: float = 0.5, b: float = 0.45, c: float = 0.9) -> Array:
-    """f_lim = f (a + b σ_min/f) ≤ c f (spec §7, by analogy with EN 1992-1-1 6.8.7), Pa."""
+    """f_lim = f (a + b σ_min/f) ≤ c f (docs/static_method.md, §1 fatigue and safety factors, by analogy with EN 1992-1-1 6.8.7), Pa."""
     f = np.asarray(f, dtype=float)
     return np.minimum(f * a + b * np.maximum(np.asarray(sigma_min, dtype=float), 0.0), c * f)
 
 
 def safety_factor(f_lim: ArrayLike, sigma_max: ArrayLike, cap: float = 99.0) -> Array:
-    """SF = f_lim/σ_max (spec §7); a fibre that is not in tension gets ``cap`` (the check cannot govern)."""
+    """SF = f_lim/σ_max (docs/static_method.md, §1 fatigue and safety factors); a fibre that is not in tension gets ``cap`` (the check cannot govern)."""
     f_lim = np.asarray(f_lim, dtype=float)
     s = np.asarray(sigma_max, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -1,4 +1,4 @@
-"""``[vehicle]``, ``[irregularity]`` and ``[simulation]`` (paper §3, Table 2; spec dynamic_model.md §4–7)."""
+"""``[vehicle]``, ``[irregularity]`` and ``[simulation]`` (paper §3, Table 2; docs/dynamics.md, Model)."""
 
 from __future__ import annotations
 
@@ -118,7 +118,7 @@ class ReceiverConfig(StrictModel):
 
 
 class SimulationConfig(_KeyNeutral):
-    """Coupled vehicle–track time integration (spec §6; interaction.py).
+    """Coupled vehicle–track time integration (docs/dynamics.md, Model; interaction.py).
 
     The bogie centre starts ``run_in`` before the evaluation zone (the shell zone of the 3D model, the
     middle third of the 2D one) and the run ends when the last wheel leaves the zone [assumption]."""

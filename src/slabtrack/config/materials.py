@@ -118,7 +118,7 @@ class RoadbedMaterial(StrictModel):
 
     The paper gives no modulus or strength for the HBL.  ``E`` and ``f_flex`` are reconstruction
     parameters [assumption], chosen as physically plausible values (not fitted per class):
-    ``E`` = 10 GPa (middle of the 2-15 GPa range of spec §3) and a static flexural strength ``f_flex`` =
+    ``E`` = 10 GPa (the paper gives no value; middle of the 2–15 GPa range studied in docs/static_method.md Q2) and a static flexural strength ``f_flex`` =
     1.5 MPa, whose fatigue limit in the static check is 50 % (Goodman a = 0.5, within Leykauf's 50-60 %).
     See ``docs/static_method.md`` (Q2) for the sensitivity of the optimum to both.
     """

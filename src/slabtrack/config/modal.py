@@ -1,4 +1,4 @@
-"""``[modal]``: modal-analysis options (spec dynamic_model.md §3)."""
+"""``[modal]``: modal-analysis options (docs/modal.md, Complex modes)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``[rc]``: reinforced-concrete panel model options (Eurocode 2; spec rc_model.md, paper §4 and §5.3).
+"""``[rc]``: reinforced-concrete panel model options (Eurocode 2; paper §4 and §5.3; docs/rc_model.md).
 
 Reinforcement geometry (cover, bar diameter, spacing) is part of ``[design.reinforcement]``; the
 concrete and steel data come from ``[materials]``.  This section holds the creep and shrinkage
@@ -88,7 +88,7 @@ class RCConfig(StrictModel):
         default="ec2_total",
         description="reported crack width with full restraint: EC2 Eq. 7.8 at σ_s,tot (default: the only "
         "choice that reproduces the paper's Fig. 14c rise with cover and Fig. 17's 'steel stress governs'), "
-        "w_m,c(σ_s,res) of Eq. 21 (spec default, independent of the cover), or the larger [assumption]",
+        "w_m,c(σ_s,res) of Eq. 21 (the earlier default, independent of the cover), or the larger [assumption]",
     )
     max_cracks: int = Field(default=2000, ge=1, description="cap of the crack-count iteration")
 
@@ -122,7 +122,7 @@ class RCConfig(StrictModel):
         default=2, description="layers of one direction in the steel ratio of Fig. 15 [assumption]"
     )
 
-    # --- equivalent panel for the dynamic model (spec §9) ------------------------------------------
+    # --- equivalent panel for the dynamic model (docs/stress.md, Panel states) ------------------------------------------
     equivalent_mass: Literal["follows_thickness", "keep_mass"] = Field(
         default="follows_thickness",
         description="the equivalent cracked panel's mass follows the reduced thickness, or keeps ρ t1 "

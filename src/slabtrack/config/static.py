@@ -1,8 +1,8 @@
 """``[static]``: the named method model of the EN 16432-2-style static check, and optimisation options.
 
-The standard's clause text is not public (spec static_method.md §0), so every rule constant of the
+The standard's clause text is not public (docs/static_method.md), so every rule constant of the
 reconstructed calculation chain lives here, in ONE documented model that a user holding the standard can
-override from TOML.  Tags in the descriptions follow the spec: [paper], [standard] (classical formula, quoted
+override from TOML.  Tags in the descriptions follow docs/verification.md (Sources and tolerances): [paper], [standard] (classical formula, quoted
 from memory), [assumption] (reconstruction choice).  SI units throughout (N, m, Pa, kg, K).
 
 The clause functions are in :mod:`slabtrack.codes.en16432`; the chain that uses these constants is
@@ -19,7 +19,7 @@ from slabtrack.config.base import StrictModel
 
 
 class LoadModel(StrictModel):
-    """Vehicle load and its distribution (spec §4.1, §4.3)."""
+    """Vehicle load and its distribution (docs/static_method.md, §1 design wheel load / §2 load)."""
 
     axle_load: float = Field(default=17000.0, gt=0, le=100000.0, description="axle load, kg [paper]", ge=100, json_schema_extra={"typical": [5000, 40000]})
     g: float = Field(default=9.81, gt=0, description="gravity, m/s² [assumption]; 10 is the other option", le=100, json_schema_extra={"typical": [9.7, 10.0]})
@@ -37,7 +37,7 @@ class LoadModel(StrictModel):
 
 
 class RailModel(StrictModel):
-    """Rail beam on smeared elastic supports (Zimmermann; spec §4.2)."""
+    """Rail beam on smeared elastic supports (Zimmermann; docs/static_method.md, §1 rail seat loads)."""
 
     EI: float = Field(default=6.4e6, gt=0, description="rail bending stiffness, N·m² [paper]", json_schema_extra={"typical": [1000000.0, 20000000.0]})
     seat_spacing: float = Field(default=0.65, gt=0, description="rail seat spacing a, m [paper]", le=5, json_schema_extra={"typical": [0.5, 0.8]})
@@ -49,13 +49,13 @@ class RailModel(StrictModel):
 
 
 class SlabModel(StrictModel):
-    """Plate model of the concrete parts (spec §5.3 b: Westergaard interior load + kei superposition)."""
+    """Plate model of the concrete parts (docs/static_method.md, §1 slab model: Westergaard interior load + kei superposition)."""
 
     enabled: bool = Field(default=True, description="include the slab model in max(beam, slab) [paper]")
     plate: Literal["composite", "panel"] = Field(
         default="composite",
         description="'composite': the bonded two-layer plate on the bed modulus; 'panel': the prefabricated "
-        "panel alone as a plate on the roadbed, which acts only as a stiffer support (spec Q1 a) [assumption]",
+        "panel alone as a plate on the roadbed, which acts only as a stiffer support (docs/static_method.md Q1 (a)) [assumption]",
     )
     support_factor: float = Field(
         default=1.0, gt=0, description="panel plate: support modulus under the panel = factor × bed modulus"
@@ -65,7 +65,7 @@ class SlabModel(StrictModel):
 
 
 class LateralModel(StrictModel):
-    """Free-free lateral beam on Winkler springs (spec §5.4)."""
+    """Free-free lateral beam on Winkler springs (docs/static_method.md, §1 lateral model)."""
 
     enabled: bool = True
     effective_width: Literal["seat_spacing", "beam_length", "fixed"] = Field(
@@ -76,7 +76,7 @@ class LateralModel(StrictModel):
 
 
 class TemperatureModel(StrictModel):
-    """Temperature gradients used as the lower stress of the fatigue rule (spec §5.5) [assumption]."""
+    """Temperature gradients used as the lower stress of the fatigue rule (docs/static_method.md, §1 temperature) [assumption]."""
 
     load: Literal["gradient", "difference"] = Field(
         default="difference",
@@ -110,7 +110,7 @@ class TemperatureModel(StrictModel):
 
 
 class FatigueRule(StrictModel):
-    """Goodman-type fatigue limit f_lim = f (a + b σ_min/f) ≤ c f (spec §7, EN 1992-1-1 6.8.7 analogy)."""
+    """Goodman-type fatigue limit f_lim = f (a + b σ_min/f) ≤ c f (docs/static_method.md, §1 fatigue and safety factors, EN 1992-1-1 6.8.7 analogy)."""
 
     rule: Literal["goodman", "constant"] = "goodman"
     a: float = Field(default=0.5, gt=0, le=1.0, description="limit at σ_min = 0, fraction of f")
@@ -120,7 +120,7 @@ class FatigueRule(StrictModel):
 
 
 class StrengthModel(StrictModel):
-    """Reference flexural tensile strengths f of the fatigue rule (spec §6) [assumption]."""
+    """Reference flexural tensile strengths f of the fatigue rule (docs/static_method.md, §1 strength) [assumption]."""
 
     panel_basis: Literal["f_ctm", "f_ctk_005", "f_ctd"] = Field(
         default="f_ctm", description="panel strength from the concrete class (paper Table 3 values)"
@@ -131,7 +131,7 @@ class StrengthModel(StrictModel):
     )
     roadbed_from_panel_class: bool = Field(
         default=False,
-        description="diagnostic mode of spec §9.1 only: roadbed takes the panel class E and f_ctm "
+        description="diagnostic mode of docs/static_method.md Q2 only: roadbed takes the panel class E and f_ctm "
         "(contradicts the paper's fixed roadbed)",
     )
     poisson: float = Field(default=0.15, ge=0, lt=0.5, description="ν of both layers [paper dynamic model]")
@@ -178,7 +178,7 @@ class StaticConfig(StrictModel):
     panel_min_thickness: float = Field(
         default=0.18,
         ge=0,
-        description="constructive minimum panel thickness, m (spec Q1 e; e.g. 2 × 50 mm cover + 4 layers of "
+        description="constructive minimum panel thickness, m (docs/static_method.md Q1 (e); e.g. 2 × 50 mm cover + 4 layers of "
         "φ20), inferred from paper §5.1/Fig. 7; 0 switches it off [assumption]",
     )
     optimise: OptimiseOptions = OptimiseOptions()

@@ -1,4 +1,4 @@
-"""``[stress]``: stress recovery and thickness-study options (spec dynamic_model.md §8; paper §5.2).
+"""``[stress]``: stress recovery and thickness-study options (docs/stress.md, Model; paper §5.2).
 
 Defaults marked [assumption] are reconstruction choices the paper does not state.
 """

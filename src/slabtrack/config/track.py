@@ -1,4 +1,4 @@
-"""``[track]``: data of the dynamic track model (paper Section 3, Table 1; spec dynamic_model.md §2)."""
+"""``[track]``: data of the dynamic track model (paper Section 3, Table 1; docs/fe_model.md, Model)."""
 
 from __future__ import annotations
 

@@ -1,19 +1,19 @@
-"""Coupled vehicle–track simulation in the time domain (paper §3, Eqs. 7–8; spec dynamic_model.md §6).
+"""Coupled vehicle–track simulation in the time domain (paper §3, Eqs. 7–8; docs/dynamics.md, Model).
 
 Two integrators of the same problem (z positive downward, F_j = C_H ⟨δ_j⟩^{3/2},
 δ_j = w_wheel,j − w_rail(x_j) − r_j, r > 0 a dip):
 
 * :func:`simulate_modal` — the production path: the track in complex modal coordinates
-  (``ModalBasis``), the equivalent moving-Hertz-force ODE of spec §6.3, with exact exponential
+  (``ModalBasis``), the equivalent moving-Hertz-force ODE of docs/dynamics.md, Model, with exact exponential
   integration of the modes, Newmark for the vehicle and Newton on the Hertz law every step
   (:mod:`slabtrack.dynamics.kernels`, compiled with numba).
 * :func:`simulate_newmark` — the reference: Newmark (β = ¼, γ = ½) on the full FE matrices
-  K, C, M of a :class:`~slabtrack.fe.model.TrackModel` with the same contact treatment (spec §9.3
+  K, C, M of a :class:`~slabtrack.fe.model.TrackModel` with the same contact treatment (docs/verification.md, The 2D regression case
   "full FE"); meant for small (2D) models.
 
 The contact points are interpolated on their rail with the Rayleigh–Timoshenko shape functions
 (``fe.elements.beam.rail_point_weights``); forces go back to the rail DOFs through the same N_wᵀ.
-Both start from static equilibrium (spec §6: η_0 = −Λ⁻¹ G F_0, consistent with the retained modes).
+Both start from static equilibrium (docs/dynamics.md, Model: η_0 = −Λ⁻¹ G F_0, consistent with the retained modes).
 The result is a :class:`Passage` (netCDF via :mod:`slabtrack.io.results`).
 """
 
@@ -88,7 +88,7 @@ class Passage:
         return self.contact_force[self.eval_mask] / self.static_wheel_load
 
     def summary(self) -> dict[str, float | int]:
-        """max/min/std of F/P_0 over the evaluation zone, pooled over the wheels (spec §9.3)."""
+        """max/min/std of F/P_0 over the evaluation zone, pooled over the wheels (docs/verification.md, The 2D regression case)."""
         fr = self.force_ratio()
         if fr.size == 0:
             raise NumericalCheckError("evaluation zone", "no samples in the evaluation zone")
@@ -390,10 +390,10 @@ def simulate_modal(
     static_correction: bool = False,
     rails_dofs: tuple[RailLine, ...] | None = None,
 ) -> Passage:
-    """Vehicle passage over the modal track (spec §6.3), see the module docstring.
+    """Vehicle passage over the modal track (docs/dynamics.md, Model), see the module docstring.
 
     ``static_correction``: add the quasi-static flexibility of the truncated modes at the contacts
-    (spec §3, option, default off as in the paper), from ``basis.residual_flexibility`` at
+    (an option, default off as in the paper; docs/modal.md, Complex modes), from ``basis.residual_flexibility`` at
     ``basis.residual_dofs``; ``rails_dofs`` (the ``TrackModel.rails``) maps rail nodes to those DOFs.
 
     ``rail_EI``, ``rail_kappa_GA`` give Φ of the rail elements for the contact interpolation;
@@ -513,7 +513,7 @@ def simulate_newmark(
     seed: int | None = None,
 ) -> Passage:
     """Direct Newmark (β = ¼, γ = ½) integration of the full FE track plus vehicle, Newton on Hertz each
-    step (the spec §9.3 reference).  The effective track matrix is factorised once; its inverse on the
+    step (the reference of the 2D regression case in docs/verification.md).  The effective track matrix is factorised once; its inverse on the
     rail DOFs is precomputed, so each step costs one sparse solve."""
     geo.validate()
     t0 = time.perf_counter()

@@ -1,9 +1,9 @@
 """Vertical track irregularities (longitudinal level): PSD, sum-of-sines realisations, track classes.
 
-Spec dynamic_model.md §7, paper §5.2.
+docs/dynamics.md, Model (irregularities); paper §4.2 and §5.2; EN 13848-6.
 
 * PSD of Claus & Schiehlen (1998) [paper], one-sided in the wavenumber Ω (rad/m):
-  S(Ω) = A_v Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))  [form: assumption of the spec].
+  S(Ω) = A_v Ω_c² / ((Ω² + Ω_r²)(Ω² + Ω_c²))  [form: assumption].
   The FRA form S(Ω) = k A_v Ω_c² / (Ω² (Ω² + Ω_c²)) (k = 0.25) is an option; A_v drops out after scaling.
 * Synthesis: r(x) = Σ_k a_k cos(Ω_k x + φ_k), a_k = √(2 S(Ω_k) ΔΩ), N components over the wavelength
   band [λ_min, λ_max] (default 1–25 m).  Ω_k are the bin midpoints jittered uniformly inside each bin
@@ -36,7 +36,7 @@ from slabtrack.types import TRACK_CLASSES
 SCALING_MODES = ("psd", "long", "sample")
 
 #: EN 13848-6 standard deviation of the longitudinal level per track class A–E, m, by speed band (km/h).
-#: Rows 80–120 and 120–160 (classes A–D) from the secondary source cited in the spec (Krug);
+#: Rows 80–120 and 120–160 (classes A–D) from a secondary source of the paper's values (Krug);
 #: everything else is an [assumption]:
 #: * 160–230 and 230–300 km/h: geometric extrapolation of the two known rows (the ratio between them,
 #:   ≈0.8, applied once and twice), rounded to 0.05 mm;
@@ -125,7 +125,7 @@ class RailProfile:
 
     @classmethod
     def from_sines(cls, amplitudes, wavelengths, phases) -> RailProfile:
-        """Σ A sin(2πx/λ + φ) written as cosines (for deterministic test profiles, spec §9.3)."""
+        """Σ A sin(2πx/λ + φ) written as cosines (for deterministic test profiles, docs/verification.md, The 2D regression case)."""
         a = np.asarray(amplitudes, float)
         return cls(2 * np.pi / np.asarray(wavelengths, float), a, np.asarray(phases, float) - np.pi / 2)
 
@@ -218,7 +218,7 @@ class Irregularity:
 
 
 def synthesise_rail(cfg: IrregularityConfig, rng: np.random.Generator) -> RailProfile:
-    """One unscaled realisation of the PSD (spec §7 synthesis)."""
+    """One unscaled realisation of the PSD (synthesis: docs/dynamics.md, Model)."""
     lo, hi = 2 * np.pi / cfg.wavelength_max, 2 * np.pi / cfg.wavelength_min
     n = cfg.n_components
     d_om = (hi - lo) / n
@@ -291,7 +291,7 @@ def generate(
 def excitation_frequencies(speed: float, seat_spacing: float = 0.65, panel_length: float = 5.2,
                            wavelength_min: float = 1.0, wavelength_max: float = 25.0,
                            half_wheelbase: float = 1.28) -> dict[str, float]:
-    """Seat passing V/l, panel passing V/L_p and the band V/λ_max – V/λ_min, Hz (spec §9.2, V9)."""
+    """Seat passing V/l, panel passing V/L_p and the band V/λ_max – V/λ_min, Hz (docs/verification.md V9)."""
     return {
         "seat_passing": speed / seat_spacing,
         "panel_passing": speed / panel_length,

@@ -1,4 +1,4 @@
-"""Inner time-stepping loop of the vehicle–modal-track interaction (spec dynamic_model.md §6.3).
+"""Inner time-stepping loop of the vehicle–modal-track interaction (docs/dynamics.md, Model).
 
 One step n → n+1 (h fixed) of the equivalent moving-Hertz-force ODE
     η̇_r = λ_r η_r + Σ_j G_rj(t) F_j,   M ẍ + C ẋ + K x = f_ext − Hᵀ F,

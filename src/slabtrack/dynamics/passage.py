@@ -1,5 +1,5 @@
 """Dynamic studies of paper §5.2: one passage as a pure function, and the contact-force study of
-Fig. 8 and Tables 6–7 (spec dynamic_model.md §7–9).
+Fig. 8 and Tables 6–7 (docs/dynamics.md, Model; docs/stress.md, Model; docs/verification.md, Reference values).
 
 * :func:`run_passage` ``(config, track_class, speed, seed, panel_state, model) -> Passage`` builds (or
   reuses) the track and its modal basis, generates the irregularity and runs the modal simulation.
@@ -11,7 +11,7 @@ Fig. 8 and Tables 6–7 (spec dynamic_model.md §7–9).
 
 Realisation i uses seed ``base_seed + i`` for every class, speed and panel state, so that "only the
 magnitude of the irregularity changes between the track classes" [paper §5.2].
-Panel states (paper §5.2, spec §8): ``uncracked``, ``cracked_short`` (E_c, equivalent thickness),
+Panel states (paper §5.2, docs/stress.md, Model): ``uncracked``, ``cracked_short`` (E_c, equivalent thickness),
 ``cracked_long`` (E_c,eff and its equivalent thickness), from :mod:`slabtrack.rc.equivalent`.
 """
 

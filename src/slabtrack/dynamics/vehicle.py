@@ -1,10 +1,10 @@
 """The vehicle: the 11-DOF bogie of paper Eq. (4) and Table 2, and the Hertzian wheel–rail contact (Eq. 5).
 
-Spec dynamic_model.md §4–5.  z is positive downward.  DOFs with mass (paper x_b):
+Paper Eqs. 4–5, Table 2; docs/dynamics.md, Model.  z is positive downward.  DOFs with mass (paper x_b):
 ``[z_w1, φ_w1, z_w2, φ_w2, z_b, φ_b, θ_b]``; wheelset 1 leads at x = +d; s = +1 is the left wheel,
 −1 the right one; roll is positive when the left side goes down; pitch θ with z(x) = z_c − x θ.
 The four massless contact DOFs (paper x_a = [z_c1L, z_c1R, z_c2L, z_c2R]) are constrained to the rails.
-In the coupled simulation they are eliminated (spec §6.3): the contact force of contact j is
+In the coupled simulation they are eliminated (docs/dynamics.md, Model): the contact force of contact j is
 F_j = C_H ⟨h_j x_b − w_rail,j − r_j⟩^{3/2}, where h_j is the wheel-point row.  The full 11-DOF
 matrices of Eq. (4) with the secant Hertz stiffness are available from :func:`eq4_matrices`.
 
@@ -69,7 +69,7 @@ def car_body_mass(cfg: VehicleConfig) -> float:
 
 
 def static_wheel_load(cfg: VehicleConfig) -> float:
-    """P_0 = (M_0 + M_b + 2 M_w) g / 4, spec §4 (83.876 kN for Table 2)."""
+    """P_0 = (M_0 + M_b + 2 M_w) g / 4 (docs/dynamics.md, Model; 83.876 kN for Table 2)."""
     return (car_body_mass(cfg) + cfg.bogie_mass + 2 * cfg.wheelset_mass) * cfg.gravity / 4.0
 
 
@@ -88,7 +88,7 @@ def _spring_rows(cfg: VehicleConfig) -> np.ndarray:
 
 
 def build_bogie(cfg: VehicleConfig) -> VehicleModel:
-    """The 3D bogie of paper Eq. (4) with Table 2 data (spec §4), contacts in the order 1L, 1R, 2L, 2R."""
+    """The 3D bogie of paper Eq. (4) with Table 2 data (docs/dynamics.md, Model), contacts in the order 1L, 1R, 2L, 2R."""
     m0 = car_body_mass(cfg)
     M = np.diag(
         [cfg.wheelset_mass, cfg.wheelset_roll_inertia, cfg.wheelset_mass, cfg.wheelset_roll_inertia,
@@ -109,7 +109,7 @@ def build_bogie(cfg: VehicleConfig) -> VehicleModel:
 
 
 def build_half_bogie_2d(cfg: VehicleConfig) -> VehicleModel:
-    """One-rail (2D) half bogie of the spec §9.3 regression case: DOFs [z_w1, z_w2, z_b, θ_b]; each
+    """One-rail (2D) half bogie of the 2D regression case (docs/verification.md): DOFs [z_w1, z_w2, z_b, θ_b]; each
     wheel carries half a wheelset (M_w/2 = 900 kg), the bogie M_b/2 and J_bp/2, one primary spring
     (k, c) per wheel, and half of the car-body load (M_0/2) g = 14 t·g; P_0 = 83.876 kN."""
     m0 = car_body_mass(cfg)
@@ -142,7 +142,7 @@ def static_primary_deflection(cfg: VehicleConfig) -> float:
 
 
 # --------------------------------------------------------------------------------------------------
-# Hertz contact (paper Eq. 5, spec §5)
+# Hertz contact (paper Eq. 5, docs/dynamics.md, Model)
 
 
 def hertz_force(delta: np.ndarray | float, c_h: float) -> np.ndarray:
@@ -163,7 +163,7 @@ def hertz_stiffness(force: float, c_h: float) -> tuple[float, float]:
 
 
 def hertz_constant_circular(E: float, nu: float, r_wheel: float, r_rail: float) -> float:
-    """C_H ≈ (4/3) E* (R_w R_r)^{1/4}, with 1/E* = 2(1 − ν²)/E (same material; spec §5, V6)."""
+    """C_H ≈ (4/3) E* (R_w R_r)^{1/4}, with 1/E* = 2(1 − ν²)/E (same material; docs/dynamics.md, Model, V6)."""
     e_star = E / (2.0 * (1.0 - nu**2))
     return 4.0 / 3.0 * e_star * (r_wheel * r_rail) ** 0.25
 
@@ -207,7 +207,7 @@ def hertz_constant_elliptic(E: float, nu: float, r_wheel: float, r_rail: float) 
 
 def eq4_matrices(veh: VehicleModel, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Mass, damping, stiffness and load of paper Eq. (4) with x = [x_a; x_b] and the secant Hertz
-    stiffness k_H,j = C_H ⟨δ_j⟩^{1/2} (spec §4): diag(0, M_bb) ẍ + diag(0, C_bb) ẋ + K x = [F_a; F_b]."""
+    stiffness k_H,j = C_H ⟨δ_j⟩^{1/2} (docs/dynamics.md, Model): diag(0, M_bb) ẍ + diag(0, C_bb) ẋ + K x = [F_a; F_b]."""
     nc, nb = veh.n_contacts, veh.n_dofs
     kh = veh.hertz_constant * np.sqrt(np.maximum(np.asarray(delta, dtype=float), 0.0))
     n = nc + nb

@@ -1,4 +1,4 @@
-"""Structured 8-node meshes of the panels and the roadbed, and the track layout (spec dynamic_model.md §2.1).
+"""Structured 8-node meshes of the panels and the roadbed, and the track layout (docs/fe_model.md, Track data).
 
 Layout [paper]: ``n_seats`` rail seats at x = (j + ½)·l, discrete panels of ``seats_per_panel`` seats
 (5.2 m for 8 × 0.65 m) with joints between them, a continuous roadbed, shells for the
@@ -79,7 +79,7 @@ def divisions(length: float, size: float) -> int:
 
 @dataclass(frozen=True)
 class TrackLayout:
-    """Geometry of the track along x (spec §2.1)."""
+    """Geometry of the track along x (docs/fe_model.md, Track data)."""
 
     seat_spacing: float
     n_seats: int
@@ -142,7 +142,7 @@ class SlabShellMeshes:
 
 
 def slab_shell_meshes(layout: TrackLayout, w1: float, w2: float, element_size: float) -> SlabShellMeshes:
-    """Structured quad8 meshes of the shell zone (spec §2.3; average element length ``element_size``)."""
+    """Structured quad8 meshes of the shell zone (docs/fe_model.md, Shells, interfaces and joints; average element length ``element_size``)."""
     Lp = layout.panel_length
     nxp = divisions(Lp, element_size)
     nyp = divisions(w1, element_size)

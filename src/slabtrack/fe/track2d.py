@@ -16,8 +16,8 @@ rails), so the concrete beams have half the layer widths [assumption, documented
   (k_f · w2/2 per metre).  A single-layer design (t2 = 0) puts the panel on the foundation directly;
 * ends: every beam clamped (w = θ = 0) at both ends, or free (``layout.end_condition``).
 
-:func:`build_regression_track2d` builds the fully specified regression track of spec
-dynamic_model.md §9.3 (40 bays, one continuous concrete beam on Winkler, 636 free DOFs).
+:func:`build_regression_track2d` builds the fully specified regression track of docs/verification.md
+(The 2D regression case; 40 bays, one continuous concrete beam on Winkler, 636 free DOFs).
 """
 
 from __future__ import annotations
@@ -182,7 +182,7 @@ def build_beam_track(
 
 # ----------------------------------------------------------------------------------------------------
 def build_regression_track2d() -> TrackModel:
-    """The fully specified 2D regression track of spec dynamic_model.md §9.3.
+    """The fully specified 2D regression track of docs/verification.md (The 2D regression case).
 
     40 bays × 0.65 m, 4 RT rail elements per bay; discrete pads (34 MN/m, 5.8 kN·s/m) at
     x = (j + ½)·0.65 m to a continuous concrete RT beam (E 31 GPa, ν 0.15, b 1.3 m, h 0.26 m,

@@ -1,5 +1,5 @@
 """VTK (``.vtu``) export of the 3D track mesh, mode shapes and displacement time series for ParaView
-(issue 4: "VTK export of the mesh and of chosen mode shapes").
+(the mesh and chosen mode shapes, for ParaView; docs/fe_model.md).
 
 The model frame has z downward (``fe.track3d``); ParaView expects z up, so the files use
 X = x, Y = −y, Z = −z (still right-handed) and displacement vectors (u, −v, −w).  Rails (which

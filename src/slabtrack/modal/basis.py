@@ -1,6 +1,6 @@
 """The modal basis handed from the modal analysis to the interaction and stress recovery.
 
-Complex modes of the non-proportionally damped track (spec dynamic_model.md §3): with
+Complex modes of the non-proportionally damped track (docs/modal.md, Complex modes): with
 A_t = [[C, M], [M, 0]], B_t = [[K, 0], [0, -M]] and (λ A_t + B_t) ψ = 0, ψ = [φ; λφ], normalised
 ψᵀ A_t ψ = 1 (plain transpose), the modal equations are
 
@@ -28,7 +28,7 @@ class ModalBasis:
     projection: np.ndarray | None = None  # (n_real, n_modes) complex Z: φ_r = Φ_real Z[:, r]
     residual_flexibility: np.ndarray | None = None  # optional static correction data (rail DOFs)
     meta: dict[str, Any] = field(default_factory=dict)
-    # Added by the modal analysis (issue 4):
+    # Added by the modal analysis:
     real_dofs: np.ndarray | None = None  # (n_keep,) reduced DOF numbers where the real basis is kept
     real_shapes: np.ndarray | None = None  # (n_keep, n_real) real Φ at ``real_dofs`` (M-orthonormal)
     residual_dofs: np.ndarray | None = None  # (n_res,) reduced DOFs of ``residual_flexibility`` rows/cols

@@ -1,4 +1,4 @@
-"""On-disk cache of modal bases, so the same track is never solved twice (issue 4).
+"""On-disk cache of modal bases, so the same track is never solved twice (docs/modal.md, Cache).
 
 The key is a BLAKE2b hash of
 * ``TrackModel.inputs`` (the JSON-able description the builder recorded),

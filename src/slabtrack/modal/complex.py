@@ -1,8 +1,8 @@
-"""Complex modes of the non-proportionally damped track (spec dynamic_model.md §3; paper Eq. 6).
+"""Complex modes of the non-proportionally damped track (docs/modal.md, Complex modes; paper Eq. 6).
 
 The damping matrix is projected on the M-orthonormal real basis Φ (``RealModes``):
 ``q = Φ x``, ``ẍ + C_r ẋ + Ω² x = Φᵀ f`` with ``C_r = Φᵀ C Φ``.  The reduced first-order problem
-with ``A_t = [[C_r, I], [I, 0]]`` and ``B_t = [[Ω², 0], [0, −I]]`` (the symmetric form of spec §3)
+with ``A_t = [[C_r, I], [I, 0]]`` and ``B_t = [[Ω², 0], [0, −I]]`` (the symmetric first-order form; docs/modal.md, Complex modes)
 is solved through its state matrix ``[[0, I], [−Ω², −C_r]]``; each eigenvector ``ψ = [x; λx]`` is
 normalised with the plain transpose, ``ψᵀ A_t ψ = xᵀC_r x + 2λ xᵀx = 1`` (a_r = 1, complex square
 root).  Then ``η̇_r = λ_r η_r + φ_rᵀ f`` with ``φ_r = Φ x_r`` (= Φ Z[:, r]).
@@ -22,7 +22,7 @@ undivided solve) and 4× cheaper for two halves.  Dropping couplings ≤ ε move
 clears the ≈ 10⁻⁶ mixing of close symmetric/antisymmetric pairs left by the iterative real solvers.
 
 Static correction [assumption, default off]: residual flexibility of the dropped modes at chosen
-DOFs, ``R = K⁻¹ − (−Σ_kept φφᵀ/λ)`` (both members of each pair), spec §3.
+DOFs, ``R = K⁻¹ − (−Σ_kept φφᵀ/λ)`` (both members of each pair), docs/modal.md, Complex modes.
 """
 
 from __future__ import annotations
@@ -127,7 +127,7 @@ def complex_modes(
     dense_max_modes: int = 2000, per_shift: int = 300, coverage_damping: float = 0.3,
     decouple_tol: float = 1e-5, damping_projection: np.ndarray | None = None,
 ) -> ComplexModes:
-    """Complex eigen-solution of the damped track projected on ``real`` (spec §3).
+    """Complex eigen-solution of the damped track projected on ``real`` (docs/modal.md, Complex modes).
 
     ``method``: "dense" (LAPACK on the state matrix of each decoupled block, every eigenvalue),
     "arnoldi" (shift-invert Arnoldi at imaginary shifts, only |λ| < ω_cut; see
@@ -313,5 +313,5 @@ def static_flexibility(K: sp.spmatrix, dofs: np.ndarray, block: int = 256) -> np
 def residual_flexibility(
     K: sp.spmatrix, dofs: np.ndarray, phi_at_dofs: np.ndarray, lam: np.ndarray, weight: np.ndarray
 ) -> np.ndarray:
-    """Static correction for the truncated modes at ``dofs`` (spec §3): K⁻¹ − (−Σ_kept φφᵀ/λ)."""
+    """Static correction for the truncated modes at ``dofs`` (docs/modal.md, Complex modes): K⁻¹ − (−Σ_kept φφᵀ/λ)."""
     return static_flexibility(K, dofs) - static_modal_flexibility(phi_at_dofs, lam, weight)

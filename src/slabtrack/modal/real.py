@@ -1,5 +1,5 @@
 """Undamped real modes K φ = ω² M φ by sparse shift-invert Lanczos with spectrum slicing
-(spec dynamic_model.md §3, "large models"), with a Sturm (inertia) completeness check and an
+(docs/modal.md, Real modes), with a Sturm (inertia) completeness check and an
 M-orthonormality check.
 
 Method
@@ -267,7 +267,7 @@ def real_modes(
     lanczos: str = "block",
     _drop_slice: int | None = None,
 ) -> RealModes:
-    """All undamped modes with frequency ≤ ``f_max_hz`` (spec §3: real basis up to 1.5–2 × f_cut).
+    """All undamped modes with frequency ≤ ``f_max_hz`` (docs/modal.md, Real modes: real basis up to 1.5–2 × f_cut).
 
     ``method``: "dense" (LAPACK, all of them), "sparse" (spectrum slicing), "auto" (dense for
     n ≤ ``dense_max_dofs``).  ``lanczos``: "block" (shift-invert block Lanczos with multi-RHS solves,

@@ -1,5 +1,5 @@
 """Rail receptances (point and transfer FRFs) by complex modal superposition and by direct solve
-(spec dynamic_model.md §3, "Checks").
+(docs/modal.md, Receptances; docs/verification.md F7–F8).
 
 * Direct: ``H(ω) = n_rᵀ (K − ω²M + iωC)⁻¹ n_f`` (one sparse complex LU per frequency).
 * Modal: ``H(ω) = Σ_r n_rᵀφ_r φ_rᵀn_f / (iω − λ_r)`` over *both* members of every conjugate pair
@@ -7,7 +7,7 @@
   ``+ n_rᵀ R n_f`` with the residual flexibility R of the truncated modes.
 
 A point x on a rail is mapped to its DOFs with the Rayleigh–Timoshenko ``N_w`` of the element
-containing it (spec §2.2) — the same weights as for the wheel–rail contact point.
+containing it (docs/modal.md, Rayleigh–Timoshenko rail element) — the same weights as for the wheel–rail contact point.
 """
 
 from __future__ import annotations

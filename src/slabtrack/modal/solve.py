@@ -1,5 +1,5 @@
 """``modal_basis``: the one entry point from a :class:`TrackModel` to a cached :class:`ModalBasis`
-(real modes → complex modes → rail shapes; spec dynamic_model.md §3)."""
+(real modes → complex modes → rail shapes; docs/modal.md, Complex modes)."""
 
 from __future__ import annotations
 

@@ -1,10 +1,10 @@
-"""Reinforced-concrete panel model (Eurocode 2; paper §4 and §5.3, spec rc_model.md).
+"""Reinforced-concrete panel model (Eurocode 2; paper §4 and §5.3; docs/rc_model.md).
 
 Library entry points (used by the CLI, the report and the dynamic model):
 
 * :func:`check_panel` (config, moment_per_m, restraint, term, state) → :class:`CrackCheck`
 * :func:`section_stiffness` (config) → :class:`SectionStiffness` (Table 9 stiffness)
-* :func:`equivalent_panel` (config, state) → (E, t) for the dynamic model (spec §9)
+* :func:`equivalent_panel` (config, state) → (E, t) for the dynamic model (docs/stress.md, Panel states)
 * :func:`min_steel_search` (config, moment_per_m, restraint) → list of :class:`MinSteelResult` (Fig. 17)
 * :func:`table9` (config) and the figure studies in :mod:`slabtrack.rc.parametric`
 """

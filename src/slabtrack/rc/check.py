@@ -70,7 +70,7 @@ def evaluate(
 
     * State: ``"I"`` / ``"II"`` as the paper's separate cases (Fig. 13), or ``"auto"``: State II when
       the State I extreme fibre reaches f_ctm,fl (Eq. 24; ``rc.cracking_strength``) under M plus
-      shrinkage, or when full restraint cracks the panel (n_cr ≥ 1) [assumption, spec §5].
+      shrinkage, or when full restraint cracks the panel (n_cr ≥ 1) [assumption, docs/rc_model.md, Model and equations].
     * No restraint: σ_s of Eq. 15 and w_k of Eqs. 16–19.
     * Full restraint: σ_s,tot = σ_s(State II) + σ_s,res (Eqs. 20–23), crack width per
       ``rc.restrained_crack_width`` (w_m,c(σ_s,res) by default).

@@ -1,4 +1,4 @@
-"""Equivalent panel for the dynamic model (paper §5.2, spec rc_model.md §9, verification R32).
+"""Equivalent panel for the dynamic model (paper §5.2; docs/stress.md, Panel states; docs/verification.md R32).
 
 The dynamic model represents a cracked panel by a homogeneous shell with the State II bending
 stiffness of the reinforced-concrete model:

@@ -1,4 +1,4 @@
-"""Minimum reinforcement per panel and its CO2 (paper Fig. 17, spec rc_model.md §8).
+"""Minimum reinforcement per panel and its CO2 (paper Fig. 17, docs/rc_model.md, Model and equations).
 
 For every bar diameter, the largest spacing on the search grid whose State II long-term response
 at the design moment satisfies fatigue (σ_eq ≤ σ_f,red), crack width (w ≤ 0.3 mm) and yield
@@ -86,7 +86,7 @@ def min_steel_search(
     bar_diameters: ArrayLike | None = None,
 ) -> list[MinSteelResult]:
     """Fig. 17 search for ``config.rc.fig17_bar_diameters`` (or ``bar_diameters``) over
-    ``config.rc.spacing_range``; State II, long term by default (spec §8: the moment is reused for
+    ``config.rc.spacing_range``; State II, long term by default (docs/rc_model.md, Model and equations: the moment is reused for
     all steel configurations)."""
     rc = config.rc
     M = float(rc.moment_per_m if moment_per_m is None else moment_per_m)

@@ -12,7 +12,7 @@ Library functions (used by ``slabtrack rc studies`` and the reproduction report)
 The bending moment is an input per metre; by default the paper's maximum lateral moment
 9.72 kNm/m (Fig. 10, labelled as the paper's value) is used for every cover, class and steel
 configuration (paper §5.3 reuses the c = 20 mm moment for all covers; reusing it for all steel
-configurations and states is an [assumption], spec §8).
+configurations and states is an [assumption], docs/rc_model.md, Model and equations).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Full external restraint of the panel (paper Eqs. 20–23, spec rc_model.md §7).
+"""Full external restraint of the panel (paper Eqs. 20–23, docs/rc_model.md, Model and equations).
 
 The paper bounds the real behaviour by no restraint (the panel is free to shorten) and full
 restraint (the shortening is prevented over l_res).  With full restraint the shrinkage that cannot
@@ -44,7 +44,7 @@ def w_mc(
 
     The empirical formula is evaluated in mm and MPa because its exponent makes it unit-dependent.
     The default exponent p = 0.75 follows from a single-crack bond analysis with τ = C s^(1/3),
-    whose leading coefficient 2 (1/6)^0.75 = 0.522 is the printed 0.52 [assumption, spec §7]; the
+    whose leading coefficient 2 (1/6)^0.75 = 0.522 is the printed 0.52 [assumption, docs/rc_model.md, Model and equations]; the
     second term is the bond-free length 2φ on each side of the crack.  σ ≤ 0 gives 0."""
     s = np.clip(np.asarray(sigma_s, dtype=float) / MPa, 0.0, None)
     ph = np.asarray(phi, dtype=float) / MM
@@ -143,7 +143,7 @@ def crack_count(inp: RestraintInputs, sigma_s: ArrayLike, criterion: str, max_cr
     """Number of cracks where the paper's iteration stops, and whether it stopped within ``max_cracks``.
 
     The iteration starts at n_cr = 1 (paper); the ``uncracked_concrete`` criterion first checks
-    n_cr = 0, i.e. whether E_c,eff ε_cs < f_ctm (spec §7)."""
+    n_cr = 0, i.e. whether E_c,eff ε_cs < f_ctm (docs/rc_model.md, Model and equations)."""
     thr = stop_threshold(inp, sigma_s, criterion)
     need = np.ceil(inp.cracks_for_stress(np.where(thr > 0, thr, 1.0)) - 1e-9)
     need = np.where(thr > 0, need, np.inf)
@@ -168,7 +168,7 @@ class RestraintResult:
     N_cr: np.ndarray
     w_mc: np.ndarray  #: Eq. 21 at σ_s,res (0 when n_cr = 0)
     converged: np.ndarray
-    exceeds_yield: np.ndarray  #: σ_s,res > f_ys (spec §7: flag failure)
+    exceeds_yield: np.ndarray  #: σ_s,res > f_ys (docs/rc_model.md, Model and equations: flag failure)
 
 
 def full_restraint(inp: RestraintInputs, sigma_s: ArrayLike, criterion: str, max_cracks: int, f_yk: float) -> RestraintResult:

@@ -1,6 +1,6 @@
 """Doubly reinforced panel strip per metre width: State I (uncracked, transformed) and State II
 (cracked) section properties, bending stiffness, shrinkage load and stresses (paper Eqs. 11–15,
-spec rc_model.md §4–5).
+docs/rc_model.md, Model and equations).
 
 Conventions: SI units, width w = 1 m so areas are m²/m, inertias m⁴/m, forces N/m and moments
 N·m/m.  Depths are measured from the top face; the bars of one layer have the area per unit width
@@ -40,7 +40,7 @@ class PanelGeometry:
     """Strip geometry: thickness t1, cover c to the outer bars, bar diameter φ and spacing s (m).
 
     Scalars or broadcastable arrays.  Bars of the analysed direction lie in the outer layer
-    (d1 = c + φ/2) or under the crossing bars (d1 = c + 3φ/2) [assumption, spec §2]."""
+    (d1 = c + φ/2) or under the crossing bars (d1 = c + 3φ/2) [assumption, docs/rc_model.md, Model and equations]."""
 
     t1: ArrayLike
     cover: ArrayLike
@@ -117,7 +117,7 @@ def _show(v: ArrayLike) -> str:
 class SectionProperties:
     """Neutral-axis depth x (m from the top), transformed area A (m²/m) and centroidal inertia I
     (m⁴/m) in the concrete units of the modular ratio β used.  ``top_in_tension`` flags State II
-    sections whose neutral axis lies above the top bars (spec §4)."""
+    sections whose neutral axis lies above the top bars (docs/rc_model.md, Model and equations)."""
 
     state: Literal["I", "II"]
     x: np.ndarray
@@ -128,7 +128,7 @@ class SectionProperties:
 
 
 def state1_properties(t1: ArrayLike, d1: ArrayLike, d2: ArrayLike, a_s: ArrayLike, beta: ArrayLike) -> SectionProperties:
-    """State I transformed section (spec §4, [derived]; not printed in the paper):
+    """State I transformed section (docs/rc_model.md, Model and equations, [derived]; not printed in the paper):
     A_I = t1 + 2 (β − 1) a_s, centroid at t1/2, I_I = t1³/12 + (β − 1) a_s [(t1/2 − d1)² + (d2 − t1/2)²]."""
     t1, d1, d2, a_s, beta = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t1, d1, d2, a_s, beta)))
     x = t1 / 2.0
@@ -144,7 +144,7 @@ def state2_properties(d1: ArrayLike, d2: ArrayLike, a_s: ArrayLike, beta: ArrayL
     closed form x = −B + √(B² − 2C), B = (2β − 1) a_s, C = −[(β − 1) a_s d1 + β a_s d2] (valid for
     x ≥ d1).  If that root lies above the top bars they are in cracked tension and the equation
     becomes x²/2 + β a_s (x − d1) − β a_s (d2 − x) = 0 (flagged as ``top_in_tension``)
-    [assumption, spec §4].  A_eff = x + (β − 1) a_s + β a_s and
+    [assumption, docs/rc_model.md, Model and equations].  A_eff = x + (β − 1) a_s + β a_s and
     I_eff = x³/3 + (β − 1) a_s (x − d1)² + β a_s (d2 − x)² (Eq. 12), centroidal because x solves Eq. 11."""
     d1, d2, a_s, beta = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (d1, d2, a_s, beta)))
     B = (2.0 * beta - 1.0) * a_s
@@ -186,7 +186,7 @@ def concrete_stress(
 
         σ_c(z) = 2 F_cs/A_eff + [F_cs (e_s1 + e_s2) + M]/I_eff · z,  e_s1 = d1 − x, e_s2 = d2 − x.
 
-    In State I, x = t1/2 and A_I, I_I are used (spec §5).  Pa; tension positive."""
+    In State I, x = t1/2 and A_I, I_I are used (docs/rc_model.md, Model and equations).  Pa; tension positive."""
     F = np.asarray(F_cs, dtype=float)
     e_sum = (np.asarray(d1, dtype=float) - props.x) + (np.asarray(d2, dtype=float) - props.x)
     return 2.0 * F / props.A + (F * e_sum + np.asarray(M, dtype=float)) / props.I * np.asarray(z, dtype=float)
@@ -239,7 +239,7 @@ class SectionStiffness:
     """Bending stiffness per metre (N·m²/m) of the panel strip, paper Table 9.
 
     ``EI = E_c,eff I`` with I of the transformed section in units of the same E_c,eff; the ratios
-    are relative to the short-term State I stiffness (spec §4)."""
+    are relative to the short-term State I stiffness (docs/rc_model.md, Model and equations)."""
 
     panel_class: str
     t1: float

@@ -240,7 +240,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                                               f"Mean over {ctx.plan.n_realisations} realisations; {model.upper()} track.",
                                               ctx.dpi))
 
-    # statements (verification.md V15–V16, Tables 6–7 trend)
+    # statements (docs/verification.md V15–V16, Tables 6–7 trend)
     st = []
     v250 = min(speeds, key=lambda v: abs(v - 250.0))
     ab = [mean[(v250, "uncracked", c)]["mean_max_ratio"] for c in pv.FIG8_DAF_CONSERVATIVE_CLASSES

@@ -193,7 +193,7 @@ def _min_steel(ctx: ReportContext, moment: float, sec: Section) -> tuple[list, d
                              "governing"], ms_rows))
     rows = [rm.comparison_row("steel of φ20/140 per panel", ref, pv.STANDARD_STEEL_KG_PER_PANEL,
                            pv.Tol(rel=1e-3), "kg")]
-    sec.tables.append(Table("Fig. 17 reference line — ours vs derived value (verification.md R25)",
+    sec.tables.append(Table("Fig. 17 reference line — ours vs derived value (docs/verification.md R25)",
                             rm.COMPARISON_COLUMNS, rows))
 
     return ms_rows, governs, ref
@@ -202,7 +202,7 @@ def _min_steel(ctx: ReportContext, moment: float, sec: Section) -> tuple[list, d
 def _statements(cfg, sec: Section, curves13: dict, curves14: dict, ms_rows: list, governs: dict,
                 ref: float | None) -> None:
     fy = cfg.materials.steel.f_yk
-    # --- statements (verification.md R29–R31) ---------------------------------------------------
+    # --- statements (docs/verification.md R29–R31) ---------------------------------------------------
     st = []
     all_s = np.concatenate([v[1] for d in curves13.values() for v in d.values()])
     st.append(rm.statement_row("σ_s < 500 MPa in all four Fig. 13 cases", bool(np.nanmax(all_s) < fy),

@@ -94,7 +94,8 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                             ["class", "CO2 [kg/m]", "t1 [cm]", "w1 [m]", "t2 [cm]", "w2 [m]", "limiting check"],
                             ours))
     sec.tables.append(Table("Table 5 — ours vs paper", rm.COMPARISON_COLUMNS, rows,
-                            notes="Targets of issue 2: t1 ±1 cm, t2 ±2 cm, CO2 ±3 %, widths at the lower bounds."))
+                            notes="Reproduction targets (docs/verification.md, Reproduction targets): t1 ±1 cm, t2 ±2 cm, CO2 ±3 %, "
+                                  "widths at the lower bounds."))
 
     # Fig. 7
     loads = sorted(by_load)

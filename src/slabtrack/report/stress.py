@@ -94,7 +94,8 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         rows.append(rm.comparison_row(title.split(" — ")[1] + f" ({title.split(' — ')[0]})",
                                    float(first[key]), paper, pv.STRESS_TOL, unit, scale))
     sec.tables.append(Table("Figs 9–11 — maxima, ours vs paper", rm.COMPARISON_COLUMNS, rows,
-                            notes="Target of issue 6: ±25 % (verification.md T1–T3 give ±15 %)."))
+                            notes="Reproduction target (docs/verification.md, Reproduction targets): ±25 % "
+                                  "(docs/verification.md T1–T3 give ±15 %)."))
 
     # Table 8, and the mean maxima of Figs 9-11, with their 90 % sampling intervals
     if len(data) >= 2:

@@ -76,7 +76,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                                pv.Tol(abs=0.001, label="±0.1 point"), "%", 100))
     sec.tables.append(Table("Fig. 12 and §6 — ours vs paper", rm.COMPARISON_COLUMNS, comp,
                             notes="Paper: cracks for t1 ≤ 10 cm; 19 → 10 cm saves 35 % of the concrete CO2 "
-                                  "(Eq. 1 gives 33.4 %, verification.md T9)."))
+                                  "(Eq. 1 gives 33.4 %, docs/verification.md T9)."))
     fig, axes = rm.new_figure(1, 1, 6.0, 4.2)
     ax = axes[0][0]
     for i, k in enumerate(study.bed_moduli):

@@ -1,4 +1,4 @@
-"""The calculation chain of paper Fig. 1, vectorised over designs (spec static_method.md §2-§7).
+"""The calculation chain of paper Fig. 1, vectorised over designs (docs/static_method.md, §1 calculation chain).
 
 :class:`StaticChain` is built once per (method, materials, panel class, axle load): it fixes the design wheel
 load, the rail seat loads and the strengths.  :meth:`StaticChain.evaluate` then maps arrays of (t1, t2, w1,
@@ -20,7 +20,7 @@ from slabtrack.errors import SlabtrackInputError
 
 Array = NDArray[np.float64]
 
-#: Names of the checks, in report order (spec §7 table, j = 1..6, plus the optional detailing minimum).
+#: Names of the checks, in report order (docs/static_method.md, §1 and the check list below it, j = 1..6, plus the optional detailing minimum).
 CHECK_NAMES: tuple[str, ...] = (
     "roadbed_bottom_longitudinal",
     "panel_bottom_longitudinal",
@@ -47,7 +47,7 @@ def _beam_moment_at(P: Array, xj: Array, L: Array, x: Array) -> Array:
 
 
 def _beam_extremes(P: Array, xj: Array, L: Array) -> tuple[Array, Array]:
-    """(max sagging, min hogging) of M(x) over x (spec §5.2): a coarse x grid, then bracket shrinking with
+    """(max sagging, min hogging) of M(x) over x (docs/static_method.md, §1 beam model): a coarse x grid, then bracket shrinking with
     exact evaluations (6 × factor 3), plus the exact values at the load points."""
     L = np.atleast_1d(np.asarray(L, dtype=float))
     lo, hi = xj.min() - 5.0 * L, xj.max() + 5.0 * L
@@ -91,7 +91,7 @@ def _interp_cubic(lg: Array, table: Array) -> Array:
 
 
 def _slab_neighbours(F: Array, dx: Array, dy: Array, ell: Array, nu: float) -> tuple[Array, Array]:
-    """Σ over the other seat loads of the plate moments (m_xx, m_yy) at the evaluated seat (spec §5.3 b)."""
+    """Σ over the other seat loads of the plate moments (m_xx, m_yy) at the evaluated seat (docs/static_method.md, §1 slab model)."""
     ell = np.atleast_1d(np.asarray(ell, dtype=float))
     mx, my = en.plate_point_load_moments(F[None, :], dx[None, :], dy[None, :], ell[:, None], nu)
     return mx.sum(axis=1), my.sum(axis=1)
@@ -105,7 +105,7 @@ def _slab_table(F_key: tuple[float, ...], dx_key: tuple[float, ...], dy_key: tup
 
 @dataclass(frozen=True)
 class LoadState:
-    """Loads that do not depend on the concrete dimensions (spec §4)."""
+    """Loads that do not depend on the concrete dimensions (docs/static_method.md, §1 design wheel load and rail seat loads)."""
 
     Q_dyn: float
     L_r: float
@@ -120,7 +120,7 @@ class LoadState:
 
 
 def load_state(cfg: StaticConfig, axle_load_kg: float) -> LoadState:
-    """Design wheel load and Zimmermann seat loads of the configured load group (spec §4.1-4.3)."""
+    """Design wheel load and Zimmermann seat loads of the configured load group (docs/static_method.md, §1 design wheel load / §2 load)."""
     axle = en16432_positive("axle_load", axle_load_kg)
     L, R = cfg.load, cfg.rail
     Q = float(en.design_wheel_load(axle, L.g, L.daf))
@@ -143,7 +143,7 @@ def en16432_positive(field_name: str, value: float) -> float:
 
 
 def panel_strength(cfg: StaticConfig, cls: ConcreteClass) -> float:
-    """Reference panel strength f of the fatigue rule (spec §6), Pa (size effect applied per design)."""
+    """Reference panel strength f of the fatigue rule (docs/static_method.md, §1 strength), Pa (size effect applied per design)."""
     basis = cfg.strength.panel_basis
     if basis == "f_ctm":
         return cls.f_ctm_formula() if cfg.strength.use_formula_f_ctm else cls.f_ctm
@@ -153,7 +153,7 @@ def panel_strength(cfg: StaticConfig, cls: ConcreteClass) -> float:
 
 
 class StaticChain:
-    """Vectorised static check of one panel class at one axle load (paper Fig. 1; spec §4-§7)."""
+    """Vectorised static check of one panel class at one axle load (paper Fig. 1; docs/static_method.md, §1 calculation chain)."""
 
     def __init__(
         self,
@@ -179,13 +179,13 @@ class StaticChain:
         self.c2 = materials.roadbed.cement_content
         self.alpha_c = materials.alpha_c
         ld = self.loads
-        self._P_beam = 2.0 * ld.seat_loads  # both rails in one cross-section (spec §4.3)
+        self._P_beam = 2.0 * ld.seat_loads  # both rails in one cross-section (docs/static_method.md, §2 load)
         scale = float(np.max(self._P_beam))
         self._beam_key = (tuple(np.round(self._P_beam / scale, 12)), tuple(np.round(ld.seat_x, 12)), scale)
 
     # ------------------------------------------------------------------------------------------- pieces
     def beam_moments(self, L_s: ArrayLike) -> tuple[Array, Array]:
-        """(M+, M−) of the longitudinal beam for characteristic lengths L_s (spec §5.2), N·m."""
+        """(M+, M−) of the longitudinal beam for characteristic lengths L_s (docs/static_method.md, §1 beam model), N·m."""
         L_s = np.asarray(L_s, dtype=float)
         P_key, x_key, scale = self._beam_key
         if L_s.size == 0 or L_s.min() < _L_TABLE[1] or L_s.max() > _L_TABLE[-2]:
@@ -197,7 +197,7 @@ class StaticChain:
 
     def slab_neighbour_moments(self, ell: ArrayLike) -> tuple[Array, Array]:
         """Plate moments (m_xx, m_yy) at the most loaded seat from all other seat loads of the wheelset
-        (both rails), by kei superposition (spec §5.3 b), N·m/m; tabulated in log ℓ."""
+        (both rails), by kei superposition (docs/static_method.md, §1 slab model), N·m/m; tabulated in log ℓ."""
         ell = np.asarray(ell, dtype=float)
         ld = self.loads
         sg = self.cfg.load.gauge_load_spacing
@@ -231,7 +231,7 @@ class StaticChain:
         self, t1: ArrayLike, t2: ArrayLike, w1: ArrayLike = 2.6, w2: ArrayLike = 3.2
     ) -> dict[str, Array]:
         """Stresses (``sigma_*``, Pa), temperature stresses (``sigmaT_*``), limits and safety factors
-        (``sf_<check>``) for designs broadcast from the inputs (spec §5-§7)."""
+        (``sf_<check>``) for designs broadcast from the inputs (docs/static_method.md, §1 calculation chain)."""
         cfg = self.cfg
         t1, t2, w1, w2 = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (t1, t2, w1, w2)))
         nu, k = self.nu, cfg.bed_modulus
@@ -255,21 +255,21 @@ class StaticChain:
             zr2 = zr2_u = t2s / 2.0
             zr1 = zr1_u = t2s + t1 / 2.0
         out: dict[str, Array] = {"EI_c": EI, "z_na": zr1 if not full else z_na}
-        # --- longitudinal beam (spec §5.2)
+        # --- longitudinal beam (docs/static_method.md, §1 beam model)
         L_s = en.beam_characteristic_length(EI, k, wb)
         Mp, Mm = self.beam_moments(L_s)
         out.update(L_s=L_s, M_pos=Mp, M_neg=Mm)
         sb_rb = en.fibre_stress(Mp, zr2, 0.0, E2, EI)
         sb_pb = en.fibre_stress(Mp, zr1, t2s, E1, EI)
         sb_pt = en.fibre_stress(Mm, zr1, h, E1, EI)
-        # --- slab model (spec §5.3 b) at the most loaded seat of one rail
+        # --- slab model (docs/static_method.md, §1 slab model) at the most loaded seat of one rail
         ld = self.loads
         sg = cfg.load.gauge_load_spacing
         if cfg.slab.enabled:
             if cfg.slab.plate == "composite":
                 D = EI_u / (1.0 - nu**2)
                 k_plate, h_plate = k, h
-            else:  # panel alone on the roadbed (spec Q1 a)
+            else:  # panel alone on the roadbed (docs/static_method.md Q1 (a))
                 D = E1 * t1**3 / (12.0 * (1.0 - nu**2))
                 k_plate, h_plate = k * cfg.slab.support_factor, t1
             ell = en.plate_radius_of_stiffness(D, k_plate)
@@ -289,7 +289,7 @@ class StaticChain:
                 ss_pb, sl_pb = 6.0 * mxx / t1**2, 6.0 * myy / t1**2
         else:
             ss_rb = ss_pb = sl_rb = sl_pb = np.zeros_like(t1)
-        # --- lateral beam (spec §5.4)
+        # --- lateral beam (docs/static_method.md, §1 lateral model)
         if cfg.lateral.enabled:
             bw = {"seat_spacing": cfg.rail.seat_spacing, "beam_length": L_s, "fixed": cfg.lateral.fixed_width}[
                 cfg.lateral.effective_width
@@ -343,7 +343,7 @@ class StaticChain:
         return out
 
     def temperature_stresses(self, t1, t2, w1, w2, EI_u, z_na_u) -> dict[str, Array]:
-        """Tensile temperature stress on each checked fibre (spec §5.5), with the gradient sign that puts
+        """Tensile temperature stress on each checked fibre (docs/static_method.md, §1 temperature), with the gradient sign that puts
         that fibre in tension: positive gradient (top warmer) for bottom fibres, negative for top fibres."""
         T = self.cfg.temperature
         nu, k = self.nu, self.cfg.bed_modulus

@@ -23,7 +23,7 @@ def active_checks(config: SlabtrackConfig) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class DesignCheck:
-    """Result of :func:`check_design`.  Stresses in Pa, SFs dimensionless (spec §7), CO2 in kg/m (Eq. 1)."""
+    """Result of :func:`check_design`.  Stresses in Pa, SFs dimensionless (docs/static_method.md, §1 fatigue and safety factors), CO2 in kg/m (Eq. 1)."""
 
     panel_class: str
     t1: float
@@ -76,7 +76,7 @@ def check_design(
     chain: StaticChain | None = None,
 ) -> DesignCheck:
     """Static check of ``design`` (default: ``config.design``) at ``axle_load_kg`` (default: the method's
-    load model), paper Fig. 1 / spec §2-§7."""
+    load model), paper Fig. 1 / docs/static_method.md, §1 calculation chain."""
     d = config.design if design is None else design
     axle = config.static.load.axle_load if axle_load_kg is None else require_positive("axle_load", axle_load_kg)
     ch = chain if chain is not None else StaticChain(config.static, config.materials, d.panel_class, axle)

@@ -229,7 +229,7 @@ def best_design(designs: list[OptimalDesign]) -> OptimalDesign:
 def width_penalty_check(
     config: SlabtrackConfig, panel_class: str, axle_load_kg: float | None = None, increments=(0.2, 0.5)
 ) -> dict[str, float]:
-    """Q7: the optimum CO2 at the lower-bound widths and with each width increased (one at a time).
+    """docs/static_method.md Q7: the optimum CO2 at the lower-bound widths and with each width increased (one at a time).
 
     Returns ``{"base": f, "w1+0.2": f', ...}``; wider sections never lowering CO2 confirms that the widths
     belong at their lower bounds."""

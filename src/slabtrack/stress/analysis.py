@@ -1,5 +1,5 @@
 """One stress analysis (paper Figs. 9–11), the spread over realisations (Table 8), and the
-maximum moment fed to the RC panel check (spec dynamic_model.md §1 step 4, §8, §9.1).
+maximum moment fed to the RC panel check (docs/stress.md, Model; docs/verification.md, Paper results of Section 5.2).
 
 Chain: 3D track (``fe.track3d`` via ``dynamics.passage.build_track``) → :class:`ShellRecovery` →
 modal basis with the per-mode resultant hook (cached on disk) → passage (``run_passage``: contact

@@ -1,5 +1,5 @@
 """``StressField``: maxima over time of M_xx, M_yy and σ_I at every output point, with netCDF, the
-maps of paper Figs. 9–11 (PNG) and a VTK time series (spec dynamic_model.md §8, §9.1)."""
+maps of paper Figs. 9–11 (PNG) and a VTK time series (docs/stress.md, Model; docs/verification.md, Paper results of Section 5.2)."""
 
 from __future__ import annotations
 

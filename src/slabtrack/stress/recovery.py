@@ -1,4 +1,4 @@
-"""Stress resultants of the shell parts and surface / principal stresses (spec dynamic_model.md §8).
+"""Stress resultants of the shell parts and surface / principal stresses (docs/stress.md, Model).
 
 :class:`ShellRecovery` is built once per :class:`~slabtrack.fe.model.TrackModel` and maps reduced
 displacement vectors (one state or many mode shapes at once) to the resultants
@@ -56,7 +56,7 @@ def surface_stresses(resultants: np.ndarray, thickness: np.ndarray | float) -> n
 
 
 def principal_max(sx: np.ndarray, sy: np.ndarray, txy: np.ndarray) -> np.ndarray:
-    """Maximum in-plane principal stress σ_I (spec §8)."""
+    """Maximum in-plane principal stress σ_I (docs/stress.md, Model)."""
     c = 0.5 * (sx + sy)
     r = np.sqrt((0.5 * (sx - sy)) ** 2 + txy**2)
     return c + r

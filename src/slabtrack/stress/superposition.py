@@ -1,4 +1,4 @@
-"""Time-varying stress resultants under the computed contact forces (spec dynamic_model.md §1 step 4, §8).
+"""Time-varying stress resultants under the computed contact forces (docs/stress.md, Model).
 
 Modal superposition (the production path).  With complex modes φ_r = Φ Z[:, r] and the passage's
 modal coordinates η_r(t) (``q = Σ_r weight_r Re(φ_r η_r)``), the real-mode coordinates are
@@ -9,12 +9,12 @@ of time steps and reduced on the fly to the maxima over time.
 
 Static correction [assumption, option]: the truncated modes respond quasi-statically; their stress
 is R_res f(t), where f(t) are the rail nodal loads of the contact forces (Rayleigh–Timoshenko N_w,
-spec §2.2) and R_res = S_static − S_kept,static is the residual of unit loads at the rail DOFs near
+docs/modal.md, Rayleigh–Timoshenko rail element) and R_res = S_static − S_kept,static is the residual of unit loads at the rail DOFs near
 the shell zone: S_static from one factorisation of K, S_kept,static = S Re(Z diag(−weight/λ) φ_railᵀ).
 
 Direct reference (tests, small models): Newmark (β = ¼, γ = ½) on the full K, C, M driven by the
 same rail nodal loads, started from the static solution (the passage starts from static
-equilibrium, spec §6).
+equilibrium, docs/dynamics.md, Model).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def _projection_blocks(Z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
 def rail_load_matrix(
     model: TrackModel, passage, sample_idx: np.ndarray, rail_dofs: np.ndarray, rail_EI: float, rail_kappa_GA: float
 ) -> np.ndarray:
-    """Rail nodal loads f (n_rd, n_t) of the contact forces at the samples (N_w of spec §2.2).
+    """Rail nodal loads f (n_rd, n_t) of the contact forces at the samples (N_w of the rail element, docs/modal.md).
 
     Loads on DOFs outside ``rail_dofs`` are dropped; force positive downward (= w)."""
     col = -np.ones(model.n_dofs, dtype=np.int64)

@@ -1,4 +1,4 @@
-"""Dynamic thickness study (paper Fig. 12, §6; spec dynamic_model.md §8–9.1).
+"""Dynamic thickness study (paper Fig. 12, §6; docs/stress.md, Model; docs/verification.md, Reference values / Paper results of Section 5.2).
 
 For each bed modulus k_f and panel thickness t1: the maximum principal stress σ_I of one passage
 (track class ``stress.study_track_class``, ``simulation.speed``, ``simulation.seed``) against the mean

@@ -1,4 +1,4 @@
-"""Two-node Rayleigh–Timoshenko beam element (spec dynamic_model.md §2.2; paper Section 3).
+"""Two-node Rayleigh–Timoshenko beam element (docs/modal.md, Rayleigh–Timoshenko rail element; paper Section 3).
 
 DOFs per element: (w1, θ1, w2, θ2), w positive downward, θ the cross-section rotation with the sign of
 dw/dx (θ = ψ).  Interdependent (exact static) interpolation with the shear parameter
@@ -26,13 +26,13 @@ GAUSS6_W = 0.5 * _GAUSS6_W
 
 
 def shear_parameter(L: ArrayLike, EI: ArrayLike, kappa_GA: ArrayLike) -> np.ndarray:
-    """Φ = 12 EI / (κGA L²) (spec §2.2); Φ → 0 recovers the Euler–Bernoulli element."""
+    """Φ = 12 EI / (κGA L²) (docs/modal.md, Rayleigh–Timoshenko rail element); Φ → 0 recovers the Euler–Bernoulli element."""
     L = np.asarray(L, dtype=float)
     return 12.0 * np.asarray(EI, dtype=float) / (np.asarray(kappa_GA, dtype=float) * L**2)
 
 
 def rt_shape_w(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
-    """Deflection shape functions N_w(ξ), spec §2.2, shape ``broadcast(xi, L, Phi) + (4,)``.
+    """Deflection shape functions N_w(ξ), docs/modal.md, Rayleigh–Timoshenko rail element, shape ``broadcast(xi, L, Phi) + (4,)``.
 
     ``w(ξ) = N_w · (w1, θ1, w2, θ2)``.  The same functions interpolate the moving wheel–rail contact
     point and, transposed, distribute a point force P at ξ to the nodal forces and moments
@@ -50,7 +50,7 @@ def rt_shape_w(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
 
 
 def rt_shape_psi(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
-    """Rotation shape functions N_ψ(ξ), spec §2.2, shape ``broadcast(xi, L, Phi) + (4,)``."""
+    """Rotation shape functions N_ψ(ξ), docs/modal.md, Rayleigh–Timoshenko rail element, shape ``broadcast(xi, L, Phi) + (4,)``."""
     xi, L, Phi = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (xi, L, Phi)))
     f = 1.0 / (1.0 + Phi)
     x2 = xi * xi
@@ -63,7 +63,7 @@ def rt_shape_psi(xi: ArrayLike, L: ArrayLike, Phi: ArrayLike) -> np.ndarray:
 
 
 def timoshenko_stiffness(L: ArrayLike, EI: ArrayLike, kappa_GA: ArrayLike) -> np.ndarray:
-    """Closed-form exact Timoshenko stiffness K_e (spec §2.2), ``(n_el, 4, 4)``."""
+    """Closed-form exact Timoshenko stiffness K_e (docs/modal.md, Rayleigh–Timoshenko rail element), ``(n_el, 4, 4)``."""
     L, EI, kGA = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (L, EI, kappa_GA)))
     Phi = shear_parameter(L, EI, kGA)
     c = EI / (L**3 * (1 + Phi))
@@ -80,7 +80,7 @@ def weighted_shape_gram(L: ArrayLike, Phi: ArrayLike, weight: ArrayLike, rotary:
     """∫₀^L (weight N_wᵀN_w + rotary N_ψᵀN_ψ) dx by 6-point Gauss, ``(n_el, 4, 4)``.
 
     With (m, m r²) this is the consistent mass; with a Winkler modulus per length it is the
-    consistent foundation matrix (spec §9.3: "consistent Winkler foundation with N_w")."""
+    consistent foundation matrix (the 2D regression case of docs/verification.md: a consistent Winkler foundation with N_w)."""
     L, Phi, weight, rotary = np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (L, Phi, weight, rotary))
     )
@@ -94,7 +94,7 @@ def weighted_shape_gram(L: ArrayLike, Phi: ArrayLike, weight: ArrayLike, rotary:
 def rayleigh_timoshenko_matrices(
     L: ArrayLike, EI: ArrayLike, kappa_GA: ArrayLike, m: ArrayLike, m_r2: ArrayLike
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Stiffness and consistent mass of Rayleigh–Timoshenko elements (spec §2.2).
+    """Stiffness and consistent mass of Rayleigh–Timoshenko elements (docs/modal.md, Rayleigh–Timoshenko rail element).
 
     ``L`` (n_el,) element lengths; ``EI`` bending stiffness, ``kappa_GA`` shear stiffness κGA,
     ``m`` mass per length, ``m_r2`` rotary inertia per length (m r²), each scalar or (n_el,).
@@ -117,7 +117,7 @@ def coupling_gram(
     elements a and b: ∫ weight (N_w,a q_a − N_w,b q_b)² dx → ``(n_el, 8, 8)`` for [q_a; q_b].
 
     Each beam keeps its own interpolation (its own Φ), so the relative displacement is interpolated
-    consistently with both elements (spec §2.3, consistent interface matrices)."""
+    consistently with both elements (docs/fe_model.md, Shells, interfaces and joints, consistent interface matrices)."""
     L, Phi_a, Phi_b, weight = np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (L, Phi_a, Phi_b, weight))
     )
@@ -140,7 +140,7 @@ def locate_on_beam(x_nodes: np.ndarray, x: ArrayLike) -> tuple[np.ndarray, np.nd
 def rail_point_weights(
     x_nodes: np.ndarray, x: ArrayLike, EI: float, kappa_GA: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Interpolation of the rail deflection at points ``x`` (spec §2.2 and §6, G = N_w φ).
+    """Interpolation of the rail deflection at points ``x`` (docs/modal.md, Rayleigh–Timoshenko rail element; docs/dynamics.md, Model: G = N_w φ).
 
     Returns ``(nodes, N)``: ``nodes`` (…, 2) the two node indices of the element containing each
     point and ``N`` (…, 4) the weights on (w_i, θ_i, w_j, θ_j).  The same weights distribute a

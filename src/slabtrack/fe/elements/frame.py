@@ -1,9 +1,9 @@
 """3D beams along x for panel and roadbed in the outer thirds, and their distributed springs
-(spec dynamic_model.md §2.3: "panel and roadbed as beams on the track centre line, with a torsion DOF").
+(docs/fe_model.md, Shells, interfaces and joints: "panel and roadbed as beams on the track centre line, with a torsion DOF").
 
 Two-node element, 12 DOFs node-major (u, v, w, φx, θy, θz) in the global frame (x along the beam,
-z downward, right-handed rotations — the same as the shells, so that the rigid-section MPC of spec
-§2.3 reads w_k = w_b + y_k φx, u_k = u_b + z_k θy − y_k θz, v_k = v_b − z_k φx).
+z downward, right-handed rotations — the same as the shells, so that the rigid-section MPC (docs/fe_model.md,
+Constraints) reads w_k = w_b + y_k φx, u_k = u_b + z_k θy − y_k θz, v_k = v_b − z_k φx).
 
 * Axial (u) and torsion (φx, Saint-Venant GJ): linear interpolation, consistent mass ρA, ρI_p.
 * Vertical bending (w, θy) and lateral bending (v, θz): the Rayleigh–Timoshenko element of

@@ -1,5 +1,5 @@
 """Consistent interface matrices of the resilient layers, and point springs with rigid offsets
-(spec dynamic_model.md §2.3; paper Section 3, Table 1, Fig. 3).
+(docs/fe_model.md, Shells, interfaces and joints; paper Section 3, Table 1, Fig. 3).
 
 * Slab mat between panel (upper shell a) and roadbed (lower shell b) on coincident 8-node elements:
   K_if = ∫_A N_relᵀ diag(k_x, k_y, k_z) N_rel dA, where N_rel interpolates the relative displacement of
@@ -10,7 +10,7 @@
       Δw = w_a − w_b
   Because both elements share the shape functions N, each direction is G ⊗ c cᵀ with the consistent
   gram G = ∫NᵀN dA (3 × 3 Gauss) and the offset coefficients c — positive semi-definite by
-  construction; no lumping with the negative serendipity corner weights (spec §2.3).
+  construction; no lumping with the negative serendipity corner weights (docs/fe_model.md, Shells, interfaces and joints).
 * Winkler foundation under the roadbed: k_f ∫ N_wᵀN_w dA on the w DOFs of each element.
 * Damping matrices are built by the same functions with the damping per area.
 * Point springs (rail pads, paper Fig. 3): each spring k joins two points; its relative displacement
@@ -108,7 +108,7 @@ def point_springs(k: ArrayLike, coefficients: ArrayLike) -> np.ndarray:
 
 def footprint_offsets(length_x: float, length_y: float, n_x: int, n_y: int) -> np.ndarray:
     """Spring positions (n_x·n_y, 2) relative to the rail seat: centres of n_x × n_y equal sub-areas
-    of the pad footprint (paper Fig. 3; spec §2.1: 0.15 × 0.15 m, 3 × 3 [assumption])."""
+    of the pad footprint (paper Fig. 3; docs/fe_model.md, Track data: 0.15 × 0.15 m, 3 × 3 [assumption])."""
     dx = (np.arange(n_x) + 0.5) / n_x * length_x - 0.5 * length_x
     dy = (np.arange(n_y) + 0.5) / n_y * length_y - 0.5 * length_y
     X, Y = np.meshgrid(dx, dy, indexing="ij")

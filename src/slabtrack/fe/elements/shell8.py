@@ -1,4 +1,4 @@
-"""8-node serendipity flat shell (the S8R-equivalent of spec dynamic_model.md §2.3; paper Section 3).
+"""8-node serendipity flat shell (S8R-equivalent, docs/fe_model.md, Shells, interfaces and joints; paper Section 3).
 
 A flat shell in the x–y plane is the superposition of
 * a plane-stress membrane (u, v):  N = D_m ε,  D_m = E t/(1−ν²) [[1, ν, 0], [ν, 1, 0], [0, 0, (1−ν)/2]],
@@ -182,7 +182,7 @@ def shell8_matrices(
     """Stiffness (2 × 2 reduced integration) and consistent mass (3 × 3) of all elements at once.
 
     ``xy`` (n_el, 8, 2) node coordinates in the node order of the module docstring; ``t``, ``E``,
-    ``nu``, ``rho`` scalars or (n_el,).  Spec dynamic_model.md §2.3."""
+    ``nu``, ``rho`` scalars or (n_el,).  docs/fe_model.md, Shells, interfaces and joints."""
     xy, t, E, nu, rho = stacked_elements(xy, t, E, nu, rho)
     Dm, Db, Ds = _elastic(t, E, nu, shear_factor)
     N2, dNdx2, det2 = _geometry(xy, GAUSS2_XI)
