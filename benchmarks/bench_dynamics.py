@@ -1,10 +1,10 @@
-"""Benchmarks of the coupled vehicle–track simulation (issue 5).
+"""Benchmarks of the coupled vehicle–track simulation (docs/dynamics.md).
 
 Figures printed:
 * kernel: one passage of 0.4 s at 250 km/h (h = 2·10⁻⁵ s, 20 000 steps) of the 11-DOF bogie over a
   synthetic 3D-size modal basis (``--modes`` complex modes, default 1000; 2 rails × the reference
   3D rail node count), wall and CPU time, excluding the basis (the target is ≤ 20 s on 2 cores);
-* 2D: the spec §9.3 regression passage, modal (< 1000 Hz) and full-FE Newmark, with F_max/P_0;
+* 2D: the 2D regression passage of docs/verification.md, modal (< 1000 Hz) and full-FE Newmark, with F_max/P_0;
 * time-step convergence of the regression case (h = 4, 2, 1, 0.5 ·10⁻⁵ s).
 
 * ``--element-size-3d H``: one passage over the real 3D model of mesh H (its cached modal basis,

@@ -1,4 +1,4 @@
-"""Benchmark of the 3D FE track builder (issue 4, FE part): DOFs, assembly time, peak memory.
+"""Benchmark of the 3D FE track builder (docs/fe_model.md): DOFs, assembly time, peak memory.
 
 Run: ``.venv/bin/python benchmarks/bench_fe.py [--sizes 0.22,0.11]``.  Each size is built in a fresh
 subprocess so that the peak resident memory (``resource.getrusage``) belongs to that build alone."""

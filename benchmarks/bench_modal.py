@@ -1,7 +1,7 @@
-"""Benchmark of the modal analysis (issue 4): real + complex modal basis below fmax.
+"""Benchmark of the modal analysis (docs/modal.md): real + complex modal basis below fmax.
 
 Cases (``--case``, default: all but the 0.11 m reference model, which is long):
-* ``2d-regression``: spec §9.3 track (636 DOFs), dense path;
+* ``2d-regression``: the 2D regression track of docs/verification.md (636 DOFs), dense path;
 * ``2d``: the 2D beam variant of the default design (78 m);
 * ``3d-0.22``: 3D model with 0.22 m shells (target ≤ 1 min);
 * ``3d-0.11``: the reference 3D model, 0.11 m shells (target ≤ 10 min, peak memory ≤ 8 GiB).

@@ -1,6 +1,6 @@
-"""Benchmarks of the reinforced-concrete panel model (issue 3).
+"""Benchmarks of the reinforced-concrete panel model (docs/rc_model.md).
 
-Figure named by the issue: the Fig. 17 minimum-steel search over 5 bar diameters × the full spacing
+Figure of interest: the Fig. 17 minimum-steel search over 5 bar diameters × the full spacing
 range must take ≤ 1 s.  Run: ``.venv/bin/python benchmarks/bench_rc.py``.
 """
 

@@ -1,6 +1,6 @@
-"""Benchmarks of the static EN 16432-2-style check and optimisation (issue 2).
+"""Benchmarks of the static EN 16432-2-style check and optimisation (docs/static_method.md).
 
-Figures named by the issue: one design check ≤ 2 ms; the 3-class optimisation ≤ 5 s; a 200 × 200 pass/fail
+Performance targets: one design check ≤ 2 ms; the 3-class optimisation ≤ 5 s; a 200 × 200 pass/fail
 map per class ≤ 20 s.  Run: ``.venv/bin/python benchmarks/bench_static.py``.
 """
 

@@ -1,4 +1,4 @@
-"""Benchmark of the stress maxima (issue 6): maxima of M_xx, M_yy and σ_I over all panel points and
+"""Benchmark of the stress maxima (docs/stress.md): maxima of M_xx, M_yy and σ_I over all panel points and
 all saved time steps of one passage, by modal superposition (``stress.superposition.superpose_maxima``).
 
 Two modes:
@@ -8,7 +8,7 @@ Two modes:
   the reference size without its (hours-long) modal basis;
 * ``--element-size H``: the real chain on a cached modal basis of that mesh (builds it if missing).
 
-Prints each figure the issue names; results go to benchmarks/RESULTS.md by hand.
+Prints each performance figure; results go to benchmarks/RESULTS.md by hand.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Study benchmark (issue 7): a 50-run study on a Dask LocalCluster with 2 workers vs the same study
+"""Study benchmark (docs/user_guide.md, Studies on Dask): a 50-run study on a Dask LocalCluster with 2 workers vs the same study
 serially, measured in one run.  Target: speed-up ≥ 1.7×.
 
 The task is real and CPU-bound: 50 vehicle passages on the 2D track (track classes A–E × seeds 1–10,

@@ -1,4 +1,4 @@
-"""Exploration of the reconstruction questions Q1/Q2 of spec static_method.md §10 (not part of the tests).
+"""Exploration of the reconstruction questions Q1/Q2 of docs/static_method.md, §5 Reconstruction questions (not part of the tests).
 
 For each candidate rule set (overrides of the ``[static]``/``[materials]`` config) this prints the grid optimum
 (0.25 cm grid, widths at the lower bounds) per panel class at 17 t, the two smallest SFs there, t1/t2 at 15 and
@@ -67,7 +67,7 @@ TRENDS = "--no-trends" not in sys.argv
 if not TRENDS:
     sys.argv.remove("--no-trends")
 CANDIDATES: dict[str, dict] = {
-    # Q1 baseline: no temperature -> t1 runs to the scan limit (spec §9.3, S24)
+    # Q1 baseline: no temperature -> t1 runs to the scan limit (docs/static_method.md Q1; docs/verification.md S24)
     "no-temperature": {"static": {"temperature": {"acts_on": "none"}}},
     "panel-bradbury-default": {},
     "panel-restrained": {"static": {"temperature": {"model": "restrained"}}},
@@ -113,7 +113,7 @@ for dT in (0, 5, 10, 15):
                 "materials": {"roadbed": {"E": E * GPa}},
             }
 
-# family "detailing minimum + panel temperature" (docs/static_method.md §Q1/Q2): t_min 0.18 m, gradient in the
+# family "detailing minimum + panel temperature" (docs/static_method.md Q1/Q2): t_min 0.18 m, gradient in the
 # panel (g- = g+/2), composite slab model, fixed roadbed (E_r, f_r)
 for g in (45, 60, 75, 90):
     for br in ("layer", "composite"):

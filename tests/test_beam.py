@@ -1,4 +1,4 @@
-"""Rayleigh–Timoshenko rail element (spec dynamic_model.md §2.2, verification.md F4–F6).
+"""Rayleigh–Timoshenko rail element (docs/modal.md, Rayleigh–Timoshenko rail element, docs/verification.md F4–F6).
 
 References: closed-form Timoshenko stiffness matrix (F6), cantilever tip deflection with shear
 PL³/3EI + PL/κGA, Timoshenko–Rayleigh dispersion of a simply supported span (F4: 943.1 Hz for the
@@ -104,7 +104,7 @@ def _timoshenko_ss_frequency(n: int, length: float) -> float:
 
 
 def test_pinned_pinned_frequency_closed_form():
-    """F4 (verification.md): 943.1 Hz at l = 0.65 m and 1071.8 Hz at 0.60 m (10⁻³)."""
+    """F4 (docs/verification.md): 943.1 Hz at l = 0.65 m and 1071.8 Hz at 0.60 m (10⁻³)."""
     assert _timoshenko_ss_frequency(1, 0.65) == pytest.approx(943.1, rel=1e-3)
     assert _timoshenko_ss_frequency(1, 0.60) == pytest.approx(1071.8, rel=1e-3)
 

@@ -1,4 +1,4 @@
-"""``slabtrack modes`` and ``slabtrack receptance`` (issue 4 CLI contract).
+"""``slabtrack modes`` and ``slabtrack receptance`` (CLI contract: docs/modal.md, Receptances and CLI).
 
 References: the contract's JSON keys; the §9.3 regression values through the CLI (F9: 60.36 Hz damped,
 84 pairs below 1000 Hz); one-line errors with exit code 2 for bad input."""

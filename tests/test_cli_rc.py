@@ -1,6 +1,6 @@
-"""``slabtrack rc`` commands: the CLI contract of issue 3 and one-line errors (exit 2) for bad input.
+"""``slabtrack rc`` commands: the CLI contract of docs/rc_model.md (Command line) and one-line errors (exit 2) for bad input.
 
-References for values: rc_model T5/T6 and Table 9 (the library is verified in tests/test_rc_*.py;
+References for values: RC case T5/T6 and Table 9 (the library is verified in tests/test_rc_*.py;
 here only the wiring, keys and units are checked against those same independent values).
 """
 
@@ -132,7 +132,7 @@ def test_unknown_rc_config_key(capsys, tmp_path):
 
 
 def test_rc_toml_options(capsys, tmp_path):
-    """[rc] options from TOML reach the model: h0 = t1 gives the spec §10 alternative 27.2 % long term."""
+    """[rc] options from TOML reach the model: h0 = t1 gives the docs/verification.md, R15–R17 alternative 27.2 % long term."""
     p = tmp_path / "c.toml"
     p.write_text('[rc]\nh0_rule = "thickness"\ncover_range = [0.02, 0.04, 0.005]\n')
     code, out, _ = run(capsys, "rc", "stiffness", "--config", str(p), "--json")

@@ -1,4 +1,4 @@
-"""CLI contract of ``slabtrack simulate`` and ``slabtrack contact-study`` (issue 5), on a short 2D
+"""CLI contract of ``slabtrack simulate`` and ``slabtrack contact-study`` (docs/dynamics.md), on a short 2D
 track (24 seats) so that the modal basis is small."""
 
 from __future__ import annotations

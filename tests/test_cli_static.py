@@ -1,4 +1,4 @@
-"""CLI contract of the static commands (issue 2 §5): JSON shapes, readable tables, files, and every bad input
+"""CLI contract of the static commands (docs/static_method.md, §7 Command line): JSON shapes, readable tables, files, and every bad input
 (one line on stderr naming the field, exit code 2, no traceback, nothing written)."""
 
 import json
@@ -21,7 +21,7 @@ def test_check_json_contract(capsys):
     assert isinstance(d["passed"], bool)
     assert isinstance(d["safety_factors"], dict) and all(isinstance(v, float) for v in d["safety_factors"].values())
     assert d["limiting"] == min(d["safety_factors"], key=d["safety_factors"].get)
-    assert d["co2_kg_per_m"] == pytest.approx(137.745, abs=1e-3)  # Eq. 1 (verification S5: 137.7)
+    assert d["co2_kg_per_m"] == pytest.approx(137.745, abs=1e-3)  # Eq. 1 (docs/verification.md S5: 137.7)
 
 
 def test_check_options_and_units(capsys):

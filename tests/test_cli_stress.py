@@ -1,4 +1,4 @@
-"""CLI contract of ``slabtrack stress`` and ``slabtrack thickness-study`` (issue 6).
+"""CLI contract of ``slabtrack stress`` and ``slabtrack thickness-study`` (docs/stress.md, Commands).
 
 The success path runs a tiny 3D track (dense, all modes) so that the JSON keys, the files and the
 consistency with the library can be checked; bad input must give one line naming the field and exit 2.
@@ -49,7 +49,7 @@ def test_stress_json_and_files(tiny_config, tmp_path, capsys):
     for key in ("max_moment_longitudinal_Nm_per_m", "max_moment_lateral_Nm_per_m", "max_principal_stress_Pa",
                 "f_ctm_fl_Pa", "wall_time_s"):
         assert key in r
-    # Eq. 24 for C25/30 at the default t1 = 0.19 m: 3.666 MPa (paper 3.67, verification T5)
+    # Eq. 24 for C25/30 at the default t1 = 0.19 m: 3.666 MPa (paper 3.67, docs/verification.md T5)
     assert r["f_ctm_fl_Pa"] == pytest.approx(3.666e6, rel=1e-3)
     assert r["max_principal_stress_Pa"] > 0 and r["max_moment_longitudinal_Nm_per_m"] > 0
     # the RC check got the largest moment through its moment input

@@ -1,6 +1,6 @@
 """CLI contract of `slabtrack study`, `slabtrack results` and the error paths of `slabtrack reproduce`.
 
-Reference for values: verification.md S5 (paper Eq. 1 at the Table 5 dimensions)."""
+Reference for values: docs/verification.md S5 (paper Eq. 1 at the Table 5 dimensions)."""
 
 from __future__ import annotations
 

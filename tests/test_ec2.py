@@ -26,7 +26,7 @@ T_LONG = 18263.0  # 50 years, the evaluation age of the T4 vectors
     [(138.5, 43, 50, "R", 7, 2.5671), (136.5, 38, 55, "N", 7, 3.0827), (136.5, 28, 55, "N", 7, 3.7480)],
 )
 def test_creep_T4(h0_mm, fcm, RH, cement, t0, expected):
-    """rc_model T4 / verification R10 (structuralcodes test values), tolerance 1e-4."""
+    """RC case T4 / docs/verification.md R10 (structuralcodes test values), tolerance 1e-4."""
     got = ec2.phi(h0_mm * 1e-3, fcm * MPa, RH, t0, T_LONG, cement)
     assert got == pytest.approx(expected, abs=1e-4)
 
@@ -36,7 +36,7 @@ def test_creep_T4(h0_mm, fcm, RH, cement, t0, expected):
     [(138.5, 43, 50, "R", 6.560211e-4), (600, 43, 50, "N", 3.704814e-4), (136.8, 38, 55, "N", 4.825589e-4)],
 )
 def test_shrinkage_T4(h0_mm, fcm, RH, cement, expected):
-    """rc_model T4 / verification R11: ε_cs at t = 18 263 d, t_s = 28 d, f_ck = f_cm − 8; tolerance 1e-6 relative."""
+    """RC case T4 / docs/verification.md R11: ε_cs at t = 18 263 d, t_s = 28 d, f_ck = f_cm − 8; tolerance 1e-6 relative."""
     h0 = h0_mm * 1e-3
     eps_cd = ec2.eps_cd(ec2.beta_ds(T_LONG, 28, h0), ec2.k_h(h0), ec2.eps_cd_0(fcm * MPa, RH, cement))
     eps_ca = ec2.eps_ca(ec2.beta_as(T_LONG), ec2.eps_ca_inf((fcm - 8) * MPa))
@@ -87,7 +87,7 @@ def _shrinkage_case(h0_mm, fcm, RH):
 
 
 def test_eps_cd0_R3():
-    """Verification R3: EC2 Eq. B.11 at RH 80 %, cement N gives 2.856/2.385/2.116e-4 (10⁻³), within 2 % of
+    """docs/verification.md R3: EC2 Eq. B.11 at RH 80 %, cement N gives 2.856/2.385/2.116e-4 (10⁻³), within 2 % of
     the paper's Table 3 values 2.9/2.4/2.1e-4."""
     for fcm, derived, table3 in ((33, 2.856e-4, 2.9e-4), (48, 2.385e-4, 2.4e-4), (58, 2.116e-4, 2.1e-4)):
         got = ec2.eps_cd_0(fcm * MPa, 80.0, "N")
@@ -96,7 +96,7 @@ def test_eps_cd0_R3():
 
 
 def test_creep_R4_shrinkage_R5():
-    """Verification R4/R5: φ(∞, 28) = 1.8413/1.3736/1.1747 and ε_cs,∞ = 2.5271/2.5403/2.5665e-4 at
+    """docs/verification.md R4/R5: φ(∞, 28) = 1.8413/1.3736/1.1747 and ε_cs,∞ = 2.5271/2.5403/2.5665e-4 at
     h0 = 2A_c/u = 331.5/316.2/316.2 mm, RH 80 %, cement N, ε_cd,0 from paper Table 3; tolerance 1e-3."""
     cases = [(0.19, 33, 25, 2.9e-4, 1.8413, 2.5271e-4), (0.18, 48, 40, 2.4e-4, 1.3736, 2.5403e-4), (0.18, 58, 50, 2.1e-4, 1.1747, 2.5665e-4)]
     for t1, fcm, fck, e0, phi_ref, eps_ref in cases:
@@ -119,7 +119,7 @@ def test_effective_modulus_and_modular_ratio():
 
 
 def test_flexural_tensile_strength_T9():
-    """rc_model T9 (paper Eq. 24, paper value 3.67 MPa for C25/30 at 0.19 m): 3.666, 3.90 MPa, f_ctm at ≥ 0.6 m."""
+    """RC case T9 (paper Eq. 24, paper value 3.67 MPa for C25/30 at 0.19 m): 3.666, 3.90 MPa, f_ctm at ≥ 0.6 m."""
     assert ec2.f_ctm_fl(2.6e6, 0.19) == pytest.approx(3.666e6, rel=1e-6)
     assert round(float(ec2.f_ctm_fl(2.6e6, 0.19)) / 1e6, 2) == 3.67
     assert ec2.f_ctm_fl(2.6e6, 0.10) == pytest.approx(3.90e6, rel=1e-6)
@@ -161,7 +161,7 @@ def test_paper_typo_denominator_gives_larger_strain():
 
 
 def test_crack_width_limit_R28():
-    """Verification R28: 0.3 mm for the prefabricated panel."""
+    """docs/verification.md R28: 0.3 mm for the prefabricated panel."""
     assert ec2.W_MAX_PANEL == 0.3e-3
 
 
@@ -169,7 +169,7 @@ def test_crack_width_limit_R28():
 
 
 def test_minimum_steel_R27():
-    """Verification R27 (EC2 Eq. 7.1 closed form): C25/30, h 190, k_c 0.4, k 1, σ_s 500 → 197.6 mm²/m;
+    """docs/verification.md R27 (EC2 Eq. 7.1 closed form): C25/30, h 190, k_c 0.4, k 1, σ_s 500 → 197.6 mm²/m;
     cross-checked with structuralcodes.As_min."""
     kc = ec2.k_c_bending_rectangular(0.0, 0.19, 2.6e6)
     k = ec2.k_size(0.19)

@@ -1,4 +1,4 @@
-"""Clause-level tests of slabtrack.codes.en16432 against closed forms, verification.md [derived] values and
+"""Clause-level tests of slabtrack.codes.en16432 against closed forms, docs/verification.md [derived] values and
 independent implementations built here (discrete-spring rail FE, matrix exponential, infinite-beam solution)."""
 
 import numpy as np
@@ -23,7 +23,7 @@ def rel(a, b):
 
 # ------------------------------------------------------------------------------------- rail (S15-S19)
 def test_S15_rail_characteristic_length():
-    """verification S15 (closed form): L_r = 0.83641 m, 1e-5."""
+    """docs/verification.md S15 (closed form): L_r = 0.83641 m, 1e-5."""
     assert rel(en.rail_characteristic_length(EI_R, A, KP), 0.83641) < 1e-5
 
 
@@ -35,7 +35,7 @@ def test_S15_rail_characteristic_length():
     ],
 )
 def test_S16_S17_zimmermann_seat_loads(Q, expected):
-    """verification S16/S17 (closed form): seat loads of a wheel above a seat, 1e-3 (published to 4 digits)."""
+    """docs/verification.md S16/S17 (closed form): seat loads of a wheel above a seat, 1e-3 (published to 4 digits)."""
     L_r = en.rail_characteristic_length(EI_R, A, KP)
     F = en.rail_seat_loads([Q], [0.0], SEATS, L_r, A) / 1e3
     F0, F1, F2, F3 = F[8], F[9], F[10], F[11]
@@ -50,7 +50,7 @@ def test_S16_S17_zimmermann_seat_loads(Q, expected):
 
 
 def test_S18_rail_moment_and_deflection():
-    """verification S18 (closed form): Q L_r/4 = 26.66 kNm and deflection 1.457 mm for Q = 127.5 kN."""
+    """docs/verification.md S18 (closed form): Q L_r/4 = 26.66 kNm and deflection 1.457 mm for Q = 127.5 kN."""
     L_r = en.rail_characteristic_length(EI_R, A, KP)
     M = en.rail_moment([127.5e3], [0.0], [0.0], L_r)[0]
     w = en.rail_deflection([127.5e3], [0.0], [0.0], L_r, A, KP)[0]
@@ -82,7 +82,7 @@ def _discrete_rail_fe(Q: float, wheel_x: float, n_bays: int = 60, per_bay: int =
 
 
 def test_S19_discrete_spring_rail_fe():
-    """verification S19 (derived; independent FE built here): 49.37 kN above a seat, 43.88 kN at mid-span,
+    """docs/verification.md S19 (derived; independent FE built here): 49.37 kN above a seat, 43.88 kN at mid-span,
     1e-3; the smeared Zimmermann value (49.54 kN) lies within 0.5 % of the discrete one."""
     above = _discrete_rail_fe(127.5e3, 0.0)
     mid = _discrete_rail_fe(127.5e3, A / 2)
@@ -95,7 +95,7 @@ def test_S19_discrete_spring_rail_fe():
 
 
 # ---------------------------------------------------------------------------- composite section (S20-S22)
-DIAG = {  # verification S20, S22 (derived): class, t1, t2 -> z_na, EI_c (MN m2), L_s, M+, M-, sb2, sb1, st1
+DIAG = {  # docs/verification.md S20, S22 (derived): class, t1, t2 -> z_na, EI_c (MN m2), L_s, M+, M-, sb2, sb1, st1
     "C25/30": (0.19, 0.26, 0.2138, 688.2, 1.713, 65.11, -22.59, 0.637, -0.138, 0.244, 368.0, 0.381),
     "C40/50": (0.18, 0.15, 0.1565, 303.4, 1.396, 46.76, -17.21, 0.849, 0.035, 0.347, 154.7, 0.460),
     "C50/60": (0.18, 0.09, 0.1286, 175.5, 1.217, 37.04, -13.44, 1.012, 0.303, 0.404, 94.1, 0.482),
@@ -111,7 +111,7 @@ def _diag_chain(cls, E2=None):
 
 @pytest.mark.parametrize("cls", list(DIAG))
 def test_S20_S21_composite_beam_diagnostic_mode(cls):
-    """verification S20 (derived, 0.5 %) and S21 (σ_b2/f_ctm, 1e-3 abs): E1 = E2 = EC2 formula modulus,
+    """docs/verification.md S20 (derived, 0.5 %) and S21 (σ_b2/f_ctm, 1e-3 abs): E1 = E2 = EC2 formula modulus,
     Q_dyn = 127.5 kN, one wheelset on both rails, k = 100 MN/m³, widths 2.6/3.2 m."""
     t1, t2, z_ref, EI_ref, Ls_ref, Mp_ref, Mm_ref, sb2_ref, sb1_ref, st1_ref, *_ = DIAG[cls]
     ch, E = _diag_chain(cls)
@@ -138,7 +138,7 @@ def test_S20_S21_composite_beam_diagnostic_mode(cls):
 
 @pytest.mark.parametrize("cls", list(DIAG))
 def test_S22_composite_beam_fixed_roadbed(cls):
-    """verification S22 (derived, 0.5 %): E2 = 10 GPa, otherwise S20."""
+    """docs/verification.md S22 (derived, 0.5 %): E2 = 10 GPa, otherwise S20."""
     t1, t2, *_, EI_ref, sb2_ref = DIAG[cls]
     ch, E1 = _diag_chain(cls)
     E2 = 10e9
@@ -166,14 +166,14 @@ def test_property_composite_stiffness_grows_with_each_layer(t1, t2, dt):
 
 # ------------------------------------------------------------------------------------------- CO2 (S5, S23)
 def test_S5_eq1_at_table5_dimensions():
-    """verification S5 (derived, 1e-3): Eq. 1 gives 137.7, 147.2, 150.5 kg/m."""
+    """docs/verification.md S5 (derived, 1e-3): Eq. 1 gives 137.7, 147.2, 150.5 kg/m."""
     for c, t1, t2, exp in (("C25/30", 0.19, 0.26, 137.7), ("C40/50", 0.18, 0.15, 147.2), ("C50/60", 0.18, 0.09, 150.5)):
         f = concrete_co2_per_m(0.678, EC2_CONCRETE_CLASSES[c].cement_content, 2.6, t1, 72.0, 3.2, t2)
         assert abs(f - exp) < 1e-3 * exp + 0.05
 
 
 def test_S1_S2_S3_S4_S23_constants_and_weights():
-    """verification S1-S4 (paper) and S23 (derived, 1e-3): c_i w1 / (c_r w2) = 3.27, 4.40, 4.85."""
+    """docs/verification.md S1-S4 (paper) and S23 (derived, 1e-3): c_i w1 / (c_r w2) = 3.27, 4.40, 4.85."""
     cfg = load_config()
     assert [EC2_CONCRETE_CLASSES[c].cement_content for c in ("C25/30", "C40/50", "C50/60")] == [290, 390, 430]
     assert DEFAULT_MATERIALS.roadbed.cement_content == 72.0 and DEFAULT_MATERIALS.alpha_c == 0.678
@@ -242,7 +242,7 @@ def test_bradbury_limits():
 
 
 def test_goodman_rule_and_safety_factor():
-    """Spec §7: f_lim = 0.5 f at σ_min = 0, slope 0.45, capped at 0.9 f; SF = f_lim/σ_max."""
+    """Fatigue rule (docs/static_method.md, §1 fatigue and safety factors): f_lim = 0.5 f at σ_min = 0, slope 0.45, capped at 0.9 f; SF = f_lim/σ_max."""
     assert en.goodman_fatigue_limit(2.0, 0.0) == pytest.approx(1.0)
     assert en.goodman_fatigue_limit(2.0, 1.0) == pytest.approx(1.45)
     assert en.goodman_fatigue_limit(2.0, 3.0) == pytest.approx(1.8)
@@ -289,7 +289,7 @@ def _lateral_fe(P, k, EI_in, EI_out, half_s, half_w1, half_w2, n_el=1600):
 
 
 def test_lateral_beam_matches_independent_fe():
-    """Spec §5.4 lateral model: the exact transfer-matrix solution (composite over w1, roadbed alone outside,
+    """Lateral model (docs/static_method.md, §1 lateral model): the exact transfer-matrix solution (composite over w1, roadbed alone outside,
     free ends) against an independent Hermite-element beam built here (1600+ elements), 1 %."""
     P, k = 48.6e3 / 1.5, 100e6
     EI_in, EI_out = 120e6 / 1.0, 10e9 * 0.15**3 / 12

@@ -1,4 +1,4 @@
-"""3D frame element for the beam zones (spec dynamic_model.md §2.3).
+"""3D frame element for the beam zones (docs/fe_model.md, Shells, interfaces and joints).
 
 References: Timoshenko cantilever tip deflection PL³/(3EI) + PL/(κGA) in both planes, Saint-Venant
 torsion TL/(GJ), axial PL/(EA), Roark's torsion constant of a square (0.1406 a⁴), six rigid-body

@@ -1,4 +1,4 @@
-"""Coupled vehicle–track simulation (spec dynamic_model.md §6, §9.3): verification.md V10–V12, the
+"""Coupled vehicle–track simulation (docs/dynamics.md, Model; docs/verification.md, The 2D regression case): docs/verification.md V10–V12, the
 moving-load closed form, modal vs our own direct Newmark, numba vs NumPy, symmetry 2D ↔ 3D bogie."""
 
 from __future__ import annotations
@@ -22,12 +22,12 @@ from slabtrack.modal.solve import modal_basis
 
 RAIL = {"rail_EI": 6.4e6, "rail_kappa_GA": 250e6}
 V250 = 250 / 3.6
-#: spec §9.3 irregularity (dip positive), the same for both wheels
+#: irregularity of the 2D regression case (docs/verification.md) (dip positive), the same for both wheels
 REG_IRR = Irregularity((RailProfile.from_sines([1e-3, 0.3e-3, 0.1e-3], [10.0, 3.0, 1.3], [0.3, 1.1, 2.0]),))
 
 
 def reg_geometry(h: float = 1e-5) -> RunGeometry:
-    """spec §9.3: bogie centre at 8.0 m at t = 0, T = 0.08 s, statistics over t > 5 ms."""
+    """2D regression case (docs/verification.md): bogie centre at 8.0 m at t = 0, T = 0.08 s, statistics over t > 5 ms."""
     return RunGeometry(speed=V250, x_start=8.0, duration=0.08, time_step=h, t_eval_min=5e-3)
 
 
@@ -50,7 +50,7 @@ def vehicle_2d():
 
 def test_v10_full_fe_newmark_reference(reg_track, vehicle_2d, tmp_path):
     """V10: full FE + Newmark (β ¼, γ ½), h 1e-5, Newton on Hertz: F_max/P_0 1.3789, F_min/P_0 0.7359,
-    std/P_0 0.1181 (spec §9.3, two independent implementations; tolerance 1e-3).  Also: the start is the
+    std/P_0 0.1181 (docs/verification.md, The 2D regression case, two independent implementations; tolerance 1e-3).  Also: the start is the
     static equilibrium F = P_0 = 83.876 kN (V2) and the netCDF output carries seed and version."""
     p = simulate_newmark(reg_track, vehicle_2d, REG_IRR, reg_geometry(1e-5), seed=42, inputs={"case": "9.3"}, **RAIL)
     s = p.summary()
@@ -66,7 +66,7 @@ def test_v10_full_fe_newmark_reference(reg_track, vehicle_2d, tmp_path):
 
 
 def test_v12_modes_below_1000hz(reg_basis_1000, vehicle_2d):
-    """V12: 168 eigenvalues (84 pairs) below 1000 Hz → F_max/P_0 1.3369, std/P_0 0.1159 (spec §9.3,
+    """V12: 168 eigenvalues (84 pairs) below 1000 Hz → F_max/P_0 1.3369, std/P_0 0.1159 (docs/verification.md, The 2D regression case,
     two implementations; 1e-3).  Our basis projects onto real modes ≤ 1.5 f_max (modal engineer)."""
     assert reg_basis_1000.n_modes == 84
     p = simulate_modal(reg_basis_1000, vehicle_2d, REG_IRR, reg_geometry(1e-5), **RAIL)
@@ -79,7 +79,7 @@ def test_v12_modes_below_1000hz(reg_basis_1000, vehicle_2d):
 
 def test_v13_static_correction_1000hz(reg_track, reg_basis_1000, vehicle_2d):
     """V13: modes < 1000 Hz + static correction of the truncated modes at the contacts → 1.3615 / 0.1177
-    (spec §9.3, one implementation; 2e-3)."""
+    (docs/verification.md, The 2D regression case, one implementation; 2e-3)."""
     p = simulate_modal(reg_basis_1000, vehicle_2d, REG_IRR, reg_geometry(1e-5), static_correction=True,
                        rails_dofs=reg_track.rails, **RAIL)
     s = p.summary()
@@ -103,7 +103,7 @@ def test_v13_modes_below_2000hz(reg_track, vehicle_2d, tmp_path):
 
 @pytest.mark.slow
 def test_v11_all_modes_equals_full_fe(reg_track, vehicle_2d, tmp_path):
-    """V11: all 1272 complex eigenvalues → 1.3789 / 0.1181, max deviation from V10 0.13 kN (spec §9.3)."""
+    """V11: all 1272 complex eigenvalues → 1.3789 / 0.1181, max deviation from V10 0.13 kN (docs/verification.md, The 2D regression case)."""
     basis = modal_basis(reg_track, ModalConfig(all_modes=True, cache_dir=str(tmp_path)))
     geo = reg_geometry(1e-5)
     pm = simulate_modal(basis, vehicle_2d, REG_IRR, geo, **RAIL)
@@ -114,7 +114,7 @@ def test_v11_all_modes_equals_full_fe(reg_track, vehicle_2d, tmp_path):
 
 
 def test_time_step_convergence(reg_basis_1000, vehicle_2d):
-    """Convergence study (spec §6: h ≤ 2e-5 s): F_max/P_0 changes by < 5e-4 from h = 2e-5 to 5e-6, and
+    """Convergence study (docs/dynamics.md, Model: h ≤ 2e-5 s): F_max/P_0 changes by < 5e-4 from h = 2e-5 to 5e-6, and
     the differences shrink at second order (ratio of successive differences between 2.5 and 6; the
     integrator is second order: FOH exponential + trapezoidal Newmark)."""
     f = {}
@@ -239,7 +239,7 @@ def test_moving_constant_load_on_winkler_beam():
 
 def test_static_equilibrium_two_rails():
     """Static equilibrium of the 11-DOF bogie on two equal flexible rails without irregularity: every
-    contact carries P_0 (statically determinate bogie, spec §6 initial state); the weight is balanced."""
+    contact carries P_0 (statically determinate bogie, docs/dynamics.md, Model initial state); the weight is balanced."""
     veh = build_bogie(VehicleConfig())
     flex = 1e-9 * np.eye(4)
     x, F, delta = static_equilibrium(veh, flex, np.zeros(4))

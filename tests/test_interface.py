@@ -1,4 +1,4 @@
-"""Interface matrices of the resilient layers and the pad point springs (spec dynamic_model.md §2.3).
+"""Interface matrices of the resilient layers and the pad point springs (docs/fe_model.md, Shells, interfaces and joints).
 
 References: exact integrals (k·A for a uniform translation, k∫x² dA for a rotation), the rigid-body
 property (a rigid motion of the whole stack does not strain the layer), positive semi-definiteness

@@ -1,4 +1,4 @@
-"""Track irregularities (spec dynamic_model.md §7): verification.md V7–V9."""
+"""Track irregularities (docs/dynamics.md, Model): docs/verification.md V7–V9."""
 
 from __future__ import annotations
 
@@ -88,7 +88,7 @@ def test_v8_welch_psd_per_octave():
 
 
 def test_rails_independent_and_seeded():
-    """Spec §7: two uncorrelated rails; explicit seeds reproduce the realisation exactly."""
+    """Two uncorrelated rails; explicit seeds reproduce the realisation exactly."""
     cfg = IrregularityConfig()
     a = generate(cfg, seed=11, speed=V250, scale_range=(0.0, 500.0))
     b = generate(cfg, seed=11, speed=V250, scale_range=(0.0, 500.0))
@@ -103,7 +103,7 @@ def test_rails_independent_and_seeded():
 
 
 def test_class_table_and_overrides():
-    """Class limits rise from A to E in every speed row; the known rows (Krug, spec §7) are used as
+    """Class limits rise from A to E in every speed row; the known rows (Krug, docs/dynamics.md, Model) are used as
     given; ``class_sd`` in the config overrides the table; bad classes / seeds are input errors."""
     for row in DEFAULT_CLASS_SD.values():
         vals = [row[k] for k in "ABCDE"]
@@ -119,7 +119,7 @@ def test_class_table_and_overrides():
 
 
 def test_from_sines_matches_formula():
-    """The deterministic regression profile of spec §9.3 written as cosines equals the sine formula."""
+    """The deterministic regression profile of the 2D regression case (docs/verification.md) written as cosines equals the sine formula."""
     prof = RailProfile.from_sines([1e-3, 0.3e-3, 0.1e-3], [10.0, 3.0, 1.3], [0.3, 1.1, 2.0])
     x = np.linspace(0, 30, 301)
     ref = (1e-3 * np.sin(2 * np.pi * x / 10 + 0.3) + 0.3e-3 * np.sin(2 * np.pi * x / 3 + 1.1)

@@ -7,7 +7,7 @@ from slabtrack.errors import SlabtrackInputError
 
 
 def test_paper_table3_values():
-    # Paper Table 3 (verification R1): f_cm, f_ck, f_ctm in MPa, E_c in GPa.
+    # Paper Table 3 (docs/verification.md R1): f_cm, f_ck, f_ctm in MPa, E_c in GPa.
     expected = {"C25/30": (33, 25, 2.6, 31), "C40/50": (48, 40, 3.5, 35), "C50/60": (58, 50, 4.1, 37)}
     for name, (fcm, fck, fctm, ec) in expected.items():
         c = DEFAULT_MATERIALS.concrete_class(name)
@@ -18,7 +18,7 @@ def test_paper_table3_values():
 
 
 def test_cement_and_co2_factors():
-    # Verification S1, S2: paper Section 2.2 and Eq. 1.
+    # docs/verification.md S1, S2: paper Section 2.2 and Eq. 1.
     got = [DEFAULT_MATERIALS.concrete_class(n).cement_content for n in ("C25/30", "C40/50", "C50/60")]
     assert got == [290.0, 390.0, 430.0]
     assert DEFAULT_MATERIALS.roadbed.cement_content == 72.0
@@ -31,7 +31,7 @@ def test_ec2_formulas_against_table():
     for c in EC2_CONCRETE_CLASSES.values():
         assert c.E_cm_formula() == pytest.approx(c.E_cm, abs=0.6e9)
         assert c.f_ctm_formula() == pytest.approx(c.f_ctm, abs=0.06e6)
-    # Static spec §11 quotes E = 31.48/35.22/37.28 GPa from the formula.
+    # docs/static_method.md and docs/verification.md (S20) quote E = 31.48/35.22/37.28 GPa from the formula.
     assert DEFAULT_MATERIALS.concrete_class("C25/30").E_cm_formula() == pytest.approx(31.48e9, rel=1e-3)
     assert DEFAULT_MATERIALS.concrete_class("C40/50").E_cm_formula() == pytest.approx(35.22e9, rel=1e-3)
     assert DEFAULT_MATERIALS.concrete_class("C50/60").E_cm_formula() == pytest.approx(37.28e9, rel=1e-3)

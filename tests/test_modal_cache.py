@@ -1,4 +1,4 @@
-"""Modal-basis cache (issue 4): hit on identical inputs, miss on any changed input or option, atomic
+"""Modal-basis cache (docs/modal.md, Cache): hit on identical inputs, miss on any changed input or option, atomic
 files, corrupt files treated as a miss.  Reference: the property itself (identical arrays on a hit;
 a changed input gives a different, freshly solved basis)."""
 

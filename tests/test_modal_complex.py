@@ -1,6 +1,6 @@
-"""Complex modes of the non-proportionally damped track (spec dynamic_model.md §3, verification F9–F10).
+"""Complex modes of the non-proportionally damped track (docs/modal.md, Complex modes, docs/verification.md F9–F10).
 
-References: verification.md F9 (lowest damped eigenfrequency 60.36 Hz) and F10 (168 eigenvalues,
+References: docs/verification.md F9 (lowest damped eigenfrequency 60.36 Hz) and F10 (168 eigenvalues,
 84 pairs, below 1000 Hz, damping ratios 0.0058–0.155), both derived by two independent
 implementations; and the dense eigenvalues of the full 2n first-order state matrix (scipy.linalg.eig),
 independent of the projection on real modes."""

@@ -1,4 +1,4 @@
-"""Real modes by spectrum slicing (spec dynamic_model.md §3, large models).
+"""Real modes by spectrum slicing (docs/modal.md, Real modes).
 
 References: LAPACK dense generalized eigensolver (scipy.linalg.eigh) on the same matrices —
 independent of the Lanczos/slicing code; Sylvester's law of inertia (dense eigenvalue counts)."""

@@ -1,7 +1,7 @@
 """Crack width of the panel (slabtrack.rc.crack, EC2 7.3.4 / paper Eqs. 16–19).
 
-References: rc_model T3 (public EC2 slab worked example, every step recomputed; verification R9),
-rc_model T5 (R20, R21, derived by hand), EC2 7.3.4 (3) switch to Eq. 7.14.
+References: RC case T3 (public EC2 slab worked example, every step recomputed; docs/verification.md R9),
+RC case T5 (R20, R21, derived by hand), EC2 7.3.4 (3) switch to Eq. 7.14.
 """
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Reinforcement fatigue (slabtrack.rc.fatigue).
 
-References: rc_model T7 / verification R24 (SWT closed form √(σ_max σ_a), paper §5.3 limit
+References: RC case T7 / docs/verification.md R24 (SWT closed form √(σ_max σ_a), paper §5.3 limit
 0.85 · f_u/2 = 229.5 MPa, derived bound σ_max ≤ 324.56 MPa); EC2 6.8.4 Table 6.3N and 6.8.6 values.
 """
 

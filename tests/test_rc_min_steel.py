@@ -1,6 +1,6 @@
 """Minimum steel per panel and its CO2 (slabtrack.rc.min_steel, paper Fig. 17).
 
-References: rc_model T8 / verification R25 (70.013 kg/m², 946.6 kg, 518.7 kg CO2), R26 (steel ratio
+References: RC case T8 / docs/verification.md R25 (70.013 kg/m², 946.6 kg, 518.7 kg CO2), R26 (steel ratio
 2.362 % / 1.181 %), a brute-force scalar re-check of the vectorised search with ``check_panel``, and
 the qualitative results of paper Figs. 15–17 (R31).
 """

@@ -1,6 +1,6 @@
 """Full external restraint (slabtrack.rc.restraint, paper Eqs. 20–23).
 
-References: rc_model T6 / verification R22–R23 (derived by hand from Eqs. 20–23 with the T5 inputs,
+References: RC case T6 / docs/verification.md R22–R23 (derived by hand from Eqs. 20–23 with the T5 inputs,
 l_res 5.2 m, p 0.75), the h0 = t1 "uncracked_concrete" variant of T6, and the paper's literal
 one-crack-at-a-time iteration (coded here independently with scipy's brentq) against the library's
 direct crack count.

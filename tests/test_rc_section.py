@@ -1,7 +1,7 @@
 """Panel section model (slabtrack.rc.section): State I/II properties, stresses, stiffness.
 
 References: Warner, Foster & Kilpatrick, Reinforced Concrete Basics (2007) Ex. 3.1 and 3.2 (rc_model
-T1/T2, verification R6–R8; book values at 1 %, closed forms at 1e-3); rc_model T5 (R12–R14, R18, R19,
+T1/T2, docs/verification.md R6–R8; book values at 1 %, closed forms at 1e-3); RC case T5 (R12–R14, R18, R19,
 derived by hand from Eqs. 11–15); paper Table 9 percentages (R15–R17); rc_model §9 (R32); and a
 cross-check of the panel closed forms against the general transformed-section solver.
 """
@@ -160,7 +160,7 @@ def test_state1_matches_general_solver(paper):
 
 def test_table9_ratios_R15_R16():
     """R15/R16 (paper Table 9): State II short / State I 33.9, 31.8, 30.7 % and long term 27.4, 26.6,
-    26.1 %, tolerance ±0.15 points (issue target ±0.5 short, ±1 long)."""
+    26.1 %, tolerance ±0.15 points (reproduction target ±0.5 short, ±1 long)."""
     rows = {r.panel_class: r for r in table9(load_config())}
     for name, (short, long_) in {"C25/30": (33.9, 27.4), "C40/50": (31.8, 26.6), "C50/60": (30.7, 26.1)}.items():
         assert rows[name].ratio_short * 100 == pytest.approx(short, abs=0.15)

@@ -1,6 +1,6 @@
 """Paper §5.3 studies (slabtrack.rc.parametric): trends of Figs. 13–14 and the written outputs.
 
-References: the qualitative results of paper Figs. 13–14 (verification R29, R30) and Table 9 (R15).
+References: the qualitative results of paper Figs. 13–14 (docs/verification.md R29, R30) and Table 9 (R15).
 The trend tests use covers 20–40 mm: below 18 mm the φ20/140 mesh switches to EC2 Eq. 7.14
 (s > 5 (c + φ/2)), and above ≈ 41 mm the top bars of the short-term section fall into the tension zone,
 both of which are discontinuities of the code model, not of the paper's trend.

@@ -1,4 +1,4 @@
-"""Rail receptances (spec dynamic_model.md §3 checks; verification.md F7, F8).
+"""Rail receptances (docs/modal.md, Receptances; docs/verification.md F7, F8).
 
 References: F7 — modal superposition with all modes equals the direct solve (K − ω²M + iωC)⁻¹
 (10⁻⁸); F8 — point receptance of the §9.3 track at x = 9.28 m, 1.942·10⁻⁸, 1.414·10⁻⁸,
@@ -51,7 +51,7 @@ def test_f8_modal_all_modes(all_modes):
 
 
 def test_static_correction_reduces_truncation_error(track):
-    """Residual flexibility (spec §3) makes the truncated basis match the direct solve at low frequency."""
+    """Residual flexibility (docs/modal.md, Complex modes) makes the truncated basis match the direct solve at low frequency."""
     f = np.array([10.0, 50.0, 100.0])
     basis = modal_basis(track, ModalConfig(static_correction=True), cache=False)
     Hd = receptance_direct(track, 9.28, 9.28, f)
@@ -71,7 +71,7 @@ def test_write_csv_png(tmp_path, track, all_modes):
 
 @pytest.mark.slow
 def test_2d_and_3d_receptance_trends():
-    """Cross-check between models (issue 4): the 2D beam variant (half track, one rail) and the 3D
+    """Cross-check between models (docs/modal.md, 2D track models): the 2D beam variant (half track, one rail) and the 3D
     shell model (0.22 m mesh, both rails loaded in phase) give rail receptances at a seat in the shell
     zone of the same size (within a factor 1.6) and the same trend: falling from 50 to 300 Hz, with
     the rail-on-pad behaviour dominating above a few hundred Hz.  Direct solves, no modal truncation."""

@@ -2,8 +2,8 @@
 small configuration (tables with our values beside the paper's, figures embedded).
 
 References: the paper values of ``slabtrack.paper`` are checked against the paper's
-printed tables (Table 5, 6, 7, 8, 9 as transcribed in spec/verification.md); the deviation column is
-checked by hand arithmetic; the report content against verification.md R15/R16/T5 through the RC engine.
+printed tables (Table 5, 6, 7, 8, 9 as transcribed in slabtrack/paper.py, IDs of docs/verification.md); the deviation column is
+checked by hand arithmetic; the report content against docs/verification.md R15/R16/T5 through the RC engine.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from slabtrack.report.render import to_html, to_markdown
 
 
 def test_paper_values_transcription():
-    """Spot checks against verification.md S6–S8, V17, V18, T1–T4, T7, T9 and R15–R16."""
+    """Spot checks against docs/verification.md S6–S8, V17, V18, T1–T4, T7, T9 and R15–R16."""
     assert pv.TABLE5["C25/30"] == {"co2_kg_per_m": 137.0, "t1_m": 0.19, "w1_m": 2.6, "t2_m": 0.26, "w2_m": 3.2}
     assert pv.TABLE5["C50/60"]["t2_m"] == 0.09 and pv.TABLE5["C40/50"]["co2_kg_per_m"] == 147.0
     assert pv.TABLE6["C"] == (0.050, 0.049, 0.051) and pv.TABLE7["E"] == (0.050, 0.041, 0.054)
@@ -70,7 +70,7 @@ def _tiny_config():
 
 def test_report_on_small_configuration(tmp_path, monkeypatch):
     """A real report.  Static: Table 5 ours beside the paper's (137 kg/m, 19 cm, 26 cm …), our CO2
-    consistent with paper Eq. 1 at our thicknesses (verification.md S5 arithmetic), Figs 6–7 embedded.
+    consistent with paper Eq. 1 at our thicknesses (docs/verification.md S5 arithmetic), Figs 6–7 embedded.
     RC: Table 9 ratios (R15/R16 targets met by the RC engine), f_ctm,fl = 3.67 MPa (T5), Figs 13–17.
     A section whose area fails says 'not available: <reason>' and is listed in the metadata."""
     import slabtrack.report.dynamics as dynamics_section

@@ -43,7 +43,7 @@ def timoshenko_winkler_moving_load(P, V, EI, kGA, m, rho_I, k):
 
 def test_rigid_base_model_statics(rigid):
     """The rigid-base track carries a static seat load on its pad: the deflection at a seat under P is
-    between P/(k_pad) (one pad) and the continuous-support value Pβ/2k (spec §9.2: 0.959 mm at P_0)."""
+    between P/(k_pad) (one pad) and the continuous-support value Pβ/2k (docs/verification.md F5: 0.959 mm at P_0)."""
     cfg, track = rigid
     assert track.parts["kind"] == "rigid_base" and len(track.rails) == 1
     P = 83.876e3
@@ -82,7 +82,7 @@ def test_moving_load_rigid_base_modal_newmark_and_closed_form(rigid, tmp_path):
     r = cfg.track.rail
     w_cf = timoshenko_winkler_moving_load(P, V250, r.EI, r.kappa_GA, r.mass_per_length, r.rotary_inertia,
                                           cfg.track.pad.stiffness / cfg.track.layout.seat_spacing)
-    # the formula reduces to Euler–Bernoulli at rest: Pβ/2k = 0.959 mm (spec §9.2)
+    # the formula reduces to Euler–Bernoulli at rest: Pβ/2k = 0.959 mm (docs/verification.md F5)
     k = cfg.track.pad.stiffness / cfg.track.layout.seat_spacing
     assert timoshenko_winkler_moving_load(P, 0.0, r.EI, 1e15, r.mass_per_length, 0.0, k) == pytest.approx(
         P * (k / (4 * r.EI)) ** 0.25 / (2 * k), rel=1e-6)
@@ -95,7 +95,7 @@ def test_moving_load_rigid_base_modal_newmark_and_closed_form(rigid, tmp_path):
 
 @pytest.mark.slow
 def test_sine_irregularity_rigid_base_modal_equals_newmark(rigid, tmp_path):
-    """The half bogie over a sine irregularity (the spec §9.3 profile) on the rigid-base track: the
+    """The half bogie over a sine irregularity (the profile of the 2D regression case, docs/verification.md) on the rigid-base track: the
     modal path at converged settings (modes < 2000 Hz + static correction) gives the maximum contact
     force within 1 % of the full-FE Newmark path (two integrators of one model)."""
     cfg, track = rigid

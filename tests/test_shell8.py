@@ -1,4 +1,4 @@
-"""8-node serendipity flat shell (S8R-equivalent), spec dynamic_model.md §2.3.
+"""8-node serendipity flat shell (S8R-equivalent), docs/fe_model.md, Shells, interfaces and joints.
 
 Every test names its independent reference: patch tests (exact polynomial fields), Navier double
 series for simply supported plates (Kirchhoff / Mindlin, Timoshenko & Woinowsky-Krieger §30–31),

@@ -71,7 +71,7 @@ def test_single_layer_variant():
 
 
 def test_no_bond_stiffness_is_the_sum():
-    """Spec §5.1 no bond: EI = E1 I1 + E2 I2 and each layer bends about its own centroid."""
+    """No bond (docs/static_method.md, §1 composite section): EI = E1 I1 + E2 I2 and each layer bends about its own centroid."""
     cfg = load_config(None, {"static": {"bond": "none"}})
     r = check_design(cfg)
     E1 = cfg.materials.concrete_class("C25/30").E_cm
@@ -87,7 +87,7 @@ def test_temperature_switch_off_removes_temperature_stress():
 
 
 def test_restrained_temperature_stress_closed_form():
-    """Spec §5.5: restrained plate with ΔT = g t1 over the panel: σ = E α ΔT / (2 (1 − ν))."""
+    """Restrained plate with ΔT = g t1 over the panel: σ = E α ΔT / (2 (1 − ν))."""
     cfg = load_config(None, {"static": {"temperature": {"model": "restrained", "load": "gradient"}}})
     r = check_design(cfg)
     E1 = cfg.materials.concrete_class("C25/30").E_cm
@@ -97,7 +97,7 @@ def test_restrained_temperature_stress_closed_form():
 
 
 def test_bradbury_temperature_difference_closed_form():
-    """Spec §5.5 (Bradbury) with the default EN 1991-1-5-style ΔT = 15 K over the panel and the composite
+    """Temperature (docs/static_method.md, §1 temperature; Bradbury) with the default EN 1991-1-5-style ΔT = 15 K over the panel and the composite
     radius of relative stiffness: σ = E α ΔT/2 (C_x + ν C_y)/(1 − ν²)."""
     r = check_design(CFG)
     E1 = CFG.materials.concrete_class("C25/30").E_cm

@@ -1,5 +1,5 @@
 """CO2 optimisation (paper Eqs. 1-3): optimiser vs dense grid, widths, Table 5, Fig. 7 trends, S13, S14, S24,
-and the diagnostic mode of spec §9.1."""
+and the diagnostic mode of docs/static_method.md (Q2)."""
 
 import numpy as np
 import pytest
@@ -57,7 +57,7 @@ def test_min_feasible_t2_is_the_boundary():
 
 
 def test_widths_at_lower_bounds_Q7():
-    """Q7 / verification S9: wider panel or roadbed never lowers the optimum CO2 (C25/30, 17 t)."""
+    """docs/static_method.md Q7 / docs/verification.md S9: wider panel or roadbed never lowers the optimum CO2 (C25/30, 17 t)."""
     res = width_penalty_check(CFG, "C25/30", 17000.0, increments=(0.3,))
     assert all(v >= res["base"] - 1e-9 for v in res.values())
 
@@ -68,7 +68,7 @@ def test_S10_c2530_lowest_and_eq3(optima):
     assert all(abs(d.w1_m - 2.6) < 1e-12 and abs(d.w2_m - 3.2) < 1e-12 for d in optima.values())
 
 
-# Table 5 (paper) with the issue's tolerances: t1 ±1 cm, t2 ±2 cm, CO2 ±3 %.  The default rule set misses the
+# Table 5 (paper) with the reproduction targets of docs/verification.md: t1 ±1 cm, t2 ±2 cm, CO2 ±3 %.  The default rule set misses the
 # roadbed thickness (and hence CO2) targets; the measured values are in the xfail reasons (strict, so a change
 # that fixes one is noticed).  See docs/static_method.md §Q2.
 _MISSES = {
@@ -90,7 +90,7 @@ def _cases():
 
 @pytest.mark.parametrize("cls, quantity", list(_cases()))
 def test_table5_reproduction(optima, cls, quantity):
-    """Paper Table 5 (17 t) with the issue-2 targets (t1 ±1 cm, t2 ±2 cm, CO2 ±3 %)."""
+    """Paper Table 5 (17 t) with the reproduction targets of docs/verification.md (t1 ±1 cm, t2 ±2 cm, CO2 ±3 %)."""
     co2, t1, t2 = TABLE5[cls]
     d = optima[cls]
     if quantity == "t1":
@@ -121,7 +121,7 @@ def test_S13_pad_stiffness_sensitivity(optima):
 
 
 def test_S24_no_panel_governing_check_drives_t1_to_scan_limit():
-    """Spec §9.3 / S24 (derived): without a check the roadbed cannot relieve (constructive minimum off), the
+    """docs/static_method.md Q1, docs/verification.md S24 (derived): without a check the roadbed cannot relieve (constructive minimum off), the
     full-bond composite optimum puts t1 at the lower end of the search."""
     cfg = CFG.updated({"static": {"panel_min_thickness": 0.0}})
     d = optimise_class(cfg, "C25/30", 17000.0)
@@ -149,7 +149,7 @@ def test_single_layer_optimisation_variant():
 
 
 def test_diagnostic_mode_reproduces_spec_9_1():
-    """Spec §9.1 (derived): roadbed takes the panel class, f_lim = 0.2485 f_ctm on the roadbed-bottom check
+    """Diagnostic mode, docs/static_method.md Q2 and docs/verification.md S20–S21 (derived): roadbed takes the panel class, f_lim = 0.2485 f_ctm on the roadbed-bottom check
     alone gives t2 = 26.0, 14.0, 9.0 cm at the published t1 (reference on a 0.5 cm grid: ±0.25 cm)."""
     over = {"static": {"load": {"g": 10.0}, "slab": {"enabled": False}, "lateral": {"enabled": False},
                        "temperature": {"acts_on": "none"}, "fatigue": {"rule": "constant", "constant": 0.2485},

@@ -6,8 +6,8 @@ References (independent of our code):
 * the same series with a Winkler foundation, w_mn = q_mn / (D π⁴ (m²/a² + n²/b²)² + k) (exact for
   a simply supported rectangle on a Winkler bed, Hetényi / T&W-K §57);
 * infinite beam on a Winkler foundation (Hetényi 1946): M_max = P/(4β), β = (k/4D)^{1/4}, hence the
-  2^{-1/4} scaling when k doubles (verification.md T8);
-* 6M/t² (verification.md T6), symmetry of a symmetric load case.
+  2^{-1/4} scaling when k doubles (docs/verification.md T8);
+* 6M/t² (docs/verification.md T6), symmetry of a symmetric load case.
 """
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ def test_plate_off_centre_point_winkler():
 
 def test_beam_on_winkler_scaling_T8():
     """Strip (ν = 0) on a Winkler bed under a line load: M_max = P/(4β) and the 2^{-1/4} scaling
-    when k doubles (Hetényi; verification T8 0.841)."""
+    when k doubles (Hetényi; docs/verification.md T8 0.841)."""
     t, L, w = 0.05, 12.0, 0.2
     D = E * t**3 / 12
     P = 1.0e4  # N per metre of width
@@ -197,7 +197,7 @@ def test_symmetric_load_gives_symmetric_field():
 
 
 def test_surface_stress_T6_and_principal():
-    """σ = 6M/t² (verification T6: 9.72 kNm/m → 1.615 MPa, 8.54 → 1.419 MPa at t = 0.19 m); the
+    """σ = 6M/t² (docs/verification.md T6: 9.72 kNm/m → 1.615 MPa, 8.54 → 1.419 MPa at t = 0.19 m); the
     principal stress of a pure-shear state is |τ|; uniaxial states return σ."""
     R = np.array([[0, 0, 0, 8.54e3, 9.72e3, 0.0]])
     s = surface_stresses(R, np.array([0.19]))

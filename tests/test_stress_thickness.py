@@ -1,7 +1,7 @@
 """Thickness study bookkeeping (slabtrack.stress.thickness; paper Fig. 12, §6, Eq. 24).
 
-References: paper §5.2 f_ctm,fl = 3.67 MPa at t1 = 0.19 m (verification T5); paper Eq. 1 with the
-Table 5 dimensions, 137.7 → 91.7 kg/m, 33.4 % for 19 → 10 cm (verification T9, S5); a synthetic
+References: paper §5.2 f_ctm,fl = 3.67 MPa at t1 = 0.19 m (docs/verification.md T5); paper Eq. 1 with the
+Table 5 dimensions, 137.7 → 91.7 kg/m, 33.4 % for 19 → 10 cm (docs/verification.md T9, S5); a synthetic
 stress curve whose crossing with Eq. 24 is known analytically.
 """
 

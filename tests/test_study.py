@@ -1,7 +1,7 @@
 """Study machinery: sweep expansion, run naming, the results store, resumption after a kill, the Dask
 path on a LocalCluster, and one basis per track design.
 
-References: the co2 task is checked against verification.md S5 (paper Eq. 1 at the Table 5 dimensions:
+References: the co2 task is checked against docs/verification.md S5 (paper Eq. 1 at the Table 5 dimensions:
 137.7 / 147.2 / 150.5 kg/m); everything else is a property of the machinery (counts of files, inodes,
 mtimes), checked with stand-in tasks defined here.
 """
@@ -182,7 +182,7 @@ def test_study_config_validation(study, field):
 
 
 def test_serial_study_results_store_and_resume(tmp_path):
-    """Eq. 1 values of verification.md S5 stored with provenance; a second run recomputes nothing."""
+    """Eq. 1 values of docs/verification.md S5 stored with provenance; a second run recomputes nothing."""
     cfg = _config([{"name": "t5", "task": "co2", "combine": "zip", "parameters": {
         "design.panel_class": ["C25/30", "C40/50", "C50/60"], "design.t1": [0.19, 0.18, 0.18],
         "design.t2": [0.26, 0.15, 0.09]}}])

@@ -1,4 +1,4 @@
-"""2D beam track models (spec dynamic_model.md §9.3 and the 2D variant of issue 4).
+"""2D beam track models (docs/verification.md, The 2D regression case; docs/modal.md, 2D track models).
 
 References: the §9.3 specification itself (636 free DOFs, seat positions, clamped ends), hand
 computation of masses and stiffnesses from the design data, static equilibrium (sum of support

@@ -1,4 +1,4 @@
-"""3D track builder (spec dynamic_model.md §2; paper Section 3, Table 1; verification.md F1–F3).
+"""3D track builder (docs/fe_model.md, Model; paper Section 3, Table 1; docs/verification.md F1–F3).
 
 References: closed forms (Timoshenko cantilever and Saint-Venant torsion through the beam–shell MPC;
 beam on elastic foundation for the static rail deflection), exact masses of the layers, the paper's
@@ -33,7 +33,7 @@ def small():
 
 
 def test_paper_data_defaults():
-    """Reference: paper Table 1 and Section 3 (verification.md F1–F3)."""
+    """Reference: paper Table 1 and Section 3 (docs/verification.md F1–F3)."""
     cfg = load_config()
     t = cfg.track
     assert (t.foundation.stiffness, t.foundation.damping) == (100e6, 82e3)
@@ -44,7 +44,7 @@ def test_paper_data_defaults():
     assert t.layout.seats_per_panel * t.layout.seat_spacing == pytest.approx(5.2)
     assert t.mesh.element_size == 0.11 and t.rail.lateral_position == 0.75
     est = estimate_track3d(cfg)
-    # spec §2.3 size estimate: about 2.3·10⁵ shell DOFs (we keep 5 DOFs/node, no drilling DOF)
+    # size estimate (docs/fe_model.md, Sizes and memory): about 2.3·10⁵ shell DOFs (we keep 5 DOFs/node, no drilling DOF)
     assert 1.7e5 < est["n_shell_dofs"] < 2.6e5
 
 
@@ -108,7 +108,7 @@ def _rail_deflection(m, x_seat):
 
 def test_static_wheel_load_vs_beam_on_elastic_foundation():
     """Reference: beam-on-elastic-foundation superposition (Hetényi) for P0 = 83.876 kN on one rail:
-    rail on smeared pads on a rigid base, Pβ/2k = 0.959 mm (spec §9.2), plus the slab (panel and
+    rail on smeared pads on a rigid base, Pβ/2k = 0.959 mm (docs/verification.md F5), plus the slab (panel and
     roadbed bending stiffnesses added, non-composite) as a beam on the Winkler bed k_f·w2 under P,
     plus its twist under P·0.75 m on the torsional bed k_f w2³/12.  The estimate ignores the
     compliance of the slab mat and the discreteness of the pads, so agreement within 10 % is expected
@@ -123,7 +123,7 @@ def test_static_wheel_load_vs_beam_on_elastic_foundation():
     k_rail = 34e6 / 0.65
     beta_r = (k_rail / (4 * 6.4e6)) ** 0.25
     w_rail = P * beta_r / (2 * k_rail)
-    assert w_rail == pytest.approx(0.959e-3, rel=1e-3)  # spec §9.2 / verification F5
+    assert w_rail == pytest.approx(0.959e-3, rel=1e-3)  # docs/verification.md F5
     EI = Ep * d.w1 * d.t1**3 / 12 + Er * d.w2 * d.t2**3 / 12
     kf = 100e6 * d.w2
     beta_s = (kf / (4 * EI)) ** 0.25
@@ -172,7 +172,7 @@ def _strip_beam_shell_beam(b, t, Lb, Ls, h):
 
 
 def test_mpc_beam_shell_cantilever_bending_and_torsion():
-    """Reference: closed forms through the beam–shell–beam MPC model (spec §2.3 rigid section):
+    """Reference: closed forms through the beam–shell–beam MPC model (rigid section, docs/fe_model.md, Constraints):
     tip deflection P(L³/3EI + L/κGA) (ν = 0: the Mindlin strip has D·b = EI and κGt·b = κGA) and
     tip twist T·L/GJ with Roark's J.  The Mindlin strip reproduces the elastic J (0.3122 vs 0.3123
     b t³ at b/t = 10), but each rigid-section edge restrains the strip's warping over ~0.2 b, which
@@ -216,7 +216,7 @@ def test_cracked_panel_override_and_inputs():
     ],
 )
 def test_bad_input_names_field(changes, field):
-    """Reference: the input contract (issue 4): oversize elements, meshes above
+    """Reference: the input contract (docs/fe_model.md): oversize elements, meshes above
     ``track.mesh.max_memory_bytes`` (8 GiB default; 0.02 m is far above) and inconsistent layouts
     raise SlabtrackInputError naming the field — before anything is assembled."""
     cfg = load_config(None, changes)

@@ -1,4 +1,4 @@
-"""Vehicle model (paper Eq. 4, Table 2) and Hertz contact (Eq. 5): verification.md V1–V6."""
+"""Vehicle model (paper Eq. 4, Table 2) and Hertz contact (Eq. 5): docs/verification.md V1–V6."""
 
 from __future__ import annotations
 
@@ -69,7 +69,7 @@ def test_v4_static_primary_deflection():
 
 
 def test_matrices_symmetric_and_statics():
-    """Spec §4 check: K, C symmetric; the rigid vehicle on fixed contacts carries its weight with
+    """Statics check (docs/dynamics.md, Model): K, C symmetric; the rigid vehicle on fixed contacts carries its weight with
     F_j = P_0 (statically determinate bogie) and the static spring compression is V4."""
     veh = build_bogie(CFG)
     assert np.allclose(veh.K, veh.K.T) and np.allclose(veh.C, veh.C.T)
@@ -114,7 +114,7 @@ def test_hertz_contact_loss_and_inverse():
 
 def test_v6_hertz_constant():
     """V6: E 210 GPa, ν 0.3, R_w 0.46, R_r 0.30 m → 94.1 (elliptical) and 93.8 (circular) GN/m^1.5
-    (closed form, Johnson 1985, 1e-2); with R_w = 0.45 the circular value is 93.3 (spec §5)."""
+    (closed form, Johnson 1985, 1e-2); with R_w = 0.45 the circular value is 93.3 (docs/dynamics.md, Model)."""
     assert hertz_constant_elliptic(210e9, 0.3, 0.46, 0.30) == pytest.approx(94.1e9, rel=1e-2)
     assert hertz_constant_circular(210e9, 0.3, 0.46, 0.30) == pytest.approx(93.8e9, rel=1e-2)
     assert hertz_constant_circular(210e9, 0.3, 0.45, 0.30) == pytest.approx(93.3e9, rel=1e-2)

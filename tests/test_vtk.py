@@ -1,4 +1,4 @@
-"""VTK export (issue 4).  References: round trip through meshio's own reader (an independent
+"""VTK export (docs/fe_model.md).  References: round trip through meshio's own reader (an independent
 parser of the written XML), the documented frame change (z down → Z up), and the point/cell counts
 of the model's ``parts``."""
 
