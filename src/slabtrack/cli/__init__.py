@@ -75,7 +75,7 @@ def _repeated_option(command: click.Command, args: list[str]) -> str | None:
     for arg in args:
         if arg == "--":
             break
-        if isinstance(ctx_cmd, click.Group) and not arg.startswith("-"):
+        if hasattr(ctx_cmd, "commands") and not arg.startswith("-"):
             sub = ctx_cmd.commands.get(arg)
             if sub is not None:
                 ctx_cmd, seen = sub, set()
@@ -96,7 +96,7 @@ def _missing_message(err: click.exceptions.MissingParameter) -> str:
     param = err.param
     if param is None:
         return err.format_message()
-    if isinstance(param, click.Argument):
+    if getattr(param, "param_type_name", "") == "argument":
         name = (param.metavar or param.name or "argument").upper()
         return f"{name}: missing argument; pass {name}"
     flag = param.opts[0]
@@ -120,8 +120,19 @@ def main(argv: list[str] | None = None) -> int:
 _failed = [False]
 
 
+_command: list[click.Command] = []
+
+
+def _click_command() -> click.Command:
+    """The click command of ``app``, built once per process (typer rebuilds it from the signatures
+    on every call, ≈ 0.1–0.3 s)."""
+    if not _command:
+        _command.append(typer.main.get_command(app))
+    return _command[0]
+
+
 def _main(argv: list[str] | None) -> int:
-    command = typer.main.get_command(app)
+    command = _click_command()
     args = list(sys.argv[1:] if argv is None else argv)
     if not args:
         args = ["--help"]

@@ -104,6 +104,7 @@ def register(app: typer.Typer) -> None:
         except SlabtrackInputError as err:
             raise SlabtrackInputError("--time-step" if time_step is not None else err.field, err.message) from None
         sim = cfg.simulation
+        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
         check_output_dir(out, "--out")
         check_cache_dir(cfg)
         with progress_bar("modal basis", None):
@@ -192,6 +193,7 @@ def register(app: typer.Typer) -> None:
                                       f"(more than {MAX_PASSAGES}); pass --yes to run them")
         cfg = config_from_options(config)
         check_time_step(cfg)
+        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
         check_output_dir(out, "--out")
         check_cache_dir(cfg)
         tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,

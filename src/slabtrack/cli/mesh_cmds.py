@@ -69,6 +69,7 @@ def register(app: typer.Typer) -> None:
             design={"panel_class": panel_class, "t1": t1, "t2": t2},
             track={"mesh": {"element_size": element_size}} if element_size is not None else None,
         )
+        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
         check_output_dir(out, "--out")
         status("export-vtk: building the 3D track model")
         model = build_track3d(cfg)

@@ -70,6 +70,7 @@ def register(app: typer.Typer) -> None:
 
         if panel_state not in PANEL_STATES:
             raise SlabtrackInputError("--panel-state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
+        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
         check_output_dir(out, "--out")
         check_cache_dir(cfg)
         with progress_bar("stress: modal basis and passage", None):
@@ -124,6 +125,7 @@ def register(app: typer.Typer) -> None:
         t0 = time.perf_counter()
         cfg = config_from_options(config, stress={"study_element_size": element_size})
         n = len(cfg.stress.thicknesses) * len(cfg.stress.bed_moduli)
+        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
         check_output_dir(out, "--out")
         check_cache_dir(cfg)
         with progress_bar("thickness study", n) as adv:

@@ -46,12 +46,14 @@ def _build_model(cfg: Any, model: str, regression: bool = False) -> Any:
 
 
 def _config(config: Path | None, panel_class, t1, t2, element_size, fmax) -> Any:
-    return config_from_options(
+    cfg = config_from_options(
         config,
         design={"panel_class": panel_class, "t1": t1, "t2": t2},
         track={"mesh": {"element_size": element_size}} if element_size is not None else None,
         modal={"fmax": fmax},
     )
+    cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
+    return cfg
 
 
 def _regression_conflicts(regression: bool, model: str | None, **given: Any) -> None:

@@ -175,9 +175,11 @@ def _check_typical(model: BaseModel, prefix: str, warn: bool = True) -> None:
 
 # ------------------------------------------------------------------------------------ validation
 def _number_kind(annotation: Any) -> str | None:
-    """'number' if the annotation is int/float (optionally | None), 'model' for a StrictModel."""
+    """'number' if the annotation is int/float (optionally | None), 'bool', 'model' for a StrictModel."""
     if annotation in (int, float):
         return "number"
+    if annotation is bool:
+        return "bool"
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return "model"
     origin = typing.get_origin(annotation)
@@ -189,7 +191,8 @@ def _number_kind(annotation: Any) -> str | None:
 
 
 def _prescan(cls: type[BaseModel], data: Any, prefix: str) -> None:
-    """Reject what pydantic's lax mode would coerce silently: a bool given for a number."""
+    """Reject what pydantic's lax mode would coerce silently: a bool or a string given for a number,
+    anything but true/false for a bool."""
     if not isinstance(data, dict):
         return
     for key, value in data.items():
@@ -200,6 +203,10 @@ def _prescan(cls: type[BaseModel], data: Any, prefix: str) -> None:
         path = f"{prefix}.{key}" if prefix else key
         if kind == "number" and isinstance(value, bool):
             raise SlabtrackInputError(path, f"must be a number, got {str(value).lower()}")
+        if kind == "number" and isinstance(value, str):
+            raise SlabtrackInputError(path, f"must be a number, got the string {_describe_input(value)}")
+        if kind == "bool" and value is not None and not isinstance(value, bool):
+            raise SlabtrackInputError(path, f"must be true or false, got {_describe_input(value)}")
         if kind == "model":
             sub = field.annotation
             if typing.get_origin(sub) in (typing.Union, types.UnionType):
@@ -228,6 +235,8 @@ def validation_error_to_input_error(err: ValidationError, prefix: str = "") -> S
         msg = "required key is missing"
     else:
         msg = first.get("msg", "invalid value")
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, "):]
         if "input" in first:
             msg = f"{msg} (got {_describe_input(first['input'])})"
     return SlabtrackInputError(field, msg)

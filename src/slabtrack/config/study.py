@@ -79,7 +79,7 @@ class SweepConfig(StrictModel):
                 raise ValueError(f"parameter {path!r} has an empty value list")
         return v
 
-    @field_validator("options", "parameters")
+    @field_validator("options")
     @classmethod
     def _finite(cls, v: dict[str, Any]) -> dict[str, Any]:
         stack: list[Any] = [v]
