@@ -49,6 +49,17 @@ class _Bar:
             self._advance = None
 
 
+def _check_free(out: Path, wait: bool) -> None:
+    """Fail at once (before any progress output) if another process writes to ``out``."""
+    from slabtrack.study.store import FolderLock
+
+    holder = None if wait else FolderLock.holder(out)
+    if holder is not None:
+        who = f"PID {holder.get('pid', '?')} on {holder.get('host', '?')} since {holder.get('started', '?')}"
+        raise SlabtrackInputError("--out", f"{out} is in use by another slabtrack process ({who}); "
+                                  "wait for it to finish or pass --wait")
+
+
 def _executor(serial: bool, scheduler: str | None) -> str | None:
     if serial and scheduler is not None:
         raise conflict("--serial", "--scheduler", "one runs in this process, the other on a cluster")
@@ -94,6 +105,7 @@ def register(app: typer.Typer) -> None:
             check_scheduler_address(cfg.study.scheduler_address, "study.scheduler_address")
         if any(r.task in ("simulate", "stress") for r in runs):
             check_cache_dir(cfg)
+        _check_free(target, wait)
         status(f"study: {len(runs)} runs into {target}")
         bar = _Bar(f"study ({len(runs)} runs)")
         try:
@@ -189,6 +201,7 @@ def register(app: typer.Typer) -> None:
         cfg = load_config(config)
         check_output_dir(out, "--out")
         check_cache_dir(cfg)
+        _check_free(out, wait)
         status(f"reproduce{' --quick' if quick else ''}: writing to {out}")
         bar = _Bar("reproduce: runs")
         with FolderLock(out, wait=wait):

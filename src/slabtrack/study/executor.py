@@ -200,6 +200,7 @@ def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client
 
     (out / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(out / RUNS_FOLDER)
+    remove_stale_temporaries(out)  # a manifest write killed half-way
     t0 = time.perf_counter()
     result = StudyResult(out_dir=out, runs=list(runs))
     recorded = previous_checksums(out)

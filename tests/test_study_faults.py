@@ -1,0 +1,248 @@
+"""Fault tests of the results store (docs/user_guide.md, "The results store"): a study killed with
+SIGKILL during a run, during a netCDF write and during the manifest write resumes with 0 runs lost,
+0 corrupt files accepted and the finished files untouched (same inode and mtime); a truncated finished
+file is recomputed; a second study on the same folder refuses at once while the first completes.
+
+Independent reference: the file system itself (inode/mtime of the files, the netCDF library's own
+reading of every file), not our manifest.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from slabtrack.cli import main
+from slabtrack.io.results import verify_netcdf
+from slabtrack.study import RUNS_FOLDER
+from slabtrack.study.store import LOCK_FILE, MANIFEST, manifest_status
+
+TESTS_DIR = Path(__file__).parent
+N_RUNS = 5
+
+
+def slow_task(config, delay: float = 0.0):
+    """A run that takes ``delay`` s; its value is a closed form of the input (t1 + t2)."""
+    time.sleep(delay)
+    return {"value": config.design.t1 + config.design.t2}
+
+
+def _install_fault() -> None:
+    """In the study subprocess (``SLABTRACK_TEST_FAULT``): stop inside the chosen write, after
+    writing half of it, and tell the test through a marker file, so that it kills us right there."""
+    fault = os.environ.get("SLABTRACK_TEST_FAULT")
+    marker = os.environ.get("SLABTRACK_TEST_MARKER")
+    if not fault or not marker:
+        return
+    count = {"n": 0}
+
+    def stall(path: Path) -> None:
+        data = Path(path).read_bytes()
+        Path(path).write_bytes(data[: len(data) // 2])  # a half-written temporary
+        Path(marker).write_text(str(path))
+        time.sleep(60)
+
+    if fault == "netcdf":
+        import xarray as xr
+
+        original = xr.Dataset.to_netcdf
+
+        def to_netcdf(self, path=None, *args, **kwargs):
+            out = original(self, path, *args, **kwargs)
+            count["n"] += 1
+            if count["n"] == 3:  # the third run file
+                stall(path)
+            return out
+
+        xr.Dataset.to_netcdf = to_netcdf
+    elif fault == "manifest":
+        import slabtrack.io.atomic as atomic
+        import slabtrack.study.store as store
+
+        original_write = atomic.write_atomic
+
+        def write_text(target, text):
+            def writer(p):
+                p.write_text(text, encoding="utf-8")
+                count["n"] += 1
+                if count["n"] == 2 and Path(target).name == MANIFEST:  # the final manifest
+                    stall(p)
+            return original_write(target, writer)
+
+        store.write_text_atomic = write_text
+
+
+_install_fault()
+
+
+def _config(tmp_path: Path, delay: float) -> Path:
+    p = tmp_path / "study.toml"
+    t1 = ", ".join(f"{0.10 + 0.01 * i:.2f}" for i in range(N_RUNS))
+    p.write_text("[[study.sweeps]]\nname = 'f'\ntask = 'test_study_faults:slow_task'\n"
+                 f"parameters = {{ 'design.t1' = [{t1}] }}\noptions = {{ delay = {delay} }}\n")
+    return p
+
+
+def _cmd(cfg: Path, out: Path) -> list[str]:
+    exe = Path(sys.executable).with_name("slabtrack")
+    return [str(exe), "study", "--config", str(cfg), "--out", str(out), "--serial", "--json",
+            "--allow-plugin-tasks"]
+
+
+def _env(**extra: str) -> dict[str, str]:
+    path = os.pathsep.join([str(TESTS_DIR), *sys.path])
+    return {**os.environ, "PYTHONPATH": path, **extra}
+
+
+def _files(out: Path) -> dict[str, tuple[int, int]]:
+    return {p.name: (p.stat().st_ino, p.stat().st_mtime_ns) for p in (out / RUNS_FOLDER).glob("*.nc")}
+
+
+def _kill_when(proc: subprocess.Popen, ready, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if ready():
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the study ended before the fault"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def _resume_and_check(cfg: Path, out: Path, before: dict[str, tuple[int, int]], capsys) -> dict:
+    assert manifest_status(out) in ("interrupted", None)  # the killed study left no "running"
+    assert main(["study", "--config", str(cfg), "--out", str(out), "--serial", "--json",
+                 "--allow-plugin-tasks"]) == 0
+    cap = capsys.readouterr()
+    summary = json.loads(cap.out)
+    after = _files(out)
+    assert len(after) == N_RUNS and summary["n_failed"] == 0                       # 0 runs lost
+    assert all(verify_netcdf(out / RUNS_FOLDER / n) is None for n in after)          # 0 corrupt accepted
+    assert {n: after[n] for n in before} == before                                   # finished untouched
+    assert summary["n_skipped"] == len(before)
+    assert not list((out / RUNS_FOLDER).glob(".*.tmp"))                               # no temporaries left
+    doc = json.loads((out / MANIFEST).read_text())
+    assert doc["status"] == "complete" and all(r["sha256"] for r in doc["runs"])
+    return {"summary": summary, "stderr": cap.err}
+
+
+def test_sigkill_during_a_run_resumes(tmp_path, capsys):
+    cfg, out = _config(tmp_path, 0.4), tmp_path / "out"
+    proc = subprocess.Popen(_cmd(cfg, out), env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _kill_when(proc, lambda: (out / RUNS_FOLDER).is_dir() and len(_files(out)) >= 2)
+    before = _files(out)
+    assert 2 <= len(before) < N_RUNS
+    assert manifest_status(out) == "interrupted"
+    res = _resume_and_check(cfg, out, before, capsys)
+    assert "stale lock" in res["stderr"]  # the dead writer's lock was taken over, with a warning
+
+
+@pytest.mark.parametrize("fault", ["netcdf", "manifest"])
+def test_sigkill_during_a_write_resumes(tmp_path, capsys, fault):
+    cfg, out = _config(tmp_path, 0.0), tmp_path / "out"
+    marker = tmp_path / "marker"
+    proc = subprocess.Popen(_cmd(cfg, out), env=_env(SLABTRACK_TEST_FAULT=fault, SLABTRACK_TEST_MARKER=str(marker)),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _kill_when(proc, marker.exists)
+    half_written = Path(marker.read_text())
+    assert half_written.name.startswith(".") and half_written.name.endswith(".tmp")  # never the target
+    before = _files(out)
+    assert len(before) == (2 if fault == "netcdf" else N_RUNS)
+    _resume_and_check(cfg, out, before, capsys)
+    assert not half_written.exists()
+
+
+def test_truncated_finished_file_is_listed_corrupt_and_recomputed(tmp_path, capsys):
+    cfg, out = _config(tmp_path, 0.0), tmp_path / "out"
+    args = ["study", "--config", str(cfg), "--out", str(out), "--serial", "--json", "--allow-plugin-tasks"]
+    assert main(args) == 0
+    capsys.readouterr()
+    files = sorted((out / RUNS_FOLDER).glob("*.nc"))
+    victim, garbage, empty = files[0], files[1], files[2]
+    victim.write_bytes(victim.read_bytes()[:200])
+    garbage.write_bytes(os.urandom(garbage.stat().st_size))
+    empty.write_bytes(b"")
+    before = {k: v for k, v in _files(out).items() if k not in {victim.name, garbage.name, empty.name}}
+    # results: the corrupt runs are listed as such, one warning line, exit 0; --strict: exit 2
+    assert main(["results", str(out), "--json"]) == 0
+    cap = capsys.readouterr()
+    rows = json.loads(cap.out)
+    assert sorted(r["name"] for r in rows if r["status"] == "corrupt") == sorted(
+        p.stem for p in (victim, garbage, empty))
+    assert [ln for ln in cap.err.splitlines() if ln.startswith("warning:")] == cap.err.strip().splitlines()
+    assert len(cap.err.strip().splitlines()) == 1
+    assert main(["results", str(out), "--strict"]) == 2
+    assert capsys.readouterr().err.startswith("error: DIR")
+    # study: the three are recomputed (and said so), the others untouched
+    assert main(args) == 0
+    cap = capsys.readouterr()
+    summary = json.loads(cap.out)
+    assert sorted(summary["recomputed_corrupt"]) == sorted(p.stem for p in (victim, garbage, empty))
+    assert summary["n_computed"] == 3 and summary["n_skipped"] == N_RUNS - 3
+    assert {k: v for k, v in _files(out).items() if k in before} == before
+    assert all(verify_netcdf(p) is None for p in files)
+
+
+def test_damaged_attributes_are_corrupt(tmp_path, capsys):
+    """A run file whose params_json attribute is damaged: listed as corrupt, not a crash."""
+    import xarray as xr
+
+    cfg, out = _config(tmp_path, 0.0), tmp_path / "out"
+    assert main(["study", "--config", str(cfg), "--out", str(out), "--serial", "--json", "--allow-plugin-tasks"]) == 0
+    capsys.readouterr()
+    f = sorted((out / RUNS_FOLDER).glob("*.nc"))[0]
+    with xr.open_dataset(f) as ds:
+        ds = ds.load()
+    ds.attrs["params_json"] = "{not json"
+    ds.to_netcdf(f)
+    assert main(["results", str(out), "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["status"] for r in rows].count("corrupt") == 1
+
+
+def test_second_study_on_the_same_folder_refuses_and_the_first_completes(tmp_path, capsys):
+    cfg, out = _config(tmp_path, 0.3), tmp_path / "out"
+    proc = subprocess.Popen(_cmd(cfg, out), env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not ((out / LOCK_FILE).exists() and (out / LOCK_FILE).read_text()):
+            time.sleep(0.02)
+        t0 = time.monotonic()
+        code = main(["study", "--config", str(cfg), "--out", str(out), "--serial", "--allow-plugin-tasks"])
+        err = capsys.readouterr().err
+        assert code == 2 and time.monotonic() - t0 < 5                     # refuses at once
+        assert err.startswith("error: --out:") and f"PID {proc.pid}" in err and "--wait" in err
+        stdout, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0
+    first = json.loads(stdout)
+    assert first["n_failed"] == 0 and first["n_computed"] == N_RUNS         # no run of the first failed
+    assert manifest_status(out) == "complete"
+    # --wait: a second study waits for the first instead, then finds everything done
+    proc = subprocess.Popen(_cmd(cfg, tmp_path / "out2"), env=_env(), stdout=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        lock = tmp_path / "out2" / LOCK_FILE
+        while time.monotonic() < deadline and not (lock.exists() and lock.read_text()):
+            time.sleep(0.02)
+        assert main(["study", "--config", str(cfg), "--out", str(tmp_path / "out2"), "--serial", "--json",
+                     "--allow-plugin-tasks", "--wait"]) == 0
+        second = json.loads(capsys.readouterr().out)
+        proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert second["n_skipped"] == N_RUNS and second["n_computed"] == 0
