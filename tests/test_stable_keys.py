@@ -1,0 +1,82 @@
+"""Stable keys: run keys and modal-cache keys hash the effective values that change the numbers.
+
+* Reference: the keys of the default config computed by the release before the validation layer
+  (commit 7b2d57c).  Stored runs and cached bases of users stay valid only if these do not move, so
+  the literal values are the specification here (a change must be deliberate and documented).
+* A field added later whose default reproduces the old behaviour declares it
+  (``json_schema_extra={"key_neutral": value}``, docs/config_reference.md) and leaves the keys alone;
+  a non-neutral value, or a default changed away from the neutral value, changes them.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from slabtrack.config import SlabtrackConfig
+from slabtrack.config.design import SlabTrackDesign
+from slabtrack.study import make_run
+from slabtrack.study.spec import content_hash, hashable_config
+
+#: Keys of the default config at commit 7b2d57c (before this layer existed).
+REFERENCE_KEYS = {
+    "co2": "e9fe92dbaf",
+    "simulate": "050eec266f",
+    "modal2d": "694b41ea6017a83a603760be0a4f3a27d954f6cc",
+}
+
+
+def test_default_keys_unchanged_since_the_previous_release():
+    from slabtrack.fe.track2d import build_track2d
+    from slabtrack.modal.cache import cache_key
+
+    cfg = SlabtrackConfig()
+    assert make_run(cfg, "s", "co2").key == REFERENCE_KEYS["co2"]
+    sim = make_run(cfg, "s", "simulate", {"simulation.seed": 3, "irregularity.track_class": "B"},
+                   {"panel_state": "uncracked"})
+    assert sim.key == REFERENCE_KEYS["simulate"]
+    assert cache_key(build_track2d(cfg), {"fmax": 1000.0}) == REFERENCE_KEYS["modal2d"]
+
+
+class _DesignWithNeutral(SlabTrackDesign):
+    """The design section as if a field had been added later, whose default keeps the old numbers."""
+
+    new_factor: float = Field(default=1.0, gt=0, json_schema_extra={"key_neutral": 1.0})
+
+
+class _DesignWithChangedDefault(SlabTrackDesign):
+    """The same field after its default was changed to one that changes the numbers."""
+
+    new_factor: float = Field(default=1.3, gt=0, json_schema_extra={"key_neutral": 1.0})
+
+
+def _key(design_dump: dict) -> str:
+    dump = SlabtrackConfig().model_dump(mode="json")
+    dump["design"] = design_dump
+    return content_hash({"task": "co2", "options": {}, "config": hashable_config(dump)})
+
+
+def test_new_field_at_its_neutral_default_keeps_the_key():
+    old = SlabTrackDesign().model_dump(mode="json")
+    new = _DesignWithNeutral().model_dump(mode="json")
+    assert new == old and _key(new) == REFERENCE_KEYS["co2"]
+    # the round trip keeps the value (the dump leaves out only what the default restores)
+    assert _DesignWithNeutral.model_validate(new).new_factor == 1.0
+
+
+def test_non_neutral_value_or_changed_default_changes_the_key():
+    changed = _DesignWithNeutral(new_factor=1.2).model_dump(mode="json")
+    assert changed["new_factor"] == 1.2 and _key(changed) != REFERENCE_KEYS["co2"]
+    moved = _DesignWithChangedDefault().model_dump(mode="json")
+    assert moved["new_factor"] == 1.3 and _key(moved) != REFERENCE_KEYS["co2"]
+    # a neutral value that is no longer the default is written out, so a reload keeps it
+    explicit = _DesignWithChangedDefault(new_factor=1.0).model_dump(mode="json")
+    assert explicit["new_factor"] == 1.0
+    assert _DesignWithChangedDefault.model_validate(explicit).new_factor == 1.0
+
+
+def test_execution_only_fields_and_the_study_section_do_not_enter_run_keys(tmp_path):
+    cfg = SlabtrackConfig()
+    moved = cfg.updated({"modal": {"cache_dir": str(tmp_path), "workers": 1},
+                         "study": {"n_workers": 7, "max_runs": 10}})
+    assert make_run(moved, "s", "co2").key == REFERENCE_KEYS["co2"]
+    assert make_run(cfg.updated({"design": {"t1": 0.2}}), "s", "co2").key != REFERENCE_KEYS["co2"]
