@@ -3,8 +3,9 @@
     .venv/bin/python docs/gen_config_reference.py          # writes docs/config_reference.md
     .venv/bin/python docs/gen_config_reference.py --check  # exit 1 if the file is out of date
 
-One table per config section (nested models get their own heading), with type, default and the
-field's description (units and [assumption] tags come from the descriptions).
+One table per config section (nested models get their own heading), with type, default, the hard
+limits and typical range declared on the field, and its description (units and [assumption] tags come
+from the descriptions).
 """
 
 from __future__ import annotations
@@ -58,6 +59,24 @@ def _default(field: Any, instance: BaseModel | None, name: str) -> str:
     return f"`{text}`".replace("|", "\\|")
 
 
+def _range(field: Any) -> str:
+    """Hard limits (errors) and the typical range (a warning outside it) of a field."""
+    parts = []
+    for m in field.metadata:
+        for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
+            if hasattr(m, attr) and getattr(m, attr) is not None:
+                parts.append(f"{sym} {getattr(m, attr):g}")
+    extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
+    for key, sym in (("items_gt", "entries >"), ("items_ge", "entries ≥")):
+        if key in extra:
+            parts.append(f"{sym} {extra[key]:g}")
+    text = ", ".join(parts)
+    if "typical" in extra:
+        lo, hi = extra["typical"]
+        text += ("; " if text else "") + f"typical {lo:g}–{hi:g}"
+    return text
+
+
 def section_docs(model: type[BaseModel], path: str, out: list[str], instance: BaseModel | None = None) -> None:
     """One table for ``model``; defaults are read from ``instance`` (the default config) when given."""
     doc = (model.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
@@ -69,12 +88,13 @@ def section_docs(model: type[BaseModel], path: str, out: list[str], instance: Ba
             nested.append((name, sub))
             continue
         desc = (field.description or "").replace("|", "\\|").replace("\n", " ")
-        rows.append(f"| `{name}` | {_type_name(field.annotation)} | {_default(field, instance, name)} | {desc} |")
+        rows.append(f"| `{name}` | {_type_name(field.annotation)} | {_default(field, instance, name)} | "
+                    f"{_range(field)} | {desc} |")
     out.append(f"\n## `[{path}]`\n")
     if doc:
         out.append(doc + "\n")
     if rows:
-        out += ["| key | type | default | description |", "|---|---|---|---|", *rows]
+        out += ["| key | type | default | range | description |", "|---|---|---|---|---|", *rows]
     for name, sub in nested:
         section_docs(sub, f"{path}.{name}", out, getattr(instance, name) if instance is not None else None)
 
@@ -87,6 +107,16 @@ def render() -> str:
         "All quantities are SI (N, m, s, Pa, kg) unless the key or description says otherwise; unknown keys",
         "are rejected and every value is range-checked (errors name the dotted field).",
         "Load a file with `--config FILE`; any key not given keeps its default.",
+        "",
+        "**Validation.** Every number must be finite (`nan`, `inf` are rejected; a field meaning \"no limit\"",
+        "takes no value instead), a number is never given as a string or `true`/`false`, and the *range* column",
+        "gives the hard limits (outside them: `error: <field>: …`, exit code 2) and the *typical* range",
+        "(outside it: one line `warning: <field>: …` on stderr, silenced by `slabtrack --quiet`). A config file",
+        "may be at most 10 MiB, UTF-8 (a byte-order mark is accepted) and nested at most 32 levels.",
+        "",
+        "**Fields added later** declare the value that reproduces the earlier behaviour",
+        "(`json_schema_extra={\"key_neutral\": value}` in the schema): while a field has that value (and it is",
+        "its default) it is left out of the keys of stored runs and cached modal bases, which stay valid.",
     ]
     defaults = SlabtrackConfig()
     for name, field in SlabtrackConfig.model_fields.items():

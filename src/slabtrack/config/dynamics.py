@@ -16,7 +16,7 @@ class VehicleConfig(StrictModel):
     wheelset_mass: float = Field(default=1800.0, gt=0, description="M_w, kg", le=1e5, json_schema_extra={"typical": [300, 5000]})
     car_body_mass: float = Field(default=28000.0, ge=0, description="M_0 (half car body), kg", le=1e6, json_schema_extra={"typical": [5000, 60000]})
     axle_load: float | None = Field(
-        default=None, gt=0, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it",
+        default=None, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it",
         ge=100, le=1e6, json_schema_extra={"typical": [5000, 40000]},
     )
     bogie_roll_inertia: float = Field(default=1700.0, gt=0, description="J_br, kg·m²")
