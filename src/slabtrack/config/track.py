@@ -56,7 +56,7 @@ class LayoutConfig(StrictModel):
 
 
 class MeshConfig(StrictModel):
-    element_size: float = Field(default=0.11, gt=0, description="target shell element size, m", le=5, json_schema_extra={"typical": [0.03, 0.5]})
+    element_size: float = Field(default=0.11, gt=0, description="target shell element size, m", le=100, json_schema_extra={"typical": [0.03, 0.5]})
     rail_elements_per_bay: int = Field(default=4, ge=1, description="rail elements between two seats", le=100)
     max_memory_bytes: float = Field(default=8 * 2**30, gt=0, description="refuse meshes estimated above this")
 
