@@ -142,6 +142,38 @@ def analyse(rows: list[dict], n_small: int = 5, n_draws: int = 4000) -> dict:
     return report
 
 
+def tables_6_7_criterion(rows: list[dict], study_runs_csv: Path, n_small: int = 5, scaling: str = "psd") -> list[dict]:
+    """Per cell of Tables 6–7: the 5-realisation std/mean of a ``contact-study`` run (its
+    ``contact_study_runs.csv``), ours/paper, and the 90 % range of the ratio of two independent
+    5-realisation estimates from the large sample of the same cell (psd rows of this benchmark; a
+    cracked cell without its own large sample uses the uncracked one of its class and speed)."""
+    from slabtrack import statistics as st
+    from slabtrack.dynamics.contact_study import PAPER_TABLES_6_7, read_contact_study
+
+    out = []
+    for g in read_contact_study(study_runs_csv).groups():
+        key = (g["speed_kmh"], g["track_class"])
+        big = [r["max_ratio"] for r in rows if r["scaling"] == scaling and (r["speed_kmh"], r["track_class"]) == key
+               and r["panel_state"] == g["panel_state"]]
+        src = g["panel_state"]
+        if len(big) < 2 * n_small:
+            big = [r["max_ratio"] for r in rows if r["scaling"] == scaling and (r["speed_kmh"], r["track_class"]) == key
+                   and r["panel_state"] == "uncracked"]
+            src = "uncracked"
+        paper = PAPER_TABLES_6_7[(int(round(g["speed_kmh"])), g["panel_state"])][g["track_class"]]
+        ratio = g["std_over_mean"] / paper
+        if len(big) >= 2 * n_small:
+            lo, hi = st.ratio_range_from_sample(big, n=n_small)
+            large = st.std_over_mean(big)
+        else:
+            (lo, hi), large, src = st.ratio_of_two_estimates_range(n_small), float("nan"), "Gumbel pivot"
+        out.append({"speed_kmh": g["speed_kmh"], "panel_state": g["panel_state"], "track_class": g["track_class"],
+                    "ours_5": g["std_over_mean"], "ours_5_ci90": g["std_over_mean_ci90"], "paper": paper,
+                    "ratio": ratio, "range90": [lo, hi], "range_from": src, "large_sample": large,
+                    "n_large": len(big), "inside": bool(lo <= ratio <= hi), "within_30pct": bool(abs(ratio - 1) <= 0.3)})
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=50)
@@ -150,13 +182,22 @@ def main() -> None:
     ap.add_argument("--states", default="uncracked", help="panel states, comma-separated")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT)
     ap.add_argument("--analyse-only", action="store_true")
+    ap.add_argument("--contact-study", type=Path, default=None,
+                    help="contact_study_runs.csv of a 5-realisation study: print the Tables 6–7 criterion")
+    ap.add_argument("--scaling", default="psd", help="large-sample rows of this mode for --contact-study")
     args = ap.parse_args()
     cells = [(float(c.split(":")[0]), c.split(":")[1]) for c in args.cells.split(",")]
     if not args.analyse_only:
         t0 = time.perf_counter()
         run(cells, args.modes.split(","), args.seeds, args.out, tuple(args.states.split(",")))
         print(f"passages done in {time.perf_counter() - t0:.0f} s")
-    print(json.dumps(analyse(load(args.out)), indent=1))
+    rows = load(args.out)
+    if args.contact_study is not None:
+        crit = tables_6_7_criterion(rows, args.contact_study, scaling=args.scaling)
+        print(json.dumps({"tables_6_7": crit, "inside": sum(c["inside"] for c in crit),
+                          "within_30pct": sum(c["within_30pct"] for c in crit), "cells": len(crit)}, indent=1))
+        return
+    print(json.dumps(analyse(rows), indent=1))
 
 
 if __name__ == "__main__":

@@ -33,7 +33,8 @@ TINY = {"track": {"layout": {"n_seats": 12, "seats_per_panel": 4, "shell_panels"
 def _passage(cfg, model, basis):
     veh = build_bogie(cfg.vehicle)
     geo = RunGeometry(speed=250 / 3.6, x_start=1.5, duration=0.04, time_step=2e-5, eta_stride=5)
-    irr = generate(cfg.irregularity, seed=1, track_class="C", speed=geo.speed, n_rails=2, scale_range=(0.0, 7.8))
+    irr = generate(cfg.irregularity, seed=1, track_class="C", speed=geo.speed, n_rails=2, scale_range=(0.0, 7.8),
+                   scaling="sample")  # the profile this test was designed with
     return simulate_modal(basis, veh, irr, geo, rail_EI=cfg.track.rail.EI, rail_kappa_GA=cfg.track.rail.kappa_GA,
                           rail_y=[r.y for r in model.rails], backend="numpy")
 
