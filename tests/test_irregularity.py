@@ -260,3 +260,19 @@ def test_new_fields_leave_the_dump_unchanged_at_their_neutral_values():
     assert "evaluation" not in d["simulation"] and "type" not in d["vehicle"] and "base" not in d["track"]
     d2 = load_config(overrides={"simulation": {"evaluation": "whole"}}).model_dump(mode="json")
     assert d2["simulation"]["evaluation"] == "whole"
+
+
+def test_measured_profile_netcdf(tmp_path):
+    """The netCDF form (variables x_m, left_m, right_m) reads like the CSV (same values, 1e-12)."""
+    import xarray as xr
+
+    x = np.arange(0.0, 90.0, 0.05)
+    left, right = 1e-3 * np.sin(2 * np.pi * x / 8.0), 0.5e-3 * np.cos(2 * np.pi * x / 5.0)
+    xr.Dataset({"x_m": ("i", x), "left_m": ("i", left), "right_m": ("i", right)}).to_netcdf(tmp_path / "p.nc")
+    write_profile_csv(tmp_path / "p.csv", x, left, right)
+    cfg = IrregularityConfig(file_bandpass=False)
+    a, _ = read_profile_file(tmp_path / "p.nc", cfg, x_range=(0.0, 78.0), n_rails=2)
+    b, _ = read_profile_file(tmp_path / "p.csv", cfg, x_range=(0.0, 78.0), n_rails=2)
+    xs = np.linspace(1.0, 77.0, 301)
+    for ra, rb in zip(a, b, strict=True):
+        assert ra(xs) == pytest.approx(rb(xs), abs=1e-12)
