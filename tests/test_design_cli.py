@@ -6,11 +6,11 @@ from __future__ import annotations
 import json
 
 import pytest
-from test_design import surrogate
 
 from slabtrack.cli import main
 from slabtrack.design import optimise
 from slabtrack.design.evaluate import FunctionEvaluator
+from test_design import surrogate
 
 CONTRACT = {"concrete_class", "t1_m", "t2_m", "w1_m", "w2_m", "bar_diameter_m", "bar_spacing_m",
             "co2_concrete_kg_per_m", "co2_steel_kg_per_m", "co2_total_kg_per_m", "governing", "margins",
