@@ -7,7 +7,10 @@ import pytest
 
 from slabtrack.config import load_config
 
-TINY = {"stress": {"study_element_size": 0.52, "study_n_seats": 24, "study_shell_panels": 1}}
+#: coarse shells and a short track; a thin cover and φ6 bars so that the reinforcement fits down to
+#: t1 = 4.5 cm and the dynamic stress, not the detailing, sets the thickness
+TINY = {"stress": {"study_element_size": 0.52, "study_n_seats": 24, "study_shell_panels": 1},
+        "design": {"reinforcement": {"cover": 0.010}}}
 
 
 @pytest.mark.slow
@@ -26,11 +29,12 @@ def test_design_matches_thickness_study_crack_initiation(tmp_path):
         "dynamic_design": {"constraints": ["dynamic_uncracked"], "concrete_classes": ["C25/30"], "realisations": 1,
                            "fractile_factor": 0.0, "temperature": False, "track_classes": ["C"],
                            "speeds_kmh": [250.0], "bed_moduli": [100e6], "t2_values": [0.26], "dynamic_only": False,
-                           "verify": False, "t1_min": 0.06, "t1_max": 0.20, "bar_diameters": [0.006]}})
+                           "verify": False, "t1_min": 0.04, "t1_max": 0.20, "bar_diameters": [0.006]}})
     ev = StudyEvaluator(cfg, tmp_path / "evaluations", quick=True)
     res = run_design(cfg, tmp_path, quick=True, evaluator=ev)
     best = res.classes[0].best
     assert best is not None and best.governing == "dynamic_uncracked"
+    assert res.classes[0].search.boundaries[0.26].lower_bound_t1 < best.t1  # the dynamic check binds
     t1 = best.t1
     step = cfg.dynamic_design.t1_step
     study = thickness_study(cfg.updated({"stress": {"thicknesses": [round(t1 - step, 4), round(t1, 4)],
@@ -39,4 +43,5 @@ def test_design_matches_thickness_study_crack_initiation(tmp_path):
     assert abs(t1 - study.crack_initiation_t1_m) <= 0.005
     # the design's stress at its optimum is the thickness study's (same model, seed, bed modulus)
     rec = [r for r in study.records if abs(r["t1_m"] - t1) < 1e-9][0]
-    assert best.info["demand"]["panel_sigma1_Pa"] == pytest.approx(rec["max_principal_stress_Pa"], rel=1e-9)
+    # (float32 superposition: equal to its rounding, whatever the BLAS threading)
+    assert best.info["demand"]["panel_sigma1_Pa"] == pytest.approx(rec["max_principal_stress_Pa"], rel=1e-5)
