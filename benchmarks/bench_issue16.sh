@@ -7,7 +7,7 @@ set -u
 OLD=${OLD:-/tmp/old-i16}; NEW=${NEW:-/work/wt/i16}; OUT=${OUT:-/tmp/i16b/run}
 PY=/work/main/.venv/bin/python
 mkdir -p "$OUT"
-STEPS=${*:-"gemm old_modes new_modes old_stress new_stress maxima"}
+STEPS=${*:-"gemm new_stress new_modes maxima reuse old_stress"}
 run() {  # label tree cache -- args
   local label=$1 tree=$2 cache=$3; shift 3
   SLABTRACK_CACHE_DIR=$cache PYTHONPATH=$tree/src $PY $NEW/benchmarks/memtree.py --label "$label" \
@@ -27,5 +27,8 @@ old_stress) rm -rf "$OUT/c-old-stress"; run old-stress-cold $OLD "$OUT/c-old-str
 new_stress) rm -rf "$OUT/c-new-stress"; run new-stress-cold $NEW "$OUT/c-new-stress" stress --seed 1 --json
             run new-stress-warm $NEW "$OUT/c-new-stress" stress --seed 2 --json;;
 maxima) SLABTRACK_CACHE_DIR="$OUT/c-new-stress" PYTHONPATH=$NEW/src $PY $NEW/benchmarks/memtree.py --label maxima \
-          --json "$OUT/maxima.json" -- $PY $NEW/benchmarks/bench_stress_maxima.py --seed 2 --strides 4 6 8 2>>"$OUT/maxima.stderr";;
+          --json "$OUT/maxima.json" -- $PY $NEW/benchmarks/bench_stress_maxima.py --seed 2 --strides 4 5 8 \
+          --safety 2 1 2>>"$OUT/maxima.stderr";;
+reuse) rm -rf "$OUT/c-reuse"; mkdir -p "$OUT/c-reuse"; SLABTRACK_CACHE_DIR="$OUT/c-reuse" PYTHONPATH=$NEW/src \
+          $PY $NEW/benchmarks/bench_reuse.py --designs t1=0.20 > "$OUT/reuse.json" 2>>"$OUT/reuse.stderr";;
 esac; done

@@ -138,11 +138,11 @@ def test_track_symmetric_about_centre_line(tiny):
 
 
 def test_refined_maxima_equal_brute_force_on_the_passage(tiny):
-    """Coarse-to-fine maxima (every 4th step, refinement bound at 1000 Hz, the modal cut) = the
-    brute-force maxima of the same passage (float64, no window)."""
+    """Coarse-to-fine maxima (every 4th saved step: 2.5 kHz, above the Nyquist rate of the 1000 Hz
+    modal band) = the brute-force maxima of the same passage (float64, no window)."""
     cfg, model, rec, basis, passage, _ = tiny
     kw = {"window_margin": None, "dtype": np.float64}
     ref = sup.superpose_maxima(rec, basis, passage, method="brute", **kw)
-    got = sup.superpose_maxima(rec, basis, passage, method="refine", coarse_stride=4, band_hz=1000.0, **kw)
+    got = sup.superpose_maxima(rec, basis, passage, method="refine", coarse_stride=4, **kw)
     for name in ("max_Mxx", "min_Mxx", "max_Myy", "min_Myy", "max_sigma1"):
         np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=1e-12, atol=1e-9)

@@ -38,16 +38,18 @@ class StressConfig(StrictModel):
     maxima_method: Literal["refine", "brute"] = Field(
         default="refine",
         description="maxima over time: 'refine' evaluates every coarse_stride-th saved step, then exactly only "
-        "the steps around coarse samples that can hold a peak of a response band-limited to refine_band_hz "
-        "(Bernstein bound); 'brute' every saved step (the reference)",
+        "the coarse intervals that can hold a peak (upper estimate from the coarse curvature); 'brute' every "
+        "saved step (the reference)",
     )
     coarse_stride: int = Field(
-        default=4, ge=2, le=32, json_schema_extra={"typical": [2, 8]},
-        description="refine: saved steps per coarse sample",
+        default=4, ge=2, le=32, json_schema_extra={"typical": [2, 5]},
+        description="refine: saved steps per coarse sample; keep the coarse rate above 2·modal.fmax (the "
+        "Nyquist rate of the modal band: 5 at the default 10 kHz output and 1000 Hz)",
     )
-    refine_band_hz: float | None = Field(
-        default=None, gt=0, json_schema_extra={"typical": [200.0, 2000.0]},
-        description="refine: band limit (Hz) of the stress response in the interpolation bound; None: modal.fmax",
+    refine_safety: float = Field(
+        default=2.0, ge=1.0, le=100.0, json_schema_extra={"typical": [1.5, 10.0]},
+        description="refine: factor on the parabolic peak excess |Δ²q|/8 of the coarse samples in the upper "
+        "estimate of a coarse interval",
     )
     precision: Literal["float32", "float64"] = Field(
         default="float32", description="arithmetic of the superposition matmuls (maxima are float64)"

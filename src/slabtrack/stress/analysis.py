@@ -90,7 +90,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
                           dtype=np.dtype(sc.precision), window_margin=sc.time_window_margin,
                           correction=correction, panel_length=float(lay["panel_length"]),
                           x0=float(lay["shell_x"][0]), method=sc.maxima_method, coarse_stride=sc.coarse_stride,
-                          band_hz=float(sc.refine_band_hz or config.modal.fmax), progress=progress)
+                          refine_safety=sc.refine_safety, progress=progress)
     t2 = time.perf_counter()
     n_frames = sc.vtk_frames if frames is None else frames
     frame_t = np.zeros(0)

@@ -169,9 +169,9 @@ class Maxima:
         return float(self.n_exact_steps / self.n_window_steps) if self.n_window_steps else 1.0
 
 
-#: Points per sub-block of the refinement (each evaluates its own candidate steps; 64 points = 384
-#: operator rows keep the block products efficient).
-REFINE_POINTS = 64
+#: Points per sub-block of the refinement (each evaluates its own candidate steps: the points of a
+#: group peak at different times, so smaller blocks evaluate fewer steps; 16 points = 96 rows).
+REFINE_POINTS = 16
 
 #: Default x-extent (m) of the window groups of :func:`superpose_maxima` (one rail-seat spacing).
 WINDOW_BIN = 0.65
@@ -236,7 +236,7 @@ def superpose_maxima(
     backend: str = "numba",
     method: str = "brute",
     coarse_stride: int = 4,
-    band_hz: float = 1000.0,
+    refine_safety: float = 2.0,
     progress: Callable[[int], None] | None = None,
 ) -> Maxima:
     """Maxima over the saved steps of M_xx, M_yy and σ_I (both faces) at every output point.
@@ -254,14 +254,15 @@ def superpose_maxima(
     or "numpy" (the original vectorised reduction; reference and benchmark baseline).
 
     ``method``: "brute" evaluates every (windowed) saved step — the reference.  "refine" first
-    evaluates every ``coarse_stride``-th step of a group's window, then exactly only the steps
-    around coarse samples that can hold a maximum (:func:`_refine_steps`): for a response
-    band-limited to ``band_hz`` the excess of a peak over the larger of its two neighbouring
-    samples Δ apart is at most (Δ²/8)·sup|R''| ≤ ((π f_b Δ)²/2)·A (Bernstein's inequality, A the
-    half range of the response), so every coarse interval whose samples lie more than that below
-    the coarse maximum is skipped.  Each maximum is then the brute-force one (the same steps are
-    evaluated exactly) whenever the response is band-limited to f_b; ``Maxima.refine_fraction``
-    records the share of steps evaluated exactly."""
+    evaluates every ``coarse_stride``-th step of a group's window, then exactly only the coarse
+    intervals that can hold a maximum (:func:`_refine_steps`: upper estimate from the larger end
+    sample plus ``refine_safety`` × the parabolic excess |Δ²q|/8 of the coarse second difference).
+    The estimate is exact for a parabolic peak and holds while the coarse samples resolve the
+    response — i.e. the coarse rate stays above the Nyquist rate of the modal band, 2·fmax (every
+    4th sample of 10 kHz: 2.5 kHz > 2 kHz); it is checked against the brute force on the reference
+    passage (benchmarks/RESULTS.md).  The result is a maximum over a subset of the steps, never above
+    the brute force.  ``Maxima.refine_fraction``: the share of window steps evaluated exactly.
+    """
     from slabtrack.stress._kernels import HAVE_NUMBA
 
     if backend not in ("numba", "numpy"):
@@ -284,7 +285,8 @@ def superpose_maxima(
     n_t = X.shape[1]
     g = _groups(recovery, panel_length, x0, None if window_margin is None else window_bin)
     xc = passage.contact_x[idx]  # (n_t, n_c)
-    order = np.argsort(g, kind="stable")
+    # within a group by x: neighbouring points peak at nearby times (narrower refinement unions)
+    order = np.lexsort((recovery.xyz[:, 0], g))
     bounds = np.flatnonzero(np.diff(g[order])) + 1
     out = {k: np.full(n_pts, -np.inf) for k in ("max_Mxx", "max_Myy", "max_sigma1")}
     out |= {k: np.full(n_pts, np.inf) for k in ("min_Mxx", "min_Myy")}
@@ -310,18 +312,18 @@ def superpose_maxima(
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
         if method == "refine" and times.size > 2 * coarse_stride:
-            coarse = times[::coarse_stride]
+            # every stride-th window step and the last one (a peak at the end has an interval too)
+            cpos = np.unique(np.append(np.arange(0, times.size, coarse_stride), times.size - 1))
+            coarse = times[cpos]
             Rc = Sg @ X[:, coarse]
             flops += 2.0 * Sg.shape[0] * n_cols * coarse.size
             n_coarse += coarse.size
-            dt = float(np.max(np.diff(t_s[coarse]))) if coarse.size > 1 else 0.0
-            kappa = 0.5 * (np.pi * band_hz * dt) ** 2
             Rc = Rc.reshape(rows.size, N_COMP, -1)
             # sub-blocks of points, each with the union of its own candidate steps (points of one
             # group peak at different times; one union for the whole group would be wider)
             for p0 in range(0, rows.size, REFINE_POINTS):
                 sl = slice(p0, min(rows.size, p0 + REFINE_POINTS))
-                tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], kappa, coarse_stride, times.size)]
+                tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], refine_safety, cpos)]
                 n_exact += tt_all.size * (sl.stop - sl.start)
                 n_window += times.size * (sl.stop - sl.start)
                 flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], X, tt_all, rows[sl], t_inv[sl],
@@ -370,15 +372,17 @@ def _exact_pass(Sg, X, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face
     return flops
 
 
-def _refine_steps(Rc: np.ndarray, t_inv: np.ndarray, t_inv6: np.ndarray, kappa: float, stride: int,
-                  n_times: int) -> np.ndarray:
+def _refine_steps(Rc: np.ndarray, t_inv: np.ndarray, t_inv6: np.ndarray, safety: float,
+                  cpos: np.ndarray) -> np.ndarray:
     """Positions (into the group's window steps) to evaluate exactly after the coarse pass.
 
-    ``Rc`` (n_p, 6, n_c): resultants at every ``stride``-th window step.  For each point and each
-    maximised quantity (±M_xx, ±M_yy, σ_I on both faces), the coarse samples within
-    δ = κ·(max − min)/2 of the coarse maximum are candidates (κ = (π f_b Δ)²/2, see
-    :func:`superpose_maxima`); every step strictly between a candidate's two neighbouring coarse
-    samples is evaluated, for the whole group (one block product)."""
+    ``Rc`` (n_p, 6, n_c): resultants at the window positions ``cpos`` (ascending, first and last
+    included).  For each point and each
+    maximised quantity q (±M_xx, ±M_yy, σ_I on both faces) the coarse interval [k, k+1] gets the
+    upper estimate U = max(q_k, q_k+1) + ``safety``·max(|Δ²q_k|, |Δ²q_k+1|)/8 (Δ²: the second
+    difference of the coarse samples; for a parabolic peak the excess over the larger neighbouring
+    sample is at most |Δ²q|/8, exactly).  Intervals with U ≥ the point's coarse maximum are
+    evaluated at every step, for all points of the sub-block together (one block product)."""
     Rc = Rc.astype(np.float64)
     a = t_inv.astype(np.float64)[:, None]
     c = t_inv6.astype(np.float64)[:, None]
@@ -389,17 +393,22 @@ def _refine_steps(Rc: np.ndarray, t_inv: np.ndarray, t_inv6: np.ndarray, kappa: 
         sy = Rc[:, 1] * a + sg * myy * c
         txy = Rc[:, 2] * a + sg * Rc[:, 5] * c
         sig.append(principal_max(sx, sy, txy))
-    cand = np.zeros(Rc.shape[2], dtype=bool)
+    n_c = Rc.shape[2]
+    interval = np.zeros(max(n_c - 1, 1), dtype=bool)
     for q in (mxx, -mxx, myy, -myy, np.maximum(sig[0], sig[1])):
-        hi = q.max(axis=1, keepdims=True)
-        lo = q.min(axis=1, keepdims=True)
-        cand |= np.any(q >= hi - kappa * 0.5 * (hi - lo), axis=0)
-    k = np.flatnonzero(cand)
-    mask = np.zeros(n_times + stride, dtype=bool)
-    for off in range(-stride + 1, stride):
-        pos = k * stride + off
-        mask[pos[(pos >= 0) & (pos < n_times)]] = True
-    return np.flatnonzero(mask[:n_times])
+        if n_c < 3:
+            interval[:] = True
+            break
+        d2 = np.abs(q[:, 2:] - 2.0 * q[:, 1:-1] + q[:, :-2])
+        d2 = np.concatenate([d2[:, :1], d2, d2[:, -1:]], axis=1)  # ends: the neighbouring curvature
+        up = np.maximum(q[:, :-1], q[:, 1:]) + safety * np.maximum(d2[:, :-1], d2[:, 1:]) / 8.0
+        interval |= np.any(up >= q.max(axis=1, keepdims=True), axis=0)
+    k = np.flatnonzero(interval)
+    n = int(cpos[-1]) + 1
+    cover = np.zeros(n + 1, dtype=np.int64)  # +1 at each interval start, −1 after its end
+    np.add.at(cover, cpos[k], 1)
+    np.add.at(cover, cpos[np.minimum(k + 1, cpos.size - 1)] + 1, -1)
+    return np.flatnonzero(np.cumsum(cover[:n]) > 0)
 
 
 def superpose_history(
