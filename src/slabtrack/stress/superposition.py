@@ -283,6 +283,8 @@ def superpose_maxima(
         Sop = np.concatenate([Sop.astype(dtype), R_res.astype(dtype)], axis=2)
         X = np.concatenate([X, f.astype(dtype)], axis=0)
     n_t = X.shape[1]
+    XT = np.ascontiguousarray(X.T)
+    del X
     g = _groups(recovery, panel_length, x0, None if window_margin is None else window_bin)
     xc = passage.contact_x[idx]  # (n_t, n_c)
     # within a group by x: neighbouring points peak at nearby times (narrower refinement unions)
@@ -315,7 +317,7 @@ def superpose_maxima(
             # every stride-th window step and the last one (a peak at the end has an interval too)
             cpos = np.unique(np.append(np.arange(0, times.size, coarse_stride), times.size - 1))
             coarse = times[cpos]
-            Rc = Sg @ X[:, coarse]
+            Rc = Sg @ XT[coarse].T
             flops += 2.0 * Sg.shape[0] * n_cols * coarse.size
             n_coarse += coarse.size
             Rc = Rc.reshape(rows.size, N_COMP, -1)
@@ -326,13 +328,13 @@ def superpose_maxima(
                 tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], refine_safety, cpos)]
                 n_exact += tt_all.size * (sl.stop - sl.start)
                 n_window += times.size * (sl.stop - sl.start)
-                flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], X, tt_all, rows[sl], t_inv[sl],
+                flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], XT, tt_all, rows[sl], t_inv[sl],
                                      t_inv2[sl], chunk, fused, out, targ, face, progress)
                 steps += tt_all.size
             continue
         n_exact += times.size * rows.size
         n_window += times.size * rows.size
-        flops += _exact_pass(Sg, X, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
+        flops += _exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
         steps += times.size
     return Maxima(
         max_Mxx=out["max_Mxx"], min_Mxx=out["min_Mxx"], max_Myy=out["max_Myy"], min_Myy=out["min_Myy"],
@@ -347,7 +349,7 @@ def _rows(Sop: np.ndarray, rows: np.ndarray, S: np.ndarray | None) -> np.ndarray
     return take_rows(S, rows) if S is not None else Sop[rows]
 
 
-def _exact_pass(Sg, X, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress) -> float:
+def _exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress) -> float:
     """Resultants of the points ``rows`` (operator rows ``Sg``) at the saved steps ``times``, reduced
     into the running maxima; returns the flops."""
     from slabtrack.stress._kernels import reduce_block
@@ -358,7 +360,8 @@ def _exact_pass(Sg, X, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face
     flops = 0.0
     for s in range(0, times.size, chunk):
         tt = times[s : s + chunk]
-        Xt = X[:, tt[0] : tt[-1] + 1] if contiguous else X[:, tt]
+        # XT is (n_t, n_cols): a step subset is a gather of contiguous rows, used transposed by BLAS
+        Xt = XT[tt[0] : tt[-1] + 1].T if contiguous else XT[tt].T
         R = Sg @ Xt
         flops += 2.0 * Sg.shape[0] * Sg.shape[1] * tt.size
         if fused:
