@@ -7,7 +7,7 @@ set -u
 OLD=${OLD:-/tmp/old-i16}; NEW=${NEW:-/work/wt/i16}; OUT=${OUT:-/tmp/i16b/run}
 PY=/work/main/.venv/bin/python
 mkdir -p "$OUT"
-STEPS=${*:-"gemm new_stress new_modes maxima reuse old_stress"}
+STEPS=${*:-"gemm new_stress new_modes maxima old_stress reuse"}
 run() {  # label tree cache -- args
   local label=$1 tree=$2 cache=$3; shift 3
   SLABTRACK_CACHE_DIR=$cache PYTHONPATH=$tree/src $PY $NEW/benchmarks/memtree.py --label "$label" \
