@@ -27,8 +27,8 @@ old_stress) rm -rf "$OUT/c-old-stress"; run old-stress-cold $OLD "$OUT/c-old-str
 new_stress) rm -rf "$OUT/c-new-stress"; run new-stress-cold $NEW "$OUT/c-new-stress" stress --seed 1 --json
             run new-stress-warm $NEW "$OUT/c-new-stress" stress --seed 2 --json;;
 maxima) SLABTRACK_CACHE_DIR="$OUT/c-new-stress" PYTHONPATH=$NEW/src $PY $NEW/benchmarks/memtree.py --label maxima \
-          --json "$OUT/maxima.json" -- $PY $NEW/benchmarks/bench_stress_maxima.py --seed 2 --strides 4 5 8 \
-          --safety 2 1 2>>"$OUT/maxima.stderr";;
+          --json "$OUT/maxima.json" -- $PY $NEW/benchmarks/bench_stress_maxima.py --seed 2 --strides 4 8 \
+          --safety 2 --points 16 64 2>>"$OUT/maxima.stderr";;
 reuse) rm -rf "$OUT/c-reuse"; mkdir -p "$OUT/c-reuse"; SLABTRACK_CACHE_DIR="$OUT/c-reuse" PYTHONPATH=$NEW/src \
           $PY $NEW/benchmarks/bench_reuse.py --designs t1=0.20 > "$OUT/reuse.json" 2>>"$OUT/reuse.stderr";;
 esac; done

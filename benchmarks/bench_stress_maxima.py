@@ -35,6 +35,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--element-size", type=float, default=None)
     ap.add_argument("--strides", type=int, nargs="+", default=[4, 6, 8])
     ap.add_argument("--safety", type=float, nargs="+", default=[2.0])
+    ap.add_argument("--points", type=int, nargs="+", default=[16])
     ap.add_argument("--seed", type=int, default=1)
     a = ap.parse_args(argv)
 
@@ -61,10 +62,11 @@ def main(argv: list[str] | None = None) -> None:
     ref = superpose_maxima(rec, basis, passage, method="brute", **kw)
     res["brute"] = {"s": time.perf_counter() - t0, "gflop": ref.flops / 1e9}
     types = _types(rec, ref)
-    for f_b in a.safety:
-        for s in a.strides:
+    for f_b, s, bp in [(f, s, b) for f in a.safety for s in a.strides for b in a.points]:
+        if True:
             t0 = time.perf_counter()
-            got = superpose_maxima(rec, basis, passage, method="refine", coarse_stride=s, refine_safety=f_b, **kw)
+            got = superpose_maxima(rec, basis, passage, method="refine", coarse_stride=s, refine_safety=f_b,
+                                   refine_points=bp, **kw)
             dt = time.perf_counter() - t0
             errs = {}
             for name, (arr_ref, sel) in types.items():
@@ -78,7 +80,7 @@ def main(argv: list[str] | None = None) -> None:
                     errs[f"panel_sigma1_{fname}"] = {
                         "max_rel_err": float((ref.max_sigma1[sel].max() - got.max_sigma1[sel].max())
                                              / ref.max_sigma1[sel].max())}
-            res[f"refine_s{s}_safety{f_b:g}"] = {"s": dt, "gflop": got.flops / 1e9, "speedup": res["brute"]["s"] / dt,
+            res[f"refine_s{s}_safety{f_b:g}_points{bp}"] = {"s": dt, "gflop": got.flops / 1e9, "speedup": res["brute"]["s"] / dt,
                                                   "refine_fraction": got.refine_fraction, "errors": errs}
     print(json.dumps(res, indent=1))
 

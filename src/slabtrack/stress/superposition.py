@@ -237,6 +237,7 @@ def superpose_maxima(
     method: str = "brute",
     coarse_stride: int = 4,
     refine_safety: float = 2.0,
+    refine_points: int = 0,
     progress: Callable[[int], None] | None = None,
 ) -> Maxima:
     """Maxima over the saved steps of M_xx, M_yy and σ_I (both faces) at every output point.
@@ -262,6 +263,7 @@ def superpose_maxima(
     4th sample of 10 kHz: 2.5 kHz > 2 kHz); it is checked against the brute force on the reference
     passage (benchmarks/RESULTS.md).  The result is a maximum over a subset of the steps, never above
     the brute force.  ``Maxima.refine_fraction``: the share of window steps evaluated exactly.
+    ``refine_points``: points per refinement sub-block (0: :data:`REFINE_POINTS`).
     """
     from slabtrack.stress._kernels import HAVE_NUMBA
 
@@ -323,8 +325,9 @@ def superpose_maxima(
             Rc = Rc.reshape(rows.size, N_COMP, -1)
             # sub-blocks of points, each with the union of its own candidate steps (points of one
             # group peak at different times; one union for the whole group would be wider)
-            for p0 in range(0, rows.size, REFINE_POINTS):
-                sl = slice(p0, min(rows.size, p0 + REFINE_POINTS))
+            bp = refine_points if refine_points > 0 else REFINE_POINTS
+            for p0 in range(0, rows.size, bp):
+                sl = slice(p0, min(rows.size, p0 + bp))
                 tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], refine_safety, cpos)]
                 n_exact += tt_all.size * (sl.stop - sl.start)
                 n_window += times.size * (sl.stop - sl.start)
