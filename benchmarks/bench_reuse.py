@@ -52,6 +52,7 @@ def main(argv: list[str] | None = None) -> None:
     cfg = load_config(None, base | {"modal": {"reuse": "auto"}})
     *_, t = _setup(cfg)
     out["seed_setup_s"] = t
+    print(json.dumps({"seed_setup_s": t}), flush=True)
     for d in a.designs:
         k, v = d.split("=")
         design = {k: float(v) if k in ("t1", "t2") else v}
@@ -59,6 +60,8 @@ def main(argv: list[str] | None = None) -> None:
         if k == "k_f":
             over = base | {"track": base.get("track", {}) | {"foundation": {"stiffness": float(v)}}}
         reused = _run(load_config(None, over | {"modal": {"reuse": "auto"}}))
+        print(json.dumps({d: {k2: v2 for k2, v2 in reused.items() if k2 != "freq"}}, default=str), flush=True)
+        np.save(f"reuse-{d}-freq.npy", reused["freq"])
         fresh = _run(load_config(None, over))
         n = int(np.count_nonzero(fresh["freq"] < fresh["fmax"]))
         ferr = np.abs(reused["freq"][:n] - fresh["freq"][:n]) / fresh["freq"][:n]
