@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -61,7 +63,7 @@ def main(argv: list[str] | None = None) -> None:
             over = base | {"track": base.get("track", {}) | {"foundation": {"stiffness": float(v)}}}
         reused = _run(load_config(None, over | {"modal": {"reuse": "auto"}}))
         print(json.dumps({d: {k2: v2 for k2, v2 in reused.items() if k2 != "freq"}}, default=str), flush=True)
-        np.save(f"reuse-{d}-freq.npy", reused["freq"])
+        np.save(Path(os.environ.get("SLABTRACK_CACHE_DIR", ".")) / f"reuse-{d}-freq.npy", reused["freq"])
         fresh = _run(load_config(None, over))
         n = int(np.count_nonzero(fresh["freq"] < fresh["fmax"]))
         ferr = np.abs(reused["freq"][:n] - fresh["freq"][:n]) / fresh["freq"][:n]
