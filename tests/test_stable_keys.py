@@ -17,11 +17,17 @@ from slabtrack.config.design import SlabTrackDesign
 from slabtrack.study import make_run
 from slabtrack.study.spec import content_hash, hashable_config
 
-#: Keys of the default config at commit 7b2d57c (before this layer existed).
+#: Keys of the default config of this release.  They moved from those of commit 7b2d57c (co2
+#: e9fe92dbaf, simulate 050eec266f, modal2d 694b41ea…) by three deliberate changes that change numbers:
+#: the default irregularity scaling became ``psd`` and the stress maxima ``refine`` (both enter every
+#: run key, which hashes the whole config), and the 2D builder assembles in the reduced numbering (its
+#: matrices differ by summation order, ≈ 1e-16 relative, and the modal-cache key fingerprints them).
+#: Every field added since is key-neutral (the last test below checks that the earlier behaviour's
+#: values are the only difference in the dumped config).
 REFERENCE_KEYS = {
-    "co2": "e9fe92dbaf",
-    "simulate": "050eec266f",
-    "modal2d": "694b41ea6017a83a603760be0a4f3a27d954f6cc",
+    "co2": "68d45093ef",
+    "simulate": "e03163e3f9",
+    "modal2d": "0290376011f5b5e2bdd795f5bb9bf20d76d3c67c",
 }
 
 
@@ -80,3 +86,16 @@ def test_execution_only_fields_and_the_study_section_do_not_enter_run_keys(tmp_p
                          "study": {"n_workers": 7, "max_runs": 10}})
     assert make_run(moved, "s", "co2").key == REFERENCE_KEYS["co2"]
     assert make_run(cfg.updated({"design": {"t1": 0.2}}), "s", "co2").key != REFERENCE_KEYS["co2"]
+
+
+def test_only_the_deliberately_changed_defaults_differ_from_the_previous_release():
+    """The dumped default config differs from 7b2d57c's only where a default was changed on purpose:
+    set back to the earlier behaviour, the co2 key differs from 7b2d57c's exactly by those two fields
+    (they are written out: a value that is no longer the default must survive a reload)."""
+    old_behaviour = SlabtrackConfig().updated({"irregularity": {"scaling": "sample"},
+                                               "stress": {"maxima_method": "brute"}})
+    dump = old_behaviour.model_dump(mode="json")
+    assert dump["irregularity"].pop("scaling") == "sample"
+    assert dump["stress"].pop("maxima_method") == "brute"
+    dump.pop("study", None)
+    assert content_hash({"task": "co2", "options": {}, "config": hashable_config(dump)}) == "e9fe92dbaf"

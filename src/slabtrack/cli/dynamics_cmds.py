@@ -107,6 +107,10 @@ def register(app: typer.Typer) -> None:
         )
         if irregularity is not None and not irregularity.is_file():
             raise SlabtrackInputError("--irregularity", f"{irregularity}: file not found")
+        if cfg.irregularity.file is not None:
+            from slabtrack.dynamics.irregularity import check_profile_file
+
+            check_profile_file(cfg.irregularity.file)
         try:
             check_time_step(cfg)  # before any expensive work
         except SlabtrackInputError as err:

@@ -53,7 +53,13 @@ class StrictModel(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False)
 
-    #: field name → key-neutral value (``json_schema_extra={"key_neutral": ...}``), per class.
+    #: Options added to a section later, mapped to the value that reproduces the earlier behaviour: while
+    #: a field holds that value, and that value is its default, it is left out of the dump, so the run and
+    #: modal-cache keys (hashes of the dumped config) of existing results stay valid and a reload restores
+    #: it.  A field can declare it inline instead, ``json_schema_extra={"key_neutral": value}``.  A default
+    #: moved away from the neutral value is dumped (and so changes the keys), as a changed result must.
+    NEUTRAL: ClassVar[dict[str, Any]] = {}
+    #: field name → key-neutral value, per class (both declarations merged).
     _key_neutral: ClassVar[dict[str, Any]] = {}
 
     @classmethod
@@ -64,6 +70,8 @@ class StrictModel(BaseModel):
             extra = _extra(field)
             if "key_neutral" in extra and field.default == extra["key_neutral"]:
                 neutral[name] = extra["key_neutral"]
+        neutral.update({k: v for k, v in cls.NEUTRAL.items()
+                        if k in cls.model_fields and cls.model_fields[k].get_default(call_default_factory=True) == v})
         cls._key_neutral = neutral
 
     @model_serializer(mode="wrap")
@@ -219,22 +227,6 @@ def _describe_input(value: Any) -> str:
         return str(value)
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
-
-
-class KeyNeutralModel(StrictModel):
-    """A section whose later-added options leave its dump unchanged while they hold the value that
-    reproduces the earlier behaviour, so that run and modal-cache keys (hashes of the dumped config)
-    of existing results stay valid.  ``NEUTRAL`` maps such a field to that value."""
-
-    NEUTRAL: ClassVar[dict[str, Any]] = {}
-
-    @model_serializer(mode="wrap")
-    def _drop_neutral(self, handler):
-        data = handler(self)
-        for key, value in self.NEUTRAL.items():
-            if key in data and data[key] == value:
-                del data[key]
-        return data
 
 
 def validation_error_to_input_error(err: ValidationError, prefix: str = "") -> SlabtrackInputError:

@@ -6,12 +6,11 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from slabtrack.config.base import KeyNeutralModel as _KeyNeutral
 from slabtrack.config.base import StrictModel
 from slabtrack.types import TrackClass
 
 
-class VehicleConfig(_KeyNeutral):
+class VehicleConfig(StrictModel):
     """The 11-DOF bogie of paper Table 2; the half car body is a constant load M_0 g.
 
     ``type = "moving_load"`` replaces the bogie by one constant vertical force per rail (no mass, no
@@ -62,7 +61,7 @@ class DipConfig(StrictModel):
     shape: Literal["cosine"] = "cosine"
 
 
-class IrregularityConfig(_KeyNeutral):
+class IrregularityConfig(StrictModel):
     """Vertical track irregularity (longitudinal level): a random sum of sines scaled to a track class,
     or a measured profile (``file``), plus deterministic ``sines`` and ``dips``.
 
@@ -117,7 +116,7 @@ class ReceiverConfig(StrictModel):
     name: str | None = Field(default=None, description="label in the output; None: x (and y)")
 
 
-class SimulationConfig(_KeyNeutral):
+class SimulationConfig(StrictModel):
     """Coupled vehicle–track time integration (docs/dynamics.md, Model; interaction.py).
 
     The bogie centre starts ``run_in`` before the evaluation zone (the shell zone of the 3D model, the

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
@@ -15,6 +15,9 @@ EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes", "workers", "kee
 
 
 class ModalConfig(StrictModel):
+    # options added later, at the values that reproduce the earlier bases (keys of cached bases and runs)
+    NEUTRAL: ClassVar[dict[str, Any]] = {"reuse": "off", "reuse_residual_tol": 0.1}
+
     fmax: float = Field(default=1000.0, gt=0, description="keep complex modes with |λ|/2π below this, Hz", le=1e5, json_schema_extra={"typical": [100, 3000]})
     real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax", le=10)
     static_correction: bool = Field(default=False, description="residual flexibility of truncated modes")

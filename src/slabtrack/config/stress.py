@@ -5,7 +5,7 @@ Defaults marked [assumption] are reconstruction choices the paper does not state
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field, field_validator
 
@@ -14,6 +14,10 @@ from slabtrack.types import TrackClass
 
 
 class StressConfig(StrictModel):
+    # the refine options leave the keys alone at their defaults; ``maxima_method`` does not: its default
+    # moved from the brute force to "refine" (equal maxima to ~1e-7), which changes the stress run keys
+    NEUTRAL: ClassVar[dict[str, Any]] = {"coarse_stride": 4, "refine_safety": 2.0}
+
     points: Literal["nodes", "gauss"] = Field(
         default="nodes",
         description="output points: element-node values averaged per part, or the 2 × 2 Gauss points",

@@ -6,7 +6,7 @@ from typing import Any, ClassVar, Literal
 
 from pydantic import Field
 
-from slabtrack.config.base import KeyNeutralModel, StrictModel
+from slabtrack.config.base import StrictModel
 
 
 class RailConfig(StrictModel):
@@ -61,7 +61,7 @@ class MeshConfig(StrictModel):
     max_memory_bytes: float = Field(default=8 * 2**30, gt=0, description="refuse meshes estimated above this")
 
 
-class TrackConfig(KeyNeutralModel):
+class TrackConfig(StrictModel):
     """``base = "rigid"``: the rails on their pads on a rigid base (no panel, roadbed or soil), for
     rail-on-pads checks (``slabtrack.fe.rigid_base``); ``"slab"``: the slab track of the paper."""
 

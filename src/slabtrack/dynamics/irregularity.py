@@ -350,6 +350,28 @@ def _read_columns(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return cols["x_m"], cols["left_m"], right
 
 
+def check_profile_file(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, left, right) of a measured profile file, checked (columns, finite values, at least 4 rows,
+    strictly increasing x, plausible units) without a track, so a bad file is reported before any
+    expensive work; whether it covers the run is checked by :func:`read_profile_file`."""
+    x, left, right = _read_columns(path)
+    for name, arr in (("x_m", x), ("left_m", left), ("right_m", right)):
+        if not np.all(np.isfinite(arr)):
+            raise _file_error(path, f"column {name} contains NaN or infinite values")
+    if x.size < 4:
+        raise _file_error(path, f"only {x.size} rows (need at least 4)")
+    dxs = np.diff(x)
+    if np.any(dxs == 0):
+        raise _file_error(path, f"duplicate x at {float(x[1:][dxs == 0][0]):g} m")
+    if np.any(dxs < 0):
+        raise _file_error(path, f"x is not increasing (at {float(x[1:][dxs < 0][0]):g} m)")
+    zmax = float(max(np.abs(left).max(), np.abs(right).max()))
+    if zmax > MAX_PLAUSIBLE_LEVEL:
+        raise _file_error(path, f"|level| up to {zmax:g} m > {MAX_PLAUSIBLE_LEVEL:g} m: wrong units suspected "
+                                "(values must be in m)")
+    return x, left, right
+
+
 def bandpass(values: np.ndarray, dx: float, wavelength_min: float, wavelength_max: float) -> np.ndarray:
     """Zero-phase band-pass to wavelengths [λ_min, λ_max]: 4th-order Butterworth applied forward and
     backward (``scipy.signal.sosfiltfilt``; |H|² of an 8th-order filter, −6 dB at the band edges, no
@@ -368,21 +390,7 @@ def read_profile_file(path, cfg: IrregularityConfig, *, x_range: tuple[float, fl
     ``x_range``.  Bad files raise :class:`SlabtrackInputError` naming the file and the problem."""
     from scipy.interpolate import CubicSpline
 
-    x, left, right = _read_columns(path)
-    for name, arr in (("x_m", x), ("left_m", left), ("right_m", right)):
-        if not np.all(np.isfinite(arr)):
-            raise _file_error(path, f"column {name} contains NaN or infinite values")
-    if x.size < 4:
-        raise _file_error(path, f"only {x.size} rows (need at least 4)")
-    dxs = np.diff(x)
-    if np.any(dxs == 0):
-        raise _file_error(path, f"duplicate x at {float(x[1:][dxs == 0][0]):g} m")
-    if np.any(dxs < 0):
-        raise _file_error(path, f"x is not increasing (at {float(x[1:][dxs < 0][0]):g} m)")
-    zmax = float(max(np.abs(left).max(), np.abs(right).max()))
-    if zmax > MAX_PLAUSIBLE_LEVEL:
-        raise _file_error(path, f"|level| up to {zmax:g} m > {MAX_PLAUSIBLE_LEVEL:g} m: wrong units suspected "
-                                "(values must be in m)")
+    x, left, right = check_profile_file(path)
     lo, hi = x_range
     if x[0] > lo or x[-1] < hi:
         raise _file_error(path, f"covers {x[0]:g}–{x[-1]:g} m, too short for the run ({lo:g}–{hi:g} m)")
