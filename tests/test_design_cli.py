@@ -60,7 +60,8 @@ def test_infeasible_exit_4(tmp_path, capsys, surrogate_model, json_flag):
     assert main(["design", "--config", str(cfg), "--out", str(out), *json_flag]) == 4
     cap = capsys.readouterr()
     assert "infeasible" in cap.err and "least-violated constraint dynamic_rc" in cap.err
-    assert len(cap.err.strip().splitlines()) == 1
+    # one line names it (beside the progress line and the warning of the unusual 1e-6 m limit)
+    assert len([ln for ln in cap.err.splitlines() if "least-violated" in ln]) == 1 and "Traceback" not in cap.err
     if json_flag:
         data = json.loads(cap.out)
         assert data[0]["t1_m"] is None and data[0]["least_violated"]["constraint"] == "dynamic_rc"
@@ -116,7 +117,7 @@ def test_reproduce_design_section(tmp_path, surrogate_model):
 
     cfg = load_config(None, {"study": {"report": {"sections": ["design"]}},
                              "dynamic_design": {"realisations": 2, "speeds_kmh": [250.0], "t2_values": [0.26]}})
-    assert SECTION_MODULES["design"] == "slabtrack.report.design"
+    assert SECTION_MODULES["design"] is rdesign
     ctx = plan_context(cfg, tmp_path, quick=True)
     assert rdesign.plan(ctx) == []
     sec = rdesign.build(ctx, None)

@@ -162,9 +162,6 @@ def write_design_report(result, out_dir: str | Path, *, config_path: str | Path 
 # ------------------------------------------------------------------------------ reproduction section
 def plan(ctx) -> list:
     """No planned runs: the design search is adaptive and runs its own study in ``build``."""
-    from slabtrack.report._common import require
-
-    require("slabtrack.design.optimise", "run_design")
     return []
 
 
