@@ -148,7 +148,7 @@ def test_single_layer_optimisation_variant():
     assert min(float(ch.evaluate(d.t1_m - 1e-3, 0.0)[f"sf_{n}"]) for n in names) < 1.0
 
 
-def test_diagnostic_mode_reproduces_spec_9_1():
+def test_diagnostic_mode_reproduces_S20_S21():
     """Diagnostic mode, docs/static_method.md Q2 and docs/verification.md S20–S21 (derived): roadbed takes the panel class, f_lim = 0.2485 f_ctm on the roadbed-bottom check
     alone gives t2 = 26.0, 14.0, 9.0 cm at the published t1 (reference on a 0.5 cm grid: ±0.25 cm)."""
     over = {"static": {"load": {"g": 10.0}, "slab": {"enabled": False}, "lateral": {"enabled": False},

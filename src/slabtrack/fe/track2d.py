@@ -194,7 +194,7 @@ def build_regression_track2d() -> TrackModel:
         "builder": "track2d.regression",
         "version": TRACK2D_VERSION,
         "element_version": BEAM_ELEMENT_VERSION,
-        "spec": "dynamic_model.md §9.3",
+        "reference": "docs/verification.md, The 2D regression case",
     }
     return build_beam_track(
         n_bays=40, seat_spacing=0.65, elements_per_bay=4, rail=rail, pad_k=34e6, pad_c=5.8e3,

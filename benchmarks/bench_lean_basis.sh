@@ -2,16 +2,17 @@
 # One benchmark run for the lean-basis / fast-maxima targets: the old commit (worktree OLD) and this
 # tree (NEW), same machine, same session, each command under benchmarks/memtree.py (peak RSS and PSS
 # summed over the process tree).  Cold = a fresh, empty modal cache folder.
-#   OLD=/tmp/old-i16 NEW=/work/wt/i16 OUT=/tmp/i16b/run benchmarks/bench_issue16.sh [steps...]
+#   git worktree add /tmp/old <previous commit>
+#   OLD=/tmp/old NEW=. OUT=/tmp/lean-basis PY=.venv/bin/python benchmarks/bench_lean_basis.sh [steps...]
 set -u
-OLD=${OLD:-/tmp/old-i16}; NEW=${NEW:-/work/wt/i16}; OUT=${OUT:-/tmp/i16b/run}
-PY=/work/main/.venv/bin/python
+OLD=${OLD:?set OLD to a worktree of the previous commit}; NEW=${NEW:-.}; OUT=${OUT:-/tmp/lean-basis}
+PY=${PY:-.venv/bin/python}
 mkdir -p "$OUT"
 STEPS=${*:-"gemm new_stress new_modes maxima old_stress reuse"}
 run() {  # label tree cache -- args
   local label=$1 tree=$2 cache=$3; shift 3
   SLABTRACK_CACHE_DIR=$cache PYTHONPATH=$tree/src $PY $NEW/benchmarks/memtree.py --label "$label" \
-    --json "$OUT/$label.json" -- /work/main/.venv/bin/slabtrack "$@" 2>>"$OUT/$label.stderr"
+    --json "$OUT/$label.json" -- "$(dirname "$PY")/slabtrack" "$@" 2>>"$OUT/$label.stderr"
   tail -1 "$OUT/$label.stderr"
 }
 for s in $STEPS; do case $s in
