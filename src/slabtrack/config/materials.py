@@ -53,7 +53,9 @@ class ConcreteClass(StrictModel):
     f_cm: float = Field(gt=0)
     f_ctm: float = Field(gt=0, le=1e8, json_schema_extra={"typical": [1000000.0, 8000000.0]})
     f_ctk_005: float = Field(gt=0)
-    E_cm: float = Field(gt=0, le=1e12, json_schema_extra={"typical": [15000000000.0, 60000000000.0]})
+    # typical from 5 GPa: the cracked long-term panel state enters the dynamic model with its effective
+    # modulus E_c,eff = E_cm / (1 + φ) (≈ 11 GPa for C25/30), which is a legitimate value here
+    E_cm: float = Field(gt=0, le=1e12, json_schema_extra={"typical": [5e9, 6e10]})
     cement_content: float | None = Field(default=None, gt=0, description="kg cement per m³", le=2000, json_schema_extra={"typical": [50, 600]})
     density: float = Field(default=2400.0, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
     poisson: float = Field(default=0.15, ge=0, lt=0.5)
