@@ -320,16 +320,26 @@ def _run_serial(pending, groups, result: StudyResult, progress, threads: int = 1
         if group in basis_errors:
             result.failed[run.name] = f"basis: {basis_errors[group]}"
         else:
-            try:
+            def compute(run: RunSpec = run) -> tuple[Any, dict[str, Any], float, float]:
                 with kernel_threads(threads):  # as on a Dask worker (the basis is shared through the cache)
-                    out, attrs, wall, cpu = _run_task(run.to_dict(), run.name, run.key)
-                store_run(result, run, _to_dataset(out, attrs), wall, cpu)
-            except SlabtrackInputError:
-                raise
-            except Exception as err:  # noqa: BLE001
-                result.failed[run.name] = _describe(err)
+                    return _run_task(run.to_dict(), run.name, run.key)
+
+            _store_or_record_failure(result, run, compute)
         if progress is not None:
             progress(1)
+
+
+def _store_or_record_failure(result: StudyResult, run: RunSpec,
+                             produce: Callable[[], tuple[Any, dict[str, Any], float, float]]) -> None:
+    """Store the run's output (``produce()``: raw output, attributes, wall and CPU time), or record its
+    failure so the other runs go on; bad input still stops the study."""
+    try:
+        out, attrs, wall, cpu = produce()
+        store_run(result, run, _to_dataset(out, attrs), wall, cpu)
+    except SlabtrackInputError:
+        raise
+    except Exception as err:  # noqa: BLE001 — one run's failure is reported, the others still run
+        result.failed[run.name] = _describe(err)
 
 
 #: Dask settings of :func:`local_cluster`.  The defaults poll several times a second in every process
@@ -425,13 +435,7 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
                     progress(1)
                 continue
             run = futures.pop(fut)
-            try:
-                out, attrs, wall, cpu = fut.result()
-                store_run(result, run, _to_dataset(out, attrs), wall, cpu)
-            except SlabtrackInputError:
-                raise
-            except Exception as err:  # noqa: BLE001
-                result.failed[run.name] = _describe(err)
+            _store_or_record_failure(result, run, fut.result)
             if progress is not None:
                 progress(1)
         result.bases_computed = sum(1 for f in basis_futures.values()
