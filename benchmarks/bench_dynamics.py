@@ -21,8 +21,9 @@ import time
 import numpy as np
 
 from slabtrack.config.dynamics import VehicleConfig
-from slabtrack.dynamics.interaction import RunGeometry, simulate_modal, simulate_newmark
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.newmark import simulate_newmark
 from slabtrack.dynamics.vehicle import build_bogie, build_half_bogie_2d
 from slabtrack.modal.basis import ModalBasis
 

@@ -9,8 +9,9 @@ from scipy.integrate import quad
 
 from slabtrack.config.dynamics import VehicleConfig
 from slabtrack.config.modal import ModalConfig
-from slabtrack.dynamics.interaction import RunGeometry, simulate_modal, simulate_newmark, static_equilibrium
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal, static_equilibrium
 from slabtrack.dynamics.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.newmark import simulate_newmark
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.fe.assembly import assemble
 from slabtrack.fe.elements.beam import rayleigh_timoshenko_matrices, shear_parameter, weighted_shape_gram

@@ -10,8 +10,9 @@ from scipy.integrate import quad
 
 from slabtrack.config import load_config
 from slabtrack.config.modal import ModalConfig
-from slabtrack.dynamics.interaction import RunGeometry, simulate_modal, simulate_newmark
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.newmark import simulate_newmark
 from slabtrack.dynamics.passage import build_track, vehicle_for
 from slabtrack.modal.solve import modal_basis
 

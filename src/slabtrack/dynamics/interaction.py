@@ -7,7 +7,7 @@ Two integrators of the same problem (z positive downward, F_j = C_H ⟨δ_j⟩^{
   (``ModalBasis``), the equivalent moving-Hertz-force ODE of docs/dynamics.md, Model, with exact exponential
   integration of the modes, Newmark for the vehicle and Newton on the Hertz law every step
   (:mod:`slabtrack.dynamics.kernels`, compiled with numba).
-* :func:`simulate_newmark` — the reference: Newmark (β = ¼, γ = ½) on the full FE matrices
+* :func:`slabtrack.dynamics.newmark.simulate_newmark` — the reference: Newmark (β = ¼, γ = ½) on the full FE matrices
   K, C, M of a :class:`~slabtrack.fe.model.TrackModel` with the same contact treatment (docs/verification.md, The 2D regression case
   "full FE"); meant for small (2D) models.
 
@@ -25,8 +25,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as sla
 import xarray as xr
 
 from slabtrack.dynamics.irregularity import Irregularity
@@ -39,7 +37,7 @@ from slabtrack.dynamics.kernels import (
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import RailLine, TrackModel
+from slabtrack.fe.model import RailLine
 from slabtrack.io.results import provenance, write_netcdf
 from slabtrack.modal.basis import ModalBasis
 
@@ -203,7 +201,7 @@ def receiver_histories(basis: ModalBasis, passage: Passage, x: np.ndarray, rail:
         raise SlabtrackInputError("simulation.receivers", "the passage has no modal coordinates")
     x = np.asarray(x, dtype=float)
     rail = np.asarray(rail, dtype=np.int64)
-    _check_on_rail(x[None, :], basis.rail_x)
+    check_on_rail(x[None, :], basis.rail_x)
     nodes, Nw = rail_point_weights(basis.rail_x, x, rail_EI, rail_kappa_GA)
     G = _G_at(np.asarray(basis.rail_shapes), rail, nodes[..., 0], Nw)
     w = ((passage.eta * basis.weight) @ G.T).real
@@ -264,14 +262,14 @@ def contact_positions(vehicle: VehicleModel, geo: RunGeometry) -> tuple[np.ndarr
     return t, x
 
 
-def _check_on_rail(x: np.ndarray, rail_x: np.ndarray) -> None:
+def check_on_rail(x: np.ndarray, rail_x: np.ndarray) -> None:
     if x.min() < rail_x[0] or x.max() > rail_x[-1]:
         raise SlabtrackInputError(
             "simulation", f"the wheels leave the rail ({x.min():.2f}–{x.max():.2f} m outside {rail_x[0]:.2f}–{rail_x[-1]:.2f} m)"
         )
 
 
-def _irregularity_at(irr: Irregularity, rails: np.ndarray, x: np.ndarray, dx: float = 0.005) -> np.ndarray:
+def irregularity_at(irr: Irregularity, rails: np.ndarray, x: np.ndarray, dx: float = 0.005) -> np.ndarray:
     """r at the contact positions.  Long runs with many components evaluate the sum of cosines on a
     grid of ``dx`` and interpolate with a cubic spline (≥ 200 points per 1 m wavelength: relative
     error ~ (Ω dx)⁴/384 < 10⁻⁸), because the direct sum costs n_steps × n_contacts × N cosines."""
@@ -292,7 +290,7 @@ def _irregularity_at(irr: Irregularity, rails: np.ndarray, x: np.ndarray, dx: fl
     return r
 
 
-def _eval_mask(t: np.ndarray, x: np.ndarray, geo: RunGeometry) -> np.ndarray:
+def evaluation_mask(t: np.ndarray, x: np.ndarray, geo: RunGeometry) -> np.ndarray:
     mask = np.broadcast_to((t >= geo.t_eval_min - 1e-12)[:, None], x.shape).copy()
     if geo.eval_zone is not None:
         mask &= (x >= geo.eval_zone[0]) & (x <= geo.eval_zone[1])
@@ -364,7 +362,7 @@ def _residual_at_contacts(basis: ModalBasis, rails_dofs, rails: np.ndarray, enod
     return np.einsum("sja,sjakb,skb->sjk", N, Rg, N)
 
 
-def _vehicle_newmark(vehicle: VehicleModel, h: float) -> np.ndarray:
+def vehicle_newmark_inverse(vehicle: VehicleModel, h: float) -> np.ndarray:
     Keff = vehicle.K + (2.0 / h) * vehicle.C + (4.0 / h**2) * vehicle.M
     return np.linalg.inv(Keff)
 
@@ -409,11 +407,11 @@ def simulate_modal(
         rail_y = [0.0] if n_rails == 1 else list(np.linspace(-1.0, 1.0, n_rails))
     rails = contact_rails(vehicle, rail_y)
     t, x = contact_positions(vehicle, geo)
-    _check_on_rail(x, basis.rail_x)
+    check_on_rail(x, basis.rail_x)
     nodes, Nw = rail_point_weights(basis.rail_x, x, rail_EI, rail_kappa_GA)
     enode = np.ascontiguousarray(nodes[..., 0], dtype=np.int64)
     Nw = np.ascontiguousarray(Nw)
-    r = _irregularity_at(irregularity, rails, x)
+    r = irregularity_at(irregularity, rails, x)
 
     lam = np.asarray(basis.lam, dtype=np.complex128)
     wgt = np.asarray(basis.weight, dtype=float)
@@ -426,7 +424,7 @@ def simulate_modal(
     flex = ((G0 * (wgt / -lam)) @ G0.T).real + Rres[0]
     x0, F0, _ = static_equilibrium(vehicle, flex, r[0])
     eta0 = -(F0 @ G0) / lam
-    Keff_inv = _vehicle_newmark(vehicle, h)
+    Keff_inv = vehicle_newmark_inverse(vehicle, h)
     loop = passage_loop_numba if (backend == "numba" and HAVE_NUMBA) else passage_loop_numpy
     if backend not in ("numba", "numpy"):
         raise SlabtrackInputError("backend", f"unknown backend {backend!r}")
@@ -463,136 +461,10 @@ def simulate_modal(
     t_eta = t[::stride][: eta_hist.shape[0]]
     passage = Passage(
         t=t, contact_force=F, contact_x=x, rail_displacement=np.concatenate(w_all), irregularity=r,
-        vehicle_x=np.concatenate(xv_all), eval_mask=_eval_mask(t, x, geo),
+        vehicle_x=np.concatenate(xv_all), eval_mask=evaluation_mask(t, x, geo),
         static_wheel_load=vehicle.static_wheel_load, contact_names=vehicle.contact_names,
         dof_names=vehicle.dof_names, contact_rail=rails, eta=eta_hist, t_eta=t_eta, lam=lam, weight=wgt,
         n_newton_failures=n_fail, inputs=dict(inputs or {}), seed=seed,
-    )
-    passage.wall_time_s = time.perf_counter() - t0
-    return passage
-
-
-# ---------------------------------------------------------------------------------------------------
-# full FE reference (Newmark + Newton on Hertz)
-
-
-def _contact_operator(model: TrackModel, rails: np.ndarray, nodes: np.ndarray, Nw: np.ndarray) -> sp.csr_matrix:
-    """B (n_c × n_dofs): w at contact j = B_j q, through the RT shape functions of the rail element."""
-    nc = rails.size
-    rows, cols, vals = [], [], []
-    for j in range(nc):
-        rl = model.rails[int(rails[j])]
-        i0, i1 = nodes[j]
-        dofs = np.array([rl.w_dofs[i0], rl.theta_dofs[i0], rl.w_dofs[i1], rl.theta_dofs[i1]])
-        keep = dofs >= 0
-        rows += [j] * int(keep.sum())
-        cols += list(dofs[keep])
-        vals += list(Nw[j][keep])
-    return sp.csr_matrix((vals, (rows, cols)), shape=(nc, model.n_dofs))
-
-
-class _BRows:
-    """The contact operator B (w at contact j = B_j q) as gathered indices and weights."""
-
-    def __init__(self, N: np.ndarray, idx: np.ndarray):
-        self.N, self.idx = N, idx
-
-    def __matmul__(self, v: np.ndarray) -> np.ndarray:
-        return np.einsum("ja,ja...->j...", self.N, v[self.idx])
-
-
-def simulate_newmark(
-    model: TrackModel,
-    vehicle: VehicleModel,
-    irregularity: Irregularity,
-    geo: RunGeometry,
-    *,
-    rail_EI: float,
-    rail_kappa_GA: float,
-    inputs: dict | None = None,
-    seed: int | None = None,
-) -> Passage:
-    """Direct Newmark (β = ¼, γ = ½) integration of the full FE track plus vehicle, Newton on Hertz each
-    step (the reference of the 2D regression case in docs/verification.md).  The effective track matrix is factorised once; its inverse on the
-    rail DOFs is precomputed, so each step costs one sparse solve."""
-    geo.validate()
-    t0 = time.perf_counter()
-    h = geo.time_step
-    rails = contact_rails(vehicle, [rl.y for rl in model.rails])
-    rail_x = model.rails[0].x
-    t, x = contact_positions(vehicle, geo)
-    _check_on_rail(x, rail_x)
-    nodes, Nw = rail_point_weights(rail_x, x, rail_EI, rail_kappa_GA)
-    r = _irregularity_at(irregularity, rails, x)
-    K, C, M = (sp.csc_matrix(a) for a in (model.K, model.C, model.M))
-    c4, c2 = 4.0 / h**2, 2.0 / h
-    lu = sla.splu((K + c2 * C + c4 * M).tocsc())
-    lu_static = sla.splu(K)
-    rail_dofs = np.unique(np.concatenate([np.concatenate([rl.w_dofs, rl.theta_dofs]) for rl in model.rails]))
-    rail_dofs = rail_dofs[rail_dofs >= 0]
-    P = sp.csc_matrix((np.ones(rail_dofs.size), (rail_dofs, np.arange(rail_dofs.size))), shape=(model.n_dofs, rail_dofs.size))
-    Z = lu.solve(P.toarray())  # Keff⁻¹ on the rail DOFs (dense, n_dofs × n_rail_dofs)
-    col_of = -np.ones(model.n_dofs, dtype=np.int64)
-    col_of[rail_dofs] = np.arange(rail_dofs.size)
-
-    B0 = _contact_operator(model, rails, nodes[0], Nw[0])
-    flex = (B0 @ lu_static.solve(B0.T.toarray()))
-    xv, F, delta = static_equilibrium(vehicle, flex, r[0])
-    q = lu_static.solve(B0.T @ F)
-    vq = np.zeros_like(q)
-    aq = np.zeros_like(q)
-    Keff_inv = _vehicle_newmark(vehicle, h)
-    KiHT = Keff_inv @ vehicle.H.T
-    Av = vehicle.H @ KiHT
-    vv = np.zeros(vehicle.n_dofs)
-    av = np.linalg.solve(vehicle.M, vehicle.f_ext - vehicle.H.T @ F - vehicle.K @ xv)
-    ns, nc = geo.n_steps, vehicle.n_contacts
-    F_out = np.empty((ns + 1, nc))
-    w_out = np.empty((ns + 1, nc))
-    x_out = np.empty((ns + 1, vehicle.n_dofs))
-    F_out[0], w_out[0], x_out[0] = F, B0 @ q, xv
-    ch = vehicle.hertz_constant
-    n_fail = 0
-    from slabtrack.dynamics.kernels import contact_newton, contact_newton_np
-
-    newton = contact_newton if HAVE_NUMBA else contact_newton_np
-
-    def predictor(q, vq, aq):
-        return lu.solve(M @ (c4 * q + 2 * c2 * vq + aq) + C @ (c2 * q + vq))
-
-    # per step: the 4 rail DOFs under each contact and their N_w weights (0 where eliminated)
-    idx = np.empty(nodes.shape[:2] + (4,), dtype=np.int64)
-    for j in range(nc):
-        rl = model.rails[int(rails[j])]
-        e0, e1 = nodes[:, j, 0], nodes[:, j, 1]
-        idx[:, j] = np.stack([rl.w_dofs[e0], rl.theta_dofs[e0], rl.w_dofs[e1], rl.theta_dofs[e1]], axis=1)
-    Nz = np.where(idx >= 0, Nw, 0.0)
-    zcol = np.where(idx >= 0, col_of[np.maximum(idx, 0)], 0)
-    idx = np.maximum(idx, 0)
-    for n in range(ns):
-        N1, i1 = Nz[n + 1], idx[n + 1]
-        Zc = np.einsum("dja,ja->dj", Z[:, zcol[n + 1]], N1)  # (n_dofs, nc): Keff⁻¹ Bᵀ
-        B = _BRows(N1, i1)
-        qs = predictor(q, vq, aq)
-        At = B @ Zc
-        xs = Keff_inv @ (vehicle.f_ext + vehicle.M @ (c4 * xv + 2 * c2 * vv + av) + vehicle.C @ (c2 * xv + vv))
-        d = vehicle.H @ xs - B @ qs - r[n + 1]
-        delta, F, its = newton(d, Av + At, ch, delta, NEWTON_TOL, NEWTON_MAXIT)
-        n_fail += its > NEWTON_MAXIT
-        qn = qs + Zc @ F
-        an = c4 * (qn - q) - 2 * c2 * vq - aq
-        vq = vq + 0.5 * h * (aq + an)
-        aq, q = an, qn
-        xn = xs - KiHT @ F
-        anv = c4 * (xn - xv) - 2 * c2 * vv - av
-        vv = vv + 0.5 * h * (av + anv)
-        av, xv = anv, xn
-        F_out[n + 1], w_out[n + 1], x_out[n + 1] = F, B @ q, xv
-    passage = Passage(
-        t=t, contact_force=F_out, contact_x=x, rail_displacement=w_out, irregularity=r, vehicle_x=x_out,
-        eval_mask=_eval_mask(t, x, geo), static_wheel_load=vehicle.static_wheel_load,
-        contact_names=vehicle.contact_names, dof_names=vehicle.dof_names, contact_rail=rails,
-        n_newton_failures=int(n_fail), inputs=dict(inputs or {}), seed=seed,
     )
     passage.wall_time_s = time.perf_counter() - t0
     return passage
