@@ -152,13 +152,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     records = [r for r in all_records if r["model"] == model and r["seed"] in seeds5]
     study = ds_mod.aggregate_contact_study(records)
     groups = study.groups()
-    large: dict[tuple, dict[str, Any]] = {}
-    # the large sample of a cell: all its runs on one model (the 5-realisation seeds included)
-    for g in ds_mod.aggregate_contact_study(all_records).groups():
-        key = (g["model"], g["speed_kmh"], g["panel_state"], g["track_class"])
-        if g["n"] > ctx.plan.n_realisations:
-            large[key] = {**g, "values": [r["max_ratio"] for r in all_records
-                                          if (r["model"], r["speed_kmh"], r["panel_state"], r["track_class"]) == key]}
+    large = _large_samples(all_records, ctx.plan.n_realisations)
     sec = Section(KEY, TITLE, PAPER_REF)
     sec.seeds = sorted({int(r["seed"]) for r in records})
     n_modes = sorted({int(rec.get("n_modes", 0)) for rec in records})
@@ -168,11 +162,31 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         sec.notes.append("Quick mode: the 2D beam track (the paper's predecessor model) replaces the 3D shell "
                          "model; levels are indicative, the trends are what is compared.")
 
-    # Fig. 8 table
     states = [s for s in pv.PANEL_STATES if s in ctx.plan.panel_states]
     speeds = sorted({g["speed_kmh"] for g in groups})
-    cols = ["track class"] + [f"{v:g} km/h {pv.PANEL_STATE_LABELS[s]}" for v in speeds for s in states]
     mean = {(g["speed_kmh"], g["panel_state"], g["track_class"]): g for g in groups}
+    _fig8_tables(ctx, sec, states, speeds, mean, large, model)
+    _spread_tables(ctx, sec, states, speeds, mean, large, model)
+    _fig8_figure(ctx, sec, states, speeds, mean, model)
+    sec.tables.append(Table("Paper statements (§5.2, Fig. 8, Tables 6–7)", rm.STATEMENT_COLUMNS,
+                            _statements(ctx, groups, states, speeds, mean)))
+    return sec
+
+
+def _large_samples(all_records: list[dict[str, Any]], n_small: int) -> dict[tuple, dict[str, Any]]:
+    """The large sample of each cell: all its runs on one model (the 5-realisation seeds included)."""
+    large: dict[tuple, dict[str, Any]] = {}
+    for g in study_api.aggregate_contact_study(all_records).groups():
+        key = (g["model"], g["speed_kmh"], g["panel_state"], g["track_class"])
+        if g["n"] > n_small:
+            large[key] = {**g, "values": [r["max_ratio"] for r in all_records
+                                          if (r["model"], r["speed_kmh"], r["panel_state"], r["track_class"]) == key]}
+    return large
+
+
+def _fig8_tables(ctx: ReportContext, sec: Section, states, speeds, mean, large, model: str) -> None:
+    """Fig. 8 as a table (mean maxima), and their 90 % intervals with the large-sample mean beside."""
+    cols = ["track class"] + [f"{v:g} km/h {pv.PANEL_STATE_LABELS[s]}" for v in speeds for s in states]
     rows = []
     for cls in ctx.plan.track_classes:
         rows.append([cls] + [mean[(v, s, cls)]["mean_max_ratio"] if (v, s, cls) in mean else float("nan")
@@ -204,7 +218,10 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                             notes=f"Interval for {ctx.plan.n_realisations} realisations from the Gumbel pivot "
                                   "(docs/dynamics.md, 'Sampling intervals')."))
 
-    # Tables 6-7
+
+
+def _spread_tables(ctx: ReportContext, sec: Section, states, speeds, mean, large, model: str) -> None:
+    """Tables 6–7: std/mean of the maxima per cell against the paper, with the per-cell criterion."""
     for v in speeds:
         paper = pv.SPREAD_TABLES.get(float(round(v)))
         if paper is None:
@@ -221,7 +238,9 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                   f"{count['within_30pct']} of {count['cells']} within ±30 %."))
         ctx.extra[f"table{num}_cells_inside_range"] = [count["inside_range"], count["cells"]]
 
-    # figure
+
+
+def _fig8_figure(ctx: ReportContext, sec: Section, states, speeds, mean, model: str) -> None:
     fig, axes = rm.new_figure(1, 1, 6.6, 4.2)
     ax = axes[0][0]
     styles = {"uncracked": "-", "cracked_short": "--", "cracked_long": ":"}
@@ -240,7 +259,10 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                                               f"Mean over {ctx.plan.n_realisations} realisations; {model.upper()} track.",
                                               ctx.dpi))
 
-    # statements (docs/verification.md V15–V16, Tables 6–7 trend)
+
+
+def _statements(ctx: ReportContext, groups, states, speeds, mean) -> list:
+    """The paper's statements on Fig. 8 and Tables 6–7 (docs/verification.md V15–V16), checked on ours."""
     st = []
     v250 = min(speeds, key=lambda v: abs(v - 250.0))
     ab = [mean[(v250, "uncracked", c)]["mean_max_ratio"] for c in pv.FIG8_DAF_CONSERVATIVE_CLASSES
@@ -273,5 +295,4 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     if len(sp) > 1 and not any(math.isnan(x) for x in sp):
         st.append(rm.statement_row(f"the spread rises with the track class ({v250:g} km/h, uncracked)",
                                 sp[-1] > sp[0], " → ".join(f"{x:.3f}" for x in sp)))
-    sec.tables.append(Table("Paper statements (§5.2, Fig. 8, Tables 6–7)", rm.STATEMENT_COLUMNS, st))
-    return sec
+    return st

@@ -315,24 +315,14 @@ def superpose_maxima(
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
         if method == "refine" and times.size > 2 * coarse_stride:
-            # every stride-th window step and the last one (a peak at the end has an interval too)
-            cpos = np.unique(np.append(np.arange(0, times.size, coarse_stride), times.size - 1))
-            coarse = times[cpos]
-            Rc = Sg @ XT[coarse].T
-            flops += 2.0 * Sg.shape[0] * n_cols * coarse.size
-            n_coarse += coarse.size
-            Rc = Rc.reshape(rows.size, N_COMP, -1)
-            # sub-blocks of points, each with the union of its own candidate steps (points of one
-            # group peak at different times; one union for the whole group would be wider)
             bp = refine_points if refine_points > 0 else REFINE_POINTS
-            for p0 in range(0, rows.size, bp):
-                sl = slice(p0, min(rows.size, p0 + bp))
-                tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], refine_safety, cpos)]
-                n_exact += tt_all.size * (sl.stop - sl.start)
-                n_window += times.size * (sl.stop - sl.start)
-                flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], XT, tt_all, rows[sl], t_inv[sl],
-                                     t_inv2[sl], chunk, fused, out, targ, face, progress)
-                steps += tt_all.size
+            counts = _refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride, refine_safety, bp, chunk,
+                                   fused, out, targ, face, progress)
+            flops += counts[0]
+            steps += counts[1]
+            n_coarse += counts[2]
+            n_exact += counts[3]
+            n_window += counts[4]
             continue
         n_exact += times.size * rows.size
         n_window += times.size * rows.size
@@ -344,6 +334,31 @@ def superpose_maxima(
         t_max_sigma1=t_s[targ["sigma1"]], n_steps=steps, flops=flops,
         n_coarse_steps=n_coarse, n_exact_steps=n_exact, n_window_steps=n_window,
     )
+
+
+def _refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride: int, refine_safety: float, block_points: int,
+                  chunk: int, fused: bool, out, targ, face, progress) -> tuple[float, int, int, int, int]:
+    """The "refine" method on one point group (see :func:`superpose_maxima`): the coarse pass, then the
+    exact pass over each sub-block's candidate steps.  Returns (flops, steps, coarse steps, exact
+    point-steps, window point-steps)."""
+    n_cols = Sg.shape[1]
+    # every stride-th window step and the last one (a peak at the end has an interval too)
+    cpos = np.unique(np.append(np.arange(0, times.size, coarse_stride), times.size - 1))
+    coarse = times[cpos]
+    Rc = (Sg @ XT[coarse].T).reshape(rows.size, N_COMP, -1)
+    flops = 2.0 * Sg.shape[0] * n_cols * coarse.size
+    steps = n_exact = n_window = 0
+    # sub-blocks of points, each with the union of its own candidate steps (points of one group peak at
+    # different times; one union for the whole group would be wider)
+    for p0 in range(0, rows.size, block_points):
+        sl = slice(p0, min(rows.size, p0 + block_points))
+        tt_all = times[_refine_steps(Rc[sl], t_inv[sl], t_inv2[sl], refine_safety, cpos)]
+        n_exact += tt_all.size * (sl.stop - sl.start)
+        n_window += times.size * (sl.stop - sl.start)
+        flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], XT, tt_all, rows[sl], t_inv[sl],
+                             t_inv2[sl], chunk, fused, out, targ, face, progress)
+        steps += tt_all.size
+    return flops, steps, int(coarse.size), n_exact, n_window
 
 
 def _rows(Sop: np.ndarray, rows: np.ndarray, S: np.ndarray | None) -> np.ndarray:
