@@ -1,5 +1,7 @@
 """Helpers shared by the CLI command modules: JSON output, config loading from options, up-front checks of
-output paths and option combinations, progress on stderr.
+output paths and option combinations, progress on stderr, and the options that several commands share
+(``Annotated`` aliases: a command declares ``config: ConfigOption = None``; the flag, its help and its
+type are written once here).
 
 Errors name the field one way per source: a CLI option that is not a config field by the flag as typed
 (``--realisations``), a value checked by the config schema by its dotted path (``design.t1``)."""
@@ -15,8 +17,9 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
+import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -24,6 +27,8 @@ from slabtrack.config import SlabtrackConfig, load_config
 from slabtrack.config.base import flush_warnings, set_quiet
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.io.results import finite_json_data, plain_data
+from slabtrack.types import PANEL_STATES, TRACK_CLASSES
+from slabtrack.units import kmh_to_ms, ms_to_kmh
 
 #: Human-readable output goes to stdout; progress and diagnostics to stderr so that --json stays clean.
 console = Console()
@@ -40,6 +45,87 @@ def set_cli_quiet(quiet: bool) -> None:
 
 def is_quiet() -> bool:
     return _state["quiet"]
+
+
+# ---------------------------------------------------------------------------------- shared options
+ConfigOption = Annotated[Path | None, typer.Option(
+    "--config", help="TOML configuration file (see docs/config_reference.md; default: the paper's case).")]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
+JsonSummaryOption = Annotated[bool, typer.Option("--json", help="Print a JSON summary.")]
+PanelClassOption = Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")]
+T1Option = Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")]
+T2Option = Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")]
+ElementSizeOption = Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")]
+FmaxOption = Annotated[float | None, typer.Option("--fmax", help="Cutoff of the complex modes, Hz.")]
+TrackClassOption = Annotated[str | None, typer.Option("--track-class", help="Track class A–E (EN 13848-6).")]
+SpeedOption = Annotated[float | None, typer.Option("--speed", help="Vehicle speed, km/h.")]
+SeedOption = Annotated[int | None, typer.Option("--seed", help="Seed of the irregularity realisation (integer).")]
+PanelStateOption = Annotated[str, typer.Option("--panel-state", help="uncracked, cracked_short or cracked_long.")]
+
+#: Largest speed accepted at the CLI, km/h (the config's hard limit is 200 m/s = 720 km/h).
+MAX_SPEED_KMH = 720.0
+
+
+def design_overrides(panel_class: str | None = None, t1: float | None = None, t2: float | None = None,
+                     element_size: float | None = None) -> dict[str, dict[str, Any] | None]:
+    """The ``design`` and ``track.mesh`` overrides of the shared design options, as keyword arguments of
+    :func:`config_from_options` (options not given are left out)."""
+    return {"design": {"panel_class": panel_class, "t1": t1, "t2": t2},
+            "track": {"mesh": {"element_size": element_size}} if element_size is not None else None}
+
+
+def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = True) -> None:
+    """The checks every analysis command makes before any work: the panel class exists, ``--out`` is a
+    writable folder and (``cache``) the modal cache folder is writable."""
+    cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
+    check_output_dir(out, "--out")
+    if cache:
+        check_cache_dir(cfg)
+
+
+def check_speed_kmh(v: float, flag: str = "--speed") -> float:
+    """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s."""
+    if not (math.isfinite(v) and v > 0):
+        raise SlabtrackInputError(flag, f"must be a finite speed > 0 km/h, got {v}")
+    if v > MAX_SPEED_KMH:
+        raise SlabtrackInputError(flag, f"must be ≤ {MAX_SPEED_KMH:g} km/h, got {v:g}")
+    return kmh_to_ms(v)
+
+
+def speed_kmh(v_m_s: float) -> float:
+    """A speed in m/s as km/h for output, rounded to 1e-6 km/h so that 250 km/h prints as 250."""
+    return round(ms_to_kmh(v_m_s), 6)
+
+
+def check_seed(seed: int | None, flag: str = "--seed") -> int | None:
+    """An irregularity seed: an integer NumPy accepts (0 … 2**32 − 1)."""
+    if seed is not None and not 0 <= seed <= 2**32 - 1:
+        raise SlabtrackInputError(flag, f"must be an integer between 0 and 2**32 - 1, got {seed}")
+    return seed
+
+
+def check_track_class(c: str, flag: str = "--track-class", *, normalise: bool = True) -> str:
+    """A track class A–E; ``normalise`` accepts surrounding blanks and lower case."""
+    if normalise:
+        c = c.strip().upper()
+    if c not in TRACK_CLASSES:
+        raise SlabtrackInputError(flag, f"unknown track class {c!r} (expected {', '.join(TRACK_CLASSES)})")
+    return c
+
+
+def check_panel_state(s: str, flag: str = "--panel-state") -> str:
+    if s not in PANEL_STATES:
+        raise SlabtrackInputError(flag, f"must be one of {', '.join(PANEL_STATES)}, got {s!r}")
+    return s
+
+
+def check_model(m: str | None, flag: str = "--model") -> str | None:
+    """A track model option, ``2d`` or ``3d`` (any case); ``None`` stays ``None``."""
+    if m is None:
+        return None
+    if m.lower() not in ("2d", "3d"):
+        raise SlabtrackInputError(flag, f"must be 2d or 3d, got {m!r}")
+    return m.lower()
 
 
 def emit_json(obj: Any) -> None:

@@ -9,7 +9,20 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from slabtrack.cli.common import check_output_dir, config_from_options, console, emit_json, status
+from slabtrack.cli.common import (
+    ConfigOption,
+    ElementSizeOption,
+    JsonSummaryOption,
+    PanelClassOption,
+    T1Option,
+    T2Option,
+    check_run_inputs,
+    config_from_options,
+    console,
+    design_overrides,
+    emit_json,
+    status,
+)
 from slabtrack.errors import SlabtrackInputError
 
 
@@ -42,51 +55,47 @@ def lowest_real_modes(K, M, k: int) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(np.maximum(vals[order], 0.0)) / (2 * np.pi), vecs[:, order]
 
 
+def export_vtk_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder for track_mesh.vtu (and track_modes.vtu).")],
+    config: ConfigOption = None,
+    element_size: ElementSizeOption = None,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
+    t2: T2Option = None,
+    modes: Annotated[str | None, typer.Option("--modes", help="Mode numbers to export, e.g. 1,2,3.")] = None,
+    json_out: JsonSummaryOption = False,
+) -> int:
+    """Write the 3D track mesh (and chosen undamped mode shapes) as .vtu files for ParaView."""
+    from slabtrack.fe.track3d import build_track3d
+    from slabtrack.io import vtk
+
+    t0 = time.perf_counter()
+    wanted = _parse_modes(modes)
+    if element_size is not None and not element_size > 0:
+        raise SlabtrackInputError("track.mesh.element_size", f"must be > 0, got {element_size}")
+    cfg = config_from_options(config, **design_overrides(panel_class, t1, t2, element_size))
+    check_run_inputs(cfg, out, cache=False)
+    status("export-vtk: building the 3D track model")
+    model = build_track3d(cfg)
+    files = [str(vtk.write_mesh(out / "track_mesh.vtu", model))]
+    summary: dict = {"n_dofs": int(model.n_dofs), "files": files}
+    if wanted:
+        freqs, shapes = lowest_real_modes(model.K, model.M, max(wanted))
+        idx = np.array(wanted) - 1
+        files.append(str(vtk.write_modes(out / "track_modes.vtu", model, shapes[:, idx],
+                                         labels=[str(m) for m in wanted])))
+        summary["modes"] = wanted
+        summary["frequencies_hz"] = [float(f) for f in freqs[idx]]
+    summary["wall_time_s"] = time.perf_counter() - t0
+    if json_out:
+        emit_json(summary)
+    else:
+        console.print(f"3D track: {model.n_dofs} DOFs; wrote {', '.join(files)}")
+        for m, f in zip(summary.get("modes", []), summary.get("frequencies_hz", []), strict=True):
+            console.print(f"  mode {m}: {f:.2f} Hz")
+    return 0
+
+
 def register(app: typer.Typer) -> None:
     """Add this module's commands to ``app``."""
-
-    @app.command("export-vtk")
-    def export_vtk_cmd(
-        out: Annotated[Path, typer.Option("--out", help="Output folder for track_mesh.vtu (and track_modes.vtu).")],
-        config: Annotated[Path | None, typer.Option("--config", help="TOML configuration file.")] = None,
-        element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")] = None,
-        panel_class: Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")] = None,
-        t1: Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")] = None,
-        t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")] = None,
-        modes: Annotated[str | None, typer.Option("--modes", help="Mode numbers to export, e.g. 1,2,3.")] = None,
-        json_out: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
-    ) -> int:
-        """Write the 3D track mesh (and chosen undamped mode shapes) as .vtu files for ParaView."""
-        from slabtrack.fe.track3d import build_track3d
-        from slabtrack.io import vtk
-
-        t0 = time.perf_counter()
-        wanted = _parse_modes(modes)
-        if element_size is not None and not element_size > 0:
-            raise SlabtrackInputError("track.mesh.element_size", f"must be > 0, got {element_size}")
-        cfg = config_from_options(
-            config,
-            design={"panel_class": panel_class, "t1": t1, "t2": t2},
-            track={"mesh": {"element_size": element_size}} if element_size is not None else None,
-        )
-        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
-        check_output_dir(out, "--out")
-        status("export-vtk: building the 3D track model")
-        model = build_track3d(cfg)
-        files = [str(vtk.write_mesh(out / "track_mesh.vtu", model))]
-        summary: dict = {"n_dofs": int(model.n_dofs), "files": files}
-        if wanted:
-            freqs, shapes = lowest_real_modes(model.K, model.M, max(wanted))
-            idx = np.array(wanted) - 1
-            files.append(str(vtk.write_modes(out / "track_modes.vtu", model, shapes[:, idx],
-                                             labels=[str(m) for m in wanted])))
-            summary["modes"] = wanted
-            summary["frequencies_hz"] = [float(f) for f in freqs[idx]]
-        summary["wall_time_s"] = time.perf_counter() - t0
-        if json_out:
-            emit_json(summary)
-        else:
-            console.print(f"3D track: {model.n_dofs} DOFs; wrote {', '.join(files)}")
-            for m, f in zip(summary.get("modes", []), summary.get("frequencies_hz", []), strict=True):
-                console.print(f"  mode {m}: {f:.2f} Hz")
-        return 0
+    app.command("export-vtk")(export_vtk_cmd)

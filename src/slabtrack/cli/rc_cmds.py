@@ -13,18 +13,22 @@ from typing import Annotated, Any
 
 import typer
 
-from slabtrack.cli.common import check_output_dir, console, emit_json, status
+from slabtrack.cli.common import (
+    ConfigOption,
+    JsonOption,
+    PanelClassOption,
+    T1Option,
+    check_output_dir,
+    console,
+    emit_json,
+    status,
+)
 from slabtrack.config import SlabtrackConfig, load_config
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.types import PANEL_STATES
 
 #: |moment| accepted, N·m/m (as the hard limit of ``rc.moment_per_m``).
 MAX_MOMENT = 1e7
-
-rc_app = typer.Typer(
-    help="Reinforced-concrete panel (Eurocode 2): cracked stiffness, steel stress, crack width, restraint, "
-    "fatigue, minimum steel and its CO2 (paper §4, §5.3).",
-    no_args_is_help=True,
-)
 
 
 class RestraintOpt(StrEnum):
@@ -43,19 +47,16 @@ class StateOpt(StrEnum):
     II = "II"
 
 
-_Config = Annotated[Path | None, typer.Option("--config", help="TOML config file (defaults: the paper's case).")]
-_Class = Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")]
-_T1 = Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")]
-_Cover = Annotated[float | None, typer.Option("--cover", help="Concrete cover to the outer bars, m.")]
-_Phi = Annotated[float | None, typer.Option("--bar-diameter", help="Bar diameter, m.")]
-_Spacing = Annotated[float | None, typer.Option("--spacing", help="Bar spacing, m.")]
-_Json = Annotated[bool, typer.Option("--json", help="Print one JSON document.")]
-_Restraint = Annotated[RestraintOpt, typer.Option("--restraint", help="External restraint bound.")]
-_Term = Annotated[TermOpt, typer.Option("--term", help="Short- or long-term (creep, shrinkage, k_t).")]
-_State = Annotated[StateOpt, typer.Option("--state", help="auto (cracks if f_ctm,fl is reached), I or II.")]
-_Out = Annotated[Path, typer.Option("--out", help="Output directory for CSV and PNG files.")]
-_NoPlots = Annotated[bool, typer.Option("--no-plots", help="Write the CSV files only.")]
-_Moment = Annotated[float | None, typer.Option(
+#: Options shared by the ``rc`` subcommands (the ones shared with other commands are in cli/common.py).
+CoverOption = Annotated[float | None, typer.Option("--cover", help="Concrete cover to the outer bars, m.")]
+BarDiameterOption = Annotated[float | None, typer.Option("--bar-diameter", help="Bar diameter, m.")]
+SpacingOption = Annotated[float | None, typer.Option("--spacing", help="Bar spacing, m.")]
+RestraintOption = Annotated[RestraintOpt, typer.Option("--restraint", help="External restraint bound.")]
+TermOption = Annotated[TermOpt, typer.Option("--term", help="Short- or long-term (creep, shrinkage, k_t).")]
+StateOption = Annotated[StateOpt, typer.Option("--state", help="auto (cracks if f_ctm,fl is reached), I or II.")]
+OutOption = Annotated[Path, typer.Option("--out", help="Output directory for CSV and PNG files.")]
+NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write the CSV files only.")]
+MomentOption = Annotated[float | None, typer.Option(
     "--moment", help="Bending moment per metre width, N·m/m (default 9720: the paper's max. lateral moment).")]
 
 
@@ -92,15 +93,14 @@ def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
     return float(M)
 
 
-@rc_app.command("stiffness")
 def stiffness_cmd(
-    panel_class: _Class = None,
-    t1: _T1 = None,
-    cover: _Cover = None,
-    bar_diameter: _Phi = None,
-    spacing: _Spacing = None,
-    config: _Config = None,
-    json_out: _Json = False,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
+    cover: CoverOption = None,
+    bar_diameter: BarDiameterOption = None,
+    spacing: SpacingOption = None,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Bending stiffness per metre, State I and State II short/long term (paper Table 9)."""
     from slabtrack.rc.section import section_stiffness
@@ -134,19 +134,18 @@ def stiffness_cmd(
     console.print(f"  EI State II long      {s.EI_state2_long / 1e6:8.3f} MN·m²/m  ({s.ratio_long * 100:.1f} %)")
 
 
-@rc_app.command("check")
 def check_cmd(
-    panel_class: _Class = None,
-    t1: _T1 = None,
-    moment: _Moment = None,
-    restraint: _Restraint = RestraintOpt.none,
-    term: _Term = TermOpt.long,
-    state: _State = StateOpt.auto,
-    cover: _Cover = None,
-    bar_diameter: _Phi = None,
-    spacing: _Spacing = None,
-    config: _Config = None,
-    json_out: _Json = False,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
+    moment: MomentOption = None,
+    restraint: RestraintOption = RestraintOpt.none,
+    term: TermOption = TermOpt.long,
+    state: StateOption = StateOpt.auto,
+    cover: CoverOption = None,
+    bar_diameter: BarDiameterOption = None,
+    spacing: SpacingOption = None,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre."""
     from slabtrack.rc.check import check_panel
@@ -169,15 +168,14 @@ def check_cmd(
     )
 
 
-@rc_app.command("min-steel")
 def min_steel_cmd(
-    panel_class: _Class = None,
-    t1: _T1 = None,
-    moment: _Moment = None,
-    restraint: _Restraint = RestraintOpt.none,
-    cover: _Cover = None,
-    config: _Config = None,
-    json_out: _Json = False,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
+    moment: MomentOption = None,
+    restraint: RestraintOption = RestraintOpt.none,
+    cover: CoverOption = None,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Minimum steel per panel and its CO2 for each bar diameter (paper Fig. 17)."""
     from slabtrack.rc.min_steel import min_steel_search
@@ -202,18 +200,17 @@ def min_steel_cmd(
             )
 
 
-@rc_app.command("equivalent")
 def equivalent_cmd(
-    panel_class: _Class = None,
-    t1: _T1 = None,
-    config: _Config = None,
-    json_out: _Json = False,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Equivalent homogeneous panel (E, t) for the dynamic model: uncracked, cracked short/long term."""
     from slabtrack.rc.equivalent import equivalent_panel_properties
 
     cfg = _config(config, panel_class, t1)
-    rows = [equivalent_panel_properties(cfg, s) for s in ("uncracked", "cracked_short", "cracked_long")]
+    rows = [equivalent_panel_properties(cfg, s) for s in PANEL_STATES]
     if json_out:
         emit_json({r.state: {"E_Pa": r.E, "t_m": r.t, "density_kg_m3": r.density, "EI_per_m": r.EI_per_m} for r in rows})
         return
@@ -221,13 +218,12 @@ def equivalent_cmd(
         console.print(f"  {r.state:14s} E = {r.E / 1e9:6.2f} GPa, t = {r.t:.4f} m, ρ = {r.density:.0f} kg/m³")
 
 
-@rc_app.command("studies")
 def studies_cmd(
-    out: _Out = Path("rc_studies"),
-    moment: _Moment = None,
-    no_plots: _NoPlots = False,
-    config: _Config = None,
-    json_out: _Json = False,
+    out: OutOption = Path("rc_studies"),
+    moment: MomentOption = None,
+    no_plots: NoPlotsOption = False,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Table 9 and Figs. 13–17 of the paper as CSV + PNG."""
     from slabtrack.rc.parametric import write_studies
@@ -245,5 +241,15 @@ def studies_cmd(
 
 
 def register(app: typer.Typer) -> None:
-    """Add the ``rc`` sub-app to the root app."""
+    """Add the ``rc`` sub-app and its commands to the root app."""
+    rc_app = typer.Typer(
+        help="Reinforced-concrete panel (Eurocode 2): cracked stiffness, steel stress, crack width, restraint, "
+        "fatigue, minimum steel and its CO2 (paper §4, §5.3).",
+        no_args_is_help=True,
+    )
+    rc_app.command("stiffness")(stiffness_cmd)
+    rc_app.command("check")(check_cmd)
+    rc_app.command("min-steel")(min_steel_cmd)
+    rc_app.command("equivalent")(equivalent_cmd)
+    rc_app.command("studies")(studies_cmd)
     app.add_typer(rc_app, name="rc")

@@ -10,20 +10,25 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from slabtrack.cli.common import check_output_dir, config_from_options, conflict, console, emit_json, status
+from slabtrack import paper
+from slabtrack.cli.common import (
+    ConfigOption,
+    JsonOption,
+    PanelClassOption,
+    T1Option,
+    check_output_dir,
+    config_from_options,
+    conflict,
+    console,
+    emit_json,
+    status,
+)
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.units import cm, tonne
 
-#: Paper Table 5 (17 t): class -> (CO2 kg/m, t1 cm, w1 m, t2 cm, w2 m).
-PAPER_TABLE5 = {
-    "C25/30": (137.0, 19.0, 2.6, 26.0, 3.2),
-    "C40/50": (147.0, 18.0, 2.6, 15.0, 3.2),
-    "C50/60": (152.0, 18.0, 2.6, 9.0, 3.2),
-}
-
-_Config = Annotated[Path | None, typer.Option("--config", help="TOML config file (see docs/config_reference.md).")]
-_Json = Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout.")]
-_Out = Annotated[Path, typer.Option("--out", help="Output directory for PNG + CSV (+ JSON with --json).")]
-_AxleLoad = Annotated[float | None, typer.Option("--axle-load", help="Axle load, tonnes (default: [static.load], 17 t).")]
+#: The axle-load option of the static commands (tonnes at this edge, kg inside).
+AxleLoadOption = Annotated[float | None, typer.Option("--axle-load", help="Axle load, tonnes (default: [static.load], 17 t).")]
+OutOption = Annotated[Path, typer.Option("--out", help="Output directory for PNG + CSV (+ JSON with --json).")]
 
 #: Axle loads accepted at the CLI, tonnes (the config's hard limits are 0.1–100 t).
 AXLE_LOAD_RANGE_T = (0.1, 100.0)
@@ -41,7 +46,7 @@ def _axle_kg(tonnes: float, name: str = "--axle-load") -> float:
     lo, hi = AXLE_LOAD_RANGE_T
     if not lo <= tonnes <= hi:
         raise SlabtrackInputError(name, f"axle load must be between {lo:g} and {hi:g} t, got {tonnes:g}")
-    return float(tonnes) * 1000.0
+    return float(tonnes) * tonne
 
 
 def _positive(name: str, value: float | None) -> float | None:
@@ -58,15 +63,15 @@ def _out_dir(out: Path) -> Path:
 
 
 def check_cmd(
-    panel_class: Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")] = None,
-    t1: Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")] = None,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
     t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m (use --single-layer for none).")] = None,
     w1: Annotated[float | None, typer.Option("--w1", help="Panel width, m (default 2.6).")] = None,
     w2: Annotated[float | None, typer.Option("--w2", help="Roadbed width, m (default 3.2).")] = None,
-    axle_load: _AxleLoad = None,
+    axle_load: AxleLoadOption = None,
     single_layer: Annotated[bool, typer.Option("--single-layer", help="Single-layer variant (no roadbed).")] = False,
-    config: _Config = None,
-    json_out: _Json = False,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2."""
     from slabtrack.static.check import check_design
@@ -92,7 +97,7 @@ def check_cmd(
         return
     d = cfg.design
     tab = Table(title=f"Static check {d.panel_class}, t1 = {d.t1 * 100:.1f} cm, t2 = {d.t2 * 100:.1f} cm, "
-                f"w = {d.w1:g}/{d.w2:g} m, {axle / 1000:g} t  [{res.method_name}]; stresses in MPa")
+                f"w = {d.w1:g}/{d.w2:g} m, {axle / tonne:g} t  [{res.method_name}]; stresses in MPa")
     for col in ("check", "traffic σ", "temp. σ", "limit", "SF", ""):
         tab.add_column(col, justify="right" if col not in ("check", "") else "left")
     for name, sf in res.safety_factors.items():
@@ -110,9 +115,9 @@ def check_cmd(
 
 
 def optimise_cmd(
-    axle_load: _AxleLoad = None,
-    config: _Config = None,
-    json_out: _Json = False,
+    axle_load: AxleLoadOption = None,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours."""
     from slabtrack.static.optimise import best_design, optimise_classes
@@ -126,12 +131,12 @@ def optimise_cmd(
         keys = ("concrete_class", "co2_kg_per_m", "t1_m", "w1_m", "t2_m", "w2_m", "limiting")
         emit_json([{k: d.to_dict()[k] for k in keys} | {"near_active": list(d.near_active)} for d in designs])
         return
-    tab = Table(title=f"CO2-optimal slab track at {axle / 1000:g} t, method {cfg.static.method_name}"
-                + (" (paper Table 5 is for 17 t)" if abs(axle - 17000) > 1e-6 else ""))
+    tab = Table(title=f"CO2-optimal slab track at {axle / tonne:g} t, method {cfg.static.method_name}"
+                + (f" (paper Table 5 is for {paper.TABLE5_AXLE_LOAD_T:g} t)" if abs(axle - paper.TABLE5_AXLE_LOAD_T * tonne) > 1e-6 else ""))
     for col in ("class", "CO2 kg/m", "t1 cm", "w1 m", "t2 cm", "w2 m", "paper CO2", "paper t1", "paper t2"):
         tab.add_column(col, justify="left" if col == "class" else "right")
     for d in designs:
-        p = PAPER_TABLE5.get(d.concrete_class)
+        p = paper.TABLE5.get(d.concrete_class)
         tab.add_row(
             d.concrete_class,
             f"{d.co2_kg_per_m:.1f}",
@@ -139,7 +144,7 @@ def optimise_cmd(
             f"{d.w1_m:.2f}",
             f"{d.t2_m * 100:.1f}",
             f"{d.w2_m:.2f}",
-            *((f"{p[0]:.0f}", f"{p[1]:.0f}", f"{p[3]:.0f}") if p else ("-", "-", "-")),
+            *((f"{p['co2_kg_per_m']:.0f}", f"{p['t1_m'] / cm:.0f}", f"{p['t2_m'] / cm:.0f}") if p else ("-", "-", "-")),
         )
     console.print(tab)
     for d in designs:
@@ -153,11 +158,11 @@ def optimise_cmd(
 
 
 def feasibility_map_cmd(
-    out: _Out,
-    axle_load: _AxleLoad = None,
+    out: OutOption,
+    axle_load: AxleLoadOption = None,
     points: Annotated[int, typer.Option("--points", help="Grid points per axis.")] = 200,
-    config: _Config = None,
-    json_out: _Json = False,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Paper Fig. 6: pass/fail map in (t1, t2) per panel class with boundaries, kinks and optima."""
     from slabtrack.static.feasibility import feasibility_map
@@ -171,7 +176,7 @@ def feasibility_map_cmd(
     axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
     status(f"feasibility-map: {points} × {points} designs per panel class")
     fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
-    stem = f"fig6_feasibility_{axle / 1000:g}t"
+    stem = f"fig6_feasibility_{axle / tonne:g}t"
     files = [fm.plot(out / f"{stem}.png"), fm.to_csv(out / f"{stem}.csv")]
     if json_out:
         from slabtrack.io.atomic import write_text_atomic
@@ -181,19 +186,19 @@ def feasibility_map_cmd(
         files.append(write_text_atomic(out / f"{stem}.json", to_json(d)))
         emit_json({"files": [str(f) for f in files], "kinks": d["kinks"], "optima": d["optima"]})
         return
-    console.print(f"Fig. 6 map at {axle / 1000:g} t written: " + ", ".join(str(f) for f in files))
+    console.print(f"Fig. 6 map at {axle / tonne:g} t written: " + ", ".join(str(f) for f in files))
     for cls, ks in fm.kinks.items():
         txt = "; ".join(f"t1 {k['t1_m'] * 100:.1f} cm: {k['from']} → {k['to']}" for k in ks) or "none"
         console.print(f"  {cls} kinks: {txt}")
 
 
 def axle_load_study_cmd(
-    out: _Out,
+    out: OutOption,
     min_load: Annotated[float, typer.Option("--min", help="Smallest axle load, tonnes.")] = 15.0,
     max_load: Annotated[float, typer.Option("--max", help="Largest axle load, tonnes.")] = 30.0,
     step: Annotated[float, typer.Option("--step", help="Axle-load step, tonnes.")] = 1.0,
-    config: _Config = None,
-    json_out: _Json = False,
+    config: ConfigOption = None,
+    json_out: JsonOption = False,
 ) -> None:
     """Paper Fig. 7: optimal t1, t2 and CO2 per panel class against the axle load."""
     import numpy as np
@@ -205,10 +210,10 @@ def axle_load_study_cmd(
         raise SlabtrackInputError("--max", "must not be below --min")
     if not (math.isfinite(step) and step > 0):
         raise SlabtrackInputError("--step", f"must be > 0, got {step!r}")
-    n_loads = math.floor((hi - lo + 1e-6) / (step * 1000.0)) + 1  # before allocating anything
+    n_loads = math.floor((hi - lo + 1e-6) / (step * tonne)) + 1  # before allocating anything
     if n_loads > 200:
         raise SlabtrackInputError("--step", f"{n_loads} axle loads requested (at most 200)")
-    loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * 1000.0))
+    loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * tonne))
     cfg = config_from_options(config)
     out = _out_dir(out)
     status(f"axle-load-study: {len(loads)} axle loads")

@@ -9,139 +9,135 @@ from typing import Annotated
 import typer
 
 from slabtrack.cli.common import (
-    check_cache_dir,
-    check_output_dir,
+    ConfigOption,
+    ElementSizeOption,
+    JsonOption,
+    PanelClassOption,
+    PanelStateOption,
+    SeedOption,
+    SpeedOption,
+    T1Option,
+    T2Option,
+    TrackClassOption,
+    check_panel_state,
+    check_run_inputs,
+    check_seed,
+    check_speed_kmh,
+    check_track_class,
     config_from_options,
     console,
+    design_overrides,
     emit_json,
     progress_bar,
 )
-from slabtrack.errors import SlabtrackInputError
-
-_Config = Annotated[Path | None, typer.Option("--config", help="TOML configuration file.")]
-_Json = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
+from slabtrack.paper import STRESS_MAXIMA
 
 
-def _check_common(track_class: str | None, speed: float | None) -> None:
-    from slabtrack.cli.dynamics_cmds import MAX_SPEED_KMH
-    from slabtrack.dynamics.irregularity import TRACK_CLASSES
+def stress_cmd(
+    config: ConfigOption = None,
+    panel_class: PanelClassOption = None,
+    t1: T1Option = None,
+    t2: T2Option = None,
+    track_class: TrackClassOption = None,
+    speed: SpeedOption = None,
+    seed: SeedOption = None,
+    element_size: ElementSizeOption = None,
+    panel_state: PanelStateOption = "uncracked",
+    table8: Annotated[bool, typer.Option("--table8", help="Also run the realisations of Table 8.")] = False,
+    out: Annotated[Path | None, typer.Option("--out", help="Folder for maps (PNG), VTK and netCDF.")] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11)."""
+    from slabtrack.codes.ec2 import f_ctm_fl
+    from slabtrack.stress.analysis import rc_check_of_field, stress_analysis
+    from slabtrack.stress.analysis import table8 as run_table8
 
-    if track_class is not None and track_class not in TRACK_CLASSES:
-        raise SlabtrackInputError("--track-class", f"unknown track class {track_class!r} (expected A–E)")
-    if speed is not None and not (0 < speed <= MAX_SPEED_KMH):
-        raise SlabtrackInputError("--speed", f"must be a finite speed > 0 and ≤ {MAX_SPEED_KMH:g} km/h, got {speed}")
+    t0 = time.perf_counter()
+    if track_class is not None:
+        check_track_class(track_class, normalise=False)
+    v = check_speed_kmh(speed) if speed is not None else None
+    check_seed(seed)
+    cfg = config_from_options(
+        config,
+        **design_overrides(panel_class, t1, t2, element_size),
+        simulation={"speed": v, "seed": seed},
+        irregularity={"track_class": track_class},
+    )
+    check_panel_state(panel_state)
+    check_run_inputs(cfg, out)
+    with progress_bar("stress: modal basis and passage", None):
+        field = stress_analysis(cfg, panel_state=panel_state)
+    s = field.summary()
+    cc = cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
+    fct = float(f_ctm_fl(cc.f_ctm, cfg.design.t1))
+    rc = rc_check_of_field(cfg, field)
+    result = {
+        "max_moment_longitudinal_Nm_per_m": s["max_moment_longitudinal_Nm_per_m"],
+        "max_moment_lateral_Nm_per_m": s["max_moment_lateral_Nm_per_m"],
+        "max_principal_stress_Pa": s["max_principal_stress_Pa"],
+        "f_ctm_fl_Pa": fct,
+        "crack_initiation": bool(s["max_principal_stress_Pa"] >= fct),
+        "summary": s,
+        "rc_check": {"moment_per_m_Nm": rc.moment_per_m_Nm, "state": rc.state,
+                     "steel_stress_Pa": rc.steel_stress_Pa, "crack_width_m": rc.crack_width_m},
+        "paper": STRESS_MAXIMA,
+        "meta": field.meta,
+    }
+    if table8:
+        with progress_bar("Table 8 realisations", cfg.stress.realisations) as adv:
+            result["table8"] = run_table8(cfg, panel_state=panel_state, progress=adv).to_dict()
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        files = [str(field.to_netcdf(out / "stress_field.nc"))]
+        files += [str(p) for p in field.plot_maps(out)]
+        files += [str(p) for p in field.write_vtk(out / "vtk")]
+        result["files"] = files
+    result["wall_time_s"] = time.perf_counter() - t0
+    if json_out:
+        emit_json(result)
+        return
+    console.print(f"max longitudinal moment  {result['max_moment_longitudinal_Nm_per_m'] / 1e3:8.2f} kNm/m (paper 8.54)")
+    console.print(f"max lateral moment       {result['max_moment_lateral_Nm_per_m'] / 1e3:8.2f} kNm/m (paper 9.72)")
+    console.print(f"max principal stress     {result['max_principal_stress_Pa'] / 1e6:8.3f} MPa (paper 1.63)")
+    console.print(f"f_ctm,fl (Eq. 24)        {fct / 1e6:8.3f} MPa")
+    console.print(f"wall time {result['wall_time_s']:.1f} s")
+
+
+def thickness_study_cmd(
+    config: ConfigOption = None,
+    element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size of the study, m.")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="Folder for Fig. 12 (PNG), CSV and JSON.")] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Fig. 12: max principal stress vs panel thickness for three bed moduli, against f_ctm,fl."""
+    from slabtrack.io.atomic import write_text_atomic
+    from slabtrack.io.results import to_json
+    from slabtrack.stress.thickness import thickness_study
+
+    t0 = time.perf_counter()
+    cfg = config_from_options(config, stress={"study_element_size": element_size})
+    n = len(cfg.stress.thicknesses) * len(cfg.stress.bed_moduli)
+    check_run_inputs(cfg, out)
+    with progress_bar("thickness study", n) as adv:
+        study = thickness_study(cfg, progress=adv)
+    result = study.to_dict()
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        files = [str(study.plot(out / "fig12_thickness_study.png")), str(study.to_csv(out / "thickness_study.csv"))]
+        result["files"] = files
+        write_text_atomic(out / "thickness_study.json", to_json(result))
+    result["wall_time_s"] = time.perf_counter() - t0
+    if json_out:
+        emit_json(result)
+        return
+    for k, row in result["max_principal_stress_Pa"].items():
+        console.print(f"k_f = {float(k) / 1e6:g} MN/m³: " + ", ".join(f"{v / 1e6:.2f}" for v in row) + " MPa")
+    console.print("f_ctm,fl: " + ", ".join(f"{v / 1e6:.2f}" for v in result["f_ctm_fl_Pa"]) + " MPa")
+    console.print(f"crack-free minimum t1 {result['crack_free_min_t1_m']} m; CO2 reduction "
+                  f"{result['co2_reduction_fraction']}")
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
-
-    @app.command("stress")
-    def stress(
-        config: _Config = None,
-        panel_class: Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")] = None,
-        t1: Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")] = None,
-        t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")] = None,
-        track_class: Annotated[str | None, typer.Option("--track-class", help="Track class A–E (EN 13848-6).")] = None,
-        speed: Annotated[float | None, typer.Option("--speed", help="Vehicle speed, km/h.")] = None,
-        seed: Annotated[int | None, typer.Option("--seed", help="Irregularity seed.")] = None,
-        element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")] = None,
-        panel_state: Annotated[str, typer.Option("--panel-state", help="uncracked, cracked_short, cracked_long.")] = "uncracked",
-        table8: Annotated[bool, typer.Option("--table8", help="Also run the realisations of Table 8.")] = False,
-        out: Annotated[Path | None, typer.Option("--out", help="Folder for maps (PNG), VTK and netCDF.")] = None,
-        json_out: _Json = False,
-    ) -> None:
-        """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11)."""
-        from slabtrack.codes.ec2 import f_ctm_fl
-        from slabtrack.stress.analysis import PAPER_MAXIMA, rc_check_of_field, stress_analysis
-        from slabtrack.stress.analysis import table8 as run_table8
-
-        t0 = time.perf_counter()
-        _check_common(track_class, speed)
-        if seed is not None and not 0 <= seed <= 2**32 - 1:
-            raise SlabtrackInputError("--seed", f"must be an integer between 0 and 2**32 - 1, got {seed}")
-        cfg = config_from_options(
-            config,
-            design={"panel_class": panel_class, "t1": t1, "t2": t2},
-            track={"mesh": {"element_size": element_size}} if element_size is not None else None,
-            simulation={"speed": None if speed is None else speed / 3.6, "seed": seed},
-            irregularity={"track_class": track_class},
-        )
-        from slabtrack.dynamics.passage import PANEL_STATES
-
-        if panel_state not in PANEL_STATES:
-            raise SlabtrackInputError("--panel-state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
-        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
-        check_output_dir(out, "--out")
-        check_cache_dir(cfg)
-        with progress_bar("stress: modal basis and passage", None):
-            field = stress_analysis(cfg, panel_state=panel_state)
-        s = field.summary()
-        cc = cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
-        fct = float(f_ctm_fl(cc.f_ctm, cfg.design.t1))
-        rc = rc_check_of_field(cfg, field)
-        result = {
-            "max_moment_longitudinal_Nm_per_m": s["max_moment_longitudinal_Nm_per_m"],
-            "max_moment_lateral_Nm_per_m": s["max_moment_lateral_Nm_per_m"],
-            "max_principal_stress_Pa": s["max_principal_stress_Pa"],
-            "f_ctm_fl_Pa": fct,
-            "crack_initiation": bool(s["max_principal_stress_Pa"] >= fct),
-            "summary": s,
-            "rc_check": {"moment_per_m_Nm": rc.moment_per_m_Nm, "state": rc.state,
-                         "steel_stress_Pa": rc.steel_stress_Pa, "crack_width_m": rc.crack_width_m},
-            "paper": PAPER_MAXIMA,
-            "meta": field.meta,
-        }
-        if table8:
-            with progress_bar("Table 8 realisations", cfg.stress.realisations) as adv:
-                result["table8"] = run_table8(cfg, panel_state=panel_state, progress=adv).to_dict()
-        if out is not None:
-            out.mkdir(parents=True, exist_ok=True)
-            files = [str(field.to_netcdf(out / "stress_field.nc"))]
-            files += [str(p) for p in field.plot_maps(out)]
-            files += [str(p) for p in field.write_vtk(out / "vtk")]
-            result["files"] = files
-        result["wall_time_s"] = time.perf_counter() - t0
-        if json_out:
-            emit_json(result)
-            return
-        console.print(f"max longitudinal moment  {result['max_moment_longitudinal_Nm_per_m'] / 1e3:8.2f} kNm/m (paper 8.54)")
-        console.print(f"max lateral moment       {result['max_moment_lateral_Nm_per_m'] / 1e3:8.2f} kNm/m (paper 9.72)")
-        console.print(f"max principal stress     {result['max_principal_stress_Pa'] / 1e6:8.3f} MPa (paper 1.63)")
-        console.print(f"f_ctm,fl (Eq. 24)        {fct / 1e6:8.3f} MPa")
-        console.print(f"wall time {result['wall_time_s']:.1f} s")
-
-    @app.command("thickness-study")
-    def thickness_study_cmd(
-        config: _Config = None,
-        element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size of the study, m.")] = None,
-        out: Annotated[Path | None, typer.Option("--out", help="Folder for Fig. 12 (PNG), CSV and JSON.")] = None,
-        json_out: _Json = False,
-    ) -> None:
-        """Fig. 12: max principal stress vs panel thickness for three bed moduli, against f_ctm,fl."""
-        from slabtrack.io.atomic import write_text_atomic
-        from slabtrack.io.results import to_json
-        from slabtrack.stress.thickness import thickness_study
-
-        t0 = time.perf_counter()
-        cfg = config_from_options(config, stress={"study_element_size": element_size})
-        n = len(cfg.stress.thicknesses) * len(cfg.stress.bed_moduli)
-        cfg.materials.concrete_class(cfg.design.panel_class, field="design.panel_class")
-        check_output_dir(out, "--out")
-        check_cache_dir(cfg)
-        with progress_bar("thickness study", n) as adv:
-            study = thickness_study(cfg, progress=adv)
-        result = study.to_dict()
-        if out is not None:
-            out.mkdir(parents=True, exist_ok=True)
-            files = [str(study.plot(out / "fig12_thickness_study.png")), str(study.to_csv(out / "thickness_study.csv"))]
-            result["files"] = files
-            write_text_atomic(out / "thickness_study.json", to_json(result))
-        result["wall_time_s"] = time.perf_counter() - t0
-        if json_out:
-            emit_json(result)
-            return
-        for k, row in result["max_principal_stress_Pa"].items():
-            console.print(f"k_f = {float(k) / 1e6:g} MN/m³: " + ", ".join(f"{v / 1e6:.2f}" for v in row) + " MPa")
-        console.print("f_ctm,fl: " + ", ".join(f"{v / 1e6:.2f}" for v in result["f_ctm_fl_Pa"]) + " MPa")
-        console.print(f"crack-free minimum t1 {result['crack_free_min_t1_m']} m; CO2 reduction "
-                      f"{result['co2_reduction_fraction']}")
+    app.command("stress")(stress_cmd)
+    app.command("thickness-study")(thickness_study_cmd)

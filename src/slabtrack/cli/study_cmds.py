@@ -9,6 +9,7 @@ from typing import Annotated, Any
 import typer
 
 from slabtrack.cli.common import (
+    JsonSummaryOption,
     check_cache_dir,
     check_output_dir,
     check_output_file,
@@ -70,154 +71,154 @@ def _executor(serial: bool, scheduler: str | None) -> str | None:
     return "serial" if serial else None
 
 
-_Config = Annotated[Path, typer.Option("--config", help="TOML file with study.sweeps tables.")]
-_Scheduler = Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")]
-_Serial = Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")]
-_Wait = Annotated[bool, typer.Option("--wait", help="If another process writes to --out, wait for it instead of failing.")]
-_Json = Annotated[bool, typer.Option("--json", help="Print a JSON summary.")]
+#: Options shared by ``study`` and ``reproduce`` (the ones shared more widely are in cli/common.py).
+SchedulerOption = Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")]
+SerialOption = Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")]
+WaitOption = Annotated[bool, typer.Option("--wait", help="If another process writes to --out, wait for it instead of failing.")]
+
+
+def study_cmd(
+    config: Annotated[Path, typer.Option("--config", help="TOML file with study.sweeps tables.")],
+    out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: study.output_dir).")] = None,
+    scheduler: SchedulerOption = None,
+    serial: SerialOption = False,
+    allow_plugin_tasks: Annotated[bool, typer.Option(
+        "--allow-plugin-tasks", help="Allow sweep tasks named 'package.module:function' (runs that code).")] = False,
+    yes: Annotated[bool, typer.Option("--yes", help="Run a study larger than study.max_runs.")] = False,
+    wait: WaitOption = False,
+    json_out: JsonSummaryOption = False,
+) -> int:
+    """Run the parameter sweeps of a config; completed runs are verified and skipped (resumable)."""
+    from slabtrack.study import expand_study, run_config_study
+
+    executor = _executor(serial, scheduler)
+    cfg = load_config(config)
+    runs = expand_study(cfg, allow_plugin_tasks=allow_plugin_tasks, confirm_large=yes)
+    target = check_output_dir(out if out is not None else Path(cfg.study.output_dir), "--out")
+    if cfg.study.scheduler_address is not None and scheduler is None:
+        from slabtrack.study.executor import check_scheduler_address
+
+        check_scheduler_address(cfg.study.scheduler_address, "study.scheduler_address")
+    if any(r.task in ("simulate", "stress") for r in runs):
+        check_cache_dir(cfg)
+    _check_free(target, wait)
+    status(f"study: {len(runs)} runs into {target}")
+    bar = _Bar(f"study ({len(runs)} runs)")
+    try:
+        res = run_config_study(
+            cfg, target, scheduler_address=scheduler, executor=executor,
+            progress=bar.advance, on_start=bar.start, allow_plugin_tasks=allow_plugin_tasks,
+            confirm_large=yes, wait=wait,
+        )
+    finally:
+        bar.close()
+    summary = {
+        "out_dir": str(res.out_dir),
+        "n_runs": len(res.runs),
+        "n_computed": len(res.computed),
+        "n_skipped": len(res.skipped),
+        "n_failed": len(res.failed),
+        "failed": res.failed,
+        "recomputed_corrupt": res.recomputed_corrupt,
+        "bases_computed": res.bases_computed,
+        "executor": res.executor,
+        "wall_time_s": res.wall_time_s,
+    }
+    if json_out:
+        emit_json(summary)
+    else:
+        console.print(
+            f"{len(res.runs)} runs: {len(res.computed)} computed, {len(res.skipped)} already complete, "
+            f"{len(res.failed)} failed — {res.wall_time_s:.1f} s on {res.executor}; results in {res.out_dir}"
+        )
+        for name, msg in res.failed.items():
+            err_console.print(f"failed: {name}: {msg}")
+    return 0 if res.ok else 1
+
+def results_cmd(
+    directory: Annotated[Path, typer.Argument(help="A study (or reproduce) output folder.", metavar="DIR")],
+    csv: Annotated[Path | None, typer.Option("--csv", help="Write a summary table (one row per run) here.")] = None,
+    strict: Annotated[bool, typer.Option("--strict", help="Exit 2 if any run file is corrupt.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print the runs as a JSON list.")] = False,
+) -> int:
+    """List the runs stored in a study folder (corrupt files marked as such) and export a summary CSV."""
+    from slabtrack.study import list_runs, write_summary_csv
+    from slabtrack.study.store import manifest_status
+
+    if not directory.is_dir():
+        raise SlabtrackInputError("DIR", f"not a folder: {directory}")
+    check_output_file(csv, "--csv")
+    rows = list_runs(directory)
+    corrupt = [r["name"] for r in rows if r.get("status") == "corrupt"]
+    if corrupt and strict:
+        raise SlabtrackInputError("DIR", f"{len(corrupt)} corrupt run file(s): {', '.join(corrupt[:5])}"
+                                  + (" …" if len(corrupt) > 5 else ""))
+    if corrupt:
+        warn_input("DIR", f"{len(corrupt)} corrupt run file(s), listed with status 'corrupt': "
+                   f"{', '.join(corrupt[:5])}" + (" …" if len(corrupt) > 5 else ""))
+    state = manifest_status(directory)
+    if state == "interrupted":
+        warn_input("DIR", "the study writing this folder was interrupted; run it again to complete it")
+    if csv is not None:
+        write_summary_csv(rows, csv)
+    if json_out:
+        emit_json(rows)
+        return 0
+    from rich.table import Table
+
+    table = Table(title=f"{len(rows)} runs in {directory}" + (f" ({state})" if state else ""))
+    for col in ("name", "task", "seed", "wall_time_s", "status"):
+        table.add_column(col)
+    for row in rows:
+        wt = row.get("wall_time_s")
+        table.add_row(str(row["name"]), str(row.get("task", "")), str(row.get("seed") or ""),
+                      f"{float(wt):.2f}" if wt is not None else "", str(row.get("status", "")))
+    console.print(table)
+    if csv is not None:
+        console.print(f"summary written to {csv}")
+    return 0
+
+def reproduce_cmd(
+    out: Annotated[Path, typer.Option("--out", help="Output folder (report, figures, run files).")],
+    config: Annotated[Path | None, typer.Option("--config", help="TOML config (default: the built-in paper case = examples/paper.toml).")] = None,
+    quick: Annotated[bool, typer.Option("--quick", help="Reduced plan (the study.quick table): ≤ 10 min on 2 cores.")] = False,
+    scheduler: SchedulerOption = None,
+    serial: SerialOption = False,
+    wait: WaitOption = False,
+    json_out: JsonSummaryOption = False,
+) -> int:
+    """Run the paper's whole chain and write the reproduction report (HTML + Markdown)."""
+    from slabtrack.report import reproduce
+    from slabtrack.study.store import FolderLock
+
+    executor = _executor(serial, scheduler)
+    cfg = load_config(config)
+    check_output_dir(out, "--out")
+    check_cache_dir(cfg)
+    _check_free(out, wait)
+    status(f"reproduce{' --quick' if quick else ''}: writing to {out}")
+    bar = _Bar("reproduce: runs")
+    with FolderLock(out, wait=wait):
+        try:
+            rep = reproduce(
+                cfg, out, quick=quick, scheduler_address=scheduler, executor=executor,
+                progress=bar.advance, on_start=bar.start, config_path=config,
+            )
+        finally:
+            bar.close()
+    summary = rep.summary()
+    if json_out:
+        emit_json(summary)
+    else:
+        for sec in rep.sections:
+            state = "ok" if sec.available else f"not available: {sec.reason}"
+            console.print(f"  {sec.title}: {state}")
+        console.print(f"report: {', '.join(str(p) for p in rep.files)} ({rep.wall_time_s:.0f} s)")
+    return 0
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to app."""
-
-    @app.command("study")
-    def study_cmd(
-        config: _Config,
-        out: Annotated[Path | None, typer.Option("--out", help="Output folder (default: study.output_dir).")] = None,
-        scheduler: _Scheduler = None,
-        serial: _Serial = False,
-        allow_plugin_tasks: Annotated[bool, typer.Option(
-            "--allow-plugin-tasks", help="Allow sweep tasks named 'package.module:function' (runs that code).")] = False,
-        yes: Annotated[bool, typer.Option("--yes", help="Run a study larger than study.max_runs.")] = False,
-        wait: _Wait = False,
-        json_out: _Json = False,
-    ) -> int:
-        """Run the parameter sweeps of a config; completed runs are verified and skipped (resumable)."""
-        from slabtrack.study import expand_study, run_config_study
-
-        executor = _executor(serial, scheduler)
-        cfg = load_config(config)
-        runs = expand_study(cfg, allow_plugin_tasks=allow_plugin_tasks, confirm_large=yes)
-        target = check_output_dir(out if out is not None else Path(cfg.study.output_dir), "--out")
-        if cfg.study.scheduler_address is not None and scheduler is None:
-            from slabtrack.study.executor import check_scheduler_address
-
-            check_scheduler_address(cfg.study.scheduler_address, "study.scheduler_address")
-        if any(r.task in ("simulate", "stress") for r in runs):
-            check_cache_dir(cfg)
-        _check_free(target, wait)
-        status(f"study: {len(runs)} runs into {target}")
-        bar = _Bar(f"study ({len(runs)} runs)")
-        try:
-            res = run_config_study(
-                cfg, target, scheduler_address=scheduler, executor=executor,
-                progress=bar.advance, on_start=bar.start, allow_plugin_tasks=allow_plugin_tasks,
-                confirm_large=yes, wait=wait,
-            )
-        finally:
-            bar.close()
-        summary = {
-            "out_dir": str(res.out_dir),
-            "n_runs": len(res.runs),
-            "n_computed": len(res.computed),
-            "n_skipped": len(res.skipped),
-            "n_failed": len(res.failed),
-            "failed": res.failed,
-            "recomputed_corrupt": res.recomputed_corrupt,
-            "bases_computed": res.bases_computed,
-            "executor": res.executor,
-            "wall_time_s": res.wall_time_s,
-        }
-        if json_out:
-            emit_json(summary)
-        else:
-            console.print(
-                f"{len(res.runs)} runs: {len(res.computed)} computed, {len(res.skipped)} already complete, "
-                f"{len(res.failed)} failed — {res.wall_time_s:.1f} s on {res.executor}; results in {res.out_dir}"
-            )
-            for name, msg in res.failed.items():
-                err_console.print(f"failed: {name}: {msg}")
-        return 0 if res.ok else 1
-
-    @app.command("results")
-    def results_cmd(
-        directory: Annotated[Path, typer.Argument(help="A study (or reproduce) output folder.", metavar="DIR")],
-        csv: Annotated[Path | None, typer.Option("--csv", help="Write a summary table (one row per run) here.")] = None,
-        strict: Annotated[bool, typer.Option("--strict", help="Exit 2 if any run file is corrupt.")] = False,
-        json_out: Annotated[bool, typer.Option("--json", help="Print the runs as a JSON list.")] = False,
-    ) -> int:
-        """List the runs stored in a study folder (corrupt files marked as such) and export a summary CSV."""
-        from slabtrack.study import list_runs, write_summary_csv
-        from slabtrack.study.store import manifest_status
-
-        if not directory.is_dir():
-            raise SlabtrackInputError("DIR", f"not a folder: {directory}")
-        check_output_file(csv, "--csv")
-        rows = list_runs(directory)
-        corrupt = [r["name"] for r in rows if r.get("status") == "corrupt"]
-        if corrupt and strict:
-            raise SlabtrackInputError("DIR", f"{len(corrupt)} corrupt run file(s): {', '.join(corrupt[:5])}"
-                                      + (" …" if len(corrupt) > 5 else ""))
-        if corrupt:
-            warn_input("DIR", f"{len(corrupt)} corrupt run file(s), listed with status 'corrupt': "
-                       f"{', '.join(corrupt[:5])}" + (" …" if len(corrupt) > 5 else ""))
-        state = manifest_status(directory)
-        if state == "interrupted":
-            warn_input("DIR", "the study writing this folder was interrupted; run it again to complete it")
-        if csv is not None:
-            write_summary_csv(rows, csv)
-        if json_out:
-            emit_json(rows)
-            return 0
-        from rich.table import Table
-
-        table = Table(title=f"{len(rows)} runs in {directory}" + (f" ({state})" if state else ""))
-        for col in ("name", "task", "seed", "wall_time_s", "status"):
-            table.add_column(col)
-        for row in rows:
-            wt = row.get("wall_time_s")
-            table.add_row(str(row["name"]), str(row.get("task", "")), str(row.get("seed") or ""),
-                          f"{float(wt):.2f}" if wt is not None else "", str(row.get("status", "")))
-        console.print(table)
-        if csv is not None:
-            console.print(f"summary written to {csv}")
-        return 0
-
-    @app.command("reproduce")
-    def reproduce_cmd(
-        out: Annotated[Path, typer.Option("--out", help="Output folder (report, figures, run files).")],
-        config: Annotated[Path | None, typer.Option("--config", help="TOML config (default: the built-in paper case = examples/paper.toml).")] = None,
-        quick: Annotated[bool, typer.Option("--quick", help="Reduced plan (the study.quick table): ≤ 10 min on 2 cores.")] = False,
-        scheduler: _Scheduler = None,
-        serial: _Serial = False,
-        wait: _Wait = False,
-        json_out: _Json = False,
-    ) -> int:
-        """Run the paper's whole chain and write the reproduction report (HTML + Markdown)."""
-        from slabtrack.report import reproduce
-        from slabtrack.study.store import FolderLock
-
-        executor = _executor(serial, scheduler)
-        cfg = load_config(config)
-        check_output_dir(out, "--out")
-        check_cache_dir(cfg)
-        _check_free(out, wait)
-        status(f"reproduce{' --quick' if quick else ''}: writing to {out}")
-        bar = _Bar("reproduce: runs")
-        with FolderLock(out, wait=wait):
-            try:
-                rep = reproduce(
-                    cfg, out, quick=quick, scheduler_address=scheduler, executor=executor,
-                    progress=bar.advance, on_start=bar.start, config_path=config,
-                )
-            finally:
-                bar.close()
-        summary = rep.summary()
-        if json_out:
-            emit_json(summary)
-        else:
-            for sec in rep.sections:
-                state = "ok" if sec.available else f"not available: {sec.reason}"
-                console.print(f"  {sec.title}: {state}")
-            console.print(f"report: {', '.join(str(p) for p in rep.files)} ({rep.wall_time_s:.0f} s)")
-        return 0
+    app.command("study")(study_cmd)
+    app.command("results")(results_cmd)
+    app.command("reproduce")(reproduce_cmd)
