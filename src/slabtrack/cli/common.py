@@ -74,6 +74,15 @@ def design_overrides(panel_class: str | None = None, t1: float | None = None, t2
             "track": {"mesh": {"element_size": element_size}} if element_size is not None else None}
 
 
+def passage_overrides(track_class: str | None = None, speed: float | None = None, seed: int | None = None, *,
+                      normalise_class: bool = True) -> dict[str, dict[str, Any]]:
+    """The ``simulation`` and ``irregularity`` overrides of the shared passage options, checked: the
+    track class (A–E), the speed (km/h here, m/s in the config) and the seed."""
+    cls = None if track_class is None else check_track_class(track_class, normalise=normalise_class)
+    v = None if speed is None else check_speed_kmh(speed)
+    return {"simulation": {"speed": v, "seed": check_seed(seed)}, "irregularity": {"track_class": cls}}
+
+
 def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = True) -> None:
     """The checks every analysis command makes before any work: the panel class exists, ``--out`` is a
     writable folder and (``cache``) the modal cache folder is writable."""
@@ -140,6 +149,16 @@ def emit_json(obj: Any) -> None:
     flush_warnings()
     sys.stdout.write(text + "\n")
     sys.stdout.flush()
+
+
+def emit(result: Any, json_out: bool, *lines: str) -> None:
+    """The end of a command: ``result`` as one JSON document with ``--json``, else the human-readable
+    ``lines`` on stdout."""
+    if json_out:
+        emit_json(result)
+        return
+    for line in lines:
+        console.print(line)
 
 
 def config_from_options(config: Path | None, **overrides: dict[str, Any] | None) -> SlabtrackConfig:

@@ -29,7 +29,9 @@ from slabtrack.cli.common import (
     config_from_options,
     console,
     design_overrides,
+    emit,
     emit_json,
+    passage_overrides,
     progress_bar,
     speed_kmh,
 )
@@ -46,19 +48,14 @@ def _simulate_config(config: Path | None, panel_class: str | None, t1: float | N
     """The validated config and panel state of ``simulate``; input errors are raised here, before any work."""
     from slabtrack.dynamics.passage import check_time_step
 
-    v = check_speed_kmh(speed) if speed is not None else None
-    cls = check_track_class(track_class) if track_class is not None else None
+    passage = passage_overrides(track_class, speed, seed)
     mdl = check_model(model)
     state = check_panel_state(panel_state)
-    check_seed(seed)
     if time_step is not None and not (time_step > 0 and time_step < float("inf")):
         raise SlabtrackInputError("--time-step", f"must be a finite number > 0, got {time_step}")
-    cfg = config_from_options(
-        config,
-        design=design_overrides(panel_class, t1, t2)["design"],
-        simulation={"speed": v, "seed": seed, "model": mdl, "time_step": time_step},
-        irregularity={"track_class": cls, "file": str(irregularity) if irregularity is not None else None},
-    )
+    passage["simulation"] |= {"model": mdl, "time_step": time_step}
+    passage["irregularity"]["file"] = str(irregularity) if irregularity is not None else None
+    cfg = config_from_options(config, design=design_overrides(panel_class, t1, t2)["design"], **passage)
     if irregularity is not None and not irregularity.is_file():
         raise SlabtrackInputError("--irregularity", f"{irregularity}: file not found")
     if cfg.irregularity.file is not None:
@@ -94,12 +91,8 @@ def _print_simulate(result: dict[str, Any], check_truncation: bool) -> None:
 
 def simulate_cmd(
     config: ConfigOption = None,
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
-    t2: T2Option = None,
-    track_class: TrackClassOption = None,
-    speed: SpeedOption = None,
-    seed: SeedOption = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
+    track_class: TrackClassOption = None, speed: SpeedOption = None, seed: SeedOption = None,
     model: Annotated[str | None, typer.Option("--model", help="Track model: 3d or 2d.")] = None,
     panel_state: PanelStateOption = "uncracked",
     time_step: Annotated[float | None, typer.Option("--time-step", help="Time step, s.")] = None,
@@ -239,10 +232,7 @@ def contact_study_cmd(
     png = study.plot(out / "fig8_contact_force.png")
     summary = {"runs_csv": str(runs_csv), "summary_csv": str(summary_csv), "png": str(png),
                "n_passages": len(records), "wall_time_s": time.perf_counter() - t0, "groups": study.groups()}
-    if json_out:
-        emit_json(summary)
-    else:
-        console.print(f"{len(records)} passages; written {runs_csv}, {summary_csv}, {png}")
+    emit(summary, json_out, f"{len(records)} passages; written {runs_csv}, {summary_csv}, {png}")
     return 0
 
 

@@ -18,9 +18,8 @@ from slabtrack.cli.common import (
     T2Option,
     check_run_inputs,
     config_from_options,
-    console,
     design_overrides,
-    emit_json,
+    emit,
     status,
 )
 from slabtrack.errors import SlabtrackInputError
@@ -59,9 +58,7 @@ def export_vtk_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder for track_mesh.vtu (and track_modes.vtu).")],
     config: ConfigOption = None,
     element_size: ElementSizeOption = None,
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
-    t2: T2Option = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
     modes: Annotated[str | None, typer.Option("--modes", help="Mode numbers to export, e.g. 1,2,3.")] = None,
     json_out: JsonSummaryOption = False,
 ) -> int:
@@ -87,12 +84,9 @@ def export_vtk_cmd(
         summary["modes"] = wanted
         summary["frequencies_hz"] = [float(f) for f in freqs[idx]]
     summary["wall_time_s"] = time.perf_counter() - t0
-    if json_out:
-        emit_json(summary)
-    else:
-        console.print(f"3D track: {model.n_dofs} DOFs; wrote {', '.join(files)}")
-        for m, f in zip(summary.get("modes", []), summary.get("frequencies_hz", []), strict=True):
-            console.print(f"  mode {m}: {f:.2f} Hz")
+    emit(summary, json_out, f"3D track: {model.n_dofs} DOFs; wrote {', '.join(files)}",
+         *(f"  mode {m}: {f:.2f} Hz" for m, f in zip(summary.get("modes", []), summary.get("frequencies_hz", []),
+                                                     strict=True)))
     return 0
 
 

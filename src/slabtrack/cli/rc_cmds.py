@@ -20,6 +20,7 @@ from slabtrack.cli.common import (
     T1Option,
     check_output_dir,
     console,
+    emit,
     emit_json,
     status,
 )
@@ -94,11 +95,8 @@ def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
 
 
 def stiffness_cmd(
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
-    cover: CoverOption = None,
-    bar_diameter: BarDiameterOption = None,
-    spacing: SpacingOption = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None,
+    cover: CoverOption = None, bar_diameter: BarDiameterOption = None, spacing: SpacingOption = None,
     config: ConfigOption = None,
     json_out: JsonOption = False,
 ) -> None:
@@ -125,25 +123,21 @@ def stiffness_cmd(
         "beta_long": s.beta_long,
         "units": "EI in N*m^2/m; ratios are fractions of EI_state1 (short term)",
     }
-    if json_out:
-        emit_json(out)
-        return
-    console.print(f"[bold]{s.panel_class}, t1 = {s.t1:.3f} m[/bold]  (φ(∞,t0) = {s.phi_creep:.4f}, ε_cs = {s.eps_cs:.4e}, h0 = {s.h0 * 1e3:.1f} mm)")
-    console.print(f"  EI State I            {s.EI_state1 / 1e6:8.3f} MN·m²/m")
-    console.print(f"  EI State II short     {s.EI_state2_short / 1e6:8.3f} MN·m²/m  ({s.ratio_short * 100:.1f} %)")
-    console.print(f"  EI State II long      {s.EI_state2_long / 1e6:8.3f} MN·m²/m  ({s.ratio_long * 100:.1f} %)")
+    emit(out, json_out,
+         f"[bold]{s.panel_class}, t1 = {s.t1:.3f} m[/bold]  (φ(∞,t0) = {s.phi_creep:.4f}, ε_cs = {s.eps_cs:.4e}, "
+         f"h0 = {s.h0 * 1e3:.1f} mm)",
+         f"  EI State I            {s.EI_state1 / 1e6:8.3f} MN·m²/m",
+         f"  EI State II short     {s.EI_state2_short / 1e6:8.3f} MN·m²/m  ({s.ratio_short * 100:.1f} %)",
+         f"  EI State II long      {s.EI_state2_long / 1e6:8.3f} MN·m²/m  ({s.ratio_long * 100:.1f} %)")
 
 
 def check_cmd(
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None,
     moment: MomentOption = None,
     restraint: RestraintOption = RestraintOpt.none,
     term: TermOption = TermOpt.long,
     state: StateOption = StateOpt.auto,
-    cover: CoverOption = None,
-    bar_diameter: BarDiameterOption = None,
-    spacing: SpacingOption = None,
+    cover: CoverOption = None, bar_diameter: BarDiameterOption = None, spacing: SpacingOption = None,
     config: ConfigOption = None,
     json_out: JsonOption = False,
 ) -> None:
@@ -169,8 +163,7 @@ def check_cmd(
 
 
 def min_steel_cmd(
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None,
     moment: MomentOption = None,
     restraint: RestraintOption = RestraintOpt.none,
     cover: CoverOption = None,
@@ -201,8 +194,7 @@ def min_steel_cmd(
 
 
 def equivalent_cmd(
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None,
     config: ConfigOption = None,
     json_out: JsonOption = False,
 ) -> None:

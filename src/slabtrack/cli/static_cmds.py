@@ -63,8 +63,7 @@ def _out_dir(out: Path) -> Path:
 
 
 def check_cmd(
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None,
     t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m (use --single-layer for none).")] = None,
     w1: Annotated[float | None, typer.Option("--w1", help="Panel width, m (default 2.6).")] = None,
     w2: Annotated[float | None, typer.Option("--w2", help="Roadbed width, m (default 3.2).")] = None,

@@ -21,26 +21,22 @@ from slabtrack.cli.common import (
     TrackClassOption,
     check_panel_state,
     check_run_inputs,
-    check_seed,
-    check_speed_kmh,
-    check_track_class,
     config_from_options,
     console,
     design_overrides,
+    emit,
     emit_json,
+    passage_overrides,
     progress_bar,
 )
 from slabtrack.paper import STRESS_MAXIMA
+from slabtrack.units import MPa, kNm
 
 
 def stress_cmd(
     config: ConfigOption = None,
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
-    t2: T2Option = None,
-    track_class: TrackClassOption = None,
-    speed: SpeedOption = None,
-    seed: SeedOption = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
+    track_class: TrackClassOption = None, speed: SpeedOption = None, seed: SeedOption = None,
     element_size: ElementSizeOption = None,
     panel_state: PanelStateOption = "uncracked",
     table8: Annotated[bool, typer.Option("--table8", help="Also run the realisations of Table 8.")] = False,
@@ -53,16 +49,8 @@ def stress_cmd(
     from slabtrack.stress.analysis import table8 as run_table8
 
     t0 = time.perf_counter()
-    if track_class is not None:
-        check_track_class(track_class, normalise=False)
-    v = check_speed_kmh(speed) if speed is not None else None
-    check_seed(seed)
-    cfg = config_from_options(
-        config,
-        **design_overrides(panel_class, t1, t2, element_size),
-        simulation={"speed": v, "seed": seed},
-        irregularity={"track_class": track_class},
-    )
+    passage = passage_overrides(track_class, speed, seed, normalise_class=False)
+    cfg = config_from_options(config, **design_overrides(panel_class, t1, t2, element_size), **passage)
     check_panel_state(panel_state)
     check_run_inputs(cfg, out)
     with progress_bar("stress: modal basis and passage", None):
@@ -93,14 +81,16 @@ def stress_cmd(
         files += [str(p) for p in field.write_vtk(out / "vtk")]
         result["files"] = files
     result["wall_time_s"] = time.perf_counter() - t0
-    if json_out:
-        emit_json(result)
-        return
-    console.print(f"max longitudinal moment  {result['max_moment_longitudinal_Nm_per_m'] / 1e3:8.2f} kNm/m (paper 8.54)")
-    console.print(f"max lateral moment       {result['max_moment_lateral_Nm_per_m'] / 1e3:8.2f} kNm/m (paper 9.72)")
-    console.print(f"max principal stress     {result['max_principal_stress_Pa'] / 1e6:8.3f} MPa (paper 1.63)")
-    console.print(f"f_ctm,fl (Eq. 24)        {fct / 1e6:8.3f} MPa")
-    console.print(f"wall time {result['wall_time_s']:.1f} s")
+    paper_m = {k: v / kNm for k, v in STRESS_MAXIMA.items()}
+    emit(result, json_out,
+         f"max longitudinal moment  {result['max_moment_longitudinal_Nm_per_m'] / kNm:8.2f} kNm/m "
+         f"(paper {paper_m['max_moment_longitudinal_Nm_per_m']:.2f})",
+         f"max lateral moment       {result['max_moment_lateral_Nm_per_m'] / kNm:8.2f} kNm/m "
+         f"(paper {paper_m['max_moment_lateral_Nm_per_m']:.2f})",
+         f"max principal stress     {result['max_principal_stress_Pa'] / MPa:8.3f} MPa "
+         f"(paper {STRESS_MAXIMA['max_principal_stress_Pa'] / MPa:.2f})",
+         f"f_ctm,fl (Eq. 24)        {fct / MPa:8.3f} MPa",
+         f"wall time {result['wall_time_s']:.1f} s")
 
 
 def thickness_study_cmd(

@@ -27,6 +27,7 @@ from slabtrack.cli.common import (
     conflict,
     console,
     design_overrides,
+    emit,
     emit_json,
     progress_bar,
 )
@@ -84,9 +85,7 @@ def _solve(cfg: Any, model: Any, show: bool = True) -> Any:
 
 def modes_cmd(
     config: ConfigOption = None,
-    panel_class: PanelClassOption = None,
-    t1: T1Option = None,
-    t2: T2Option = None,
+    panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
     element_size: ElementSizeOption = None,
     fmax: FmaxOption = None,
     model: Annotated[str | None, typer.Option("--model", help="Track model: 3d (default) or 2d.")] = None,
@@ -184,10 +183,7 @@ def receptance_cmd(
     )
     csv_path, png_path = write_receptance(out, freqs, curves, title=f"rail receptance ({model})", header=header)
     summary = {"csv": str(csv_path), "png": str(png_path), "n_modes": basis.n_modes, "curves": list(curves)}
-    if json_out:
-        emit_json(summary)
-    else:
-        console.print(f"receptance written to {csv_path} and {png_path}")
+    emit(summary, json_out, f"receptance written to {csv_path} and {png_path}")
     return 0
 
 
