@@ -1,8 +1,9 @@
 """The ``slabtrack`` command line.  Each command parses options, calls the library and formats the
 result; no physics here.  Bad input becomes one line on stderr and exit code 2, a failed numerical
 self-check exit code 3, never a traceback (``SLABTRACK_DEBUG=1`` shows one for an internal error, which
-exits 1).  Every command uses one idiom: ``register(app)`` adding functions whose options are
-``Annotated[..., typer.Option(...)]``."""
+exits 1).  Every command uses one idiom: a module-level function per command whose options are
+``Annotated[..., typer.Option(...)]`` parameters (the shared ones are the aliases of ``cli.common``),
+added to the app by its module's ``register(app)``."""
 
 from __future__ import annotations
 
