@@ -55,7 +55,7 @@ def test_shift_factor_satisfies_the_factorisation_protocol():
     """Reference: Sylvester's law of inertia — the Sturm count ``nu`` of K − σM equals the number
     of generalised eigenvalues below σ (numpy eigvalsh of the dense pencil)."""
     from slabtrack.fe.model import ShiftFactorisation
-    from slabtrack.modal.real import ShiftFactor
+    from slabtrack.modal.factor import ShiftFactor
 
     n = 30
     K = sp.diags([0.1 * np.ones(n - 1), np.arange(1.0, n + 1), 0.1 * np.ones(n - 1)], [-1, 0, 1], format="csc")

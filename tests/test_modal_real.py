@@ -11,7 +11,8 @@ import scipy.linalg as la
 
 from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.track2d import build_regression_track2d
-from slabtrack.modal.real import _pardiso_available, check_m_orthonormal, real_modes, sturm_count
+from slabtrack.modal.factor import _pardiso_available, sturm_count
+from slabtrack.modal.real import check_m_orthonormal, real_modes
 
 pytestmark = pytest.mark.usefixtures("one_blas_thread")
 

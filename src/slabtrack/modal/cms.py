@@ -47,7 +47,8 @@ import scipy.sparse as sp
 
 from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.model import Track3DParts
-from slabtrack.modal.real import RealModes, ShiftFactor, check_m_orthonormal, real_modes, sliced_modes
+from slabtrack.modal.factor import ShiftFactor
+from slabtrack.modal.real import RealModes, check_m_orthonormal, real_modes, sliced_modes
 
 #: Reduced models up to this many DOFs are solved dense (LAPACK ``syevr`` of the standard form, O(N³));
 #: larger ones by spectrum slicing with Schur-complement factorisations (:func:`_reduced_modes_sliced`,

@@ -296,7 +296,7 @@ def static_flexibility(K: sp.spmatrix, dofs: np.ndarray, block: int = 256) -> np
     """Columns of K⁻¹ at ``dofs``, restricted to ``dofs`` (one factorisation, block solves)."""
     dofs = np.asarray(dofs, dtype=np.int64)
     n = K.shape[0]
-    from slabtrack.modal.real import ShiftFactor
+    from slabtrack.modal.factor import ShiftFactor
 
     K = sp.csc_matrix(K)
     fac = ShiftFactor(K, sp.csc_matrix(K.shape), 0.0)  # PARDISO (large models) or SuperLU

@@ -34,7 +34,8 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 
-from slabtrack.modal.real import RealModes, ShiftFactor, check_m_orthonormal
+from slabtrack.modal.factor import ShiftFactor
+from slabtrack.modal.real import RealModes, check_m_orthonormal
 
 INDEX_NAME = "reuse-index.jsonl"
 
