@@ -24,16 +24,9 @@ from slabtrack.config import load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.track2d import build_track2d
 from slabtrack.fe.track3d import build_track3d
-from slabtrack.modal.cms import (
-    _craig_bampton,
-    _reduced_modes_dense,
-    _reduced_modes_sliced,
-    _SchurShiftFactor,
-    cms_modes,
-    interface_mask,
-    track_cuts,
-)
+from slabtrack.modal.cms import _craig_bampton, cms_modes, interface_mask, track_cuts
 from slabtrack.modal.real import check_m_orthonormal
+from slabtrack.modal.reduced import SchurShiftFactor, reduced_modes_dense, reduced_modes_sliced
 from slabtrack.modal.solve import modal_basis, real_method
 
 F_CHECK = 300.0
@@ -236,7 +229,7 @@ def test_schur_inertia_equals_eigenvalue_count(reduced, close_rtol):
     the inertia of the dense K_r − σM_r.  Haynsworth additivity holds with and without kept η."""
     red, Kr, Mr, lam = reduced
     for sigma in _shifts(red, lam):
-        fac = _SchurShiftFactor(red, sigma, close_rtol=close_rtol)
+        fac = SchurShiftFactor(red, sigma, close_rtol=close_rtol)
         assert fac.nu == int(np.sum(lam < sigma)) == int(np.sum(la.eigvalsh(Kr - sigma * Mr) < 0)), sigma
         fac.free()
 
@@ -247,24 +240,24 @@ def test_schur_solve_equals_dense_solve(reduced):
     red, Kr, Mr, lam = reduced
     b = np.random.default_rng(2).standard_normal((red.shape[0], 5))
     for sigma in _shifts(red, lam):
-        fac = _SchurShiftFactor(red, sigma)
+        fac = SchurShiftFactor(red, sigma)
         x_ref = np.linalg.solve(Kr - sigma * Mr, b)
         x = fac.solve(b)
         assert np.linalg.norm(x - x_ref) <= 1e-10 * np.linalg.norm(x_ref), sigma
         assert np.linalg.norm(fac.solve(b[:, 0]) - x[:, 0]) <= 1e-12 * np.linalg.norm(x[:, 0])  # one RHS
-    assert _SchurShiftFactor(red, red.mu[30] * (1 + 1e-10)).n_kept > 0
+    assert SchurShiftFactor(red, red.mu[30] * (1 + 1e-10)).n_kept > 0
 
 
 @pytest.mark.parametrize("form", ["standard", "pencil"])
 def test_reduced_sliced_modes_equal_dense(reduced, form):
-    """Reference: :func:`_reduced_modes_dense` (structured standard form + syevr) on the same reduced
+    """Reference: :func:`reduced_modes_dense` (structured standard form + syevr) on the same reduced
     model.  Several slices (small ``modes_per_slice``), both forms of the sliced solver (standard form
     with the structured Cholesky factor of M_r, and the pencil with M_r by blocks): eigenvalues 10⁻⁹,
     count, X M_r-orthonormal, same eigenspaces."""
     red, _, Mr, _ = reduced
     lam_max = (2 * np.pi * 1.5 * F_CHECK) ** 2
-    wd, Xd = _reduced_modes_dense(red, lam_max)
-    ws, Xs, slices = _reduced_modes_sliced(red, lam_max, modes_per_slice=40, tol=1e-10, form=form)
+    wd, Xd = reduced_modes_dense(red, lam_max)
+    ws, Xs, slices = reduced_modes_sliced(red, lam_max, modes_per_slice=40, tol=1e-10, form=form)
     assert len(slices) >= 3
     assert ws.size == wd.size
     np.testing.assert_allclose(ws, wd, rtol=1e-9)
