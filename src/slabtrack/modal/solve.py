@@ -157,29 +157,8 @@ def modal_basis(
 
     f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
     symmetry = verified_symmetries(candidates, [model.K, model.M, model.C]) if candidates else []
-
-    def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
-        if method == "cms":
-            return cms_modes(
-                K, M, dof_x, track_cuts(model.parts, cfg.cms_cuts_per_panel), f_real, cfg.fmax,
-                sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
-                tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total,
-            )
-        return real_modes(
-            K, M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
-            modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
-            progress_total=progress_total,
-        )
-
-    f_keep = float("inf") if cfg.all_modes else cfg.fmax
-
-    def complex_step(real: RealModes, C: Any = None, projection: np.ndarray | None = None) -> ComplexModes:
-        return complex_modes(
-            real, C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
-            coverage_damping=cfg.complex_coverage_damping, decouple_tol=cfg.complex_decouple_tol,
-            damping_projection=projection,
-        )
-
+    solve = _real_solver(model, cfg, method, f_real)
+    complex_step = _complex_solver(cfg)
     dof_x = model.dof_x
     streamed = isinstance(extras, ModeOperator)
     reusing = cfg.reuse == "auto" and cache and bool(symmetry)
@@ -202,13 +181,71 @@ def modal_basis(
     def phi_of(d: np.ndarray) -> np.ndarray:
         return real_shapes[np.searchsorted(keep, d)] @ cm.Z
 
-    rail_x = model.rails[0].x
     shapes = _rail_shapes(model, phi_of, cm.lam.size)
     res = res_dofs = None
     if cfg.static_correction:
         res_dofs = rail_dofs(model)
         res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight)
-    meta = {
+    meta = _basis_meta(model, cfg, method, bool(symmetry), real, cm, f_real, (t_real, t_complex, t0), key,
+                       bool(streamed and symmetry), seeding)
+    basis = ModalBasis(
+        lam=cm.lam, weight=cm.weight, rail_x=model.rails[0].x, rail_shapes=shapes,
+        real_frequencies_hz=real.frequencies_hz, projection=cm.Z, residual_flexibility=res,
+        meta=meta, real_dofs=keep, real_shapes=real_shapes, residual_dofs=res_dofs, extras=extra_arrays,
+        full_shapes=full,
+    )
+    if cache:
+        save_basis(basis, key, cfg.cache_dir)
+        if seeding is not None:
+            seeding.record()
+    return _replace(basis, meta=meta | {"cache_hit": False})
+
+
+def _real_solver(
+    model: TrackModel, cfg: ModalConfig, method: str, f_real: float
+) -> Callable[..., RealModes]:
+    """The real-mode solve of ``modal_basis`` (whole model or one parity class): CMS Ritz modes
+    (:func:`slabtrack.modal.cms.cms_modes`) or exact ones (:func:`slabtrack.modal.real.real_modes`)
+    up to ``f_real``."""
+
+    def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
+        if method == "cms":
+            return cms_modes(
+                K, M, dof_x, track_cuts(model.parts, cfg.cms_cuts_per_panel), f_real, cfg.fmax,
+                sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
+                tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total,
+            )
+        return real_modes(
+            K, M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
+            modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
+            progress_total=progress_total,
+        )
+
+    return solve
+
+
+def _complex_solver(cfg: ModalConfig) -> Callable[..., ComplexModes]:
+    """The complex-mode step of ``modal_basis`` (:func:`slabtrack.modal.complex.complex_modes`), kept
+    up to ``fmax`` (all modes with ``all_modes``)."""
+    f_keep = float("inf") if cfg.all_modes else cfg.fmax
+
+    def complex_step(real: RealModes, C: Any = None, projection: np.ndarray | None = None) -> ComplexModes:
+        return complex_modes(
+            real, C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
+            coverage_damping=cfg.complex_coverage_damping, decouple_tol=cfg.complex_decouple_tol,
+            damping_projection=projection,
+        )
+
+    return complex_step
+
+
+def _basis_meta(
+    model: TrackModel, cfg: ModalConfig, method: str, symmetric: bool, real: RealModes, cm: ComplexModes,
+    f_real: float, times: tuple[float, float, float], key: str, streamed: bool, seeding: _Seeding | None,
+) -> dict[str, Any]:
+    """The ``meta`` record of a freshly computed basis (``times``: real and complex seconds, start)."""
+    t_real, t_complex, t0 = times
+    return {
         "n_dofs": model.n_dofs,
         "n_real": real.n_modes,
         "real_fmax_hz": f_real if np.isfinite(f_real) else None,
@@ -217,7 +254,7 @@ def modal_basis(
         "n_eigenvalues_below_fmax": cm.n_below,
         "real_method": real.meta.get("method"),
         "cms": _cms_meta(real.meta) if method == "cms" else None,
-        "symmetry": _symmetry_meta(real.meta) if symmetry else None,
+        "symmetry": _symmetry_meta(real.meta) if symmetric else None,
         "complex_solver": cm.info,
         "slices": real.meta.get("slices", []),
         "orthonormality_error": real.meta.get("orthonormality_error"),
@@ -228,21 +265,10 @@ def modal_basis(
         "rail_kappa_GA": rail_properties(model)[1],
         "cache_key": key,
         "static_correction": cfg.static_correction,
-        "streamed": bool(streamed and symmetry),
+        "streamed": streamed,
         "reuse": seeding.provenance(real.meta) if seeding is not None else None,
         "keep_full": bool(cfg.keep_full),
     }
-    basis = ModalBasis(
-        lam=cm.lam, weight=cm.weight, rail_x=rail_x, rail_shapes=shapes,
-        real_frequencies_hz=real.frequencies_hz, projection=cm.Z, residual_flexibility=res,
-        meta=meta, real_dofs=keep, real_shapes=real_shapes, residual_dofs=res_dofs, extras=extra_arrays,
-        full_shapes=full,
-    )
-    if cache:
-        save_basis(basis, key, cfg.cache_dir)
-        if seeding is not None:
-            seeding.record()
-    return _replace(basis, meta=meta | {"cache_hit": False})
 
 
 class _Seeding:
