@@ -18,7 +18,8 @@ from slabtrack.config import load_config
 from slabtrack.design import constraints as cons
 from slabtrack.design.evaluate import FunctionEvaluator, PassageRequest, request_config
 from slabtrack.design.optimise import run_design
-from slabtrack.design.search import Problem, boundary_search, drive, evaluate_point
+from slabtrack.design.point import Problem, evaluate_point
+from slabtrack.design.search import boundary_search, drive
 
 
 def surrogate(r: PassageRequest) -> dict[str, float]:

@@ -2,7 +2,9 @@
 
 Layers: :mod:`~slabtrack.design.constraints` (closed-form checks, characteristic values, reinforcement),
 :mod:`~slabtrack.design.evaluate` (passages on the 3D model, cached in a study store),
-:mod:`~slabtrack.design.search` (bracket-and-bisect of the critical t1(t2), CO2 along the boundary),
+:mod:`~slabtrack.design.point` (one design point: the problem, its result and evaluation),
+:mod:`~slabtrack.design.search` (bracket-and-bisect of the critical t1(t2), CO2 along the boundary;
+its predictor in :mod:`~slabtrack.design.predict`),
 :mod:`~slabtrack.design.result` (the typed result, saved and plotted) and
 :mod:`~slabtrack.design.optimise` (:func:`run_design`).
 """

@@ -14,8 +14,9 @@ import numpy as np
 from slabtrack import __version__
 from slabtrack.design import constraints as cons
 from slabtrack.design.evaluate import StudyEvaluator
+from slabtrack.design.point import Problem, evaluate_point
 from slabtrack.design.result import ClassDesign, DesignResult, StaticOptimum
-from slabtrack.design.search import Problem, boundary_search, class_search, drive, evaluate_point, gather
+from slabtrack.design.search import boundary_search, class_search, drive, gather
 from slabtrack.errors import SlabtrackInputError
 
 Evaluator = Callable[[list], list]

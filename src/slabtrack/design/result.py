@@ -10,7 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from slabtrack.design.search import ClassSearch, PointResult
+from slabtrack.design.point import PointResult
+from slabtrack.design.search import ClassSearch
 from slabtrack.io.atomic import write_text_atomic
 from slabtrack.io.figures import save_png
 
