@@ -22,6 +22,13 @@ def _distinct(v, what: str):
     return v
 
 
+def _distinct_within(v, lo: float, hi: float, message: str, what: str):
+    """A list option whose entries must each lie in [lo, hi] (else ``message``) and be ``_distinct``."""
+    if any(not (lo <= x <= hi) for x in v):
+        raise ValueError(message)
+    return _distinct(v, what)
+
+
 class DynamicDesignConfig(StrictModel):
     """Options of the dynamic CO2 optimiser; SI units (bed moduli N/m³, lengths m, stresses Pa)."""
 
@@ -112,30 +119,24 @@ class DynamicDesignConfig(StrictModel):
     @field_validator("speeds_kmh", "sensitivity_speeds_kmh")
     @classmethod
     def _speeds(cls, v):
-        if any(not (10.0 <= s <= 500.0) for s in v):
-            raise ValueError("every speed must lie in [10, 500] km/h")
-        return tuple(_distinct(v, "speeds"))
+        return tuple(_distinct_within(v, 10.0, 500.0, "every speed must lie in [10, 500] km/h", "speeds"))
 
     @field_validator("bed_moduli", "sensitivity_bed_moduli")
     @classmethod
     def _moduli(cls, v):
-        if any(not (1e6 <= k <= 1e10) for k in v):
-            raise ValueError("every bed modulus must lie in [1e6, 1e10] N/m³")
-        return tuple(_distinct(v, "bed moduli"))
+        return tuple(_distinct_within(v, 1e6, 1e10, "every bed modulus must lie in [1e6, 1e10] N/m³", "bed moduli"))
 
     @field_validator("bar_diameters")
     @classmethod
     def _bars(cls, v):
-        if any(not (0.004 <= d <= 0.05) for d in v):
-            raise ValueError("every bar diameter must lie in [0.004, 0.05] m")
-        return tuple(sorted(_distinct(v, "bar diameters")))
+        return tuple(sorted(_distinct_within(v, 0.004, 0.05, "every bar diameter must lie in [0.004, 0.05] m",
+                                             "bar diameters")))
 
     @field_validator("t2_values")
     @classmethod
     def _t2(cls, v):
-        if any(not (0.02 <= t <= 2.0) for t in v):
-            raise ValueError("every roadbed thickness must lie in [0.02, 2.0] m (the single layer is not searched)")
-        return tuple(sorted(_distinct(v, "roadbed thicknesses")))
+        message = "every roadbed thickness must lie in [0.02, 2.0] m (the single layer is not searched)"
+        return tuple(sorted(_distinct_within(v, 0.02, 2.0, message, "roadbed thicknesses")))
 
     @model_validator(mode="after")
     def _consistent(self):
