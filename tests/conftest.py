@@ -8,7 +8,7 @@ def one_blas_thread():
     """Single-threaded BLAS for a module (on a shared machine threaded BLAS thrashes; restored after).
 
     Use with ``pytestmark = pytest.mark.usefixtures("one_blas_thread")``."""
-    from slabtrack.modal._blas import blas_threads
+    from slabtrack.modal.blas import blas_threads
 
     with blas_threads(1):
         yield

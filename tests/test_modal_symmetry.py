@@ -282,7 +282,7 @@ def test_worker_thread_limit_covers_mkl_once_loaded():
     pytest.importorskip("pypardiso")
     from pypardiso.pardiso_wrapper import PyPardisoSolver
 
-    from slabtrack.modal._blas import _libraries, blas_threads
+    from slabtrack.modal.blas import _libraries, blas_threads
 
     PyPardisoSolver(mtype=-2)  # loads mkl_rt
     libs = _libraries()

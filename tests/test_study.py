@@ -100,7 +100,7 @@ def worker_settings():
     import dask
     import numba
 
-    from slabtrack.modal._blas import _libraries
+    from slabtrack.modal.blas import _libraries
 
     return {
         "env": {v: os.environ.get(v) for v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",

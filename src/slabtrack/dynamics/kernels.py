@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slabtrack._numba import HAVE_NUMBA, njit  # noqa: F401  (HAVE_NUMBA re-exported)
+from slabtrack.jit import HAVE_NUMBA, njit  # noqa: F401  (HAVE_NUMBA re-exported)
 
 
 def foh_coefficients(lam: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

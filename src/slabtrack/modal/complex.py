@@ -285,11 +285,12 @@ def _arnoldi_eigs(
 
 def static_modal_flexibility(phi: np.ndarray, lam: np.ndarray, weight: np.ndarray) -> np.ndarray:
     """Static limit of the modal receptance, −Σ φφᵀ/λ over both members of each pair (real)."""
-    pair = weight == 2
-    # The conjugate member adds the complex conjugate, so a pair contributes 2 Re(...).
-    Fp = -np.einsum("ir,jr,r->ij", phi[:, pair], phi[:, pair], 1.0 / lam[pair])
-    Fr = -np.einsum("ir,jr,r->ij", phi[:, ~pair], phi[:, ~pair], 1.0 / lam[~pair])
-    return 2.0 * Fp.real + Fr.real
+    # The conjugate member of a pair adds the complex conjugate, so member r contributes
+    # weight_r · Re(φ_r φ_rᵀ (−1/λ_r)) (weight 2 for a pair, 1 for a real mode).  With B = φ·(−w/λ):
+    # Re(B φᵀ) = B_r φ_rᵀ − B_i φ_iᵀ, one real GEMM of twice the inner size (a three-operand einsum
+    # runs an unblocked loop: minutes for ~2 000 rail DOFs × 5 000 modes).
+    B = phi * (-np.asarray(weight, dtype=float) / lam)
+    return np.hstack([B.real, -B.imag]) @ np.hstack([phi.real, phi.imag]).T
 
 
 def static_flexibility(K: sp.spmatrix, dofs: np.ndarray, block: int = 256) -> np.ndarray:

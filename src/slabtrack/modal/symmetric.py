@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from slabtrack._numba import HAVE_NUMBA, njit, prange
+from slabtrack.jit import HAVE_NUMBA, njit, prange
 from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of, parity_classes
-from slabtrack.modal._blas import blas_threads
+from slabtrack.modal.blas import blas_threads
 from slabtrack.modal.complex import project_damping
 from slabtrack.modal.real import RealModes, check_m_orthonormal
 from slabtrack.modal.stream import ModeOperator, assemble, remove_parts, stream_part

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from slabtrack._numba import HAVE_NUMBA, njit  # noqa: F401  (HAVE_NUMBA re-exported)
+from slabtrack.jit import HAVE_NUMBA, njit  # noqa: F401  (HAVE_NUMBA re-exported)
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -242,7 +242,7 @@ def kernel_threads(n: int) -> Iterator[None]:
     """The numerical kernels' thread settings of a Dask worker of :func:`local_cluster` (``n`` BLAS and
     numba threads), for a serial run in this process: a run's numbers then do not depend on the
     executor (threaded BLAS reductions sum in another order, ≈1e-11 relative)."""
-    from slabtrack.modal._blas import blas_threads
+    from slabtrack.modal.blas import blas_threads
 
     numba_old = None
     try:
