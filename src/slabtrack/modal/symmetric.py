@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from slabtrack.jit import HAVE_NUMBA, njit, prange
 from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of, parity_classes
+from slabtrack.jit import HAVE_NUMBA, njit, prange
 from slabtrack.modal.blas import blas_threads
 from slabtrack.modal.complex import project_damping
 from slabtrack.modal.real import RealModes, check_m_orthonormal
