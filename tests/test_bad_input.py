@@ -83,9 +83,9 @@ FLOAT_OPTIONS: list[tuple[list[str], str, list[str], str | None]] = [
     (["rc", "stiffness"], "--cover", NONFINITE + ["-0.02", "1"], "design.reinforcement.cover"),
     (["rc", "stiffness"], "--bar-diameter", NONFINITE + ["0", "1"], "design.reinforcement.bar_diameter"),
     (["rc", "stiffness"], "--spacing", NONFINITE + ["0", "5"], "design.reinforcement.spacing"),
-    (["rc", "check"], "--moment", NONFINITE + ["1e15", "-1e15"], "moment"),
-    (["rc", "min-steel"], "--moment", NONFINITE + ["1e15"], "moment"),
-    (["rc", "studies", "--out", "OUT"], "--moment", NONFINITE + ["1e15"], "moment"),
+    (["rc", "check"], "--moment", NONFINITE + ["1e15", "-1e15"], "--moment"),  # the option as typed (docs/architecture.md, A CLI command)
+    (["rc", "min-steel"], "--moment", NONFINITE + ["1e15"], "--moment"),  # the option as typed (docs/architecture.md, A CLI command)
+    (["rc", "studies", "--out", "OUT"], "--moment", NONFINITE + ["1e15"], "--moment"),  # the option as typed (docs/architecture.md, A CLI command)
     (["rc", "equivalent"], "--t1", NONFINITE + ["0"], "design.t1"),
     (["modes"], "--fmax", NONFINITE + ["0", "-5"], None),
     (["modes"], "--element-size", NONFINITE + ["0", "-0.1", "100"], "track.mesh.element_size"),
@@ -126,7 +126,7 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["contact-study", "--out", "OUT", "--speeds", "-250"], "--speeds"),
     (["contact-study", "--out", "OUT", "--speeds", ","], "--speeds"),
     (["contact-study", "--out", "OUT", "--speeds", "250,250"], "--speeds"),
-    (["contact-study", "--out", "OUT", "--classes", "XYZ"], "--track-class"),
+    (["contact-study", "--out", "OUT", "--classes", "XYZ"], "--classes"),  # the option as typed
     (["contact-study", "--out", "OUT", "--classes", ","], "--classes"),
     (["contact-study", "--out", "OUT", "--panel-states", "broken"], "--panel-state"),
     (["contact-study", "--out", "OUT", "--panel-states", ","], "--panel-states"),

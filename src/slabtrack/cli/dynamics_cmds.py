@@ -170,7 +170,7 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
             raise SlabtrackInputError("--speeds", err.message) from None
     if not v_list:
         raise SlabtrackInputError("--speeds", "no speed given")
-    cls_list = [check_track_class(c) for c in classes.replace(",", "") if c.strip()]
+    cls_list = [check_track_class(c, "--classes") for c in classes.replace(",", "") if c.strip()]
     st_list = [check_panel_state(s.strip()) for s in panel_states.split(",") if s.strip()]
     if not cls_list:
         raise SlabtrackInputError("--classes", "no track class given")
