@@ -20,7 +20,11 @@ class ModalConfig(StrictModel):
 
     fmax: float = Field(default=1000.0, gt=0, description="keep complex modes with |λ|/2π below this, Hz", le=1e5, json_schema_extra={"typical": [100, 3000]})
     real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax", le=10)
-    static_correction: bool = Field(default=False, description="residual flexibility of truncated modes")
+    static_correction: bool = Field(
+        default=True,
+        description="add the residual flexibility of the truncated modes at the rail (contact forces; on by default "
+        "since it moves max/min/std of the contact force by 2–6 % at the 1000 Hz cut, docs/dynamics.md, Modal truncation)",
+    )
     cache_dir: str | None = Field(default=None, description="modal-basis cache folder; None: ~/.cache/slabtrack")
     method: Literal["auto", "dense", "sparse", "cms"] = Field(
         default="auto",
