@@ -399,6 +399,39 @@ def test_unusual_value_warns_once_and_quiet_silences(capsys, sandbox):
     assert "warning" not in capsys.readouterr().err
 
 
+# --------------------------------------------------------------------------------- receivers
+_SMALL_2D = "[track.layout]\nn_seats = 24\nshell_panels = 1\n[simulation]\nmodel = '2d'\n"
+_TINY_3D = ("[track.layout]\nn_seats = 12\nseats_per_panel = 4\nshell_panels = 1\n"
+            "[track.mesh]\nelement_size = 1.3\nrail_elements_per_bay = 1\n[simulation]\nmodel = '3d'\n")
+#: (config text, expected field): a receiver off the track, off the shell zone or the panel width, an
+#: unknown or unavailable quantity, the earlier spelling — each found before any modal work.
+RECEIVER_CASES = [
+    (_SMALL_2D + "[[output.receivers]]\nx = 500.0\n", "output.receivers.0.x"),
+    (_SMALL_2D + "[[output.receivers]]\nx = -3.0\nquantities = ['panel_moment_x']\n", "output.receivers.0.x"),
+    (_SMALL_2D + "[[output.receivers]]\nx = 5.0\nquantities = ['panel_moment_y']\n", "output.receivers.0.quantities"),
+    (_SMALL_2D + "[[output.receivers]]\nx = 5.0\nquantities = ['stress']\n", "output.receivers.0.quantities.0"),
+    (_SMALL_2D + "[[output.receivers]]\nx = 5.0\nquantities = []\n", "output.receivers.0.quantities"),
+    (_SMALL_2D + "[[output.receivers]]\nx = 5.0\nsensor = 'a'\n", "output.receivers.0.sensor"),
+    (_SMALL_2D + "[[output.receivers]]\nx = 5.0\nname = 'a'\n[[output.receivers]]\nx = 6.0\nname = 'a'\n",
+     "output.receivers"),
+    (_SMALL_2D + "[[simulation.receivers]]\nx = 5.0\n", "simulation.receivers"),
+    (_TINY_3D + "[[output.receivers]]\nx = 3.9\ny = 1.45\nquantities = ['panel_moment_x']\n", "output.receivers.0.y"),
+    (_TINY_3D + "[[output.receivers]]\nx = 1.0\ny = 0.75\nquantities = ['roadbed_displacement']\n",
+     "output.receivers.0.x"),
+    (_TINY_3D + "[[output.receivers]]\nx = 3.9\ny = 12.0\n", "output.receivers.0.y"),
+    (_TINY_3D + "[[output.receivers]]\nx = 3.9\ny = 0.0\n", "output.receivers.0.y"),
+]
+
+
+@pytest.mark.parametrize("text, field", RECEIVER_CASES, ids=[f for _, f in RECEIVER_CASES])
+def test_bad_receiver(capsys, sandbox, text, field):
+    """``[[output.receivers]]``: one error line naming the receiver's field, exit 2, nothing written."""
+    work, inputs = sandbox
+    cfg = inputs / "rec.toml"
+    cfg.write_text(text, encoding="utf-8")
+    check_rejected(capsys, work, ["simulate", "--config", str(cfg), "--json"], field)
+
+
 def test_json_output_is_valid_json_even_for_non_finite_results(capsys):
     """emit_json: NaN/inf never reach stdout (JSON has no such literals); a null with a reason instead."""
     import json
@@ -417,7 +450,7 @@ def test_json_output_is_valid_json_even_for_non_finite_results(capsys):
 
 def test_corpus_size():
     """The corpus covers at least 300 distinct bad inputs (the README's error contract)."""
-    n = len(CLI_CASES) + len(SCHEMA_CASES) + 2 * len(FILE_CASES) + 15
+    n = len(CLI_CASES) + len(SCHEMA_CASES) + 2 * len(FILE_CASES) + len(RECEIVER_CASES) + 15
     assert n >= 300, n
 
 

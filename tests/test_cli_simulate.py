@@ -164,23 +164,39 @@ def test_simulate_reports_default_psd_scaling(small_config, capsys):
     assert res["evaluation"] == "shell_zone"
 
 
-def test_check_truncation_reports_changes(small_config, capsys):
+def test_check_truncation_reports_changes(small_config, tmp_path, capsys):
     """``--check-truncation``: both variants are rerun with the same irregularity and their relative
-    changes are consistent with the values they report."""
+    changes are consistent with the values they report.  With the static correction on (the default)
+    the variants are the run without it and 1.5 × fmax; with it off, the run with it: the two
+    settings are the same two runs seen from either side (equal to 10⁻⁹: the CLI run integrates in
+    20 chunks, the rerun in one, which differ by rounding)."""
     main(["simulate", "--config", str(small_config), "--json", "--seed", "2", "--check-truncation"])
     res = _json(capsys)
     tr = res["truncation"]
-    assert set(tr["variants"]) == {"static_correction", "fmax_x1.5"}
+    assert tr["static_correction"] is True
+    assert set(tr["variants"]) == {"no_static_correction", "fmax_x1.5"}
     for var in tr["variants"].values():
         ch = var["relative_change"]["max_contact_force_ratio"]
         assert var["max_contact_force_ratio"] == pytest.approx(res["max_contact_force_ratio"] * (1 + ch), rel=1e-12)
     assert tr["variants"]["fmax_x1.5"]["n_modes"] > res["n_modes"]
+    assert tr["variants"]["fmax_x1.5"]["static_correction"] is True
+    off = tmp_path / "off.toml"
+    off.write_text(small_config.read_text().replace("[modal]\n", "[modal]\nstatic_correction = false\n"))
+    main(["simulate", "--config", str(off), "--json", "--seed", "2", "--check-truncation"])
+    res_off = _json(capsys)
+    tr_off = res_off["truncation"]
+    assert set(tr_off["variants"]) == {"static_correction", "fmax_x1.5"}
+    for k in ("max_contact_force_ratio", "min_contact_force_ratio", "std_contact_force_ratio"):
+        assert tr["variants"]["no_static_correction"][k] == pytest.approx(res_off[k], rel=1e-9)
+        assert tr_off["variants"]["static_correction"][k] == pytest.approx(res[k], rel=1e-9)
 
 
 def test_receivers_saved_and_plotted(tmp_path, capsys):
-    """``[[simulation.receivers]]``: the rail deflection history at a fixed x is saved in the netCDF and
+    """``[[output.receivers]]``: the rail deflection history at a fixed x is saved in the netCDF and
     plotted; when the leading wheel passes the receiver, the receiver's deflection equals the rail
-    deflection under that wheel (the same modal field read two ways; 1 % of it)."""
+    deflection under that wheel (cross-check: the same modal field plus static correction, read once
+    at the contact inside the passage and once at the fixed point; 1 % of it, the wheel is within
+    half a step of the receiver)."""
     import numpy as np
 
     cfg = tmp_path / "rec.toml"
@@ -188,14 +204,14 @@ def test_receivers_saved_and_plotted(tmp_path, capsys):
         "[track.layout]\nn_seats = 24\nshell_panels = 1\n"
         f"[modal]\ncache_dir = \"{tmp_path / 'cache'}\"\n"
         "[simulation]\nmodel = \"2d\"\nrun_in = 3.0\neta_stride = 1\n"
-        "[[simulation.receivers]]\nx = 7.8\nname = \"mid\"\n"
+        "[[output.receivers]]\nx = 7.8\nname = \"mid\"\n"
     )
     out, png = tmp_path / "run", tmp_path / "run.png"
     assert main(["simulate", "--config", str(cfg), "--json", "--out", str(out), "--plot", str(png)]) == 0
     res = _json(capsys)
     assert png.stat().st_size > 0 and "mid" in res["receivers"]
     ds = read_netcdf(out / "passage.nc")
-    w_rec = ds["receiver_displacement"].values[:, 0]
+    w_rec = ds["receiver_rail_displacement"].values[:, 0]
     x_lead = ds["contact_x"].values[:, 0]
     k = int(np.argmin(np.abs(x_lead - 7.8)))
     assert w_rec[k] == pytest.approx(ds["rail_displacement"].values[k, 0], rel=0.01)

@@ -85,7 +85,7 @@ def register(app: typer.Typer) -> None:
         plot: Annotated[Path | None, typer.Option(
             "--plot", help="PNG of the contact forces and the receiver time histories.")] = None,
         check_truncation: Annotated[bool, typer.Option(
-            "--check-truncation", help="Rerun with the static correction and with 1.5 × modal.fmax; print the changes.")] = False,
+            "--check-truncation", help="Rerun with the static correction switched the other way and with 1.5 × modal.fmax; print the changes.")] = False,
     ) -> int:
         """One vehicle passage over the track with a random (or measured, --irregularity) irregularity:
         contact-force statistics over the evaluation (shell) zone, normalised by the static wheel load P_0."""
@@ -153,9 +153,7 @@ def register(app: typer.Typer) -> None:
         if plot is not None:
             result["png"] = str(passage.plot(plot))
         if passage.receivers is not None:
-            result["receivers"] = {n: {"max_displacement_m": float(passage.receivers.displacement[:, k].max()),
-                                       "max_abs_acceleration_m_s2": float(abs(passage.receivers.acceleration[:, k]).max())}
-                                   for k, n in enumerate(passage.receivers.names)}
+            result["receivers"] = passage.receivers.summary()
         if json_out:
             emit_json(result)
         else:

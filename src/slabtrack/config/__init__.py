@@ -7,7 +7,7 @@ Unknown keys anywhere are rejected, every value is range-checked, all units are 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 from slabtrack.config.base import StrictModel, read_toml, validate_model
 from slabtrack.config.design import SlabTrackDesign
@@ -15,6 +15,7 @@ from slabtrack.config.dynamic_design import DynamicDesignConfig
 from slabtrack.config.dynamics import IrregularityConfig, SimulationConfig, VehicleConfig
 from slabtrack.config.materials import MaterialsConfig
 from slabtrack.config.modal import ModalConfig
+from slabtrack.config.output import OutputConfig
 from slabtrack.config.rc import RCConfig
 from slabtrack.config.static import StaticConfig
 from slabtrack.config.stress import StressConfig
@@ -23,6 +24,9 @@ from slabtrack.config.track import TrackConfig
 
 
 class SlabtrackConfig(StrictModel):
+    # sections added later, at their defaults left out of the dump (run and modal-cache keys unchanged)
+    NEUTRAL: ClassVar[dict[str, Any]] = {"output": OutputConfig()}
+
     design: SlabTrackDesign = SlabTrackDesign()
     materials: MaterialsConfig = MaterialsConfig()
     static: StaticConfig = StaticConfig()
@@ -35,6 +39,7 @@ class SlabtrackConfig(StrictModel):
     stress: StressConfig = StressConfig()
     study: StudyConfig = StudyConfig()
     dynamic_design: DynamicDesignConfig = DynamicDesignConfig()
+    output: OutputConfig = OutputConfig()
 
     def updated(self, changes: dict[str, Any]) -> SlabtrackConfig:
         """A validated copy with nested changes, e.g. ``{"design": {"t1": 0.18}}``."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from slabtrack.config.base import StrictModel
 from slabtrack.types import TrackClass
@@ -107,15 +107,6 @@ class IrregularityConfig(StrictModel):
     dips: list[DipConfig] = Field(default_factory=list, description="local dips or bumps (all rails)")
 
 
-class ReceiverConfig(StrictModel):
-    """A fixed sensor on a rail: deflection, velocity and acceleration at ``x`` (and the rail nearest
-    ``y`` in 3D; None: the first rail)."""
-
-    x: float = Field(ge=-1e5, le=1e5, description="position along the track, m")
-    y: float | None = Field(default=None, ge=-10.0, le=10.0, description="lateral position (3D: nearest rail), m")
-    name: str | None = Field(default=None, description="label in the output; None: x (and y)")
-
-
 class SimulationConfig(StrictModel):
     """Coupled vehicle–track time integration (docs/dynamics.md, Model; interaction.py).
 
@@ -141,8 +132,16 @@ class SimulationConfig(StrictModel):
                     "over the middle third of the model, or the whole simulated history (docs/dynamics.md)",
     )
 
-    receivers: list[ReceiverConfig] = Field(
-        default_factory=list, description="fixed rail sensors whose time histories are saved with the passage"
+    receivers: list[Any] = Field(
+        default_factory=list, description="moved to [[output.receivers]]: any entry here is an error",
     )
+
+    @field_validator("receivers")
+    @classmethod
+    def _receivers_moved(cls, value: list[Any]) -> list[Any]:
+        # the earlier spelling: one home for receivers, so it is refused with the new place named
+        if value:
+            raise ValueError("receivers moved to [[output.receivers]] (same keys)")
+        return value
 
     NEUTRAL: ClassVar[dict[str, Any]] = {"evaluation": "shell_zone", "receivers": []}

@@ -34,6 +34,8 @@ from slabtrack.dynamics.kernels import (
     passage_loop_numba,
     passage_loop_numpy,
 )
+from slabtrack.dynamics.receivers import UNITS as RECEIVER_UNITS
+from slabtrack.dynamics.receivers import Receivers
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
@@ -124,15 +126,10 @@ class Passage:
             data["mode_weight"] = (("mode",), self.weight)
             coords["time_eta"] = self.t_eta
         if self.receivers is not None:
-            rc = self.receivers
-            data["receiver_displacement"] = (("time_eta", "receiver"), rc.displacement,
-                                             {"units": "m", "sign": "downward positive"})
-            data["receiver_velocity"] = (("time_eta", "receiver"), rc.velocity, {"units": "m/s"})
-            data["receiver_acceleration"] = (("time_eta", "receiver"), rc.acceleration, {"units": "m/s2"})
-            data["receiver_x"] = (("receiver",), rc.x, {"units": "m"})
-            data["receiver_rail"] = (("receiver",), rc.rail.astype(np.int32))
-            coords["receiver"] = list(rc.names)
-            coords.setdefault("time_eta", rc.t)
+            rdata, rcoords = self.receivers.dataset_variables()
+            data |= rdata
+            coords |= rcoords
+            coords.setdefault("time_eta", self.receivers.t)
         irr = {k: self.inputs[k] for k in ("irregularity_scaling", "realised_sd_m", "evaluation")
                if self.inputs.get(k) is not None}
         attrs = provenance(self.inputs, self.seed, static_wheel_load_N=float(self.static_wheel_load), **irr,
@@ -145,8 +142,8 @@ class Passage:
         return write_netcdf(self.to_dataset(), path)
 
     def plot(self, path) -> Any:
-        """Contact forces F/P_0 against the contact position (evaluation zone shaded) and, if any, the
-        receiver deflections, velocities and accelerations against time."""
+        """Contact forces F/P_0 against the contact position (evaluation zone shaded) and, if any, one
+        panel per receiver quantity against time (``[[output.receivers]]``)."""
         import matplotlib
 
         matplotlib.use("Agg")
@@ -154,7 +151,9 @@ class Passage:
 
         from slabtrack.io.figures import save_png
 
-        n = 1 if self.receivers is None else 4
+        rc = self.receivers
+        quantities = [] if rc is None else list(rc.values)
+        n = 1 + len(quantities)
         fig, axes = plt.subplots(n, 1, figsize=(7.0, 2.4 * n), squeeze=False)
         ax = axes[0, 0]
         for j, name in enumerate(self.contact_names):
@@ -165,50 +164,17 @@ class Passage:
         ax.set_xlabel("contact position x [m]")
         ax.set_ylabel("F / P$_0$ [-]")
         ax.legend(fontsize=7)
-        if self.receivers is not None:
-            rc = self.receivers
-            for ax, vals, lab in zip(axes[1:, 0], (rc.displacement * 1e3, rc.velocity, rc.acceleration),
-                                     ("rail deflection [mm]", "rail velocity [m/s]", "rail acceleration [m/s²]"),
-                                     strict=True):
-                for k, name in enumerate(rc.names):
-                    ax.plot(rc.t, vals[:, k], lw=0.7, label=name)
-                ax.set_ylabel(lab)
-                ax.set_xlabel("time [s]")
-                ax.legend(fontsize=7)
+        for ax, q in zip(axes[1:, 0], quantities, strict=True):
+            unit, long = RECEIVER_UNITS[q]
+            scale, unit = (1e3, "mm") if unit == "m" else (1e-3, "kN·m/m") if unit == "N*m/m" else (1.0, unit)
+            for k, name in enumerate(rc.names):
+                if not np.all(np.isnan(rc.values[q][:, k])):
+                    ax.plot(rc.t, rc.values[q][:, k] * scale, lw=0.7, label=name)
+            ax.set_ylabel(f"{long} [{unit.replace('m/s2', 'm/s²')}]")
+            ax.set_xlabel("time [s]")
+            ax.legend(fontsize=7)
         fig.tight_layout()
         return save_png(fig, path, dpi=120)
-
-
-@dataclass
-class Receivers:
-    """Time histories at fixed rail points (every ``eta_stride`` steps): deflection from the retained
-    modes, velocity and acceleration by central differences of it (second order; one-sided at the ends)."""
-
-    names: tuple[str, ...]
-    x: np.ndarray
-    rail: np.ndarray
-    t: np.ndarray
-    displacement: np.ndarray  # (n_t, n_receivers)
-    velocity: np.ndarray
-    acceleration: np.ndarray
-
-
-def receiver_histories(basis: ModalBasis, passage: Passage, x: np.ndarray, rail: np.ndarray, names,
-                       *, rail_EI: float, rail_kappa_GA: float) -> Receivers:
-    """Rail deflection w(x_k, t) = Σ weight Re(N_w(x_k)·φ η(t)) at fixed points (the quasi-static part
-    of the truncated modes is not included), from the stored η of ``passage``."""
-    if passage.eta is None or passage.t_eta is None:
-        raise SlabtrackInputError("simulation.receivers", "the passage has no modal coordinates")
-    x = np.asarray(x, dtype=float)
-    rail = np.asarray(rail, dtype=np.int64)
-    check_on_rail(x[None, :], basis.rail_x)
-    nodes, Nw = rail_point_weights(basis.rail_x, x, rail_EI, rail_kappa_GA)
-    G = _G_at(np.asarray(basis.rail_shapes), rail, nodes[..., 0], Nw)
-    w = ((passage.eta * basis.weight) @ G.T).real
-    t = passage.t_eta
-    v = np.gradient(w, t, axis=0, edge_order=2) if t.size > 2 else np.zeros_like(w)
-    a = np.gradient(v, t, axis=0, edge_order=2) if t.size > 2 else np.zeros_like(w)
-    return Receivers(tuple(names), x, rail, t, w, v, a)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -23,8 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from slabtrack.dynamics.interaction import Passage, RunGeometry, receiver_histories, simulate_modal
+from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import irregularity_from_config
+from slabtrack.dynamics.receivers import receiver_dofs, receiver_histories
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
@@ -78,14 +79,17 @@ def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
 
 def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", progress=None):
     """(TrackModel, ModalBasis), memoised in this process (the basis is also cached on disk by
-    :func:`slabtrack.modal.solve.modal_basis`)."""
+    :func:`slabtrack.modal.solve.modal_basis`).  Panel and roadbed receivers (``[[output.receivers]]``)
+    add the DOFs they read to the basis (``keep_dofs``: another cache entry, the same modes)."""
     from slabtrack.modal.solve import modal_basis
 
     key = json.dumps([config.model_dump(mode="json", exclude={"simulation", "irregularity", "vehicle", "study"}),
                       panel_state, model], sort_keys=True, default=str)
     if key not in _TRACK_CACHE:
         track = build_track(config, panel_state, model)
-        basis = modal_basis(track, config.modal, progress=progress)
+        keep = receiver_dofs(track, config) if config.output.receivers else None
+        basis = modal_basis(track, config.modal, keep_dofs=keep if keep is not None and keep.size else None,
+                            progress=progress)
         _TRACK_CACHE[key] = (track, basis)
     return _TRACK_CACHE[key]
 
@@ -214,13 +218,8 @@ def run_passage(
                              rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
                              progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
                              static_correction=config.modal.static_correction, rails_dofs=track.rails)
-    recs = config.simulation.receivers
-    if recs:
-        ys = np.array([rl.y for rl in track.rails])
-        rail = np.array([0 if r.y is None else int(np.argmin(np.abs(ys - r.y))) for r in recs])
-        names = [r.name or (f"x={r.x:g}" + ("" if r.y is None else f",y={r.y:g}")) for r in recs]
-        passage.receivers = receiver_histories(basis, passage, np.array([r.x for r in recs]), rail, names,
-                                               rail_EI=EI, rail_kappa_GA=kGA)
+    if config.output.receivers:
+        passage.receivers = receiver_histories(track, config, basis, passage)
     return passage
 
 
@@ -232,24 +231,27 @@ def truncation_check(config, track_class: str, speed: float, seed: int, panel_st
                      model: str = "2d", *, reference: Passage | None = None,
                      fmax_factor: float = 1.5) -> dict[str, Any]:
     """Modal truncation made visible: the passage rerun (same irregularity) with the static correction
-    of the truncated modes and with ``fmax_factor`` × ``modal.fmax``; per variant the relative change
-    of max/min/std of F/P_0 against ``reference`` (the run of ``config``; computed if None) and whether
-    any exceeds :data:`TRUNCATION_TOLERANCE`."""
+    of the truncated modes switched the other way (``static_correction`` when ``config`` has it off,
+    ``no_static_correction`` when on, the default) and with ``fmax_factor`` × ``modal.fmax`` (same
+    correction setting as ``config``); per variant the relative change of max/min/std of F/P_0 against
+    ``reference`` (the run of ``config``; computed if None) and whether any exceeds
+    :data:`TRUNCATION_TOLERANCE`."""
     if not fmax_factor > 1:
         raise SlabtrackInputError("fmax_factor", f"must be > 1, got {fmax_factor}")
     ref = reference or run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
     keys = ("max_contact_force_ratio", "min_contact_force_ratio", "std_contact_force_ratio")
     base = ref.summary()
-    variants = {}
-    if not config.modal.static_correction:
-        variants["static_correction"] = config.updated({"modal": {"static_correction": True}})
+    sc = bool(config.modal.static_correction)
+    variants = {"no_static_correction" if sc else "static_correction":
+                config.updated({"modal": {"static_correction": not sc}})}
     variants[f"fmax_x{fmax_factor:g}"] = config.updated({"modal": {"fmax": fmax_factor * config.modal.fmax}})
     out: dict[str, Any] = {"reference": {k: base[k] for k in keys}, "tolerance": TRUNCATION_TOLERANCE,
-                           "fmax_hz": config.modal.fmax, "variants": {}}
+                           "fmax_hz": config.modal.fmax, "static_correction": sc, "variants": {}}
     for name, cfg in variants.items():
         p = run_passage(cfg, track_class, speed, seed, panel_state, model, n_chunks=1)
         s = p.summary()
         change = {k: (s[k] / base[k] - 1.0) if base[k] else float("nan") for k in keys}
         out["variants"][name] = {"n_modes": p.n_modes, **{k: s[k] for k in keys}, "relative_change": change,
+                                 "static_correction": bool(cfg.modal.static_correction),
                                  "exceeds_tolerance": bool(any(abs(c) > TRUNCATION_TOLERANCE for c in change.values()))}
     return out
