@@ -129,6 +129,12 @@ def render() -> str:
     sub: list[str] = []
     section_docs(SweepConfig, "study.sweeps", sub)
     out += sub[1:]
+    from slabtrack.config.output import ReceiverConfig
+
+    out.append("\n## `[[output.receivers]]` (array of tables)\n")
+    sub = []
+    section_docs(ReceiverConfig, "output.receivers", sub)
+    out += sub[1:]
     return "\n".join(out) + "\n"
 
 

@@ -357,7 +357,8 @@ def simulate_modal(
     """Vehicle passage over the modal track (docs/dynamics.md, Model), see the module docstring.
 
     ``static_correction``: add the quasi-static flexibility of the truncated modes at the contacts
-    (an option, default off as in the paper; docs/modal.md, Complex modes), from ``basis.residual_flexibility`` at
+    (``run_passage`` passes ``modal.static_correction``, on by default, docs/dynamics.md, Modal truncation;
+    here False, the retained modes only, for the low-level checks), from ``basis.residual_flexibility`` at
     ``basis.residual_dofs``; ``rails_dofs`` (the ``TrackModel.rails``) maps rail nodes to those DOFs.
 
     ``rail_EI``, ``rail_kappa_GA`` give Φ of the rail elements for the contact interpolation;
