@@ -83,9 +83,9 @@ FLOAT_OPTIONS: list[tuple[list[str], str, list[str], str | None]] = [
     (["rc", "stiffness"], "--cover", NONFINITE + ["-0.02", "1"], "design.reinforcement.cover"),
     (["rc", "stiffness"], "--bar-diameter", NONFINITE + ["0", "1"], "design.reinforcement.bar_diameter"),
     (["rc", "stiffness"], "--spacing", NONFINITE + ["0", "5"], "design.reinforcement.spacing"),
-    (["rc", "check"], "--moment", NONFINITE + ["1e15", "-1e15"], "--moment"),  # the option as typed (docs/architecture.md, A CLI command)
-    (["rc", "min-steel"], "--moment", NONFINITE + ["1e15"], "--moment"),  # the option as typed (docs/architecture.md, A CLI command)
-    (["rc", "studies", "--out", "OUT"], "--moment", NONFINITE + ["1e15"], "--moment"),  # the option as typed (docs/architecture.md, A CLI command)
+    (["rc", "check"], "--moment", NONFINITE + ["1e15", "-1e15"], "moment"),
+    (["rc", "min-steel"], "--moment", NONFINITE + ["1e15"], "moment"),
+    (["rc", "studies", "--out", "OUT"], "--moment", NONFINITE + ["1e15"], "moment"),
     (["rc", "equivalent"], "--t1", NONFINITE + ["0"], "design.t1"),
     (["modes"], "--fmax", NONFINITE + ["0", "-5"], None),
     (["modes"], "--element-size", NONFINITE + ["0", "-0.1", "100"], "track.mesh.element_size"),

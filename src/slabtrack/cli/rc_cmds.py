@@ -83,11 +83,10 @@ def _config(
 
 def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
     M = cfg.rc.moment_per_m if value is None else value
-    field = "rc.moment_per_m" if value is None else "--moment"
     if M != M or M in (float("inf"), float("-inf")):
-        raise SlabtrackInputError(field, f"must be a finite number, got {value!r}")
+        raise SlabtrackInputError("moment", f"must be a finite number, got {value!r}")
     if abs(M) > MAX_MOMENT:
-        raise SlabtrackInputError(field, f"must be within ±{MAX_MOMENT:g} N·m/m, got {M:g}")
+        raise SlabtrackInputError("moment", f"must be within ±{MAX_MOMENT:g} N·m/m (the limit of rc.moment_per_m), got {M:g}")
     if value is not None:
         from slabtrack.config.base import warn_if_unusual
 
