@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, get_args
 
 from pydantic import Field, field_validator
 
@@ -12,16 +12,12 @@ from slabtrack.config.base import StrictModel
 #: positive), velocity (m/s), acceleration (m/s²) of the rail at the receiver.  Panel / roadbed:
 #: vertical displacement (m, downward positive) and the bending moments M_x, M_y per unit width
 #: (N·m/m, sagging positive); in 2D the beam's moment divided by its width, and no M_y.
-RECEIVER_QUANTITIES = (
-    "rail_displacement", "rail_velocity", "rail_acceleration",
-    "panel_displacement", "panel_moment_x", "panel_moment_y",
-    "roadbed_displacement", "roadbed_moment_x", "roadbed_moment_y",
-)
 ReceiverQuantity = Literal[
     "rail_displacement", "rail_velocity", "rail_acceleration",
     "panel_displacement", "panel_moment_x", "panel_moment_y",
     "roadbed_displacement", "roadbed_moment_x", "roadbed_moment_y",
 ]
+RECEIVER_QUANTITIES: tuple[str, ...] = get_args(ReceiverQuantity)
 
 
 class ReceiverConfig(StrictModel):

@@ -21,7 +21,8 @@ undivided solve) and 4× cheaper for two halves.  Dropping couplings ≤ ε move
 ε = 10⁻⁵ on a small track), far below the truncation error of the real basis; the default ε = 10⁻⁵
 clears the ≈ 10⁻⁶ mixing of close symmetric/antisymmetric pairs left by the iterative real solvers.
 
-Static correction [assumption, default off]: residual flexibility of the dropped modes at chosen
+Static correction [assumption, on by default for the contact forces, ``modal.static_correction``;
+docs/dynamics.md, Modal truncation]: residual flexibility of the dropped modes at chosen
 DOFs, ``R = K⁻¹ − (−Σ_kept φφᵀ/λ)`` (both members of each pair), docs/modal.md, Complex modes.
 """
 
