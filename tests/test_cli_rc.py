@@ -110,7 +110,7 @@ def _fake_write(cfg, out, moment, plots=True):
         (["rc", "stiffness", "--panel-class", "B500"], "design.panel_class"),
         (["rc", "min-steel", "--panel-class", "C26/31"], "design.panel_class"),
         (["rc", "check", "--moment", "abc"], "--moment"),  # non-numeric
-        (["rc", "check", "--moment", "nan"], "moment"),
+        (["rc", "check", "--moment", "nan"], "--moment"),  # the option as typed
         (["rc", "check", "--restraint", "half"], "--restraint"),
         (["rc", "check", "--term", "medium"], "--term"),
         (["rc", "stiffness", "--config", "/nonexistent.toml"], "config"),

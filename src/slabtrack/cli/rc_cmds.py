@@ -83,10 +83,11 @@ def _config(
 
 def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
     M = cfg.rc.moment_per_m if value is None else value
+    field = "rc.moment_per_m" if value is None else "--moment"  # the config field, or the option as typed
     if M != M or M in (float("inf"), float("-inf")):
-        raise SlabtrackInputError("moment", f"must be a finite number, got {value!r}")
+        raise SlabtrackInputError(field, f"must be a finite number, got {M!r}")
     if abs(M) > MAX_MOMENT:
-        raise SlabtrackInputError("moment", f"must be within ±{MAX_MOMENT:g} N·m/m (the limit of rc.moment_per_m), got {M:g}")
+        raise SlabtrackInputError(field, f"must be within ±{MAX_MOMENT:g} N·m/m (the limit of rc.moment_per_m), got {M:g}")
     if value is not None:
         from slabtrack.config.base import warn_if_unusual
 
