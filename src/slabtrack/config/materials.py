@@ -44,6 +44,12 @@ _EC2_TABLE_3_1 = (
 
 
 
+#: Usual range of a concrete modulus, Pa.  From 5 GPa: the cracked long-term panel state enters the
+#: dynamic model as a class override with its effective modulus E_c,eff = E_cm / (1 + φ) (≈ 11 GPa for
+#: C25/30), a legitimate value that must not warn in every reproduction.
+E_CM_TYPICAL = (5e9, 6e10)
+
+
 class ConcreteClass(StrictModel):
     """One concrete strength class; stresses and moduli in Pa, densities in kg/m³."""
 
@@ -53,9 +59,7 @@ class ConcreteClass(StrictModel):
     f_cm: float = Field(gt=0)
     f_ctm: float = Field(gt=0, le=1e8, json_schema_extra={"typical": [1000000.0, 8000000.0]})
     f_ctk_005: float = Field(gt=0)
-    # typical from 5 GPa: the cracked long-term panel state enters the dynamic model with its effective
-    # modulus E_c,eff = E_cm / (1 + φ) (≈ 11 GPa for C25/30), which is a legitimate value here
-    E_cm: float = Field(gt=0, le=1e12, json_schema_extra={"typical": [5e9, 6e10]})
+    E_cm: float = Field(gt=0, le=1e12, json_schema_extra={"typical": list(E_CM_TYPICAL)})
     cement_content: float | None = Field(default=None, gt=0, description="kg cement per m³", le=2000, json_schema_extra={"typical": [50, 600]})
     density: float = Field(default=2400.0, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
     poisson: float = Field(default=0.15, ge=0, lt=0.5)
@@ -109,7 +113,7 @@ class ConcreteOverride(StrictModel):
     f_cm: float | None = Field(default=None, gt=0)
     f_ctm: float | None = Field(default=None, gt=0, le=1e8, json_schema_extra={"typical": [1000000.0, 8000000.0]})
     f_ctk_005: float | None = Field(default=None, gt=0)
-    E_cm: float | None = Field(default=None, gt=0, le=1e12, json_schema_extra={"typical": [15000000000.0, 60000000000.0]})
+    E_cm: float | None = Field(default=None, gt=0, le=1e12, json_schema_extra={"typical": list(E_CM_TYPICAL)})
     cement_content: float | None = Field(default=None, gt=0, le=2000, json_schema_extra={"typical": [50, 600]})
     density: float | None = Field(default=None, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
     poisson: float | None = Field(default=None, ge=0, lt=0.5)
