@@ -19,6 +19,7 @@ import scipy.sparse.linalg as sla
 from slabtrack.config import load_config
 from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import generate
+from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.dynamics.vehicle import build_bogie
 from slabtrack.fe.track3d import build_track3d
 from slabtrack.modal import modal_basis
@@ -108,7 +109,7 @@ def test_static_correction_improves_truncated_basis(tiny):
     rd = sup.shell_zone_rail_dofs(model, 10.0)  # every rail node of the tiny track
     idx = sup.passage_samples(passage)
     corr = (sup.static_correction_operator(model, rec, basis, rd),
-            sup.rail_load_matrix(model, passage, idx, rd, cfg.track.rail.EI, cfg.track.rail.kappa_GA))
+            rail_load_matrix(model, passage, idx, rd, cfg.track.rail.EI, cfg.track.rail.kappa_GA))
     R0 = sup.superpose_history(basis, passage)
     R1 = sup.superpose_history(basis, passage, correction=corr)
     assert basis.n_modes < model.n_dofs

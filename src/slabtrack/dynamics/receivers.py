@@ -32,6 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from slabtrack.config.output import RECEIVER_QUANTITIES, receiver_name
+from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.elements import shell8
 from slabtrack.fe.elements.beam import (
@@ -236,27 +237,6 @@ def receiver_dofs(track, config) -> np.ndarray:
     return np.unique(np.concatenate([f.dofs for f in fs]))
 
 
-def _rail_loads(track, passage, sample_idx: np.ndarray, rail_dofs: np.ndarray, EI: float, kGA: float) -> np.ndarray:
-    """Rail nodal loads (n_rd, n_s) of the contact forces at the samples (N_wᵀ F, force downward)."""
-    pos = -np.ones(int(max(rail_dofs.max(), max(int(np.max(rl.w_dofs)) for rl in track.rails),
-                           max(int(np.max(rl.theta_dofs)) for rl in track.rails))) + 1, dtype=np.int64)
-    pos[rail_dofs] = np.arange(rail_dofs.size)
-    x = passage.contact_x[sample_idx]
-    F = passage.contact_force[sample_idx]
-    f = np.zeros((rail_dofs.size, sample_idx.size))
-    cols = np.arange(sample_idx.size)
-    for j in range(x.shape[1]):
-        rl = track.rails[int(passage.contact_rail[j])]
-        nodes, N = rail_point_weights(rl.x, x[:, j], EI, kGA)
-        dofs = np.stack([rl.w_dofs[nodes[:, 0]], rl.theta_dofs[nodes[:, 0]],
-                         rl.w_dofs[nodes[:, 1]], rl.theta_dofs[nodes[:, 1]]], axis=1)
-        for a in range(4):
-            p = np.where(dofs[:, a] >= 0, pos[np.maximum(dofs[:, a], 0)], -1)
-            ok = p >= 0
-            np.add.at(f, (p[ok], cols[ok]), N[ok, a] * F[ok, j])
-    return f
-
-
 def receiver_histories(track, config, basis: ModalBasis, passage, *, static_correction: bool | None = None) -> Receivers:
     """The receiver histories of ``config.output.receivers`` from the stored modal coordinates of
     ``passage`` (module docstring); ``static_correction`` defaults to ``config.modal.static_correction``."""
@@ -292,7 +272,7 @@ def receiver_histories(track, config, basis: ModalBasis, passage, *, static_corr
         rho = Kc - ((Cphi * (basis.weight / -basis.lam)) @ phr.T).real
         idx = np.clip(np.searchsorted(passage.t, passage.t_eta - 1e-12), 0, passage.t.size - 1)
         rsec = rail_section(track, config)
-        hist = hist + (rho @ _rail_loads(track, passage, idx, rd, rsec.EI, rsec.kappa_GA)).T
+        hist = hist + (rho @ rail_load_matrix(track, passage, idx, rd, rsec.EI, rsec.kappa_GA)).T
     t = passage.t_eta
     n_t, n_r = t.size, len(recs)
     wanted = {q for r in recs for q in r.quantities}

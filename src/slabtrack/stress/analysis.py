@@ -17,13 +17,13 @@ from typing import Any
 import numpy as np
 
 from slabtrack import paper
+from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.stress.field import StressField
 from slabtrack.stress.recovery import ShellRecovery, shell_recovery
 from slabtrack.stress.superposition import (
     passage_samples,
-    rail_load_matrix,
     shell_zone_rail_dofs,
     static_correction_operator,
     superpose_history,
