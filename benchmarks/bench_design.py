@@ -16,18 +16,7 @@ import json
 import time
 from pathlib import Path
 
-
-def gemm_rate() -> float:
-    """float32 4096² matmul rate of this machine, GFLOP/s (best of 3)."""
-    import numpy as np
-
-    a = np.random.default_rng(0).standard_normal((4096, 4096)).astype(np.float32)
-    best = 1e9
-    for _ in range(3):
-        t0 = time.perf_counter()
-        a @ a
-        best = min(best, time.perf_counter() - t0)
-    return 2 * 4096**3 / best / 1e9
+from timing import gemm_rate
 
 
 def main() -> None:

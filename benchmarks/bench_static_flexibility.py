@@ -15,16 +15,7 @@ import time
 import numpy as np
 
 from slabtrack.modal.complex import static_modal_flexibility
-
-
-def gemm_rate() -> float:
-    a = np.random.default_rng(0).standard_normal((4096, 4096)).astype(np.float32)
-    best = 1e9
-    for _ in range(3):
-        t0 = time.perf_counter()
-        a @ a
-        best = min(best, time.perf_counter() - t0)
-    return 2 * 4096**3 / best / 1e9
+from timing import gemm_rate
 
 
 def einsum_reference(phi: np.ndarray, lam: np.ndarray, weight: np.ndarray) -> np.ndarray:

@@ -40,6 +40,20 @@ def _cfg(tmp_path, model: str, receivers: list[dict], **extra):
     return load_config(overrides=over)
 
 
+def _assert_static(track, cfg, p, fs, steps) -> None:
+    """Every recorded quantity at ``steps`` equals the static solve: 10⁻⁹ of its peak at t = 0 (the static
+    start), 5·10⁻³ later (the dynamic part of the slow passage)."""
+    rc = p.receivers
+    for s in steps:
+        ref = _static_reference(track, cfg, p, s, fs)
+        for k, fu in enumerate(fs):
+            if fu.quantity not in cfg.output.receivers[fu.receiver].quantities:
+                continue  # b's rail deflection: only differentiated to its acceleration
+            got = rc.values[fu.quantity][s, fu.receiver]
+            peak = np.nanmax(np.abs(rc.values[fu.quantity][:, fu.receiver]))
+            assert abs(got - ref[k]) <= (1e-9 if s == 0 else 5e-3) * peak, (s, fu.quantity, got, ref[k])
+
+
 def _static_reference(track, cfg, passage, sample: int, functionals) -> np.ndarray:
     """c · K⁻¹ f for the contact forces of the passage at saved sample ``sample``."""
     i = int(np.searchsorted(passage.t, passage.t_eta[sample] - 1e-12))
@@ -76,15 +90,7 @@ def test_slow_load_2d_matches_static_fe_solve(slow_2d):
     fs = receiver_functionals(track, cfg)
     assert {f.quantity for f in fs} == set(ALL_2D)
     assert np.all(np.isfinite(rc.values["rail_acceleration"][:, 1]))
-    for s in range(rc.t.size):
-        ref = _static_reference(track, cfg, p, s, fs)
-        for k, fu in enumerate(fs):
-            if fu.quantity not in cfg.output.receivers[fu.receiver].quantities:
-                continue  # b's rail deflection: only differentiated to its acceleration
-            got = rc.values[fu.quantity][s, fu.receiver]
-            peak = np.nanmax(np.abs(rc.values[fu.quantity][:, fu.receiver]))
-            tol = 1e-9 if s == 0 else 5e-3
-            assert abs(got - ref[k]) <= tol * peak, (s, fu.quantity, got, ref[k])
+    _assert_static(track, cfg, p, fs, range(rc.t.size))
     # the load passes x = 5.7 m: a sagging moment there, near the largest of the run
     a = rc.values["panel_moment_x"][:, 0]
     x_load = p.contact_x[np.searchsorted(p.t, rc.t - 1e-12), 0]
@@ -137,14 +143,7 @@ def test_slow_load_3d_matches_static_fe_solve(slow_3d):
     cfg, track, p = slow_3d
     rc = p.receivers
     fs = receiver_functionals(track, cfg)
-    for s in (0, rc.t.size // 2, rc.t.size - 1):
-        ref = _static_reference(track, cfg, p, s, fs)
-        for k, fu in enumerate(fs):
-            if fu.quantity not in cfg.output.receivers[fu.receiver].quantities:
-                continue  # b's rail deflection: only differentiated to its acceleration
-            got = rc.values[fu.quantity][s, fu.receiver]
-            peak = np.nanmax(np.abs(rc.values[fu.quantity][:, fu.receiver]))
-            assert abs(got - ref[k]) <= (1e-9 if s == 0 else 5e-3) * peak, (s, fu.quantity, got, ref[k])
+    _assert_static(track, cfg, p, fs, (0, rc.t.size // 2, rc.t.size - 1))
 
 
 def test_shell_receiver_at_a_gauss_point_equals_the_stress_recovery(slow_3d):
