@@ -107,18 +107,22 @@ def ratio_of_two_estimates_range(n: int, level: float = 0.90, family: str = "gum
     return float(q[0]), float(q[1])
 
 
-def ratio_range_from_sample(population, n: int = 5, level: float = 0.90, draws: int = 4000,
+def ratio_range_from_sample(population, n: int = 5, level: float = 0.90, draws: int = 20000,
                             seed: int = 0) -> tuple[float, float]:
     """The same range estimated from a large sample of the process itself: the (1 ± level)/2
-    quantiles of std/mean(A)/std/mean(B) for disjoint random subsets A, B of n values."""
-    a = _values(population)
+    quantiles of std/mean(A)/std/mean(B) for disjoint random subsets A, B of n values.
+
+    The population is sorted first, so the range does not depend on the order the values come in
+    (a store lists its runs in any order); with 20 000 draws the Monte Carlo error of a 5 %/95 %
+    quantile is ≈ 1 % of the ratio, small against the cells' distances to their edges."""
+    a = np.sort(_values(population))
     if a.size < 2 * n:
         raise SlabtrackInputError("realisations", f"need at least {2 * n} values, got {a.size}")
     rng = np.random.default_rng(seed)
-    r = np.empty(draws)
-    for i in range(draws):
-        idx = rng.choice(a.size, 2 * n, replace=False)
-        r[i] = std_over_mean(a[idx[:n]]) / std_over_mean(a[idx[n:]])
+    idx = np.argsort(rng.random((draws, a.size)), axis=1)[:, : 2 * n]
+    x = a[idx]
+    A, B = x[:, :n], x[:, n:]
+    r = (A.std(axis=1, ddof=1) / A.mean(axis=1)) / (B.std(axis=1, ddof=1) / B.mean(axis=1))
     q = np.quantile(r, [(1 - level) / 2, (1 + level) / 2])
     return float(q[0]), float(q[1])
 
