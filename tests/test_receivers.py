@@ -181,3 +181,33 @@ def test_2d_and_3d_panel_response_agree_in_sign_and_magnitude(slow_3d, tmp_path)
     k = int(np.argmax(w3))
     assert w2[k] > 0 and w3[k] > 0 and 0.5 < w2[k] / w3[k] < 2.0
     assert m2[k] > 0 and m3[k] > 0 and 1 / 3 < m2[k] / m3[k] < 3.0
+
+
+def test_panel_receivers_in_the_stress_path(slow_3d):
+    """``slabtrack stress`` builds its own basis (``stress.analysis.stress_setup``, with the per-mode
+    resultants); with receivers it keeps their DOFs too, and the passage over it gives the receiver
+    histories of the passage over ``track_and_basis`` (the same modes: 10⁻⁶ of each peak)."""
+    from slabtrack.stress.analysis import stress_setup
+
+    cfg, _, p = slow_3d
+    track, _, basis = stress_setup(cfg, "uncracked")
+    q = run_passage(cfg, "C", 2.0, 1, "uncracked", "3d", track_basis=(track, basis))
+    for name, ref in p.receivers.values.items():
+        got = q.receivers.values[name]
+        peak = np.nanmax(np.abs(ref))
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-6 * peak, equal_nan=True, err_msg=name)
+
+
+def test_stress_field_saves_the_receivers(slow_3d, tmp_path):
+    """``stress_analysis`` keeps the passage's receiver histories on the field and writes them to
+    stress_field.nc beside the maxima (the same values as the passage's own netCDF)."""
+    from slabtrack.io.results import read_netcdf
+    from slabtrack.stress.analysis import stress_analysis
+
+    cfg, _, p = slow_3d
+    f = stress_analysis(cfg, track_class="C", speed=2.0, seed=1, frames=0)
+    ds = read_netcdf(f.to_netcdf(tmp_path / "stress_field.nc"))
+    for name, ref in p.receivers.values.items():
+        peak = np.nanmax(np.abs(ref))
+        np.testing.assert_allclose(ds[f"receiver_{name}"].values, ref, rtol=0, atol=1e-6 * peak, equal_nan=True)
+    assert "max_sigma1" in ds

@@ -71,6 +71,8 @@ def stress_cmd(
         "paper": STRESS_MAXIMA,
         "meta": field.meta,
     }
+    if field.receivers is not None:
+        result["receivers"] = field.receivers.summary()
     if table8:
         with progress_bar("Table 8 realisations", cfg.stress.realisations) as adv:
             result["table8"] = run_table8(cfg, panel_state=panel_state, progress=adv).to_dict()

@@ -44,8 +44,11 @@ def _setup_key(config, panel_state: str) -> str:
 
 def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int], None] | None = None):
     """(TrackModel, ShellRecovery, ModalBasis with per-mode resultants), memoised in-process; the
-    basis is cached on disk by :func:`slabtrack.modal.modal_basis` (key includes the hook)."""
+    basis is cached on disk by :func:`slabtrack.modal.modal_basis` (key includes the hook).  Panel and
+    roadbed receivers (``[[output.receivers]]``) add the DOFs they read, as in
+    :func:`slabtrack.dynamics.passage.track_and_basis`."""
     from slabtrack.dynamics.passage import build_track
+    from slabtrack.dynamics.receivers import receiver_dofs
     from slabtrack.modal import modal_basis
 
     key = _setup_key(config, panel_state)
@@ -54,8 +57,9 @@ def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int
         rec = shell_recovery(track, config.stress.points, tuple(config.stress.parts))
         dtype = np.dtype(config.stress.precision)
         extras_key = rec.extras_key if dtype == np.float32 else f"{rec.extras_key}-{dtype.name}"
-        basis = modal_basis(track, config.modal, extras=rec.modal_extras(dtype), extras_key=extras_key,
-                            progress=progress)
+        keep = receiver_dofs(track, config) if config.output.receivers else None
+        basis = modal_basis(track, config.modal, keep_dofs=keep if keep is not None and keep.size else None,
+                            extras=rec.modal_extras(dtype), extras_key=extras_key, progress=progress)
         _SETUP.clear()  # one reference model in memory at a time (they are large)
         _SETUP[key] = (track, rec, basis)
     return _SETUP[key]
@@ -149,6 +153,7 @@ def stress_analysis(
     t_basis = time.perf_counter() - t0
     passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis))
     f = field_from_passage(config, track, rec, basis, passage, frames=frames, progress=progress)
+    f.receivers = passage.receivers
     f.meta |= {"time_setup_s": t_basis, "wall_time_s": time.perf_counter() - t0,
                "max_contact_force_ratio": passage.summary()["max_contact_force_ratio"],
                "track_class": cls, "speed_m_s": float(v), "panel_state": panel_state}

@@ -35,6 +35,7 @@ class StressField:
     inputs: dict[str, Any] = field(default_factory=dict)
     seed: int | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    receivers: Any = None  #: the passage's ``[[output.receivers]]`` histories (dynamics.receivers.Receivers)
 
     @property
     def panel(self) -> np.ndarray:
@@ -107,6 +108,11 @@ class StressField:
             data["frame_resultants"] = (("frame", "point", "component"), self.frames,
                                         {"units": "N/m (N), N m/m (M)"})
             coords = {"frame": self.frame_times, "component": list(COMPONENTS)}
+        if self.receivers is not None:
+            rdata, rcoords = self.receivers.dataset_variables()
+            data |= rdata
+            coords |= rcoords
+            coords.setdefault("time_eta", self.receivers.t)
         attrs = provenance(self.inputs, self.seed, summary=self.summary(), points=self.points_kind,
                            meta=self.meta)
         return xr.Dataset(data, coords=coords, attrs=attrs)
