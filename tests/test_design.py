@@ -96,6 +96,38 @@ def test_returned_optimum_satisfies_constraints_when_re_evaluated():
             assert not thinner.feasible
 
 
+def test_full_design_refines_the_quick_optimum_on_the_reference_model():
+    """The full design (no ``quick``): the search runs on the quick model, then the boundary at each quick
+    optimum's t2 is bracketed again on the reference model.  Reference model here: the surrogate with 6 %
+    more panel stress, so the quick optimum is infeasible there.  Reference check: a fresh evaluator on
+    that model at the returned design (feasible) and one t1 step thinner (infeasible)."""
+    def stiffer(r):
+        out = surrogate(r)
+        out["max_principal_stress_Pa"] *= 1.06
+        return out
+
+    cfg = config(constraints=["dynamic_uncracked", "roadbed"], concrete_classes=["C25/30", "C40/50"])
+    quick_ev, ref_ev = FunctionEvaluator(surrogate), FunctionEvaluator(stiffer)
+    res = run_design(cfg, evaluator=quick_ev, reference_evaluator=ref_ev)
+    assert res.meta["refined_on_reference_model"]
+    prob = Problem.from_config(cfg)
+    step = cfg.dynamic_design.t1_step
+    for c in res.classes:
+        q, best = c.quick_best, c.best
+        assert q is not None and best is not None and best.t2 == q.t2
+        assert c.verification is not None and c.verification.t1 == q.t1 and not c.verification.feasible
+        assert best.t1 > q.t1
+        again = drive(evaluate_point(prob, c.panel_class, best.t1, best.t2, screen=False), FunctionEvaluator(stiffer))
+        thinner = drive(evaluate_point(prob, c.panel_class, best.t1 - step, best.t2, screen=False),
+                        FunctionEvaluator(stiffer))
+        assert again.feasible and not thinner.feasible
+        assert c.summary()["quick_optimum"]["t1_m"] == q.t1
+    # the reference model saw only the refinement: a few designs per class, listed as such in design.csv
+    assert len(ref_ev.stats.points_computed) <= 4 * len(res.classes)
+    ref_rows = [r for r in res.rows() if r["constraint_set"] == "chosen_reference_model"]
+    assert len(ref_rows) == sum(len(c.reference.trials) for c in res.classes) > 0
+
+
 def test_characteristic_value_and_interval():
     """Reference: hand computation, values 1, 2, 3: mean 2, s = 1, k = 2.33 → 4.33; t(0.975, 2) = 4.303."""
     c = cons.characteristic([1.0, 2.0, 3.0], 2.33)
@@ -110,27 +142,48 @@ def test_default_k_is_en1990_for_five_realisations():
     assert load_config().dynamic_design.k() == pytest.approx(2.33, abs=0.006)
 
 
-def test_non_monotone_response_falls_back_to_a_scan():
-    """A resonance-like bump (stress × 1.4 for 11.5 cm ≤ t1 ≤ 12.5 cm) just above the boundary (11 cm):
-    the check trial above the boundary sees it, the search scans and returns the smallest t1 above which
-    every grid point is feasible (reference: that definition evaluated on the whole grid)."""
-    def bumpy(r):
-        out = surrogate(r)
-        if 0.115 - 1e-9 <= r.t1 <= 0.125 + 1e-9:
-            out["max_principal_stress_Pa"] *= 1.4
-        return out
+def bumpy(r: PassageRequest) -> dict[str, float]:
+    """The surrogate with a resonance-like bump: stress × 1.4 for 11.5 cm ≤ t1 ≤ 12.5 cm, just above its
+    11 cm boundary at t2 = 0.26 m (N = 1, k = 0, no curling stress)."""
+    out = surrogate(r)
+    if 0.115 - 1e-9 <= r.t1 <= 0.125 + 1e-9:
+        out["max_principal_stress_Pa"] *= 1.4
+    return out
 
-    cfg = config(constraints=["dynamic_uncracked"], t2_values=[0.26], realisations=1, fractile_factor=0.0,
-                 temperature=False)
-    prob = Problem.from_config(cfg)
-    b = drive(boundary_search(prob, "C25/30", 0.26), FunctionEvaluator(bumpy))
+
+def bumpy_config(**dd):
+    return config(constraints=["dynamic_uncracked"], t2_values=[0.26], realisations=1, fractile_factor=0.0,
+                  temperature=False, **dd)
+
+
+def smallest_t1_above_which_all_feasible(prob: Problem, t2: float) -> float:
+    """The reference of the fallback: every grid t1 of ``bumpy`` evaluated, the smallest above which all are
+    feasible."""
     ev = FunctionEvaluator(bumpy)
-    feas = [drive(evaluate_point(prob, "C25/30", float(t), 0.26), ev).feasible for t in prob.t1_grid]
+    feas = [drive(evaluate_point(prob, "C25/30", float(t), t2), ev).feasible for t in prob.t1_grid]
     i = len(feas) - 1
     while i > 0 and feas[i - 1]:
         i -= 1
+    return float(prob.t1_grid[i])
+
+
+def test_non_monotone_response_falls_back_to_a_scan():
+    """``bumpy``: the check trial above the boundary sees the bump, the search scans and returns the
+    smallest t1 above which every grid point is feasible (reference: that definition on the whole grid)."""
+    prob = Problem.from_config(bumpy_config())
+    b = drive(boundary_search(prob, "C25/30", 0.26), FunctionEvaluator(bumpy))
     assert not b.monotone and b.fallback
-    assert b.t1 == pytest.approx(prob.t1_grid[i])
+    assert b.t1 == pytest.approx(smallest_t1_above_which_all_feasible(prob, 0.26))
+
+
+def test_optimum_boundary_is_checked_for_monotonicity():
+    """The class search runs the check trial only at the boundary holding the optimum: the same bump is
+    seen by ``run_design`` there (fallback), and the optimum is the scan's answer (same reference)."""
+    cfg = bumpy_config(t2_step=0.2)
+    res = run_design(cfg, evaluator=FunctionEvaluator(bumpy))
+    b = res.classes[0].search.boundaries[0.26]
+    assert not b.monotone and b.fallback
+    assert res.classes[0].best.t1 == pytest.approx(smallest_t1_above_which_all_feasible(Problem.from_config(cfg), 0.26))
 
 
 def test_consistent_with_thickness_study_crossing():
@@ -154,15 +207,24 @@ def test_consistent_with_thickness_study_crossing():
 
 
 def test_quick_request_is_the_thickness_study_model():
-    """Reference: ``stress.thickness.study_config`` (the Fig. 12 model): a quick design request for the same
-    t1, t2, bed modulus and class is the same configuration (so the same basis, seed and passage)."""
+    """Reference: ``stress.thickness.study_config`` (the Fig. 12 model): with ``quick_overrides = {}`` a quick
+    design request for the same t1, t2, bed modulus and class is the same configuration (so the same basis,
+    seed and passage); with the default overrides it is the thickness study run with the same 48 seats,
+    2 shell panels and 400 Hz cut-off (what docs/design.md tells a user to run for the comparison)."""
     from slabtrack.stress.thickness import study_config
 
-    base = load_config()
+    base = load_config(None, {"dynamic_design": {"quick_overrides": {}}})
     req = PassageRequest("C25/30", 0.11, base.design.t2, base.design.w1, base.design.w2, 100e6, "C", 250.0, 1)
     assert request_config(base, req, quick=True) == study_config(base, 0.11, 100e6)
     full = request_config(base, req, quick=False)
     assert full.track.mesh.element_size == base.track.mesh.element_size
+
+    default = load_config()
+    quick = request_config(default, req, quick=True)
+    ts = study_config(default.updated({"stress": {"study_n_seats": 48, "study_shell_panels": 2},
+                                       "modal": {"fmax": 400.0, "real_mode_factor": 1.25}}), 0.11, 100e6)
+    for section in ("design", "track", "modal", "simulation", "irregularity", "vehicle", "materials"):
+        assert getattr(quick, section) == getattr(ts, section), section
 
 
 def test_infeasible_request_reports_least_violated_constraint():

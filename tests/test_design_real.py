@@ -29,7 +29,8 @@ def test_design_matches_thickness_study_crack_initiation(tmp_path):
         "dynamic_design": {"constraints": ["dynamic_uncracked"], "concrete_classes": ["C25/30"], "realisations": 1,
                            "fractile_factor": 0.0, "temperature": False, "track_classes": ["C"],
                            "speeds_kmh": [250.0], "bed_moduli": [100e6], "t2_values": [0.26], "dynamic_only": False,
-                           "verify": False, "t1_min": 0.04, "t1_max": 0.20, "bar_diameters": [0.006]}})
+                           "verify": False, "t1_min": 0.04, "t1_max": 0.20, "bar_diameters": [0.006],
+                           "quick_overrides": {}}})
     ev = StudyEvaluator(cfg, tmp_path / "evaluations", quick=True)
     res = run_design(cfg, tmp_path, quick=True, evaluator=ev)
     best = res.classes[0].best

@@ -245,6 +245,30 @@ def test_dask_local_cluster_path(tmp_path):
         assert float(read_netcdf(res.path(r))["value"]) == pytest.approx(want)
 
 
+def test_dask_client_kept_by_the_caller(tmp_path):
+    """A caller's client (the design search keeps one for all its batches): two studies run on the same
+    two workers, each run is the Eq. 1 value (S5) as in the serial path, and the client stays open."""
+    from distributed import Client
+
+    from slabtrack.study.executor import local_cluster
+
+    base = load_config()
+    cluster = local_cluster(2, 1)
+    client = Client(cluster, set_as_default=False)
+    try:
+        workers = set(client.scheduler_info()["workers"])
+        for t2 in (0.15, 0.20):
+            run = make_run(base, "c", "co2", {"design.panel_class": "C40/50", "design.t1": 0.18, "design.t2": t2})
+            res = run_study([run], tmp_path / "out", executor="dask", client=client)
+            assert res.ok and res.executor == "dask (the caller's client)"
+            serial = run_study([run], tmp_path / f"serial-{t2}", executor="serial")
+            assert float(read_netcdf(res.path(run))["co2_kg_per_m"]) == float(read_netcdf(serial.path(run))["co2_kg_per_m"])
+        assert client.status == "running" and set(client.scheduler_info()["workers"]) == workers
+    finally:
+        client.close()
+        cluster.close()
+
+
 def _small_2d(cache):
     """A 24-seat 2D track (small basis, quick passages) for tests of the simulate task."""
     return load_config(None, {"track": {"layout": {"n_seats": 24, "shell_panels": 1}},

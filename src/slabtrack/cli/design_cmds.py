@@ -20,8 +20,8 @@ from slabtrack.errors import SlabtrackInputError
 def design_cmd(
     out: Annotated[Path, typer.Option("--out", help="Folder for design.json/csv/html/md and the evaluation store.")],
     config: ConfigOption = None,
-    quick: Annotated[bool, typer.Option("--quick", help="Search on the study-size model, verify each optimum "
-                                                        "on the reference model.")] = False,
+    quick: Annotated[bool, typer.Option("--quick", help="Search on the quick model only (exploration); "
+                                                        "without it, each optimum is refined on the reference model.")] = False,
     executor: Annotated[str | None, typer.Option("--executor", help="dask or serial (default: study.executor).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object per class.")] = False,
 ) -> None:

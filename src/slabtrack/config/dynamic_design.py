@@ -6,11 +6,12 @@ constraints it must satisfy and how the characteristic dynamic response is forme
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import Field, field_validator, model_validator
 
 from slabtrack.config.base import StrictModel
+from slabtrack.config.study import SWEEPABLE_SECTIONS
 
 ConstraintName = Literal["static", "dynamic_uncracked", "dynamic_rc", "roadbed"]
 CONSTRAINT_NAMES: tuple[str, ...] = ("static", "dynamic_uncracked", "dynamic_rc", "roadbed")
@@ -97,7 +98,18 @@ class DynamicDesignConfig(StrictModel):
         description="one extra trial this many t1 steps above a dynamic boundary to check that the margin "
         "keeps rising (0: off)",
     )
-    verify: bool = Field(default=True, description="--quick: re-evaluate each optimum on the reference model")
+    verify: bool = Field(
+        default=False,
+        description="--quick: also re-evaluate each optimum on the reference model (the full design, without "
+        "--quick, always refines the optimum there)",
+    )
+    quick_overrides: dict[str, Any] = Field(
+        default_factory=lambda: {"track": {"layout": {"n_seats": 48, "shell_panels": 2}},
+                                 "modal": {"fmax": 400.0, "real_mode_factor": 1.25}},
+        description="config changes of the quick model on top of the thickness study's ([stress] study_*): by "
+        "default the quick reproduction's 3D stress model (48 seats, 2 shell panels, modes below 400 Hz) "
+        "[assumption: cost]; {} : the thickness-study model itself",
+    )
     dynamic_only: bool = Field(
         default=True, description="also report the optimum without the static constraint"
     )
@@ -131,6 +143,14 @@ class DynamicDesignConfig(StrictModel):
     def _bars(cls, v):
         return tuple(sorted(_distinct_within(v, 0.004, 0.05, "every bar diameter must lie in [0.004, 0.05] m",
                                              "bar diameters")))
+
+    @field_validator("quick_overrides")
+    @classmethod
+    def _quick_sections(cls, v):
+        for key in v:
+            if key not in SWEEPABLE_SECTIONS:
+                raise ValueError(f"unknown config section {key!r}")
+        return v
 
     @field_validator("t2_values")
     @classmethod

@@ -54,7 +54,8 @@ class PassageRequest:
 
 def request_config(config, req: PassageRequest, quick: bool):
     """The full config of one request: the design, the bed modulus (c_f scaled as in the thickness study,
-    ``stress.thickness.study_config``) and, in quick mode, the study-size model of ``[stress]``."""
+    ``stress.thickness.study_config``) and, in quick mode, the study-size model of ``[stress]`` with
+    ``dynamic_design.quick_overrides`` on top (:func:`quick_model`)."""
     from slabtrack.stress.thickness import study_config
 
     design: dict[str, Any] = {"panel_class": req.panel_class, "t2": float(req.t2), "w1": req.w1, "w2": req.w2}
@@ -63,7 +64,15 @@ def request_config(config, req: PassageRequest, quick: bool):
     base = config.updated({"design": design})
     if not quick:
         base = base.updated({"stress": {"study_element_size": None, "study_n_seats": None, "study_shell_panels": None}})
-    return study_config(base, req.t1, req.bed_modulus)
+        return study_config(base, req.t1, req.bed_modulus)
+    return quick_model(study_config(base, req.t1, req.bed_modulus))
+
+
+def quick_model(study_cfg):
+    """The quick design model: a thickness-study config (``stress.thickness.study_config``) with
+    ``dynamic_design.quick_overrides`` applied."""
+    ov = study_cfg.dynamic_design.quick_overrides
+    return study_cfg.updated(ov) if ov else study_cfg
 
 
 def _passage(config, track_class: str, speed_kmh: float, seed: int, panel_state: str = "uncracked") -> dict[str, float]:
@@ -129,6 +138,9 @@ class FunctionEvaluator:
         self.stats.wall_time_s += time.perf_counter() - t0
         return [self.cache[r] for r in requests]
 
+    def close(self) -> None:
+        """Nothing to release (the evaluator interface of :class:`StudyEvaluator`)."""
+
 
 class StudyEvaluator:
     """Requests as runs of :data:`passage_task` in the study folder ``out_dir`` (resumable, Dask)."""
@@ -142,6 +154,29 @@ class StudyEvaluator:
         self.progress = progress
         self.cache: dict[PassageRequest, dict[str, float]] = {}
         self.stats = EvaluationStats()
+        self._cluster = self._client = None
+
+    def _dask_client(self):
+        """One LocalCluster for every batch of the search (a new one per batch costs ≈ 5–8 s of start-up
+        and worker imports, and loses the workers' memoised bases), unless ``study.scheduler_address``."""
+        st = self.config.study
+        if self.executor != "dask" or st.scheduler_address is not None:
+            return None
+        if self._client is None:
+            from distributed import Client
+
+            from slabtrack.study.executor import local_cluster
+
+            self._cluster = local_cluster(st.n_workers, st.threads_per_worker)
+            self._client = Client(self._cluster, set_as_default=False)
+        return self._client
+
+    def close(self) -> None:
+        """Shut the evaluator's Dask cluster down (if it started one)."""
+        if self._client is not None:
+            self._client.close()
+            self._cluster.close()
+        self._cluster = self._client = None
 
     def run_of(self, req: PassageRequest):
         from slabtrack.study import make_run
@@ -163,7 +198,7 @@ class StudyEvaluator:
             res = run_study(runs, self.out_dir, executor=self.executor, n_workers=st.n_workers,
                             threads_per_worker=st.threads_per_worker, scheduler_address=st.scheduler_address,
                             progress=self.progress, max_parallel_bases=st.max_parallel_bases,
-                            manifest={"kind": "design", "quick": self.quick})
+                            manifest={"kind": "design", "quick": self.quick}, client=self._dask_client())
             if res.failed:
                 name, why = next(iter(res.failed.items()))
                 raise RuntimeError(f"design evaluation {name} failed: {why}")

@@ -36,6 +36,11 @@ def validate_request(config) -> None:
     if any(c in dd.constraints for c in ("dynamic_uncracked", "dynamic_rc")) and "panel" not in config.stress.parts:
         raise SlabtrackInputError("stress.parts", "the dynamic panel constraints need 'panel' in stress.parts")
     dd.k()  # N ≥ 2 for the EN 1990 factor (the config validator already rejects N = 1 with k > 0)
+    if dd.quick_overrides:
+        try:
+            config.updated(dd.quick_overrides)
+        except SlabtrackInputError as err:
+            raise SlabtrackInputError(f"dynamic_design.quick_overrides.{err.field}", err.message) from None
 
 
 def static_optimum(config, cls: str, prob: Problem) -> StaticOptimum:
@@ -79,7 +84,8 @@ def _sensitivity(prob: Problem, cls: str, best, extra_k, extra_v):
         jobs += [("bed_modulus", k, prob.with_(bed_moduli=(k,))) for k in ks]
     if len(vs) > 1:
         jobs += [("speed", v, prob.with_(speeds_kmh=(v,))) for v in vs]
-    found = yield from gather([boundary_search(p, cls, best.t2, best.t1) for _, _, p in jobs])
+    found = yield from gather([boundary_search(p, cls, best.t2, best.t1, confirm=False)
+                               for _, _, p in jobs])
     rows = []
     for (kind, x, p), b in zip(jobs, found, strict=True):
         pt = b.point
@@ -92,12 +98,28 @@ def _sensitivity(prob: Problem, cls: str, best, extra_k, extra_v):
     return rows
 
 
+def _refine_on_reference(config, designs: list[ClassDesign], ref: Evaluator) -> None:
+    """The full design's last step: at each class's quick optimum t2, bracket and bisect the critical t1
+    again on the reference model, starting from the quick optimum's t1 (a fresh :class:`Problem`, so the
+    response model of the quick model does not predict the reference one)."""
+    ref_prob = Problem.from_config(config)
+    found = drive(gather([boundary_search(ref_prob, d.panel_class, d.best.t2, d.best.t1, confirm=False)
+                          for d in designs]), ref)
+    for d, b in zip(designs, found, strict=True):
+        quick_best = d.best
+        d.reference = b
+        d.quick_best = quick_best
+        d.verification = next((p for p in b.trials if p.dynamic_evaluated and abs(p.t1 - quick_best.t1) < 1e-9), None)
+
+
 def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False,
                evaluator: Evaluator | None = None, reference_evaluator: Evaluator | None = None,
                progress: Callable[[int], None] | None = None) -> DesignResult:
     """Optimise every class of ``[dynamic_design]``; evaluations go to ``out_dir/evaluations`` (study store)
-    unless an ``evaluator`` is given.  With ``quick`` the search runs on the study-size model and each
-    optimum is re-evaluated on the reference model (``dynamic_design.verify``)."""
+    unless an ``evaluator`` is given.  The search runs on the quick model (``request_config``); without
+    ``quick`` each optimum is then refined on the reference model (``reference_evaluator``,
+    :func:`_refine_on_reference`); with ``quick`` it is only re-evaluated there if
+    ``dynamic_design.verify``."""
     t0 = time.perf_counter()
     validate_request(config)
     dd = config.dynamic_design
@@ -105,7 +127,9 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
     if evaluator is None:
         if out_dir is None:
             raise SlabtrackInputError("out", "an output folder is needed for the evaluation store")
-        evaluator = StudyEvaluator(config, Path(out_dir) / "evaluations", quick=quick, progress=progress)
+        evaluator = owned = StudyEvaluator(config, Path(out_dir) / "evaluations", quick=True, progress=progress)
+    else:
+        owned = None
     classes = list(dd.concrete_classes)
     with_dyn_only = dd.dynamic_only and "static" in prob.constraints and bool(prob.dynamic)
     prob_dyn = prob.with_(constraints=tuple(c for c in prob.constraints if c != "static")) if with_dyn_only else None
@@ -125,7 +149,11 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
                                   for s in main if s.best is not None and prob.dynamic])
         return main, dyn, sens
 
-    main, dyn, sens = drive(all_searches(), evaluator, dd.max_evaluations)
+    try:
+        main, dyn, sens = drive(all_searches(), evaluator, dd.max_evaluations)
+    finally:
+        if owned is not None:
+            owned.close()
     sens_iter = iter(sens)
     designs = []
     for i, s in enumerate(main):
@@ -136,23 +164,32 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
             cd.sensitivity = next(sens_iter)
         designs.append(cd)
     t_search = time.perf_counter() - t0
-    verified = False
-    if quick and dd.verify and prob.dynamic:
+    verified = refined = False
+    todo = [d for d in designs if d.best is not None]
+    if prob.dynamic and todo and (not quick or dd.verify):
         ref = reference_evaluator
+        owned_ref = None
         if ref is None and out_dir is not None:
-            ref = StudyEvaluator(config, Path(out_dir) / "evaluations", quick=False, progress=progress)
-        todo = [d for d in designs if d.best is not None]
-        if ref is not None and todo:
-            res = drive(gather([evaluate_point(prob, d.panel_class, d.best.t1, d.best.t2, screen=False)
-                                for d in todo]), ref)
-            for d, r in zip(todo, res, strict=True):
-                d.verification = r
-            verified = True
+            ref = owned_ref = StudyEvaluator(config, Path(out_dir) / "evaluations", quick=False, progress=progress)
+        try:
+            if ref is not None and not quick:
+                _refine_on_reference(config, todo, ref)
+                verified = refined = True
+            elif ref is not None:
+                res = drive(gather([evaluate_point(prob, d.panel_class, d.best.t1, d.best.t2, screen=False)
+                                    for d in todo]), ref)
+                for d, r in zip(todo, res, strict=True):
+                    d.verification = r
+                verified = True
+        finally:
+            if owned_ref is not None:
+                owned_ref.close()
     stats = getattr(evaluator, "stats", None)
     meta: dict[str, Any] = {
         "slabtrack_version": __version__,
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "mode": "quick (study-size model)" if quick else "reference model",
+        "mode": "quick (quick model)" if quick else "full (quick-model search, optimum refined on the reference model)",
+        "refined_on_reference_model": refined,
         "constraints": list(prob.constraints), "always": ["reinforcement fit and EC2 minimum steel"],
         "panel_min_thickness_applies": "static" in prob.constraints,
         "fractile_factor_k": prob.k, "realisations": len(prob.seeds), "seeds": list(prob.seeds),

@@ -73,6 +73,17 @@ class Problem:
     def dynamic(self) -> tuple[str, ...]:
         return tuple(c for c in self.constraints if c in DYNAMIC)
 
+    @property
+    def load_key(self) -> tuple:
+        """What the dynamic demands of a design depend on besides (class, t1, t2): the load cases and the
+        characteristic value's definition (so demands of the sensitivity's load sets are kept apart)."""
+        return (self.bed_moduli, self.track_classes, self.speeds_kmh, self.seeds, self.k)
+
+    def demands(self) -> dict[tuple[str, float, float], dict[str, float]]:
+        """Dynamic demands of every design evaluated so far under this load set: (class, t1, t2) →
+        {constraint: demand} (the search's response model, :mod:`slabtrack.design.predict`)."""
+        return self.memo.setdefault(("demands", self.load_key), {})
+
     def requests(self, cls: str, t1: float, t2: float, state: str = "uncracked",
                  reinf: cons.Reinforcement | None = None) -> list[PassageRequest]:
         bar = None if state == "uncracked" or reinf is None else reinf.bar_diameter_m
@@ -234,6 +245,8 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
         info["roadbed_stress_Pa"] = demand["roadbed_sigma1_Pa"]
     info["demand"] = demand
     info["dynamic_parts"] = parts
+    if parts and "dynamic_rc" not in dyn:
+        prob.demands()[(cls, round(float(t1), 9), round(float(t2), 9))] = dict(parts)
     p.reinforcement = reinf
     p.co2_steel = reinf.co2_kg_per_m
     p.statistics = stats

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.design.point import PointResult
-from slabtrack.design.search import ClassSearch
+from slabtrack.design.search import Boundary, ClassSearch
 from slabtrack.io.atomic import write_text_atomic
 from slabtrack.io.figures import save_png
 
@@ -50,12 +50,17 @@ class ClassDesign:
     search: ClassSearch
     static: StaticOptimum
     dynamic_only: ClassSearch | None = None
-    verification: PointResult | None = None
+    verification: PointResult | None = None  #: the reference model's evaluation of the quick optimum
     sensitivity: list[dict[str, Any]] = field(default_factory=list)
     static_boundary: list[tuple[float, float]] = field(default_factory=list)  #: (t1, t2_min) of Fig. 6
+    reference: Boundary | None = None  #: full design: the boundary at the quick optimum's t2, reference model
+    quick_best: PointResult | None = None  #: full design: the optimum of the quick-model search
 
     @property
     def best(self) -> PointResult | None:
+        """The design: the reference model's optimum of a full design, else the quick-model search's."""
+        if self.reference is not None:
+            return self.reference.point
         return self.search.best
 
     @property
@@ -96,6 +101,11 @@ class ClassDesign:
         v = self.verification
         out["verification"] = None if v is None else {"feasible": v.feasible, "margins": dict(v.margins),
                                                       "model": "reference"}
+        q = self.quick_best
+        out["quick_optimum"] = None if q is None else {"t1_m": q.t1, "t2_m": q.t2, "co2_total_kg_per_m": q.co2_total,
+                                                       "governing": q.governing, "margins": dict(q.margins)}
+        if self.reference is not None:
+            out["n_reference_evaluations"] = sum(p.dynamic_evaluated for p in self.reference.trials)
         return out
 
     def to_dict(self) -> dict[str, Any]:
@@ -107,6 +117,7 @@ class ClassDesign:
                 "dynamic_only_optimum": None if self.dynamic_only is None or self.dynamic_only.best is None
                 else self.dynamic_only.best.to_dict(),
                 "verification": None if self.verification is None else self.verification.to_dict(),
+                "reference_trials": [] if self.reference is None else [p.to_dict() for p in self.reference.trials],
                 "sensitivity": self.sensitivity,
                 "trials": [p.to_dict() for p in self.search.trials()],
                 "dynamic_only_trials": [] if self.dynamic_only is None else
@@ -156,10 +167,11 @@ class DesignResult:
         names = sorted({k for c in self.classes for p in _all_trials(c) for k in p.margins})
         out = []
         for c in self.classes:
-            for label, s in (("chosen", c.search), ("dynamic_only", c.dynamic_only)):
-                if s is None:
-                    continue
-                for p in s.trials():
+            sets = (("chosen", None if c.search is None else c.search.trials()),
+                    ("dynamic_only", None if c.dynamic_only is None else c.dynamic_only.trials()),
+                    ("chosen_reference_model", None if c.reference is None else c.reference.trials))
+            for label, trials in sets:
+                for p in trials or ():
                     row = {"concrete_class": c.panel_class, "constraint_set": label, "t1_m": p.t1, "t2_m": p.t2,
                            "dynamic_evaluated": int(p.dynamic_evaluated), "feasible": int(p.feasible),
                            "governing": p.governing}
@@ -257,4 +269,5 @@ class DesignResult:
 
 
 def _all_trials(c: ClassDesign) -> list[PointResult]:
-    return c.search.trials() + ([] if c.dynamic_only is None else c.dynamic_only.trials())
+    return (c.search.trials() + ([] if c.dynamic_only is None else c.dynamic_only.trials())
+            + ([] if c.reference is None else list(c.reference.trials)))

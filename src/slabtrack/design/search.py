@@ -5,11 +5,13 @@ mechanics instead of a grid:
 
 1. at fixed roadbed thickness t2, the panel stresses fall monotonically with the panel thickness t1, so
    the smallest feasible t1 on the ``t1_step`` grid is *bracketed and bisected*, with the next trial
-   predicted from a power law σ ∝ t1^−p fitted through the two nearest trials (p = 2 from one trial:
-   plate bending) and safeguarded by plain bisection whenever the bracket did not halve;
+   predicted from a power law σ ∝ t1^−p fitted through the two nearest trials (with one or none: the
+   response model fitted to every design so far, :mod:`slabtrack.design.predict`) and safeguarded by
+   plain bisection whenever the bracket did not halve;
 2. the cheap constraints (static check, reinforcement fit and EC2 minimum) give the lower end of the
    bracket without any dynamic run;
-3. monotonicity is checked on every trial; where it fails, a coarse scan of the whole t1 range is
+3. monotonicity is checked on every trial, plus one check trial above the boundary that holds a class's
+   CO2 optimum (:func:`_confirm_best`); where it fails, a coarse scan of the whole t1 range is
    evaluated in one batch and the smallest t1 above which every trial is feasible is bisected;
 4. with ``dynamic_rc`` the steel falls as t1 grows, so the CO2 is followed upwards from the boundary
    (doubling steps) while it falls;
@@ -131,11 +133,14 @@ def _monotone(prob: Problem, known: dict[int, PointResult]) -> bool:
 
 
 def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None = None,
-                    hints: Sequence[float] = ()) -> Search:
+                    hints: Sequence[float] = (), confirm: bool = True) -> Search:
     """Bracket and bisect the smallest feasible grid t1 at ``t2`` (module docstring, steps 1–3).
 
-    ``hints``: t1 values whose passages are already known (e.g. from the search with the static
-    constraint at the same t2); they are evaluated first, in one batch, to start from their bracket."""
+    The first trial is the response model's predicted crossing (:mod:`slabtrack.design.predict`), else
+    ``guess_t1``, else the closed-form lower bound.  ``hints``: t1 values whose passages are already known
+    (e.g. from the search with the static constraint at the same t2); they are evaluated first, in one
+    batch, to start from their bracket.  ``confirm``: run the monotonicity check trial above a dynamic
+    boundary (:func:`class_search` runs it only at the boundary that holds the optimum)."""
     grid = prob.t1_grid
     n = grid.size
     i0 = cheap_lower_index(prob, cls, t2)
@@ -150,7 +155,9 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
         return known[i]
 
     lo, hi = i0 - 1, None  # lo: infeasible (i0 − 1 by the closed-form constraints, virtual)
-    i = i0 if guess_t1 is None else int(np.clip(np.searchsorted(grid, guess_t1 - 1e-9), i0, n - 1))
+    i = predict_index(prob, cls, t2, known, None, None, i0, n - 1)
+    if i is None:
+        i = i0 if guess_t1 is None else int(np.clip(np.searchsorted(grid, guess_t1 - 1e-9), i0, n - 1))
     hinted = sorted({int(np.searchsorted(grid, t - 1e-9)) for t in hints} & set(range(i0, n)))
     if hinted:
         yield from gather([ev(j) for j in hinted])
@@ -163,7 +170,7 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
         i = hi if hi is not None else lo
         if hi is not None and hi == lo + 1 or (hi is None and lo >= n - 1):
             i = None
-    step, last_width = 1, None
+    step, down, last_width = 1, 1, None
     while i is not None:
         r = yield from ev(i)
         if r.feasible:
@@ -193,11 +200,17 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
         if j is None:
             t_pred = predict_t1(prob, known, lo_k, hi)
             j = None if t_pred is None else int(np.searchsorted(grid, t_pred - 1e-9))
-        if j is None or (last_width is not None and width > last_width / 2):
+        if lo_k is None and hi - lo > 2:
+            # no dynamic trial below yet (lo is the closed-form bound): step down from hi at least
+            # ``down`` grid steps, doubling, so that a prediction that keeps landing on the feasible side
+            # brackets the crossing in a few trials (mirror of the upward expansion)
+            j = hi - down if j is None else min(j, hi - down)
+            down *= 2
+        elif j is None or (last_width is not None and width > last_width / 2):
             j = (lo + hi) // 2
         i = int(np.clip(j, lo + 1, hi - 1))
         last_width = width
-    if hi is not None and hi > i0 and prob.confirm_step > 0:
+    if confirm and hi is not None and hi > i0 and prob.confirm_step > 0:
         # one trial above the boundary, so that a margin falling again with t1 is seen
         j = min(n - 1, hi + prob.confirm_step)
         if j not in known:
@@ -260,6 +273,22 @@ class ClassSearch:
         return max(pts, key=lambda p: p.worst_margin) if pts else None
 
 
+def _confirm_best(prob: Problem, cls: str, bounds: dict[float, Boundary]) -> Search:
+    """The monotonicity check (module docstring, step 3) at the boundary holding the CO2 optimum, again
+    at the next best while a check moves the optimum (a fallback scan can only raise a boundary's t1)."""
+    confirmed: set[float] = set()
+    while True:
+        feas = [b for b in bounds.values() if b.point is not None]
+        if not feas:
+            return
+        best = min(feas, key=lambda b: b.point.co2_total)
+        if best.t2 in confirmed:
+            return
+        confirmed.add(best.t2)
+        known_t1 = [p.t1 for p in best.trials if p.dynamic_evaluated]
+        bounds[best.t2] = yield from boundary_search(prob, cls, best.t2, hints=known_t1, confirm=True)
+
+
 def _snap(t2: float, step: float) -> float:
     return float(np.round(round(t2 / step) * step, 10))
 
@@ -269,11 +298,14 @@ def class_search(prob: Problem, cls: str, extra_t2: Sequence[float] = (),
     """CO2 optimum of one class along the critical t1(t2) boundary (module docstring, step 5).
 
     ``extra_t2``: further first nodes, e.g. the static optimum's t2 (the kink of the static boundary);
-    ``hints``: t2 → t1 values already run (see :func:`boundary_search`); their t2 become nodes too."""
+    ``hints``: t2 → t1 values already run (see :func:`boundary_search`), used where a node or a zoom step
+    meets their t2.  They do not add nodes: without the static bound a hinted t2's boundary lies lower
+    and costs new trials, so only the nodes of the search itself are bracketed."""
     bounds: dict[float, Boundary] = {}
     hints = dict(hints or {})
-    first = sorted({float(np.round(t, 10)) for t in (*prob.t2_values, *extra_t2, *hints)})
-    found = yield from gather([boundary_search(prob, cls, t2, hints=hints.get(t2, ())) for t2 in first])
+    first = sorted({float(np.round(t, 10)) for t in (*prob.t2_values, *extra_t2)})
+    found = yield from gather([boundary_search(prob, cls, t2, hints=hints.get(t2, ()), confirm=False)
+                               for t2 in first])
     bounds.update({b.t2: b for b in found})
     while True:
         feas = [b for b in bounds.values() if b.point is not None]
@@ -296,8 +328,10 @@ def class_search(prob: Problem, cls: str, extra_t2: Sequence[float] = (),
             new.append((mid, float(np.mean(ts)) if ts else None))
         if not new:
             break
-        found = yield from gather([boundary_search(prob, cls, t2, g, hints.get(t2, ())) for t2, g in new])
+        found = yield from gather([boundary_search(prob, cls, t2, g, hints.get(t2, ()), confirm=False)
+                                   for t2, g in new])
         bounds.update({b.t2: b for b in found})
+    yield from _confirm_best(prob, cls, bounds)
     feas = [b.point for b in bounds.values() if b.point is not None]
     best_point = min(feas, key=lambda p: p.co2_total) if feas else None
     return ClassSearch(cls, prob.constraints, dict(sorted(bounds.items())), best_point)

@@ -78,6 +78,18 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
             mrows.append([c.panel_class, "dynamic stress vs f_ctk,0.05,fl (information)"]
                          + [b.info["margin_f_ctk_005"] if n == "dynamic_uncracked" else "" for n in names])
     sec.tables.append(Table("Margins of every constraint (1 − demand/capacity)", ["class", "design"] + names, mrows))
+    qrows = [[c.panel_class, _cm(c.quick_best.t1), _cm(c.quick_best.t2), c.quick_best.co2_total,
+              "n/a" if c.verification is None else ("yes" if c.verification.feasible else "NO"),
+              _cm(None if c.best is None else c.best.t1), "n/a" if c.best is None else c.best.co2_total,
+              sum(p.dynamic_evaluated for p in c.reference.trials)]
+             for c in result.classes if c.reference is not None and c.quick_best is not None]
+    if qrows:
+        sec.tables.append(Table(
+            "Full design: the quick-model optimum refined on the reference model (same t2)",
+            ["class", "quick t1 [cm]", "t2 [cm]", "quick CO2 [kg/m]", "quick optimum feasible on the reference model",
+             "reference t1 [cm]", "reference CO2 [kg/m]", "reference evaluations"], qrows,
+            notes="The search runs on the quick model (dynamic_design.quick_overrides); the critical t1 at the "
+                  "optimum t2 is then bracketed again on the reference model ([track] mesh) from the quick t1."))
     sec.figures.append(_figure(result.plot_region, "design_region", "Feasible region in the (t1, t2) plane",
                                "Static boundary (smallest statically feasible t2 for each t1, Fig. 6), the dynamic "
                                "boundary t1*(t2) found by the search, evaluated designs (o feasible, x not) and "

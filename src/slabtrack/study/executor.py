@@ -165,6 +165,7 @@ def run_study(
     max_parallel_bases: int | None = None,
     wait: bool = False,
     scheduler_timeout: float = 10.0,
+    client: Any | None = None,
 ) -> StudyResult:
     """Execute ``runs`` into ``out_dir/runs/``, skipping completed ones; see the module docstring.
 
@@ -177,21 +178,24 @@ def run_study(
 
     The folder is locked for the study (:class:`~slabtrack.study.store.FolderLock`; ``wait``: block
     until another writer is done instead of failing); run files found there are verified first and
-    recomputed if corrupt; ``scheduler_timeout`` bounds the connection attempt to ``scheduler_address``."""
+    recomputed if corrupt; ``scheduler_timeout`` bounds the connection attempt to ``scheduler_address``.
+    ``client``: a Dask client the caller keeps across several studies (e.g. the batches of a design
+    search, :class:`slabtrack.design.evaluate.StudyEvaluator`), used instead of a new LocalCluster and
+    left open."""
     out = Path(out_dir)
     check_unique(runs)
     if executor not in ("dask", "serial"):
         raise SlabtrackInputError("study.executor", f"unknown executor {executor!r}; use dask or serial")
-    client = None
-    if scheduler_address is not None:  # before anything is written: a wrong address fails fast
-        client = connect_scheduler(scheduler_address, scheduler_timeout)
+    own = None
+    if client is None and scheduler_address is not None:  # before anything is written: a wrong address fails fast
+        client = own = connect_scheduler(scheduler_address, scheduler_timeout)
     try:
         with FolderLock(out, wait=wait):
             return _run_locked(runs, out, executor, n_workers, threads_per_worker, client, scheduler_address,
                                progress, on_start, manifest, max_parallel_bases)
     finally:
-        if client is not None:
-            client.close()
+        if own is not None:
+            own.close()
 
 
 def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client, scheduler_address,
@@ -410,7 +414,7 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
         client = Client(cluster, set_as_default=False)
         result.executor = f"dask LocalCluster ({n_workers} workers × {threads_per_worker} thread)"
     else:
-        result.executor = f"dask scheduler {address}"
+        result.executor = f"dask scheduler {address}" if address else "dask (the caller's client)"
     try:
         _warm_up_futures = _submit_warm_up(client, pending)  # held until the end (a released future may be cancelled)
         basis_futures: dict[str, Any] = {}
