@@ -62,3 +62,18 @@ def test_std_over_mean_definition_and_errors():
     x = [1.30, 1.25, 1.35, 1.28, 1.40]
     lo, hi = st.std_over_mean_interval(x)
     assert lo < st.std_over_mean(x) < hi
+
+
+def test_estimate_percentile_from_sample():
+    """Reference: an independent Monte Carlo of the same quantity — 4 000 five-value draws (with
+    replacement, a different generator) from the same 2 000-value Gumbel sample: their 10 / 50 / 90 %
+    quantiles of std/mean lie at the 10th / 50th / 90th percentile within 2 points; values beyond every
+    estimate give 0 and 1."""
+    big = np.random.default_rng(7).gumbel(1.3, 0.03, 2000)
+    cv = big.std(ddof=1) / big.mean()
+    assert st.estimate_percentile_from_sample(big, 10 * cv) == 1.0
+    assert st.estimate_percentile_from_sample(big, 0.0) == 0.0
+    draws = np.random.default_rng(1).choice(big, (4000, 5))
+    est = draws.std(axis=1, ddof=1) / draws.mean(axis=1)
+    for q in (0.1, 0.5, 0.9):
+        assert st.estimate_percentile_from_sample(big, float(np.quantile(est, q))) == pytest.approx(q, abs=0.02)

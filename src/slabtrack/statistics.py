@@ -127,6 +127,23 @@ def ratio_range_from_sample(population, n: int = 5, level: float = 0.90, draws: 
     return float(q[0]), float(q[1])
 
 
+def estimate_percentile_from_sample(population, value: float, n: int = 5, draws: int = 20000,
+                                    seed: int = 0) -> float:
+    """P(std/mean of n values drawn without replacement from ``population`` ≤ ``value``): where a
+    published n-realisation estimate falls in the distribution of such estimates of our own process.
+
+    The paper's Tables 6–8 use the same five realisations in every cell (only their magnitude changes
+    with the track class, Aggestam et al. 2022 §5.2), so a whole table is one joint draw: this
+    percentile of one well-sampled cell says how unusual that draw is under our process."""
+    a = np.sort(_values(population))
+    if a.size < n + 1:
+        raise SlabtrackInputError("realisations", f"need more than {n} values, got {a.size}")
+    rng = np.random.default_rng(seed)
+    x = a[np.argsort(rng.random((draws, a.size)), axis=1)[:, :n]]
+    cv = x.std(axis=1, ddof=1) / x.mean(axis=1)
+    return float(np.mean(cv <= value))
+
+
 def bootstrap_std_over_mean_interval(x, level: float = 0.90, n_boot: int = 2000,
                                      rng: np.random.Generator | None = None) -> tuple[float, float]:
     """Plain percentile bootstrap (for comparison only: it under-covers at n = 5)."""

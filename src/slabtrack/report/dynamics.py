@@ -237,6 +237,24 @@ def _spread_tables(ctx: ReportContext, sec: Section, states, speeds, mean, large
                   f"process. {count['inside_range']} of {count['cells']} cells inside that range; "
                   f"{count['within_30pct']} of {count['cells']} within ±30 %."))
         ctx.extra[f"table{num}_cells_inside_range"] = [count["inside_range"], count["cells"]]
+        _joint_draw_note(sec, v, num, paper, large, model, ctx.plan.n_realisations)
+
+
+def _joint_draw_note(sec: Section, v: float, num: str, paper: dict, large: dict, model: str, n_small: int) -> None:
+    """The paper used the same realisations in every cell (§5.2: only their magnitude changes with the
+    class), so its table is one joint draw; where our own model has a large sample of the class C
+    uncracked cell, say where the paper's value of that cell falls among our n-realisation estimates."""
+    big = large.get((model, v, "uncracked", "C"))
+    if big is None or big["n"] <= n_small or "C" not in paper:
+        return
+    ref = paper["C"][pv.PANEL_STATES.index("uncracked")]
+    q = stats.estimate_percentile_from_sample(big["values"], ref, n=n_small)
+    sec.notes.append(
+        f"Table {num} as one draw: the paper used the same {n_small} realisations in every cell, scaled per class "
+        f"(§5.2), so its cells move together and a table-wide excess or deficit is one sampling event, not "
+        f"{len(paper) * len(pv.PANEL_STATES)} independent ones. Among {n_small}-realisation estimates of our own "
+        f"process ({model.upper()} large sample of class C, uncracked, n = {big['n']}, population "
+        f"{big['std_over_mean']:.4f}), the paper's {ref:g} lies at the {100 * q:.0f}th percentile.")
 
 
 
