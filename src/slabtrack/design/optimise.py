@@ -165,6 +165,7 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
         designs.append(cd)
     t_search = time.perf_counter() - t0
     verified = refined = False
+    ref_stats = None
     todo = [d for d in designs if d.best is not None]
     if prob.dynamic and todo and (not quick or dd.verify):
         ref = reference_evaluator
@@ -184,11 +185,13 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
         finally:
             if owned_ref is not None:
                 owned_ref.close()
+        ref_stats = getattr(ref, "stats", None)
     stats = getattr(evaluator, "stats", None)
     meta: dict[str, Any] = {
         "slabtrack_version": __version__,
         "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-        "mode": "quick (quick model)" if quick else "full (quick-model search, optimum refined on the reference model)",
+        "mode": "quick (search on the quick model)" if quick else
+                "full (search on the quick model, optimum refined on the reference model)",
         "refined_on_reference_model": refined,
         "constraints": list(prob.constraints), "always": ["reinforcement fit and EC2 minimum steel"],
         "panel_min_thickness_applies": "static" in prob.constraints,
@@ -198,6 +201,7 @@ def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False
         "roadbed_stress_limit_Pa": prob.roadbed_limit, "t1_step_m": float(dd.t1_step), "t2_step_m": dd.t2_step,
         "verified_on_reference_model": verified,
         "evaluations": None if stats is None else stats.to_dict(),
+        "reference_evaluations": None if ref_stats is None else ref_stats.to_dict(),
         "search_wall_time_s": t_search, "wall_time_s": time.perf_counter() - t0,
         "config": config.model_dump(mode="json"),
     }
