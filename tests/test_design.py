@@ -128,6 +128,34 @@ def test_full_design_refines_the_quick_optimum_on_the_reference_model():
     assert len(ref_rows) == sum(len(c.reference.trials) for c in res.classes) > 0
 
 
+def test_response_model_recovers_a_power_law():
+    """Reference: demands D = a_cls t1^−1.6 t2^−0.4 written into the problem's memo (two classes, three t1,
+    two t2, a balanced design): the penalised least squares has the closed form
+    b = (S_t1 · (−1.6) + λ · (−1.25)) / (S_t1 + λ), c = S_t2 · (−0.4) / (S_t2 + λ), with S the sum of squared
+    deviations of log t1 (log t2) within the classes and λ the prior weight; an unseen design is predicted
+    within 1 %; with one design only, the slope is the default of the panel stress."""
+    from slabtrack.design.predict import DEFAULT_SLOPE, PRIOR_WEIGHT, response_model
+
+    lam = PRIOR_WEIGHT
+
+    prob = Problem.from_config(config())
+    law = {"C25/30": 3.0e5, "C40/50": 3.3e5}
+    for cls, a in law.items():
+        for t1 in (0.10, 0.14, 0.20):
+            for t2 in (0.20, 0.30):
+                prob.demands()[(cls, t1, t2)] = {"dynamic_uncracked": a * t1 ** -1.6 * t2 ** -0.4}
+    m = response_model(prob, "dynamic_uncracked")
+    lt1, lt2 = np.log([0.10, 0.14, 0.20]), np.log([0.20, 0.30])
+    s_t1 = 2 * 2 * np.sum((lt1 - lt1.mean()) ** 2)  # 2 classes × 2 t2 per t1 deviation
+    s_t2 = 2 * 3 * np.sum((lt2 - lt2.mean()) ** 2)
+    assert m.b == pytest.approx((s_t1 * -1.6 + lam * -1.25) / (s_t1 + lam), rel=1e-9)
+    assert m.c == pytest.approx(s_t2 * -0.4 / (s_t2 + lam), rel=1e-9)
+    assert m("C40/50", 0.17, 0.25) == pytest.approx(3.3e5 * 0.17 ** -1.6 * 0.25 ** -0.4, rel=0.01)
+    one = Problem.from_config(config())
+    one.demands()[("C25/30", 0.12, 0.26)] = {"dynamic_uncracked": 4.0e6}
+    assert response_model(one, "dynamic_uncracked").slope_t1() == pytest.approx(DEFAULT_SLOPE["dynamic_uncracked"])
+
+
 def test_characteristic_value_and_interval():
     """Reference: hand computation, values 1, 2, 3: mean 2, s = 1, k = 2.33 → 4.33; t(0.975, 2) = 4.303."""
     c = cons.characteristic([1.0, 2.0, 3.0], 2.33)

@@ -6,7 +6,7 @@ safeguards every prediction with plain bisection.
 Where fewer than two trials bracket the crossing (the first trial at a new t2, or one side of the
 bracket still open), the slope and level come from a *response model* fitted to every design evaluated
 so far under the same load set: log D = a_class + b log t1 + c log t2 (least squares, with a weak pull
-of b, c towards the plate-bending defaults so that one t2 or one t1 is enough).  Demands move smoothly
+of b towards ``DEFAULT_SLOPE`` and of c towards 0, so that one t2 or one t1 is enough).  Demands move smoothly
 with t1 and t2 and a concrete class shifts them little (only E_cm changes), so after the first boundary
 the next t2's first trial usually lands within a grid step of its crossing."""
 
@@ -39,7 +39,7 @@ def fit_power(pts: list[tuple[float, float]], p_default: float) -> Callable[[flo
 DEFAULT_SLOPE = {"dynamic_uncracked": 1.25, "roadbed": 0.5}
 #: Weight of the pull of the response model's slopes towards (DEFAULT_SLOPE, 0) against one design's
 #: squared log-residual: small, so that two designs at different t1 (or t2) decide the slope.
-_PRIOR_WEIGHT = 1e-2
+PRIOR_WEIGHT = 1e-2
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ def response_model(prob: Problem, constraint: str) -> ResponseModel | None:
         r[nc], r[nc + 1] = math.log(t1), math.log(max(t2, 1e-3))
         rows.append(r)
         rhs.append(math.log(d))
-    w = math.sqrt(_PRIOR_WEIGHT)
+    w = math.sqrt(PRIOR_WEIGHT)
     for j, prior in ((nc, -DEFAULT_SLOPE[constraint]), (nc + 1, 0.0)):
         r = np.zeros(nc + 2)
         r[j] = w
