@@ -39,7 +39,8 @@ def _run(cfg):
     return {"setup_s": t_setup, "freq": basis.real_frequencies_hz, "contact": p.summary()["max_contact_force_ratio"],
             "stress": {k: float(s[k]) for k in ("max_moment_longitudinal_Nm_per_m", "max_moment_lateral_Nm_per_m",
                                                "max_principal_stress_Pa")},
-            "reuse": basis.meta.get("reuse"), "fmax": cfg.modal.fmax}
+            "reuse": basis.meta.get("reuse"), "fmax": cfg.modal.fmax,
+            "time_real_s": basis.meta.get("time_real_s"), "time_complex_s": basis.meta.get("time_complex_s")}
 
 
 def main(argv: list[str] | None = None) -> None:

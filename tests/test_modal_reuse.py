@@ -78,6 +78,9 @@ def test_reused_basis_is_certified_and_matches_the_fresh_basis(seeded, design, t
     exact = _exact_hz(m, 1.2 * cfg.modal.fmax)
     err = _rel_freq_error(got.real_frequencies_hz, exact, cfg.modal.fmax)
     assert err < 3e-3
+    # the certificate's bound (docs/modal.md): frequency error ≤ η/2 for every certified mode
+    eta = max(c["residual_max_below_check"] for c in prov["classes"].values())
+    assert err <= 0.5 * eta * (1 + 1e-6)
     assert err <= _rel_freq_error(fresh.real_frequencies_hz, exact, cfg.modal.fmax)
     assert got.n_modes == fresh.n_modes
 
@@ -104,3 +107,71 @@ def test_reuse_changes_the_cache_key_but_off_keeps_it():
     on = _options(cfg.modal.model_copy(update={"reuse": "auto"}), real_method(m, cfg.modal),
                   symmetry_candidates(m, cfg.modal))
     assert "reuse" not in off and "reuse" in on
+
+
+class _DenseFactor:
+    """Solves with a dense SPD matrix (the ``k_factor`` interface of ``energy_residuals``)."""
+
+    def __init__(self, A):
+        import scipy.linalg as la
+
+        self.c = la.cho_factor(A)
+
+    def solve(self, b):
+        import scipy.linalg as la
+
+        return la.cho_solve(self.c, b)
+
+
+def _pencil(n=60, seed=3):
+    rng = np.random.default_rng(seed)
+    A = rng.standard_normal((n, n))
+    K = A @ A.T + n * np.eye(n)
+    B = rng.standard_normal((n, n))
+    M = B @ B.T / n + np.eye(n)
+    return K, M
+
+
+def test_energy_residual_bounds_the_relative_eigenvalue_error():
+    """Krylov–Weinstein in the K inner product (Parlett, The Symmetric Eigenvalue Problem, Thm 4.5.1):
+    for any vector φ with Rayleigh quotient θ, some eigenvalue λ of (K, M) has |θ/λ − 1| ≤ η, with
+    η = √(rᵀK⁻¹r/θ) the certificate's residual.  Checked on perturbed exact eigenvectors of a random
+    SPD pencil (LAPACK's generalised eigh as the reference)."""
+    import scipy.linalg as la
+    import scipy.sparse as sp
+
+    from slabtrack.modal.reuse import energy_residuals
+
+    K, M = _pencil()
+    lam, X = la.eigh(K, M)
+    rng = np.random.default_rng(7)
+    for scale in (1e-1, 1e-2, 1e-4):
+        V = X[:, :10] + scale * rng.standard_normal((K.shape[0], 10))
+        V = V / np.sqrt(np.einsum("ij,ij->j", V, M @ V))  # M-normalised, as Ritz vectors are
+        theta = np.einsum("ij,ij->j", V, K @ V)
+        eta = energy_residuals(sp.csr_matrix(K), sp.csr_matrix(M), V, theta, _DenseFactor(K))
+        nearest = np.min(np.abs(theta[:, None] / lam[None, :] - 1), axis=1)
+        assert np.all(nearest <= eta * (1 + 1e-9))
+        assert np.all(eta > 0)
+    # an exact eigenpair has η at round-off
+    eta = energy_residuals(sp.csr_matrix(K), sp.csr_matrix(M), X[:, :5], lam[:5], _DenseFactor(K))
+    assert eta.max() < 1e-7
+
+
+def test_extended_ritz_pairs_equal_a_full_rayleigh_ritz():
+    """``extend_ritz`` (projects only the new block) against a full Rayleigh–Ritz on [Φ, W]: the
+    same Ritz values, and M-orthonormal Ritz vectors with ΦᵀKΦ = diag θ."""
+    import scipy.sparse as sp
+
+    from slabtrack.modal.reuse import extend_ritz, rayleigh_ritz
+
+    K, M = _pencil(80, seed=5)
+    Ks, Ms = sp.csr_matrix(K), sp.csr_matrix(M)
+    rng = np.random.default_rng(11)
+    V, W = rng.standard_normal((80, 20)), rng.standard_normal((80, 8))
+    theta, Phi = rayleigh_ritz(Ks, Ms, V)
+    th_ext, Phi_ext = extend_ritz(Ks, Ms, theta, Phi, W)
+    th_full, _ = rayleigh_ritz(Ks, Ms, np.concatenate([V, W], axis=1))
+    np.testing.assert_allclose(th_ext, th_full, rtol=1e-10)
+    np.testing.assert_allclose(Phi_ext.T @ M @ Phi_ext, np.eye(28), atol=1e-10)
+    np.testing.assert_allclose(Phi_ext.T @ K @ Phi_ext, np.diag(th_ext), atol=1e-8 * th_ext.max())

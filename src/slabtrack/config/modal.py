@@ -16,7 +16,7 @@ EXECUTION_ONLY_FIELDS = ("cache_dir", "complex_dense_max_modes", "workers", "kee
 
 class ModalConfig(StrictModel):
     # options added later, at the values that reproduce the earlier bases (keys of cached bases and runs)
-    NEUTRAL: ClassVar[dict[str, Any]] = {"reuse": "off", "reuse_residual_tol": 0.1}
+    NEUTRAL: ClassVar[dict[str, Any]] = {"reuse": "off", "reuse_residual_tol": 0.005}
 
     fmax: float = Field(default=1000.0, gt=0, description="keep complex modes with |λ|/2π below this, Hz", le=1e5, json_schema_extra={"typical": [100, 3000]})
     real_mode_factor: float = Field(default=1.5, ge=1.0, description="real modes are computed up to this × fmax", le=10)
@@ -93,7 +93,8 @@ class ModalConfig(StrictModel):
         "basis meta; off: every basis from scratch (results independent of the cache state)",
     )
     reuse_residual_tol: float = Field(
-        default=0.1, gt=0, lt=1, json_schema_extra={"typical": [0.01, 0.2]},
-        description="reuse certificate: largest Jacobi-scaled residual ‖D(Kφ − λMφ)‖/‖DKφ‖ of a mode below fmax",
+        default=0.005, gt=0, lt=1, json_schema_extra={"typical": [0.001, 0.01]},
+        description="reuse certificate: largest relative energy-norm residual η = √(rᵀK⁻¹r/θ), r = Kφ − θMφ, of "
+        "a Ritz pair below fmax; bounds the relative eigenvalue error (frequency error ≤ η/2; docs/modal.md)",
     )
     lanczos_tol: float = Field(default=1e-8, gt=0, lt=1e-3, description="ARPACK relative tolerance")

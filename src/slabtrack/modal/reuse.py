@@ -8,13 +8,18 @@ instead of a fresh component-mode synthesis.
 
 Per parity class (the seeds are stored per class, float32, next to the cached basis):
 
-1. V = [Φ_seed, (K − σM)⁻¹ R] with R the residuals K φ − θ M φ of the seed's Ritz vectors on the
-   new pencil (the ``enrich`` worst below the frequency of interest), σ = λ_check = (2π fmax)²;
-2. Rayleigh–Ritz of (K, M) on span(V): M-orthonormal Ritz vectors, upper bounds of the eigenvalues;
-3. **certificate**: the factorisation of K − σM (the same one) gives the Sturm count ν(λ_check);
-   at least ν Ritz values must lie below λ_check·(1 + ``check_tolerance``)² (none missed, as the
-   CMS check), and the Jacobi-scaled residual of every Ritz vector below λ_check must be at most
-   ``residual_tol`` (the fresh CMS bases of the reference track reach ≈ 10⁻²; see docs/modal.md).
+1. Rayleigh–Ritz of (K, M) on span(Φ_seed): M-orthonormal Ritz pairs (θ, φ), θ upper bounds;
+2. enrichment rounds: the residuals r = Kφ − θMφ of the worst Ritz pairs are corrected by
+   (K − σM)⁻¹ r, σ the nearest of a few shifts spread over [0, λ_check] (λ_check = (2π fmax)²), and
+   Rayleigh–Ritz is repeated on [Ritz vectors, corrections] until the certificate holds;
+3. **certificate**: the factorisation of K − λ_check M gives the Sturm count ν(λ_check); at least ν
+   Ritz values must lie below λ_check·(1 + ``check_tolerance``)² (none missed, as the CMS check), and
+   every Ritz pair below λ_check must have a relative energy-norm residual
+   η = ‖r‖_{K⁻¹} / ‖φ‖_K = √(rᵀK⁻¹r / θ) of at most ``residual_tol``.  η is the relative residual of
+   the K-self-adjoint operator K⁻¹M, so an eigenvalue λ of the pencil lies within |θ/λ − 1| ≤ η of θ
+   (Krylov–Weinstein bound; Parlett, *The Symmetric Eigenvalue Problem*, Thm 4.5.1): the frequency
+   error is at most η/2.  (A residual scaled by ‖Kφ‖ instead is ill-conditioned for the near-rigid
+   modes of the track on its soil — ≈ 1 Hz, accurate to 10⁻⁶ and yet at 0.9 on that measure.)
 
 If the certificate fails, the caller solves the class afresh.  The nearest seed is the cached basis
 with the same mesh and options (a layout signature) whose diagonals of K and M are closest to the
@@ -97,18 +102,42 @@ def nearest_seed(cache_dir: Path, signature: str, diag: np.ndarray, exclude: str
     return best
 
 
-def jacobi_residuals(K: sp.spmatrix, M: sp.spmatrix, Phi: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """‖D(Kφ − λMφ)‖/‖DKφ‖ per column, D = diag(K)^(-1/2) (the scaling of the CMS residual check)."""
-    D = 1.0 / np.sqrt(np.maximum(np.abs(K.diagonal()), 1e-300))[:, None]
-    KP = D * (K @ Phi)
-    R = KP - D * (M @ Phi) * lam
-    return np.linalg.norm(R, axis=0) / np.maximum(np.linalg.norm(KP, axis=0), 1e-300)
+def energy_residuals(K: sp.spmatrix, M: sp.spmatrix, Phi: np.ndarray, lam: np.ndarray, k_factor,
+                     block: int = 256) -> np.ndarray:
+    """η = √(rᵀK⁻¹r / θ) per M-normalised column, r = Kφ − θMφ (module doc): the relative residual of
+    K⁻¹M in the K-norm, a bound on the relative eigenvalue error.  ``k_factor`` solves with K."""
+    out = np.empty(Phi.shape[1])
+    for s in range(0, Phi.shape[1], block):
+        P, t = Phi[:, s : s + block], lam[s : s + block]
+        R = K @ P - (M @ P) * t
+        Z = np.asarray(k_factor.solve(np.ascontiguousarray(R))).reshape(R.shape)
+        out[s : s + block] = np.sqrt(np.abs(np.einsum("ij,ij->j", R, Z)) / np.maximum(t, 1e-300))
+    return out
 
 
 def rayleigh_ritz(K: sp.spmatrix, M: sp.spmatrix, V: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(θ, Φ): Ritz pairs of (K, M) on span(V), Φ M-orthonormal (a rank-deficient V is trimmed)."""
-    G = V.T @ (M @ V)
+    """(θ, Φ): Ritz pairs of (K, M) on span(V), Φ M-orthonormal.
+
+    One generalised eigenproblem VᵀKV y = θ VᵀMV y (three n·m² products: the two projections and Φ = VY)
+    when VᵀMV is well conditioned (a neighbour's M-orthonormal modes: its eigenvalues lie near 1);
+    otherwise V is first M-orthonormalised with the near-dependent directions trimmed."""
+    MV = M @ V
+    G = V.T @ MV
     G = 0.5 * (G + G.T)
+    del MV
+    g = np.sqrt(np.abs(np.diag(G)))
+    try:
+        Gs = G / np.outer(g, g)
+        c = la.cholesky(Gs, lower=True)
+        well = np.diag(c).min() ** 2 > 1e-6  # the smallest pivot bounds λ_min of the scaled Gram matrix
+    except la.LinAlgError:
+        well = False
+    if well:
+        KV = K @ V
+        H = V.T @ KV
+        del KV
+        theta, Y = la.eigh(0.5 * (H + H.T), G)
+        return theta, V @ Y
     w, U = la.eigh(G)
     ok = w > w.max() * 1e-12
     W = V @ (U[:, ok] / np.sqrt(w[ok]))  # M-orthonormal basis of span(V)
@@ -117,50 +146,108 @@ def rayleigh_ritz(K: sp.spmatrix, M: sp.spmatrix, V: np.ndarray) -> tuple[np.nda
     return theta, W @ Q
 
 
+def extend_ritz(K: sp.spmatrix, M: sp.spmatrix, theta: np.ndarray, Phi: np.ndarray, W: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Ritz pairs on span([Φ, W]) for Ritz pairs (θ, Φ) of (K, M) (Φ M-orthonormal, ΦᵀKΦ = diag θ):
+    W is M-orthogonalised against Φ twice (classical Gram–Schmidt, twice is enough), M-orthonormalised
+    with its near-dependent directions trimmed, and only the new blocks ΦᵀKW, WᵀKW are projected —
+    the n·m² products of a full Rayleigh–Ritz on [Φ, W] are left out but the last, [Φ, W]·Q."""
+    W = W / np.sqrt(np.maximum(np.einsum("ij,ij->j", W, M @ W), 1e-300))
+    for _ in range(2):
+        W = W - Phi @ (Phi.T @ (M @ W))
+    G = W.T @ (M @ W)
+    w, U = la.eigh(0.5 * (G + G.T))
+    ok = w > max(w.max(), 1e-300) * 1e-10
+    W = W @ (U[:, ok] / np.sqrt(w[ok]))
+    KW = K @ W
+    C = Phi.T @ KW
+    D = W.T @ KW
+    del KW
+    m = theta.size
+    H = np.empty((m + W.shape[1], m + W.shape[1]))
+    H[:m, :m] = np.diag(theta)
+    H[:m, m:] = C
+    H[m:, :m] = C.T
+    H[m:, m:] = 0.5 * (D + D.T)
+    th, Q = la.eigh(H)
+    return th, Phi @ Q[:m] + W @ Q[m:]
+
+
+def _enrichment_shifts(lam_check: float, n_shifts: int) -> np.ndarray:
+    """Shifts of the enrichment solves, evenly spaced in frequency from 0 (K itself: the near-rigid modes
+    of the track on its soil, a few Hz, converge only with a shift near them) to the check frequency
+    (λ_check, whose factorisation also gives the Sturm count)."""
+    if n_shifts < 2:
+        return np.array([lam_check])
+    return lam_check * (np.arange(n_shifts) / (n_shifts - 1)) ** 2
+
+
 def reuse_modes(
     K: sp.spmatrix, M: sp.spmatrix, seed: np.ndarray, f_max_hz: float, f_check_hz: float, *,
-    enrich: int = 64, residual_tol: float = 0.1, check_tolerance: float = 0.01,
+    enrich: int = 64, max_enrich: int = 256, rounds: int = 4, n_shifts: int = 4,
+    residual_tol: float = 0.005, check_tolerance: float = 0.01,
 ) -> tuple[RealModes | None, dict[str, Any]]:
     """Modes of (K, M) up to ``f_max_hz`` from a neighbour's ``seed`` modes (module doc), and the
-    certificate record.  Returns (None, record) when the certificate fails."""
+    certificate record.  Returns (None, record) when the certificate fails.
+
+    Enrichment rounds: while a Ritz pair below ``f_check_hz`` has an energy-norm residual η above
+    ``residual_tol`` (:func:`energy_residuals`), its residual r (and those above ``residual_tol``/2, the worst first, at least
+    ``enrich`` and at most ``max_enrich`` of them) is corrected by ``(K − σM)⁻¹ r`` with σ the nearest
+    of ``n_shifts`` shifts spaced evenly in frequency up to the check frequency (a preconditioned
+    residual step, as in Davidson's method: a shift near θ amplifies the missing part of the mode), and
+    Rayleigh–Ritz is repeated on [Ritz vectors, corrections] — at least once, at most ``rounds`` times."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
     lam_max = (2 * np.pi * f_max_hz) ** 2
     lam_check = (2 * np.pi * f_check_hz) ** 2
-    V = np.asarray(seed, dtype=np.float64)
-    theta, Phi = rayleigh_ritz(K, M, V)
-    del V
-    fac = ShiftFactor(K, M, lam_check)
-    nu = int(fac.nu)
-    n_enrich = 0
-    if enrich > 0:
-        inside = np.flatnonzero(theta < lam_max)
-        res = jacobi_residuals(K, M, Phi[:, inside], theta[inside])
-        worst = inside[np.argsort(-res)[:enrich]]
-        R = K @ Phi[:, worst] - (M @ Phi[:, worst]) * theta[worst]
-        W = np.asarray(fac.solve(np.ascontiguousarray(R)))
-        if W.ndim == 1:
-            W = W[:, None]
-        n_enrich = W.shape[1]
-        theta, Phi = rayleigh_ritz(K, M, np.concatenate([Phi, W], axis=1))
-        del W, R
-    fac.free()
+    theta, Phi = rayleigh_ritz(K, M, np.asarray(seed, dtype=np.float64))
+    shifts = _enrichment_shifts(lam_check, max(int(n_shifts), 1))
+    factors: dict[int, ShiftFactor] = {len(shifts) - 1: ShiftFactor(K, M, lam_check)}
+    nu = int(factors[len(shifts) - 1].nu)
+    n_enrich, history = 0, []
+    try:
+        for rnd in range(int(rounds) + 1):
+            below = np.flatnonzero(theta < lam_check)
+            if 0 not in factors:
+                factors[0] = ShiftFactor(K, M, shifts[0])
+            res = energy_residuals(K, M, Phi[:, below], theta[below], factors[0]) if below.size else np.zeros(0)
+            history.append(float(res.max(initial=0.0)))
+            if rnd == rounds or enrich <= 0 or (rnd > 0 and history[-1] <= residual_tol):
+                break
+            order = np.argsort(-res)
+            n_pick = int(np.clip(np.count_nonzero(res > 0.5 * residual_tol), enrich, max_enrich))
+            pick = below[order[:n_pick]]
+            R = K @ Phi[:, pick] - (M @ Phi[:, pick]) * theta[pick]
+            nearest = np.argmin(np.abs(np.sqrt(theta[pick])[:, None] - np.sqrt(shifts)[None, :]), axis=1)
+            W = np.empty_like(R)
+            for j in np.unique(nearest):
+                if j not in factors:
+                    factors[j] = ShiftFactor(K, M, shifts[j])
+                cols = np.flatnonzero(nearest == j)
+                W[:, cols] = np.asarray(factors[j].solve(np.ascontiguousarray(R[:, cols]))).reshape(R.shape[0], -1)
+            n_enrich += W.shape[1]
+            theta, Phi = extend_ritz(K, M, theta, Phi, W)
+            del W, R
+    finally:
+        for fac in factors.values():
+            fac.free()
     keep = theta <= lam_max
     theta, Phi = theta[keep], np.ascontiguousarray(Phi[:, keep])
     below = theta < lam_check
-    res = jacobi_residuals(K, M, Phi[:, below], theta[below]) if below.any() else np.zeros(0)
+    res_max = history[-1]
     n_check = int(np.count_nonzero(theta < lam_check * (1 + check_tolerance) ** 2))
     cert = {
         "sturm_count_check": nu, "ritz_count_below_check": int(below.sum()), "ritz_count_within_tolerance": n_check,
-        "residual_max_below_check": float(res.max(initial=0.0)), "residual_tol": residual_tol,
-        "n_enrich": n_enrich, "n_seed": int(seed.shape[1]), "time_s": time.perf_counter() - t0,
+        "residual_max_below_check": res_max, "residual_tol": residual_tol, "residual_history": history,
+        "n_enrich": n_enrich, "n_rounds": len(history) - 1, "n_factorisations": len(factors),
+        "n_seed": int(seed.shape[1]), "time_s": time.perf_counter() - t0,
     }
-    cert["passed"] = bool(n_check >= nu and cert["residual_max_below_check"] <= residual_tol)
+    cert["passed"] = bool(n_check >= nu and res_max <= residual_tol)
     if not cert["passed"]:
         return None, cert
     meta = {"method": "reuse", "reuse_certificate": cert, "orthonormality_error": check_m_orthonormal(Phi, M, 1e-6),
-            "residual_max_below_check": cert["residual_max_below_check"], "sturm_count_check": nu,
+            "residual_max_below_check": res_max, "sturm_count_check": nu,
             "ritz_count_below_check": cert["ritz_count_below_check"]}
     return RealModes(theta, Phi, lam_check, nu, meta=meta), cert
 
