@@ -238,8 +238,7 @@ def test_quick_request_is_the_thickness_study_model():
     """Reference: ``stress.thickness.study_config`` (the Fig. 12 model): with ``quick_overrides = {}`` a quick
     design request for the same t1, t2, bed modulus and class is the same configuration (so the same basis,
     seed and passage); with the default overrides it is the thickness study run with the same 48 seats,
-    2 shell panels, 400 Hz cut-off and
-    every 2nd saved step in the stress maxima (what docs/design.md tells a user to run for the comparison)."""
+    2 shell panels and 400 Hz cut-off (what docs/design.md tells a user to run for the comparison)."""
     from slabtrack.stress.thickness import study_config
 
     base = load_config(None, {"dynamic_design": {"quick_overrides": {}}})
@@ -250,11 +249,10 @@ def test_quick_request_is_the_thickness_study_model():
 
     default = load_config()
     quick = request_config(default, req, quick=True)
-    ts = study_config(default.updated({"stress": {"study_n_seats": 48, "study_shell_panels": 2, "output_stride": 2},
+    ts = study_config(default.updated({"stress": {"study_n_seats": 48, "study_shell_panels": 2},
                                        "modal": {"fmax": 400.0, "real_mode_factor": 1.25}}), 0.11, 100e6)
     for section in ("design", "track", "modal", "simulation", "irregularity", "vehicle", "materials"):
         assert getattr(quick, section) == getattr(ts, section), section
-    assert quick.stress.output_stride == ts.stress.output_stride == 2
 
 
 def test_infeasible_request_reports_least_violated_constraint():

@@ -105,11 +105,9 @@ class DynamicDesignConfig(StrictModel):
     )
     quick_overrides: dict[str, Any] = Field(
         default_factory=lambda: {"track": {"layout": {"n_seats": 48, "shell_panels": 2}},
-                                 "modal": {"fmax": 400.0, "real_mode_factor": 1.25},
-                                 "stress": {"output_stride": 2}},
+                                 "modal": {"fmax": 400.0, "real_mode_factor": 1.25}},
         description="config changes of the quick model on top of the thickness study's ([stress] study_*): by "
-        "default the quick reproduction's 3D stress model (48 seats, 2 shell panels, modes below 400 Hz) with "
-        "the stress maxima over every 2nd saved step (5 kHz, above the 800 Hz Nyquist rate of a 400 Hz band) "
+        "default the quick reproduction's 3D stress model (48 seats, 2 shell panels, modes below 400 Hz) "
         "[assumption: cost]; {} : the thickness-study model itself",
     )
     dynamic_only: bool = Field(
