@@ -105,6 +105,7 @@ def worker_settings():
     return {
         "env": {v: os.environ.get(v) for v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
                                                "NUMBA_NUM_THREADS")},
+        "malloc_trim": os.environ.get("MALLOC_TRIM_THRESHOLD_"),
         "openblas": [int(getattr(lib, get)()) for lib, _, get in _libraries()],
         "numba": numba.config.NUMBA_NUM_THREADS,
         "profile": dask.config.get("distributed.worker.profile.enabled"),
@@ -327,7 +328,7 @@ def test_track_and_basis_built_once_per_process_serial(tmp_path, monkeypatch):
 
 def test_dask_workers_single_threaded_and_load_the_basis_once(tmp_path):
     """local_cluster (the cluster run_study starts): one BLAS/OpenMP/numba thread per worker, profiler
-    off.  A simulate study on it: every worker builds the track / loads the basis at most once, a second
+    off, glibc's malloc thresholds.  A simulate study on it: every worker builds the track / loads the basis at most once, a second
     study on the now warm workers loads nothing, and the results equal the serial ones."""
     from distributed import Client
 
@@ -344,6 +345,9 @@ def test_dask_workers_single_threaded_and_load_the_basis_once(tmp_path):
             assert w["env"] == want, w
             assert set(w["openblas"]) <= {int(want["OPENBLAS_NUM_THREADS"])}, w
             assert w["numba"] == int(want["NUMBA_NUM_THREADS"]) and w["profile"] is False, w
+            # glibc's own malloc thresholds: distributed's 64 KiB trim threshold is not passed on (it
+            # switches off the dynamic mmap threshold; executor.local_cluster) unless the user set one
+            assert w["malloc_trim"] == os.environ.get("MALLOC_TRIM_THRESHOLD_"), w
         client.run(install_load_counters)
         res = run_study(runs, tmp_path / "dask", executor="dask", scheduler_address=cluster.scheduler_address)
         assert res.ok and len(res.computed) == 4 and res.bases_computed == 1

@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import logging
+import os
 import re
 import time
 import uuid
@@ -375,6 +376,13 @@ def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any
     pre_spawn = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         pre_spawn.setdefault(var, 1)
+    # distributed sets MALLOC_TRIM_THRESHOLD_ = 64 KiB in every worker (to hand freed memory back to the OS).
+    # Setting it switches off glibc's dynamic mmap threshold, so every array above 128 KiB is mapped and
+    # unmapped afresh and its pages faulted in and zeroed again: measured on the quick design model, 24 %
+    # of the workers' CPU in the kernel and a 3-design batch 29.6 s → 22.4 s without it.  The workers keep
+    # glibc's default; a value the user sets in the environment still wins.
+    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
+        pre_spawn.pop("MALLOC_TRIM_THRESHOLD_", None)
     environ = {"NUMBA_NUM_THREADS": 1, **(dask.config.get("distributed.nanny.environ", default={}) or {})}
     # No per-worker memory limit: the default (machine memory / n_workers, terminate at 95 %) killed
     # the worker computing a 0.11 m cracked-panel basis (≈ 10 GiB) and the retry started it afresh.
