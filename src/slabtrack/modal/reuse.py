@@ -191,9 +191,10 @@ def reuse_modes(
     certificate record.  Returns (None, record) when the certificate fails.
 
     Enrichment rounds: while a Ritz pair below ``f_check_hz`` has an energy-norm residual η above
-    ``residual_tol`` (:func:`energy_residuals`), its residual r (and those above ``residual_tol``/2, the worst first, at least
-    ``enrich`` and at most ``max_enrich`` of them) is corrected by ``(K − σM)⁻¹ r`` with σ the nearest
-    of ``n_shifts`` shifts spaced evenly in frequency up to the check frequency (a preconditioned
+    ``residual_tol`` (:func:`energy_residuals`), the residuals r of the pairs above ``residual_tol``/2
+    (the worst first, at least ``enrich`` and at most ``max_enrich`` of them) are corrected by
+    ``(K − σM)⁻¹ r`` with σ the nearest of ``n_shifts`` shifts spaced evenly in frequency from 0 to
+    the check frequency (a preconditioned
     residual step, as in Davidson's method: a shift near θ amplifies the missing part of the mode), and
     Rayleigh–Ritz is repeated on [Ritz vectors, corrections] — at least once, at most ``rounds`` times."""
     t0 = time.perf_counter()
