@@ -177,9 +177,8 @@ def _enrichment_shifts(lam_check: float, n_shifts: int) -> np.ndarray:
     """Shifts of the enrichment solves, evenly spaced in frequency from 0 (K itself: the near-rigid modes
     of the track on its soil, a few Hz, converge only with a shift near them) to the check frequency
     (λ_check, whose factorisation also gives the Sturm count)."""
-    if n_shifts < 2:
-        return np.array([lam_check])
-    return lam_check * (np.arange(n_shifts) / (n_shifts - 1)) ** 2
+    n = max(int(n_shifts), 2)  # 0 is always one: the certificate's energy norm solves with K itself
+    return lam_check * (np.arange(n) / (n - 1)) ** 2
 
 
 def reuse_modes(
@@ -203,15 +202,13 @@ def reuse_modes(
     lam_max = (2 * np.pi * f_max_hz) ** 2
     lam_check = (2 * np.pi * f_check_hz) ** 2
     theta, Phi = rayleigh_ritz(K, M, np.asarray(seed, dtype=np.float64))
-    shifts = _enrichment_shifts(lam_check, max(int(n_shifts), 1))
-    factors: dict[int, ShiftFactor] = {len(shifts) - 1: ShiftFactor(K, M, lam_check)}
+    shifts = _enrichment_shifts(lam_check, n_shifts)
+    factors: dict[int, ShiftFactor] = {len(shifts) - 1: ShiftFactor(K, M, lam_check), 0: ShiftFactor(K, M, 0.0)}
     nu = int(factors[len(shifts) - 1].nu)
     n_enrich, history = 0, []
     try:
         for rnd in range(int(rounds) + 1):
             below = np.flatnonzero(theta < lam_check)
-            if 0 not in factors:
-                factors[0] = ShiftFactor(K, M, shifts[0])
             res = energy_residuals(K, M, Phi[:, below], theta[below], factors[0]) if below.size else np.zeros(0)
             history.append(float(res.max(initial=0.0)))
             if rnd == rounds or enrich <= 0 or (rnd > 0 and history[-1] <= residual_tol):
