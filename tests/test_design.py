@@ -238,12 +238,16 @@ def test_quick_request_is_the_thickness_study_model():
     """Reference: ``stress.thickness.study_config`` (the Fig. 12 model): with ``quick_overrides = {}`` a quick
     design request for the same t1, t2, bed modulus and class is the same configuration (so the same basis,
     seed and passage); with the default overrides it is the thickness study run with the same 48 seats,
-    2 shell panels and 400 Hz cut-off (what docs/design.md tells a user to run for the comparison)."""
+    2 shell panels and 400 Hz cut-off (what docs/design.md tells a user to run for the comparison).  The
+    one difference: a design passage takes its maxima by ``stress.maxima_method = "headline"``, which
+    gives the thickness study's ("refine") panel and roadbed maxima (tests/test_stress_refine.py)."""
     from slabtrack.stress.thickness import study_config
 
     base = load_config(None, {"dynamic_design": {"quick_overrides": {}}})
     req = PassageRequest("C25/30", 0.11, base.design.t2, base.design.w1, base.design.w2, 100e6, "C", 250.0, 1)
-    assert request_config(base, req, quick=True) == study_config(base, 0.11, 100e6)
+    got = request_config(base, req, quick=True)
+    assert got.stress.maxima_method == "headline" and base.stress.maxima_method == "refine"
+    assert got.updated({"stress": {"maxima_method": "refine"}}) == study_config(base, 0.11, 100e6)
     full = request_config(base, req, quick=False)
     assert full.track.mesh.element_size == base.track.mesh.element_size
 

@@ -148,3 +148,11 @@ def test_refined_maxima_equal_brute_force_on_the_passage(tiny):
     got = sup.superpose_maxima(rec, basis, passage, method="refine", coarse_stride=4, **kw)
     for name in ("max_Mxx", "min_Mxx", "max_Myy", "min_Myy", "max_sigma1"):
         np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=1e-12, atol=1e-9)
+    # "headline": the maxima per point type (panel; roadbed if recovered) are the brute force's too
+    head = sup.superpose_maxima(rec, basis, passage, method="headline", coarse_stride=4, **kw)
+    panel = rec.point_panel >= 0
+    for sel in (panel, ~panel):
+        if sel.any():
+            for name, red in (("max_Mxx", np.max), ("min_Mxx", np.min), ("max_Myy", np.max), ("min_Myy", np.min),
+                              ("max_sigma1", np.max)):
+                assert red(getattr(head, name)[sel]) == pytest.approx(red(getattr(ref, name)[sel]), rel=1e-12)

@@ -69,3 +69,60 @@ def test_unknown_method_is_rejected():
     rec, basis, passage = _band_limited_case(100.0)
     with pytest.raises(ValueError, match="method"):
         sup.superpose_maxima(rec, basis, passage, method="fast")
+
+
+def _type_maxima(mx, panel):
+    """Largest ±M_xx, ±M_yy and σ_I of each face per point type (what ``StressField.summary`` reads)."""
+    out = {}
+    for name, sel in (("panel", panel), ("roadbed", ~panel)):
+        if not sel.any():
+            continue
+        out |= {f"{name}_max_Mxx": mx.max_Mxx[sel].max(), f"{name}_min_Mxx": mx.min_Mxx[sel].min(),
+                f"{name}_max_Myy": mx.max_Myy[sel].max(), f"{name}_min_Myy": mx.min_Myy[sel].min()}
+        for face in (0, 1):
+            s = sel & (mx.face_sigma1 == face)
+            out[f"{name}_sigma1_face{face}"] = mx.max_sigma1[s].max() if s.any() else -np.inf
+    return out
+
+
+def _two_types(case):
+    """The band-limited case with its last third of points made roadbed points (a second type)."""
+    rec, basis, passage = case
+    rec.point_panel[20:] = -1
+    return rec, basis, passage
+
+
+@pytest.mark.parametrize("stride", [2, 4, 6])
+def test_headline_maxima_equal_brute_force_per_point_type(stride):
+    """``method="headline"`` evaluates exactly only the intervals that can hold a point type's maximum:
+    the maxima per type and quantity (panel and roadbed ±M_xx, ±M_yy, σ_I) equal the brute-force ones,
+    with fewer exact steps than "refine"; every per-point value is a maximum over a subset of the steps
+    (≤ the brute force) and at least the coarse samples' (≥ the brute force of the coarse steps)."""
+    rec, basis, passage = _two_types(_band_limited_case(300.0, seed=2))
+    kw = {"window_margin": None, "dtype": np.float64, "panel_length": 5.2}
+    ref = sup.superpose_maxima(rec, basis, passage, method="brute", **kw)
+    fine = sup.superpose_maxima(rec, basis, passage, method="refine", coarse_stride=stride, **kw)
+    got = sup.superpose_maxima(rec, basis, passage, method="headline", coarse_stride=stride, **kw)
+    panel = rec.point_panel >= 0
+    want, have = _type_maxima(ref, panel), _type_maxima(got, panel)
+    assert set(have) == set(want)
+    for k in want:
+        assert have[k] == pytest.approx(want[k], rel=1e-12), k
+    assert np.all(got.max_sigma1 <= ref.max_sigma1 * (1 + 1e-12)) and np.all(got.max_Mxx <= ref.max_Mxx)
+    assert np.all(got.min_Myy >= ref.min_Myy)
+    coarse = sup.superpose_maxima(rec, basis, SimpleNamespace(
+        eta=passage.eta[::stride], t_eta=passage.t_eta[::stride], t=passage.t[::stride],
+        contact_x=passage.contact_x[::stride]), method="brute", **kw)
+    assert np.all(got.max_Mxx >= coarse.max_Mxx) and np.all(got.max_sigma1 >= coarse.max_sigma1 * (1 - 1e-12))
+    assert got.n_exact_steps < fine.n_exact_steps
+
+
+def test_headline_with_a_huge_safety_is_brute_force():
+    """With a huge safety factor every interval reaches every threshold: "headline" = the brute force
+    at every point."""
+    rec, basis, passage = _two_types(_band_limited_case(2000.0, seed=3))
+    kw = {"window_margin": None, "dtype": np.float64, "panel_length": 5.2}
+    ref = sup.superpose_maxima(rec, basis, passage, method="brute", **kw)
+    got = sup.superpose_maxima(rec, basis, passage, method="headline", coarse_stride=6, refine_safety=1e9, **kw)
+    for name in ("max_Mxx", "min_Mxx", "max_Myy", "min_Myy", "max_sigma1"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))

@@ -40,11 +40,12 @@ class StressConfig(StrictModel):
         default=2.0, ge=0, description="m; rail nodes within this distance of the shell zone carry load cases"
     )
     chunk_size: int = Field(default=512, ge=1, description="time steps per BLAS block")
-    maxima_method: Literal["refine", "brute"] = Field(
+    maxima_method: Literal["refine", "brute", "headline"] = Field(
         default="refine",
         description="maxima over time: 'refine' evaluates every coarse_stride-th saved step, then exactly only "
-        "the coarse intervals that can hold a peak (upper estimate from the coarse curvature); 'brute' every "
-        "saved step (the reference)",
+        "the coarse intervals that can hold a peak (upper estimate from the coarse curvature); 'headline' "
+        "likewise, but only the intervals that can hold the panel's or the roadbed's maximum (exact summary "
+        "maxima, coarse-sampled maps; the dynamic design's passages); 'brute' every saved step (the reference)",
     )
     coarse_stride: int = Field(
         default=4, ge=2, le=32, json_schema_extra={"typical": [2, 5]},

@@ -62,6 +62,10 @@ def request_config(config, req: PassageRequest, quick: bool):
     if req.bar_diameter is not None:
         design["reinforcement"] = {"bar_diameter": req.bar_diameter, "spacing": req.spacing}
     base = config.updated({"design": design})
+    if base.stress.maxima_method == "refine":
+        # a design passage reads only the panel's and the roadbed's maxima: "headline" gives the same ones
+        # and evaluates exactly only where they can lie (slabtrack.stress.superposition.superpose_maxima)
+        base = base.updated({"stress": {"maxima_method": "headline"}})
     if not quick:
         base = base.updated({"stress": {"study_element_size": None, "study_n_seats": None, "study_shell_panels": None}})
         return study_config(base, req.t1, req.bed_modulus)

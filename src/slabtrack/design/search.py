@@ -171,12 +171,14 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
         if hi is not None and hi == lo + 1 or (hi is None and lo >= n - 1):
             i = None
     step, down, last_width = 1, 1, None
+    predicted, misses = None, 0  # the trial the predictor chose while expanding; how often it fell short
     while i is not None:
         r = yield from ev(i)
         if r.feasible:
             hi = i if hi is None else min(hi, i)
         else:
             lo = max(lo, i)
+            misses += i == predicted
         if not _monotone(prob, known):
             break
         if hi is not None and hi == lo + 1:
@@ -184,16 +186,18 @@ def boundary_search(prob: Problem, cls: str, t2: float, guess_t1: float | None =
         if hi is None and lo >= n - 1:
             break
         lo_k = lo if lo >= i0 else None
-        if hi is None:  # expand upwards: the predicted crossing, at least doubling the step
+        if hi is None:  # expand upwards: the predicted crossing; at least doubling the step once the
+            # predictor has fallen short twice (one miss is usually the response model's first guess, and
+            # the fit through that trial then lands on the crossing)
             j = predict_index(prob, cls, t2, known, lo_k, None, lo + 1, n - 1)
             if j is None:
                 t_pred = predict_t1(prob, known, lo_k, None)
                 j = lo + step if t_pred is None else int(np.searchsorted(grid, t_pred - 1e-9)) + 1
             j = max(j, lo + 1)
-            if step > 1 and j <= lo + step // 2:
+            if misses >= 2 and j <= lo + step // 2:
                 j = lo + step
             step *= 2
-            i = int(min(j, n - 1))
+            i = predicted = int(min(j, n - 1))
             continue
         width = hi - lo
         j = predict_index(prob, cls, t2, known, lo_k, hi, lo + 1, hi - 1)
