@@ -32,7 +32,8 @@ from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.stream import take_rows
-from slabtrack.stress.recovery import N_COMP, ShellRecovery, principal_max
+from slabtrack.stress.recovery import N_COMP, ShellRecovery
+from slabtrack.stress.refinement import Candidates, exact_pass, refine_group, refine_headline
 
 EXTRAS_NAME = "stress_resultants"
 #: Points per block when all rows of the (possibly memory-mapped) per-mode resultants are read.
@@ -166,37 +167,6 @@ def _groups(recovery: ShellRecovery, panel_length: float, x0: float, window_bin:
     return g
 
 
-def _reduce_numpy(R, rows, tt, t_inv, t_inv2, out, targ, face) -> None:
-    """The original vectorised reduction (backend "numpy"; float32 temporaries for float32 R)."""
-    for name, comp in (("Mxx", 3), ("Myy", 4)):
-        v = R[:, comp]
-        j = np.argmax(v, axis=1)
-        vmax = v[np.arange(rows.size), j]
-        better = vmax > out[f"max_{name}"][rows]
-        out[f"max_{name}"][rows[better]] = vmax[better]
-        targ[name][rows[better]] = tt[j[better]]
-        vmin = v.min(axis=1)
-        out[f"min_{name}"][rows] = np.minimum(out[f"min_{name}"][rows], vmin)
-    N = R[:, 0:3] * t_inv[:, :, None]
-    M = R[:, 3:6] * t_inv2[:, :, None]
-    best = None
-    for fi, sgn in ((0, -1.0), (1, 1.0)):
-        s3 = N + sgn * M
-        p = principal_max(s3[:, 0], s3[:, 1], s3[:, 2])
-        j = np.argmax(p, axis=1)
-        pm = p[np.arange(rows.size), j]
-        if best is None:
-            best = (pm, j, np.zeros(rows.size, dtype=np.int8))
-        else:
-            up = pm > best[0]
-            best = (np.where(up, pm, best[0]), np.where(up, j, best[1]), np.where(up, np.int8(fi), best[2]))
-    pm, j, fc = best
-    better = pm > out["max_sigma1"][rows]
-    out["max_sigma1"][rows[better]] = pm[better]
-    targ["sigma1"][rows[better]] = tt[j[better]]
-    face[rows[better]] = fc[better]
-
-
 def superpose_maxima(
     recovery: ShellRecovery,
     basis: ModalBasis,
@@ -233,7 +203,7 @@ def superpose_maxima(
 
     ``method``: "brute" evaluates every (windowed) saved step — the reference.  "refine" first
     evaluates every ``coarse_stride``-th step of a group's window, then exactly only the coarse
-    intervals that can hold a maximum (:func:`_interval_estimates`: upper estimate from the larger end
+    intervals that can hold a maximum (:func:`slabtrack.stress.refinement.interval_estimates`: upper estimate from the larger end
     sample plus ``refine_safety`` × the parabolic excess |Δ²q|/8 of the coarse second difference).
     The estimate is exact for a parabolic peak and holds while the coarse samples resolve the
     response — i.e. the coarse rate stays above the Nyquist rate of the modal band, 2·fmax (every
@@ -246,7 +216,7 @@ def superpose_maxima(
     the panel's and the roadbed's largest ±M_xx, ±M_yy and σ_I of each face, e.g. the dynamic design):
     after the coarse pass of every group, a sub-block's interval is evaluated exactly only if its upper
     estimate reaches the largest coarse sample of that type and quantity, i.e. if it can hold the type's
-    maximum (:func:`_refine_headline`).  The type maxima are those of "refine" (same estimate); a point
+    maximum (:func:`slabtrack.stress.refinement.refine_headline`).  The type maxima are those of "refine" (same estimate); a point
     that cannot hold its type's maximum keeps the largest of its coarse samples — a lower bound of its
     own maximum, within the estimated peak excess of it (maps drawn from it are coarse-sampled).
     """
@@ -282,48 +252,34 @@ def superpose_maxima(
     face = np.zeros(n_pts, dtype=np.int8)
     targ = {k: np.zeros(n_pts, dtype=np.int64) for k in ("Mxx", "Myy", "sigma1")}
     n_cols = Sop.shape[2]
-    flops = 0.0
-    steps = 0
     t_all = np.arange(n_t)
     t_s = passage.t[idx]
-    n_coarse = n_exact = n_window = 0
-    pending: list[_Candidates] = []  # "headline": the sub-blocks' interval estimates, refined after the pass
+    tally = np.zeros(5)  # flops, steps, coarse steps, exact point-steps, window point-steps
+    pending: list[Candidates] = []  # "headline": the sub-blocks' interval estimates, refined after the pass
     for rows in np.split(order, bounds):
-        if window_margin is None:
-            times = t_all
-        else:
-            xa, xb = recovery.xyz[rows, 0].min(), recovery.xyz[rows, 0].max()
-            near = np.any((xc >= xa - window_margin) & (xc <= xb + window_margin), axis=1)
-            times = t_all[near]
+        times = t_all if window_margin is None else t_all[_near(recovery.xyz[rows, 0], xc, window_margin)]
         if times.size == 0:
             continue
         Sg = np.ascontiguousarray(_rows(Sop, rows, S if correction is None else None).reshape(
             rows.size * N_COMP, n_cols), dtype=dtype)
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
+        kind = int(recovery.point_panel[rows[0]] < 0)
         if method != "brute" and times.size > 2 * coarse_stride:
             bp = refine_points if refine_points > 0 else REFINE_POINTS
             later = pending if method == "headline" else None
-            counts = _refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride, refine_safety, bp, chunk,
-                                   fused, out, targ, face, progress, later, int(recovery.point_panel[rows[0]] < 0))
-            flops += counts[0]
-            steps += counts[1]
-            n_coarse += counts[2]
-            n_exact += counts[3]
-            n_window += counts[4]
+            tally += refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride, refine_safety, bp, chunk,
+                                  fused, out, targ, face, progress, later, kind)
             continue
-        n_exact += times.size * rows.size
-        n_window += times.size * rows.size
-        flops += _exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
-        steps += times.size
+        fl = exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
+        tally += (fl, times.size, 0, times.size * rows.size, times.size * rows.size)
         if method == "headline":  # an exactly evaluated group also sets its type's thresholds
-            pending.append(_Candidates.exact(Sg, rows, t_inv, t_inv2, out, face, int(recovery.point_panel[rows[0]] < 0)))
+            pending.append(Candidates.exact(Sg, rows, t_inv, t_inv2, out, face, kind))
     if pending:
-        counts = _refine_headline(pending, XT, chunk, fused, out, targ, face, progress,
-                                  lambda r: _rows(Sop, r, S if correction is None else None))
-        flops += counts[0]
-        steps += counts[1]
-        n_exact += counts[2]
+        fl, st, ex = refine_headline(pending, XT, chunk, fused, out, targ, face, progress,
+                                     lambda r: _rows(Sop, r, S if correction is None else None))
+        tally += (fl, st, 0, ex, 0)
+    flops, steps, n_coarse, n_exact, n_window = float(tally[0]), *(int(v) for v in tally[1:])
     return Maxima(
         max_Mxx=out["max_Mxx"], min_Mxx=out["min_Mxx"], max_Myy=out["max_Myy"], min_Myy=out["min_Myy"],
         max_sigma1=out["max_sigma1"], face_sigma1=face, t_max_Mxx=t_s[targ["Mxx"]], t_max_Myy=t_s[targ["Myy"]],
@@ -332,187 +288,14 @@ def superpose_maxima(
     )
 
 
-def _refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride: int, refine_safety: float, block_points: int,
-                  chunk: int, fused: bool, out, targ, face, progress, later: list | None = None,
-                  kind: int = 0) -> tuple[float, int, int, int, int]:
-    """The coarse-to-fine methods on one point group (see :func:`superpose_maxima`): the coarse pass, then
-    ("refine") the exact pass over each sub-block's candidate steps, or ("headline", ``later`` a list)
-    the coarse samples reduced into the running maxima and each sub-block's interval estimates appended
-    to ``later`` for :func:`_refine_headline`.  ``kind``: the point type (0 panel, 1 roadbed).  Returns
-    (flops, steps, coarse steps, exact point-steps, window point-steps)."""
-    n_cols = Sg.shape[1]
-    # every stride-th window step and the last one (a peak at the end has an interval too)
-    cpos = np.unique(np.append(np.arange(0, times.size, coarse_stride), times.size - 1))
-    coarse = times[cpos]
-    Rc = Sg @ XT[coarse].T
-    flops = 2.0 * Sg.shape[0] * n_cols * coarse.size
-    if later is not None:
-        _reduce(Rc, rows, t_inv, t_inv2, coarse, fused, out, targ, face)
-    Rc = Rc.reshape(rows.size, N_COMP, -1)
-    steps = n_exact = n_window = 0
-    # sub-blocks of points, each with the union of its own candidate steps (points of one group peak at
-    # different times; one union for the whole group would be wider)
-    starts = np.arange(0, rows.size, block_points)
-    upper, qmax, intervals = _interval_estimates(Rc, t_inv, t_inv2, refine_safety, starts, own=later is None)
-    for b, p0 in enumerate(starts):
-        sl = slice(p0, min(rows.size, p0 + block_points))
-        n_window += times.size * (sl.stop - sl.start)
-        if later is not None:
-            later.append(_Candidates(rows[sl], times, cpos, upper[b], qmax[b], kind, t_inv[sl], t_inv2[sl]))
-            continue
-        tt_all = times[_steps_of(intervals[b], cpos)]
-        n_exact += tt_all.size * (sl.stop - sl.start)
-        flops += _exact_pass(Sg[sl.start * N_COMP : sl.stop * N_COMP], XT, tt_all, rows[sl], t_inv[sl],
-                             t_inv2[sl], chunk, fused, out, targ, face, progress)
-        steps += tt_all.size
-    return flops, steps, int(coarse.size), n_exact, n_window
-
-
-#: The quantities maximised per point type in "headline": +M_xx, −M_xx, +M_yy, −M_yy, σ_I top, σ_I bottom.
-N_HEADLINE = 6
-
-
-@dataclass
-class _Candidates:
-    """One sub-block of a group after the coarse pass of "headline": its points, the group's window steps
-    and coarse positions, and per quantity (:data:`N_HEADLINE`) the upper estimate of every coarse
-    interval (``upper``, the largest over the points) and the largest coarse sample (``coarse_max``)."""
-
-    rows: np.ndarray
-    times: np.ndarray
-    cpos: np.ndarray | None  # None: evaluated exactly already (nothing to refine)
-    upper: np.ndarray | None  # (N_HEADLINE, n_intervals)
-    coarse_max: np.ndarray  # (N_HEADLINE,)
-    kind: int
-    t_inv: np.ndarray | None = None
-    t_inv2: np.ndarray | None = None
-
-    @classmethod
-    def exact(cls, Sg, rows, t_inv, t_inv2, out, face, kind: int) -> _Candidates:
-        """A group evaluated at every window step: its maxima are exact and only set the thresholds
-        (σ_I of a face: the points whose maximum lies on that face, a lower bound of the face's maximum)."""
-        s1, fc = out["max_sigma1"][rows], face[rows]
-        qmax = np.array([out["max_Mxx"][rows].max(), -out["min_Mxx"][rows].min(), out["max_Myy"][rows].max(),
-                         -out["min_Myy"][rows].min(), np.max(s1, where=fc == 0, initial=-np.inf),
-                         np.max(s1, where=fc == 1, initial=-np.inf)])
-        return cls(rows, np.zeros(0, dtype=np.int64), None, None, qmax, kind)
-
-
-def _refine_headline(pending: list[_Candidates], XT, chunk: int, fused: bool, out, targ, face, progress,
-                     operator_rows) -> tuple[float, int, int]:
-    """"headline", after the coarse pass of every group: the threshold of each point type and quantity is
-    its largest coarse sample (a lower bound of the type's maximum); a sub-block's coarse interval is
-    evaluated exactly only if its upper estimate reaches that threshold for some quantity, i.e. if it can
-    hold the type's maximum.  Returns (flops, steps, exact point-steps)."""
-    kinds = sorted({c.kind for c in pending})
-    thr = {k: np.max([c.coarse_max for c in pending if c.kind == k], axis=0) for k in kinds}
-    flops = 0.0
-    steps = n_exact = 0
-    for c in pending:
-        if c.cpos is None:
-            continue
-        interval = np.any(c.upper >= thr[c.kind][:, None], axis=0)
-        if not interval.any():
-            continue
-        tt = c.times[_steps_of(interval, c.cpos)]
-        Sg = np.ascontiguousarray(operator_rows(c.rows).reshape(c.rows.size * N_COMP, -1), dtype=XT.dtype)
-        flops += _exact_pass(Sg, XT, tt, c.rows, c.t_inv, c.t_inv2, chunk, fused, out, targ, face, progress)
-        steps += tt.size
-        n_exact += tt.size * c.rows.size
-    return flops, steps, n_exact
+def _near(x: np.ndarray, xc: np.ndarray, margin: float) -> np.ndarray:
+    """Steps (rows of the contact positions ``xc``) with a contact within ``margin`` of the x-extent of ``x``."""
+    return np.any((xc >= x.min() - margin) & (xc <= x.max() + margin), axis=1)
 
 
 def _rows(Sop: np.ndarray, rows: np.ndarray, S: np.ndarray | None) -> np.ndarray:
     """Rows of the operator; read from the stored (possibly mapped) resultants ``S`` when given."""
     return take_rows(S, rows) if S is not None else Sop[rows]
-
-
-def _reduce(R, rows, t_inv, t_inv2, tt, fused: bool, out, targ, face) -> None:
-    """Reduce the resultants R (len(rows)·6, len(tt)) at the steps ``tt`` into the running maxima."""
-    from slabtrack.stress._kernels import reduce_block
-
-    if fused:
-        reduce_block(R, rows, t_inv, t_inv2, tt, out["max_Mxx"], out["min_Mxx"], targ["Mxx"],
-                     out["max_Myy"], out["min_Myy"], targ["Myy"], out["max_sigma1"], targ["sigma1"], face)
-    else:
-        _reduce_numpy(R.reshape(rows.size, N_COMP, tt.size), rows, tt, t_inv[:, None], t_inv2[:, None],
-                      out, targ, face)
-
-
-def _exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress) -> float:
-    """Resultants of the points ``rows`` (operator rows ``Sg``) at the saved steps ``times``, reduced
-    into the running maxima; returns the flops."""
-    if times.size == 0:
-        return 0.0
-    contiguous = times[-1] - times[0] + 1 == times.size
-    flops = 0.0
-    for s in range(0, times.size, chunk):
-        tt = times[s : s + chunk]
-        # XT is (n_t, n_cols): a step subset is a gather of contiguous rows, used transposed by BLAS
-        Xt = XT[tt[0] : tt[-1] + 1].T if contiguous else XT[tt].T
-        R = Sg @ Xt
-        flops += 2.0 * Sg.shape[0] * Sg.shape[1] * tt.size
-        _reduce(R, rows, t_inv, t_inv2, tt, fused, out, targ, face)
-        if progress is not None:
-            progress(tt.size)
-    return flops
-
-
-def _interval_estimates(Rc: np.ndarray, t_inv: np.ndarray, t_inv6: np.ndarray, safety: float,
-                        starts: np.ndarray, own: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Upper estimates of the coarse intervals of a group's sub-blocks after the coarse pass.
-
-    ``Rc`` (n_p, 6, n_c): resultants at the coarse positions (ascending, first and last included);
-    ``starts``: the first point of each sub-block.  For each point and each maximised quantity q (±M_xx,
-    ±M_yy, σ_I on the top and on the bottom face) the coarse interval [k, k+1] gets the upper estimate
-    U = max(q_k, q_k+1) + ``safety``·max(|Δ²q_k|, |Δ²q_k+1|)/8 (Δ²: the second difference of the coarse
-    samples; for a parabolic peak the excess over the larger neighbouring sample is at most |Δ²q|/8,
-    exactly).
-
-    Returns, per sub-block: U per quantity, the largest over its points (n_b, N_HEADLINE, n_c − 1); the
-    largest coarse sample per quantity (n_b, N_HEADLINE); with ``own`` the intervals "refine" evaluates
-    (n_b, n_c − 1): U ≥ the point's own coarse maximum of q (σ_I: of the larger of the two faces, the
-    quantity :class:`Maxima` keeps) for some point of the sub-block and q."""
-    Rc = Rc.astype(np.float64)
-    a = t_inv.astype(np.float64)[:, None]
-    c = t_inv6.astype(np.float64)[:, None]
-    mxx, myy = Rc[:, 3], Rc[:, 4]
-    sig = []
-    for sg in (-1.0, 1.0):
-        sx = Rc[:, 0] * a + sg * mxx * c
-        sy = Rc[:, 1] * a + sg * myy * c
-        txy = Rc[:, 2] * a + sg * Rc[:, 5] * c
-        sig.append(principal_max(sx, sy, txy))
-    n_b, n_c = starts.size, Rc.shape[2]
-    n_int = max(n_c - 1, 1)
-    quantities = (mxx, -mxx, myy, -myy, sig[0], sig[1])
-    qmax = np.stack([np.maximum.reduceat(q.max(axis=1), starts) for q in quantities], axis=1)
-    if n_c < 3:
-        return np.full((n_b, N_HEADLINE, n_int), np.inf), qmax, np.ones((n_b, n_int), dtype=bool) if own else None
-
-    def estimate(q):
-        d2 = np.abs(q[:, 2:] - 2.0 * q[:, 1:-1] + q[:, :-2])
-        d2 = np.concatenate([d2[:, :1], d2, d2[:, -1:]], axis=1)  # ends: the neighbouring curvature
-        return np.maximum(q[:, :-1], q[:, 1:]) + safety * np.maximum(d2[:, :-1], d2[:, 1:]) / 8.0
-
-    upper = np.stack([np.maximum.reduceat(estimate(q), starts, axis=0) for q in quantities], axis=1)
-    intervals = None
-    if own:
-        intervals = np.zeros((n_b, n_int), dtype=bool)
-        for q in (mxx, -mxx, myy, -myy, np.maximum(sig[0], sig[1])):
-            hit = (estimate(q) >= q.max(axis=1, keepdims=True)).astype(np.int8)
-            intervals |= np.maximum.reduceat(hit, starts, axis=0).astype(bool)
-    return upper, qmax, intervals
-
-
-def _steps_of(interval: np.ndarray, cpos: np.ndarray) -> np.ndarray:
-    """Window positions covered by the coarse intervals ``interval`` (bool per interval of ``cpos``)."""
-    k = np.flatnonzero(interval)
-    n = int(cpos[-1]) + 1
-    cover = np.zeros(n + 1, dtype=np.int64)  # +1 at each interval start, −1 after its end
-    np.add.at(cover, cpos[k], 1)
-    np.add.at(cover, cpos[np.minimum(k + 1, cpos.size - 1)] + 1, -1)
-    return np.flatnonzero(np.cumsum(cover[:n]) > 0)
 
 
 def superpose_history(
