@@ -280,6 +280,11 @@ def test_cracked_panel_fixed_point_converges_and_is_reported():
     assert b is not None and b.feasible
     assert b.info["rc_converged"] and 1 <= len(b.info["rc_iterations"]) <= cfg.dynamic_design.rc_max_iterations
     assert b.margins["dynamic_rc"] >= 0 and b.reinforcement.qualified
+    from slabtrack.report.design import design_section
+
+    table = [t for t in design_section(res).tables if t.title.startswith("Cracked panel")]
+    assert len(table) == 1 and len(table[0].rows) == len(b.info["rc_iterations"])
+    assert table[0].rows[-1][-1] == "yes"
 
 
 def test_minimum_reinforcement_meets_ec2_and_fits():
@@ -292,6 +297,20 @@ def test_minimum_reinforcement_meets_ec2_and_fits():
     assert r.qualified and r.area_per_layer_m2_per_m >= r.area_min_m2_per_m and r.spacing_m <= 0.25
     thin = cons.minimum_reinforcement(cfg, "C25/30", 0.08, 2.6, (0.010,))
     assert not thin.fits and thin.margin < 0  # 20 mm cover + 2 × 10 mm reaches mid-depth of 8 cm
+
+
+def test_reinforcement_margin_includes_the_depth_of_the_two_layers():
+    """By hand, 20 mm cover and φ10 bars: two layers need 40 mm of each half of the panel, so at t1 = 8.5 cm
+    the depth margin is 1 − 0.040/0.0425 = 0.0588, below the area margin 1 − A_s,min/A_s, and the mesh's
+    margin is that depth margin; at t1 = 19 cm the area margin is the smaller (the EC2 minimum governs)."""
+    cfg = load_config()
+    thin = cons.minimum_reinforcement(cfg, "C25/30", 0.085, 2.6, (0.010,))
+    assert thin.fits and thin.depth_margin == pytest.approx(1.0 - 0.040 / 0.0425, rel=1e-12)
+    assert thin.margin == pytest.approx(thin.depth_margin, rel=1e-12)
+    assert 1.0 - thin.area_min_m2_per_m / thin.area_per_layer_m2_per_m > thin.depth_margin
+    ref = cons.minimum_reinforcement(cfg, "C25/30", 0.19, 2.6, (0.010,))
+    assert ref.margin == pytest.approx(1.0 - ref.area_min_m2_per_m / ref.area_per_layer_m2_per_m, rel=1e-12)
+    assert ref.depth_margin == pytest.approx(1.0 - 0.040 / 0.095, rel=1e-12) and ref.depth_margin > ref.margin
 
 
 def test_evaluation_store_is_resumable(tmp_path, monkeypatch):

@@ -110,13 +110,17 @@ class Reinforcement:
     co2_kg_per_m: float
     fits: bool
     qualified: bool
+    #: 1 − (cover + 2φ)/(t1/2): what is left of each half of the panel beside its two layers (:func:`fits`)
+    depth_margin: float = math.inf
 
     @property
     def margin(self) -> float:
-        """1 − A_s,min/A_s (≥ 0: the EC2 minimum is met); −1 if no mesh of the list fits the section."""
+        """The smaller of 1 − A_s,min/A_s (≥ 0: the EC2 minimum is met) and :attr:`depth_margin` (≥ 0: the
+        mesh fits), so that at the thinnest panel the mesh fits in, the reinforcement is what governs;
+        −1 if no mesh of the list fits the section."""
         if not self.fits:
             return -1.0
-        return float(1.0 - self.area_min_m2_per_m / self.area_per_layer_m2_per_m)
+        return float(min(1.0 - self.area_min_m2_per_m / self.area_per_layer_m2_per_m, self.depth_margin))
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "margin": self.margin}
@@ -138,6 +142,11 @@ def fits(config, t1: float, bar_diameter: float) -> bool:
     return bool(config.design.reinforcement.cover + 2.0 * bar_diameter < t1 / 2.0)
 
 
+def depth_margin(config, t1: float, bar_diameter: float) -> float:
+    """1 − (cover + 2 φ)/(t1/2): the share of each half of the panel left beside its two layers."""
+    return float(1.0 - (config.design.reinforcement.cover + 2.0 * bar_diameter) / (t1 / 2.0))
+
+
 def spacing_limits(t1: float, bar_diameter: float) -> tuple[float, float]:
     """(smallest, largest) admissible spacing: clear distance EC2 8.2 (2), maximum EC2 9.3.1.1 (3)."""
     return bar_diameter + max(bar_diameter, MIN_CLEAR_SPACING), min(2.0 * t1, MAX_SPACING_ABS)
@@ -146,7 +155,7 @@ def spacing_limits(t1: float, bar_diameter: float) -> tuple[float, float]:
 def _mesh(config, panel_class, t1, w1, phi, s, qualified) -> Reinforcement:
     lo, hi = spacing_limits(t1, phi)
     return Reinforcement(phi, s, math.pi * phi**2 / 4.0 / s, minimum_area(config, panel_class, t1, phi), hi,
-                         co2_steel(config, phi, s, w1), fits(config, t1, phi), qualified)
+                         co2_steel(config, phi, s, w1), fits(config, t1, phi), qualified, depth_margin(config, t1, phi))
 
 
 def minimum_reinforcement(config, panel_class: str, t1: float, w1: float, bar_diameters: Sequence[float],

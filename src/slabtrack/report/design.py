@@ -78,6 +78,9 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
             mrows.append([c.panel_class, "dynamic stress vs f_ctk,0.05,fl (information)"]
                          + [b.info["margin_f_ctk_005"] if n == "dynamic_uncracked" else "" for n in names])
     sec.tables.append(Table("Margins of every constraint (1 − demand/capacity)", ["class", "design"] + names, mrows))
+    rc_table = _rc_iterations_table(result)
+    if rc_table is not None:
+        sec.tables.append(rc_table)
     qrows = [[c.panel_class, _cm(c.quick_best.t1), _cm(c.quick_best.t2), c.quick_best.co2_total,
               "n/a" if c.verification is None else ("yes" if c.verification.feasible else "NO"),
               _cm(None if c.best is None else c.best.t1), "n/a" if c.best is None else c.best.co2_total,
@@ -137,6 +140,29 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
                          f"{e.get('n_batches')} parallel batches, {e.get('evaluation_wall_time_s', 0):.1f} s.")
     plt.close("all")
     return sec
+
+
+def _rc_iterations_table(result) -> Table | None:
+    """``dynamic_rc``: the fixed point of mesh and cracked-panel dynamics at each optimum (None: no such run)."""
+    rows = []
+    for c in result.classes:
+        b = c.best
+        if b is None or not b.info.get("rc_iterations"):
+            continue
+        for it in b.info["rc_iterations"]:
+            rows.append([c.panel_class, it["iteration"],
+                         f"φ{it['bar_diameter_m'] * 1e3:.0f}/{it['spacing_m'] * 1e3:.0f}",
+                         it["moment_Nm_per_m"] / 1e3,
+                         f"φ{it['next_bar_diameter_m'] * 1e3:.0f}/{it['next_spacing_m'] * 1e3:.0f}",
+                         "yes" if b.info.get("rc_converged") else "NO"])
+    if not rows:
+        return None
+    return Table("Cracked panel (dynamic_rc): mesh and cracked-panel dynamics iterated to a fixed point at the optimum",
+                 ["class", "iteration", "mesh of the dynamic run [mm]", "characteristic moment [kNm/m]",
+                  "lightest mesh under it [mm]", "converged"], rows,
+                 notes="Each iteration runs the dynamic model with the equivalent panel of the current mesh (State II, "
+                       "long term) and takes the lightest mesh of the minimum-steel search under the characteristic "
+                       "moment; it stops when the mesh no longer changes (docs/design.md).")
 
 
 def _figure(plot, name: str, title: str, caption: str, dpi: int):
