@@ -134,8 +134,9 @@ def steps_of(interval: np.ndarray, cpos: np.ndarray) -> np.ndarray:
 def refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride: int, refine_safety: float, block_points: int,
                   chunk: int, fused: bool, out, targ, face, progress, later: list | None = None,
                   kind: int = 0) -> tuple[float, int, int, int, int]:
-    """The coarse-to-fine methods on one point group (see :func:`slabtrack.stress.superposition.superpose_maxima`): the coarse pass, then
-    ("refine") the exact pass over each sub-block's candidate steps, or ("headline", ``later`` a list)
+    """The coarse-to-fine methods on one point group (see
+    :func:`slabtrack.stress.superposition.superpose_maxima`): the coarse pass, then ("refine") the exact
+    pass over each sub-block's candidate steps, or ("headline", ``later`` a list)
     the coarse samples reduced into the running maxima and each sub-block's interval estimates appended
     to ``later`` for :func:`refine_headline`.  ``kind``: the point type (0 panel, 1 roadbed).  Returns
     (flops, steps, coarse steps, exact point-steps, window point-steps)."""
@@ -187,7 +188,7 @@ class Candidates:
     t_inv2: np.ndarray | None = None
 
     @classmethod
-    def exact(cls, Sg, rows, t_inv, t_inv2, out, face, kind: int) -> Candidates:
+    def exact(cls, rows, out, face, kind: int) -> Candidates:
         """A group evaluated at every window step: its maxima are exact and only set the thresholds
         (σ_I of a face: the points whose maximum lies on that face, a lower bound of the face's maximum)."""
         s1, fc = out["max_sigma1"][rows], face[rows]

@@ -203,8 +203,8 @@ def superpose_maxima(
 
     ``method``: "brute" evaluates every (windowed) saved step — the reference.  "refine" first
     evaluates every ``coarse_stride``-th step of a group's window, then exactly only the coarse
-    intervals that can hold a maximum (:func:`slabtrack.stress.refinement.interval_estimates`: upper estimate from the larger end
-    sample plus ``refine_safety`` × the parabolic excess |Δ²q|/8 of the coarse second difference).
+    intervals that can hold a maximum (:func:`slabtrack.stress.refinement.interval_estimates`: upper
+    estimate from the larger end sample plus ``refine_safety`` × the parabolic excess |Δ²q|/8 of the coarse second difference).
     The estimate is exact for a parabolic peak and holds while the coarse samples resolve the
     response — i.e. the coarse rate stays above the Nyquist rate of the modal band, 2·fmax (every
     4th sample of 10 kHz: 2.5 kHz > 2 kHz); it is checked against the brute force on the reference
@@ -216,8 +216,8 @@ def superpose_maxima(
     the panel's and the roadbed's largest ±M_xx, ±M_yy and σ_I of each face, e.g. the dynamic design):
     after the coarse pass of every group, a sub-block's interval is evaluated exactly only if its upper
     estimate reaches the largest coarse sample of that type and quantity, i.e. if it can hold the type's
-    maximum (:func:`slabtrack.stress.refinement.refine_headline`).  The type maxima are those of "refine" (same estimate); a point
-    that cannot hold its type's maximum keeps the largest of its coarse samples — a lower bound of its
+    maximum (:func:`slabtrack.stress.refinement.refine_headline`).  The type maxima are those of
+    "refine" (same estimate); a point that cannot hold its type's maximum keeps the largest of its coarse samples — a lower bound of its
     own maximum, within the estimated peak excess of it (maps drawn from it are coarse-sampled).
     """
     from slabtrack.stress._kernels import HAVE_NUMBA
@@ -254,13 +254,14 @@ def superpose_maxima(
     n_cols = Sop.shape[2]
     t_all = np.arange(n_t)
     t_s = passage.t[idx]
+    stored = S if correction is None else None  # operator rows read from the stored resultants
     tally = np.zeros(5)  # flops, steps, coarse steps, exact point-steps, window point-steps
     pending: list[Candidates] = []  # "headline": the sub-blocks' interval estimates, refined after the pass
     for rows in np.split(order, bounds):
         times = t_all if window_margin is None else t_all[_near(recovery.xyz[rows, 0], xc, window_margin)]
         if times.size == 0:
             continue
-        Sg = np.ascontiguousarray(_rows(Sop, rows, S if correction is None else None).reshape(
+        Sg = np.ascontiguousarray(_rows(Sop, rows, stored).reshape(
             rows.size * N_COMP, n_cols), dtype=dtype)
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
@@ -274,10 +275,10 @@ def superpose_maxima(
         fl = exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
         tally += (fl, times.size, 0, times.size * rows.size, times.size * rows.size)
         if method == "headline":  # an exactly evaluated group also sets its type's thresholds
-            pending.append(Candidates.exact(Sg, rows, t_inv, t_inv2, out, face, kind))
+            pending.append(Candidates.exact(rows, out, face, kind))
     if pending:
         fl, st, ex = refine_headline(pending, XT, chunk, fused, out, targ, face, progress,
-                                     lambda r: _rows(Sop, r, S if correction is None else None))
+                                     lambda r: _rows(Sop, r, stored))
         tally += (fl, st, 0, ex, 0)
     flops, steps, n_coarse, n_exact, n_window = float(tally[0]), *(int(v) for v in tally[1:])
     return Maxima(
