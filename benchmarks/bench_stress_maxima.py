@@ -42,6 +42,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--safety", type=float, nargs="+", default=[2.0])
     ap.add_argument("--points", type=int, nargs="+", default=[16])
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--rank-tols", type=float, nargs="+", default=[0.0, 1e-6],
+                    help="stress.coarse_rank_tol values (0: the full operator in the coarse pass)")
     ap.add_argument("--methods", nargs="+", default=["refine", "headline"], choices=["refine", "headline"])
     a = ap.parse_args(argv)
 
@@ -68,10 +70,19 @@ def main(argv: list[str] | None = None) -> None:
     ref = superpose_maxima(rec, basis, passage, method="brute", **kw)
     res["brute"] = {"s": time.perf_counter() - t0, "gflop": ref.flops / 1e9}
     types = _types(rec, ref)
-    for meth, f_b, st, bp in [(m, f, s, b) for m in a.methods for f in a.safety for s in a.strides for b in a.points]:
+    cases = [(m, f, s, b, r) for r in a.rank_tols for m in a.methods for f in a.safety for s in a.strides
+             for b in a.points]
+    first = {}
+    for meth, f_b, st, bp, rt in cases:
+        if rt > 0 and rt not in first:  # builds (or reads from the cache) the group operators, once per tol
+            t0 = time.perf_counter()
+            superpose_maxima(rec, basis, passage, method=meth, coarse_stride=st, refine_safety=f_b,
+                             refine_points=bp, coarse_rank_tol=rt, **kw)
+            first[rt] = time.perf_counter() - t0
+            res[f"first_call_ranktol{rt:g}_s"] = first[rt]
         t0 = time.perf_counter()
         got = superpose_maxima(rec, basis, passage, method=meth, coarse_stride=st, refine_safety=f_b,
-                               refine_points=bp, **kw)
+                               refine_points=bp, coarse_rank_tol=rt, **kw)
         dt = time.perf_counter() - t0
         errs = {}
         for name, (field, sel) in types.items():
@@ -87,7 +98,7 @@ def main(argv: list[str] | None = None) -> None:
                 errs[f"panel_sigma1_{fname}"] = {
                     "max_rel_err": float((ref.max_sigma1[sel].max() - got.max_sigma1[gsel].max())
                                          / ref.max_sigma1[sel].max())}
-        res[f"{meth}_s{st}_safety{f_b:g}_points{bp}"] = {
+        res[f"{meth}_s{st}_safety{f_b:g}_points{bp}_ranktol{rt:g}"] = {
             "s": dt, "gflop": got.flops / 1e9, "speedup": res["brute"]["s"] / dt,
             "refine_fraction": got.refine_fraction, "errors": errs}
     print(json.dumps(res, indent=1))

@@ -16,7 +16,9 @@ from slabtrack.types import TrackClass
 class StressConfig(StrictModel):
     # the refine options leave the keys alone at their defaults; ``maxima_method`` does not: its default
     # moved from the brute force to "refine" (equal maxima to ~1e-7), which changes the stress run keys
-    NEUTRAL: ClassVar[dict[str, Any]] = {"coarse_stride": 4, "refine_safety": 2.0}
+    # ``coarse_rank_tol`` likewise: the low-rank coarse pass widens its estimates by its error bound, so the
+    # exactly evaluated intervals contain those of the full operator (maxima equal or closer to the brute force)
+    NEUTRAL: ClassVar[dict[str, Any]] = {"coarse_stride": 4, "refine_safety": 2.0, "coarse_rank_tol": 1e-6}
 
     points: Literal["nodes", "gauss"] = Field(
         default="nodes",
@@ -56,6 +58,12 @@ class StressConfig(StrictModel):
         default=2.0, ge=1.0, le=100.0, json_schema_extra={"typical": [1.5, 10.0]},
         description="refine: factor on the parabolic peak excess |Δ²q|/8 of the coarse samples in the upper "
         "estimate of a coarse interval",
+    )
+    coarse_rank_tol: float = Field(
+        default=1e-6, ge=0.0, le=1e-2,
+        description="headline: the coarse pass uses a low-rank operator per point group (singular "
+        "values above this fraction of the largest; cached next to the stress resultants) and widens its "
+        "interval estimates by the bound of its error; 0: the full operator",
     )
     precision: Literal["float32", "float64"] = Field(
         default="float32", description="arithmetic of the superposition matmuls (maxima are float64)"

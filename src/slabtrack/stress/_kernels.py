@@ -83,3 +83,56 @@ def reduce_block(R, rows, t_inv, t_inv6, steps, max_mxx, min_mxx, arg_mxx, max_m
         max_s1[g] = bs
         arg_s1[g] = as_
         face[g] = fs
+
+
+@njit(cache=True, nogil=True)
+def type_estimates(R, t_inv, t_inv6, safety, starts, errors, upper, qmax):  # pragma: no cover - compiled
+    """The interval upper estimates and the largest coarse samples of
+    :func:`slabtrack.stress.refinement.interval_estimates` (``own=False``) in one pass per point.
+
+    R (n_p·6, n_c) coarse resultants, n_c ≥ 3; ``starts`` the first point of each sub-block; ``errors``
+    (n_p, 6) the sample-error bounds; ``upper`` (n_b, 6, n_c − 1) and ``qmax`` (n_b, 6) are filled
+    (the caller initialises them to −∞).  Quantities: +M_xx, −M_xx, +M_yy, −M_yy, σ_I top, σ_I bottom."""
+    n_p = t_inv.size
+    n_c = R.shape[1]
+    q = np.empty((6, n_c))
+    d2 = np.empty(n_c)
+    b = 0
+    for p in range(n_p):
+        while b + 1 < starts.size and p >= starts[b + 1]:
+            b += 1
+        r = 6 * p
+        a = np.float64(t_inv[p])
+        c = np.float64(t_inv6[p])
+        for j in range(n_c):
+            mxx = np.float64(R[r + 3, j])
+            myy = np.float64(R[r + 4, j])
+            sx = np.float64(R[r, j]) * a
+            sy = np.float64(R[r + 1, j]) * a
+            txy = np.float64(R[r + 2, j]) * a
+            mx = mxx * c
+            my = myy * c
+            mt = np.float64(R[r + 5, j]) * c
+            q[0, j] = mxx
+            q[1, j] = -mxx
+            q[2, j] = myy
+            q[3, j] = -myy
+            q[4, j] = _principal_max(sx - mx, sy - my, txy - mt)
+            q[5, j] = _principal_max(sx + mx, sy + my, txy + mt)
+        for i in range(6):
+            e = errors[p, i]
+            top = -np.inf
+            for j in range(n_c):
+                if q[i, j] > top:
+                    top = q[i, j]
+            if top - e > qmax[b, i]:
+                qmax[b, i] = top - e
+            for j in range(1, n_c - 1):
+                d2[j] = abs(q[i, j + 1] - 2.0 * q[i, j] + q[i, j - 1])
+            d2[0] = d2[1]  # ends: the neighbouring curvature
+            d2[n_c - 1] = d2[n_c - 2]
+            widen = e * (1.0 + 0.5 * safety)
+            for k in range(n_c - 1):
+                u = max(q[i, k], q[i, k + 1]) + safety * max(d2[k], d2[k + 1]) / 8.0 + widen
+                if u > upper[b, i, k]:
+                    upper[b, i, k] = u

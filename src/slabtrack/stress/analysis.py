@@ -84,7 +84,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
                           dtype=np.dtype(sc.precision), window_margin=sc.time_window_margin,
                           correction=correction, panel_length=float(lay.panel_length),
                           x0=float(lay.shell_x[0]), method=sc.maxima_method, coarse_stride=sc.coarse_stride,
-                          refine_safety=sc.refine_safety, progress=progress)
+                          refine_safety=sc.refine_safety, coarse_rank_tol=sc.coarse_rank_tol, progress=progress)
     t2 = time.perf_counter()
     n_frames = sc.vtk_frames if frames is None else frames
     frame_t = np.zeros(0)
@@ -108,6 +108,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         "time_static_correction_s": t1 - t0, "time_maxima_s": t2 - t1,
         "gflop_maxima": mx.flops / 1e9, "static_correction": bool(sc.static_correction),
         "maxima_method": sc.maxima_method, "maxima_refine_fraction": mx.refine_fraction,
+        "coarse_rank_tol": sc.coarse_rank_tol,
         "time_window_margin_m": sc.time_window_margin, "output_stride": sc.output_stride,
         "precision": sc.precision, "passage_wall_time_s": float(passage.wall_time_s),
         "modal_cache_hit": bool(basis.meta.get("cache_hit", False)),

@@ -19,6 +19,7 @@ equilibrium, docs/dynamics.md, Model).
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -32,6 +33,7 @@ from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.stream import take_rows
+from slabtrack.stress.lowrank import group_operators
 from slabtrack.stress.recovery import N_COMP, ShellRecovery
 from slabtrack.stress.refinement import Candidates, exact_pass, refine_group, refine_headline
 
@@ -50,36 +52,52 @@ def passage_samples(passage, stride: int = 1) -> np.ndarray:
 
 
 def modal_coordinates(basis: ModalBasis, eta: np.ndarray, dtype: Any = np.float64) -> np.ndarray:
-    """Real-mode coordinates x = Re(Z (weight ∘ η)), (n_real, n_t), for η (n_t, n_modes)."""
+    """Real-mode coordinates x = Re(Z (weight ∘ η)), (n_real, n_t), for η (n_t, n_modes): the transpose
+    (a view) of the step-major array of :func:`step_coordinates`."""
+    return step_coordinates(basis, eta, dtype).T
+
+
+def step_coordinates(basis: ModalBasis, eta: np.ndarray, dtype: Any = np.float64) -> np.ndarray:
+    """x(t)ᵀ step by step, (n_t, n_real) C-contiguous: a subset of steps is a gather of whole rows."""
     if basis.projection is None:
         raise NumericalCheckError("modal basis", "the basis keeps no projection Z")
     Z = basis.projection
-    we = (eta * basis.weight[None, :]).T  # (n_modes, n_t)
-    out = np.zeros((Z.shape[0], we.shape[1]), dtype=dtype)
+    # η as interleaved (Re, Im) float64 columns: the columns of a block are one gather, no complex temporaries
+    eta_ri = np.ascontiguousarray(eta, dtype=np.complex128).view(np.float64)  # (n_t, 2·n_modes)
+    out = np.empty((eta.shape[0], Z.shape[0]), dtype=dtype)
     # Z of a parity-class basis is block diagonal (each class's complex modes combine only its real
-    # modes): one product per block costs ≈ 1/4 of the whole.
+    # modes): one product per block costs ≈ 1/4 of the whole.  x(t)ᵀ = Re(η w) Re(Z)ᵀ − Im(η w) Im(Z)ᵀ,
+    # with the weights folded into Z.
     for r, c in _projection_blocks(Z):
-        A = np.concatenate([Z[np.ix_(r, c)].real, -Z[np.ix_(r, c)].imag], axis=1).astype(dtype)
-        B = np.concatenate([we[c].real, we[c].imag], axis=0).astype(dtype)
-        out[r] = A @ B
+        Zw = Z[np.ix_(r, c)] * basis.weight[c][None, :]
+        A = np.empty((2 * c.size, r.size), dtype=dtype)
+        A[0::2] = Zw.real.T
+        A[1::2] = -Zw.imag.T
+        B = eta_ri[:, np.stack([2 * c, 2 * c + 1], axis=1).ravel()].astype(dtype)
+        out[:, r] = B @ A
     return out
+
+
+#: (weak reference to Z, its blocks) of the last basis: the connected components cost ≈ 0.1 s per call.
+_BLOCKS: list = []
 
 
 def _projection_blocks(Z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     """(real rows, complex columns) of the connected blocks of the nonzero pattern of Z."""
     from scipy.sparse.csgraph import connected_components
 
+    if _BLOCKS and _BLOCKS[0]() is Z:
+        return _BLOCKS[1]
     nr, nc = Z.shape
     A = sp.csr_matrix(Z != 0)
     n_comp, lab = connected_components(sp.bmat([[None, A], [A.T, None]]), directed=False)
-    if n_comp == 1:
-        return [(np.arange(nr), np.arange(nc))]
-    out = []
-    for k in range(n_comp):
+    out = [(np.arange(nr), np.arange(nc))] if n_comp == 1 else []
+    for k in range(n_comp if n_comp > 1 else 0):
         r = np.flatnonzero(lab[:nr] == k)
         c = np.flatnonzero(lab[nr:] == k)
         if r.size and c.size:
             out.append((r, c))
+    _BLOCKS[:] = [weakref.ref(Z), out]
     return out
 
 
@@ -185,6 +203,7 @@ def superpose_maxima(
     coarse_stride: int = 4,
     refine_safety: float = 2.0,
     refine_points: int = 0,
+    coarse_rank_tol: float = 0.0,
     progress: Callable[[int], None] | None = None,
 ) -> Maxima:
     """Maxima over the saved steps of M_xx, M_yy and σ_I (both faces) at every output point.
@@ -201,24 +220,18 @@ def superpose_maxima(
     ``backend``: "numba" (fused one-pass reduction, :func:`slabtrack.stress._kernels.reduce_block`)
     or "numpy" (the original vectorised reduction; reference and benchmark baseline).
 
-    ``method``: "brute" evaluates every (windowed) saved step — the reference.  "refine" first
-    evaluates every ``coarse_stride``-th step of a group's window, then exactly only the coarse
-    intervals that can hold a maximum (:func:`slabtrack.stress.refinement.interval_estimates`: upper
-    estimate from the larger end sample plus ``refine_safety`` × the parabolic excess |Δ²q|/8 of the coarse second difference).
-    The estimate is exact for a parabolic peak and holds while the coarse samples resolve the
-    response — i.e. the coarse rate stays above the Nyquist rate of the modal band, 2·fmax (every
-    4th sample of 10 kHz: 2.5 kHz > 2 kHz); it is checked against the brute force on the reference
-    passage (benchmarks/RESULTS.md).  The result is a maximum over a subset of the steps, never above
-    the brute force.  ``Maxima.refine_fraction``: the share of window steps evaluated exactly.
-    ``refine_points``: points per refinement sub-block (0: :data:`REFINE_POINTS`).
+    ``method``: "brute" evaluates every (windowed) saved step — the reference.  "refine" evaluates every
+    ``coarse_stride``-th window step, then exactly only the coarse intervals whose upper estimate
+    (``refine_safety`` × the parabolic excess of the coarse second difference) can hold a point's maximum;
+    "headline" only those that can hold a point type's maximum (exact type maxima, coarse-sampled maps);
+    ``refine_points``: points per sub-block (0: :data:`REFINE_POINTS`).  Both are maxima over a subset of
+    the steps, never above the brute force (:mod:`slabtrack.stress.refinement`, where the estimate and its
+    validity — coarse rate above 2·fmax — are stated; ``Maxima.refine_fraction``: the share of window steps
+    evaluated exactly).
 
-    "headline" is "refine" for a consumer of the maxima *per point type* only (``StressField.summary``:
-    the panel's and the roadbed's largest ±M_xx, ±M_yy and σ_I of each face, e.g. the dynamic design):
-    after the coarse pass of every group, a sub-block's interval is evaluated exactly only if its upper
-    estimate reaches the largest coarse sample of that type and quantity, i.e. if it can hold the type's
-    maximum (:func:`slabtrack.stress.refinement.refine_headline`).  The type maxima are those of
-    "refine" (same estimate); a point that cannot hold its type's maximum keeps the largest of its coarse samples — a lower bound of its
-    own maximum, within the estimated peak excess of it (maps drawn from it are coarse-sampled).
+    ``coarse_rank_tol`` > 0 ("headline" without ``correction``): the coarse pass uses each group's low-rank
+    operator (:mod:`slabtrack.stress.lowrank`: singular values above this fraction of the largest, and the
+    bound of its error, by which the estimates widen and kept coarse samples are lowered).
     """
     from slabtrack.stress._kernels import HAVE_NUMBA
 
@@ -232,21 +245,21 @@ def superpose_maxima(
     fused = backend == "numba" and HAVE_NUMBA
     idx = passage_samples(passage, stride)
     eta = passage.eta[::stride]
-    X = modal_coordinates(basis, eta, dtype)
+    XT = step_coordinates(basis, eta, dtype)
     n_pts = recovery.n_points
     Sop = S.reshape(n_pts, N_COMP, -1)
     if correction is not None:
         R_res, f = correction
         Sop = np.concatenate([Sop.astype(dtype), R_res.astype(dtype)], axis=2)
-        X = np.concatenate([X, f.astype(dtype)], axis=0)
-    n_t = X.shape[1]
-    XT = np.ascontiguousarray(X.T)
-    del X
+        XT = np.concatenate([XT, f.T.astype(dtype)], axis=1)
+    n_t = XT.shape[0]
     g = _groups(recovery, panel_length, x0, None if window_margin is None else window_bin)
     xc = passage.contact_x[idx]  # (n_t, n_c)
     # within a group by x: neighbouring points peak at nearby times (narrower refinement unions)
     order = np.lexsort((recovery.xyz[:, 0], g))
-    bounds = np.flatnonzero(np.diff(g[order])) + 1
+    groups = np.split(order, np.flatnonzero(np.diff(g[order])) + 1)
+    use_rank = coarse_rank_tol > 0 and method == "headline" and correction is None
+    ops = group_operators(S, groups, recovery.thickness, coarse_rank_tol) if use_rank else None
     out = {k: np.full(n_pts, -np.inf) for k in ("max_Mxx", "max_Myy", "max_sigma1")}
     out |= {k: np.full(n_pts, np.inf) for k in ("min_Mxx", "min_Myy")}
     face = np.zeros(n_pts, dtype=np.int8)
@@ -256,21 +269,25 @@ def superpose_maxima(
     t_s = passage.t[idx]
     stored = S if correction is None else None  # operator rows read from the stored resultants
     tally = np.zeros(5)  # flops, steps, coarse steps, exact point-steps, window point-steps
+    step_norms = None if ops is None else np.sqrt(np.einsum("ij,ij->i", XT, XT, dtype=np.float64))
     pending: list[Candidates] = []  # "headline": the sub-blocks' interval estimates, refined after the pass
-    for rows in np.split(order, bounds):
+    for k, rows in enumerate(groups):
         times = t_all if window_margin is None else t_all[_near(recovery.xyz[rows, 0], xc, window_margin)]
         if times.size == 0:
             continue
-        Sg = np.ascontiguousarray(_rows(Sop, rows, stored).reshape(
-            rows.size * N_COMP, n_cols), dtype=dtype)
         t_inv = (1.0 / recovery.thickness[rows]).astype(dtype)
         t_inv2 = (6.0 / recovery.thickness[rows] ** 2).astype(dtype)
         kind = int(recovery.point_panel[rows[0]] < 0)
-        if method != "brute" and times.size > 2 * coarse_stride:
+        coarse = method != "brute" and times.size > 2 * coarse_stride
+        low_rank = ops.coarse_operator(k, t_inv, t_inv2, step_norms, dtype) if coarse and ops is not None else None
+        Sg = None  # "headline" with a low-rank coarse pass reads the rows of its candidates only
+        if low_rank is None or method != "headline":
+            Sg = np.ascontiguousarray(_rows(Sop, rows, stored).reshape(rows.size * N_COMP, n_cols), dtype=dtype)
+        if coarse:
             bp = refine_points if refine_points > 0 else REFINE_POINTS
             later = pending if method == "headline" else None
             tally += refine_group(Sg, XT, times, rows, t_inv, t_inv2, coarse_stride, refine_safety, bp, chunk,
-                                  fused, out, targ, face, progress, later, kind)
+                                  fused, out, targ, face, progress, later, kind, low_rank)
             continue
         fl = exact_pass(Sg, XT, times, rows, t_inv, t_inv2, chunk, fused, out, targ, face, progress)
         tally += (fl, times.size, 0, times.size * rows.size, times.size * rows.size)
