@@ -35,9 +35,14 @@ Method (Craig & Bampton 1968; one level of the AMLS idea, Bennighof & Lehoucq 20
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import shutil
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -79,6 +84,52 @@ def interface_mask(pattern: sp.spmatrix, group: np.ndarray) -> np.ndarray:
     return mask
 
 
+class SubstructureStore:
+    """Fixed-interface modes (μ_s, Φ_s) shared between the CMS solves of one basis, in files of a folder.
+
+    Why: the parity classes of a mirror-symmetric track (:mod:`slabtrack.modal.symmetric`) that differ only
+    in the parity of the reflection across x = 0 have the same K_ss, M_ss for every substructure that does
+    not touch that plane (all but the centre one): their fixed-interface modes — most of a class solve —
+    are computed once.  Files, not memory: the classes run in forked processes (and the Φ_s are large).
+    An entry is named by a digest of the exact bytes of K_ss, M_ss and the solver options, so a hit is the
+    result the solve would give."""
+
+    def __init__(self, folder: str | Path) -> None:
+        self.folder = Path(folder)
+
+    @classmethod
+    def temporary(cls) -> SubstructureStore:
+        return cls(tempfile.mkdtemp(prefix="slabtrack-cms-"))
+
+    def remove(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    @staticmethod
+    def key(Kss: sp.spmatrix, Mss: sp.spmatrix, options: tuple) -> str:
+        h = hashlib.sha256(repr(options).encode())
+        for A in (Kss, Mss):
+            A = sp.csc_matrix(A, copy=True)
+            A.sum_duplicates()
+            A.sort_indices()
+            h.update(repr((A.shape, A.dtype.str, A.indptr.dtype.str)).encode())
+            for arr in (A.indptr, A.indices, A.data):
+                h.update(np.ascontiguousarray(arr).tobytes())
+        return h.hexdigest()
+
+    def get(self, key: str) -> tuple[np.ndarray, np.ndarray] | None:
+        path = self.folder / f"{key}.npz"
+        try:
+            with np.load(path) as data:
+                return data["mu"], data["Phi"]
+        except (OSError, KeyError, ValueError):  # absent (or being written by another class): solve
+            return None
+
+    def put(self, key: str, mu: np.ndarray, Phi: np.ndarray) -> None:
+        tmp = self.folder / f".{key}.{os.getpid()}.npz"  # a scratch folder: no fsync, renamed whole
+        np.savez(tmp, mu=mu, Phi=Phi)
+        os.replace(tmp, self.folder / f"{key}.npz")
+
+
 def _same(a: sp.spmatrix, b: sp.spmatrix, rtol: float = 1e-10) -> bool:
     """Equal up to round-off (the sparsity patterns may differ by explicit zeros)."""
     if a.shape != b.shape:
@@ -105,6 +156,7 @@ def cms_modes(
     residual_sample: int = 48,
     progress: Callable[[int], None] | None = None,
     progress_total: Callable[[int], None] | None = None,
+    store: SubstructureStore | None = None,
 ) -> RealModes:
     """Ritz approximations of all modes with f ≤ ``f_max_hz`` by Craig–Bampton CMS (module doc).
 
@@ -115,7 +167,8 @@ def cms_modes(
     f_check·(1 + ``check_tolerance``), else :class:`NumericalCheckError` (raise ``sub_f_max_hz``).
     The reduced model (N = n_η + n_Γ DOFs) is solved dense for N ≤ ``dense_reduced_max``
     (:func:`slabtrack.modal.reduced.reduced_modes_dense`), else by spectrum slicing with
-    Schur-complement shift factorisations (:func:`slabtrack.modal.reduced.reduced_modes_sliced`)."""
+    Schur-complement shift factorisations (:func:`slabtrack.modal.reduced.reduced_modes_sliced`).
+    ``store``: fixed-interface modes shared with other solves of the same basis (:class:`SubstructureStore`)."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
@@ -128,7 +181,7 @@ def cms_modes(
     lam_check = (2 * math.pi * f_check_hz) ** 2
     f_sub = 2.0 * f_check_hz if sub_f_max_hz is None else float(sub_f_max_hz)
     red, G = _craig_bampton(K, M, dof_x, cuts, f_sub, sub_dense_max=sub_dense_max,
-                            modes_per_slice=modes_per_slice, tol=tol)
+                            modes_per_slice=modes_per_slice, tol=tol, store=store)
     comps, eta_off, N = red.comps, red.eta_off, red.shape[0]
     m_sub = np.diff(eta_off)
     t_sub = time.perf_counter() - t0
@@ -179,7 +232,8 @@ def cms_modes(
     meta: dict[str, Any] = {
         "method": "cms",
         "n_substructures": len(comps),
-        "n_computed_substructures": sum(c.reused_from is None for c in comps),
+        "n_computed_substructures": sum(c.reused_from is None and not c.from_store for c in comps),
+        "n_stored_substructures": sum(c.from_store for c in comps),
         "substructure_modes": m_sub.tolist(),
         "substructure_dofs": [int(c.interior.size) for c in comps],
         "n_interface_dofs": int(G.size),
@@ -204,7 +258,7 @@ def cms_modes(
 
 def _craig_bampton(
     K: sp.csr_matrix, M: sp.csr_matrix, dof_x: np.ndarray, cuts: np.ndarray, f_sub: float, *,
-    sub_dense_max: int, modes_per_slice: int, tol: float,
+    sub_dense_max: int, modes_per_slice: int, tol: float, store: SubstructureStore | None = None,
 ) -> tuple[ReducedModel, np.ndarray]:
     """Steps 1–3 of the module doc: partition, substructure modes (Craig & Bampton 1968), reduced
     model.  Returns the reduced model and the interface DOFs Γ (full numbering)."""
@@ -242,9 +296,16 @@ def _craig_bampton(
             continue
         # The loose check here is a sanity check only: the Rayleigh–Ritz step below makes the
         # substructure basis exactly M_ss-orthonormal, which the reduced model assumes (M_ηη = I).
-        sub = real_modes(Kss, Mss, f_sub, modes_per_slice=modes_per_slice, tol=tol, orth_tol=1e-3,
-                         dense_max_dofs=sub_dense_max)
-        mu_s, Phi_s = _rayleigh_ritz(Kss, Mss, sub.Phi)
+        skey = None if store is None else store.key(Kss, Mss, (f_sub, tol, modes_per_slice, sub_dense_max))
+        hit = None if store is None else store.get(skey)
+        if hit is None:
+            sub = real_modes(Kss, Mss, f_sub, modes_per_slice=modes_per_slice, tol=tol, orth_tol=1e-3,
+                             dense_max_dofs=sub_dense_max)
+            mu_s, Phi_s = _rayleigh_ritz(Kss, Mss, sub.Phi)
+            if store is not None:
+                store.put(skey, mu_s, Phi_s)
+        else:
+            mu_s, Phi_s = hit
         fac = ShiftFactor(Kss, Mss, 0.0)  # K_ss is definite: the interface is held
         Psi = -np.asarray(fac.solve(np.asarray(KsG.toarray())))
         if Psi.ndim == 1:
@@ -258,7 +319,7 @@ def _craig_bampton(
         M_hat = Psi.T @ MPsi + cross + cross.T
         M_eta_gamma = Phi_s.T @ (MPsi + MsG_d)
         comps.append(Component(interior, gamma, mu_s, Phi_s, Psi, K_hat, M_hat, M_eta_gamma,
-                                time_s=time.perf_counter() - ts))
+                                time_s=time.perf_counter() - ts, from_store=hit is not None))
 
     del keys, K_cols_G, M_cols_G
 

@@ -36,6 +36,7 @@ class Component:
     M_eta_gamma: np.ndarray | None  # (m_s, |γ|)
     reused_from: int | None = None
     time_s: float = 0.0
+    from_store: bool = False  # its Φ_s, μ_s came from another solve of the same basis (SubstructureStore)
 
 
 @dataclass

@@ -19,7 +19,7 @@ from slabtrack.fe.model import TrackModel, rail_section
 from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_folder, cache_key, load_basis, save_basis
-from slabtrack.modal.cms import cms_modes, track_cuts
+from slabtrack.modal.cms import SubstructureStore, cms_modes, track_cuts
 from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
 from slabtrack.modal.real import RealModes, real_modes
 from slabtrack.modal.stream import ModeOperator, assemble, stream_part
@@ -157,13 +157,15 @@ def modal_basis(
 
     f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
     symmetry = verified_symmetries(candidates, [model.K, model.M, model.C]) if candidates else []
-    solve = _real_solver(model, cfg, method, f_real)
     complex_step = _complex_solver(cfg)
     dof_x = model.dof_x
     streamed = isinstance(extras, ModeOperator)
     reusing = cfg.reuse == "auto" and cache and bool(symmetry)
     sink = _sink_dir(key, cfg) if cache and (streamed or cfg.keep_full or reusing) else None
     seeding = _Seeding(model, cfg, key, options, keep, sink, f_real) if reusing else None
+    # the parity classes of a CMS solve share the fixed-interface modes of equal substructures
+    store = SubstructureStore.temporary() if method == "cms" and len(symmetry) > 1 else None
+    solve = _real_solver(model, cfg, method, f_real, store)
     try:
         out = _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink,
                                   progress, progress_total, t0, seeding)
@@ -177,6 +179,8 @@ def modal_basis(
     finally:
         if sink is not None:
             shutil.rmtree(sink, ignore_errors=True)
+        if store is not None:
+            store.remove()
 
     def phi_of(d: np.ndarray) -> np.ndarray:
         return real_shapes[np.searchsorted(keep, d)] @ cm.Z
@@ -202,18 +206,18 @@ def modal_basis(
 
 
 def _real_solver(
-    model: TrackModel, cfg: ModalConfig, method: str, f_real: float
+    model: TrackModel, cfg: ModalConfig, method: str, f_real: float, store: SubstructureStore | None = None,
 ) -> Callable[..., RealModes]:
     """The real-mode solve of ``modal_basis`` (whole model or one parity class): CMS Ritz modes
-    (:func:`slabtrack.modal.cms.cms_modes`) or exact ones (:func:`slabtrack.modal.real.real_modes`)
-    up to ``f_real``."""
+    (:func:`slabtrack.modal.cms.cms_modes`, sharing substructure modes through ``store``) or exact ones
+    (:func:`slabtrack.modal.real.real_modes`) up to ``f_real``."""
 
     def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
         if method == "cms":
             return cms_modes(
                 K, M, dof_x, track_cuts(model.parts, cfg.cms_cuts_per_panel), f_real, cfg.fmax,
                 sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
-                tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total,
+                tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total, store=store,
             )
         return real_modes(
             K, M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
@@ -406,7 +410,8 @@ def _cms_meta(meta: dict[str, Any]) -> dict[str, Any]:
     if "classes" not in meta:
         return {k: v for k, v in meta.items() if k not in strip}
     per = [rec["meta"] for rec in meta["classes"]]
-    summed = ("n_substructures", "n_computed_substructures", "n_interface_dofs", "n_reduced_dofs",
+    summed = ("n_substructures", "n_computed_substructures", "n_stored_substructures", "n_interface_dofs",
+              "n_reduced_dofs",
               "sturm_count_check", "ritz_count_below_check", "ritz_count_max", "time_substructures_s",
               "time_reduced_s", "time_expansion_s", "time_sturm_s")
     out: dict[str, Any] = {k: sum(p[k] for p in per) for k in summed if all(k in p for p in per)}

@@ -96,8 +96,12 @@ def symmetric_real_modes(
     n = K.shape[0]
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
     jobs = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out) for cls in classes]
-    # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance)
-    order_jobs = sorted(range(len(jobs)), key=lambda k: -jobs[k].cls.n_dofs)
+    # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance); but the classes
+    # even in x go before the odd ones: a pair that differs only in the x parity shares its CMS substructures
+    # off the plane x = 0 (slabtrack.modal.cms.SubstructureStore), so the two must not run side by side
+    xi = next((i for i, g in enumerate(generators) if g.name == "x"), None)
+    order_jobs = sorted(range(len(jobs)), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi],
+                                                         -jobs[k].cls.n_dofs))
     solutions: list[_ClassSolution | None] = [None] * len(jobs)
     for k, sol in _run_jobs(jobs, order_jobs, workers):
         solutions[k] = sol
