@@ -292,3 +292,67 @@ def test_worker_thread_limit_covers_mkl_once_loaded():
     with blas_threads(1):
         assert all(int(getattr(lib, g)()) == 1 for lib, g in mkl)
     assert [int(getattr(lib, g)()) for lib, g in mkl] == before
+
+
+class _NoStore:
+    """A substructure store that never holds anything (every class solves all its substructures)."""
+
+    def get(self, key):
+        return None
+
+    def put(self, key, mu, Phi):
+        pass
+
+    def remove(self):
+        pass
+
+    key = staticmethod(lambda *a: "")
+
+
+def test_classes_even_and_odd_in_x_share_the_substructures_off_the_mirror_plane(track, monkeypatch):
+    """The classes that differ only in the x parity have equal K_ss, M_ss for every substructure whose
+    interior does not touch x = 0.  Here (4 shell panels) the plane is a panel joint, whose DOFs are
+    interface, so all three substructures of a class (the beam zone and two panels) are solved once per
+    y parity: 2 × 3 of the 12.  (With the default 5 panels the centre panel spans the plane: 2 × 3 of 16.)
+    The basis is bitwise the one solved without sharing (a hit is the stored result of the same inputs).
+    One class worker: the count is deterministic."""
+    cfg, m = track
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "cms", "cms_mode_factor": 4.0, "workers": 1}}).modal
+    shared = modal_basis(m, mc, cache=False)
+    import slabtrack.modal.solve as solve_mod
+
+    monkeypatch.setattr(solve_mod.SubstructureStore, "temporary", classmethod(lambda cls: _NoStore()))
+    alone = modal_basis(m, mc, cache=False)
+    assert shared.meta["cms"]["n_substructures"] == alone.meta["cms"]["n_substructures"] == 12
+    assert shared.meta["cms"]["n_stored_substructures"] == 2 * 3
+    assert alone.meta["cms"]["n_stored_substructures"] == 0
+    for name in ("lam", "projection", "rail_shapes", "real_frequencies_hz"):
+        np.testing.assert_array_equal(getattr(shared, name), getattr(alone, name), err_msg=name)
+
+
+def test_substructure_store_keys_the_exact_matrices(tmp_path):
+    """The key ignores the storage order of a sparse matrix but not a changed entry; a missing or truncated
+    entry is a miss (the substructure is solved), a stored one comes back exactly."""
+    from slabtrack.modal.cms import SubstructureStore
+
+    rng = np.random.default_rng(0)
+    A = sp.random(30, 30, density=0.2, random_state=1, format="csc") + sp.eye(30, format="csc")
+    B = sp.csc_matrix(A.toarray())
+    k = SubstructureStore.key(A, B, (1.0,))
+    shuffled = A.tocoo()
+    order = rng.permutation(shuffled.nnz)
+    same = sp.csc_matrix((shuffled.data[order], (shuffled.row[order], shuffled.col[order])), shape=A.shape)
+    assert SubstructureStore.key(same, B, (1.0,)) == k
+    assert SubstructureStore.key(A, B, (2.0,)) != k
+    C = A.copy()
+    C.data[3] *= 1 + 1e-12
+    assert SubstructureStore.key(C, B, (1.0,)) != k
+    store = SubstructureStore(tmp_path)
+    assert store.get(k) is None
+    mu, Phi = rng.random(5), rng.standard_normal((30, 5))
+    store.put(k, mu, Phi)
+    got = store.get(k)
+    np.testing.assert_array_equal(got[0], mu)
+    np.testing.assert_array_equal(got[1], Phi)
+    (tmp_path / f"{k}.npz").write_bytes((tmp_path / f"{k}.npz").read_bytes()[:100])
+    assert store.get(k) is None

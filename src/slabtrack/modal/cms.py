@@ -41,6 +41,7 @@ import os
 import shutil
 import tempfile
 import time
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -121,7 +122,7 @@ class SubstructureStore:
         try:
             with np.load(path) as data:
                 return data["mu"], data["Phi"]
-        except (OSError, KeyError, ValueError):  # absent (or being written by another class): solve
+        except (OSError, KeyError, ValueError, zipfile.BadZipFile):  # absent or unreadable: solve
             return None
 
     def put(self, key: str, mu: np.ndarray, Phi: np.ndarray) -> None:

@@ -95,10 +95,11 @@ def compress(A: np.ndarray, scale: np.ndarray, tol: float, rng: np.random.Genera
     pay.  The residual norms are those of the float32 product the coarse pass evaluates."""
     m, n = A.shape
     As = A * scale.astype(np.float32)[:, None]
-    Q = None  # rows ≤ sketch: the rows span the range exactly
+    k = min(sketch, n)  # the rank is at most the number of modes
+    Q = None  # rows ≤ k: the rows span the range exactly
     B = As
-    if m > sketch:
-        Q = np.linalg.qr(As @ rng.standard_normal((n, sketch)).astype(np.float32))[0]
+    if m > k:
+        Q = np.linalg.qr(As @ rng.standard_normal((n, k)).astype(np.float32))[0]
         B = Q.T @ As
     # the SVD of B from the eigenpairs of B Bᵀ (float64; resolves σ_j/σ_1 down to ≈ 10⁻⁷, which is the
     # float32 noise of B anyway): W = U_rᵀ B = Σ_r V_rᵀ, L = Q U_r
