@@ -144,3 +144,18 @@ def test_operators_are_cached_next_to_mapped_resultants(tmp_path):
     c = sup.superpose_maxima(rec, basis, passage, **kw)
     np.testing.assert_array_equal(a.max_Mxx, c.max_Mxx)
     assert np.load(side[0])["residual"].shape == (rec.n_points, 6)
+
+
+def test_two_bases_of_one_geometry_get_their_own_operators():
+    """Two bases with the same shapes, groups and thicknesses (e.g. two concrete classes of one design) in one
+    process: each gets the operators of its own resultants (the in-process memo names the resultants too)."""
+    rec, basis_a, passage = _low_rank_case(seed=8)
+    _, basis_b, _ = _low_rank_case(seed=9)
+    kw = {"window_margin": None, "dtype": np.float64, "panel_length": 5.2, "method": "headline",
+          "coarse_rank_tol": 1e-6}
+    sup.superpose_maxima(rec, basis_a, passage, **kw)
+    after_a = sup.superpose_maxima(rec, basis_b, passage, **kw)
+    lr._MEMO.clear()
+    fresh = sup.superpose_maxima(rec, basis_b, passage, **kw)
+    np.testing.assert_array_equal(after_a.max_Mxx, fresh.max_Mxx)
+    np.testing.assert_array_equal(after_a.max_sigma1, fresh.max_sigma1)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
@@ -116,8 +117,26 @@ def compress(A: np.ndarray, scale: np.ndarray, tol: float, rng: np.random.Genera
     return L, W, np.linalg.norm(E, axis=1).astype(np.float32)
 
 
+def _identity(S: np.ndarray) -> str:
+    """What names the resultants themselves: their file in the modal cache (its name carries the basis's
+    cache key; size and modification time guard a rewrite), else a digest of their bytes."""
+    fn = getattr(S, "filename", None)
+    if isinstance(S, np.memmap) and fn is not None:
+        st = os.stat(fn)
+        return f"{Path(fn).name}:{st.st_size}:{st.st_mtime_ns}"
+    h = hashlib.blake2b(digest_size=20)
+    flat = np.ascontiguousarray(S).reshape(-1)
+    step = 1 << 24
+    for a in range(0, flat.size, step):
+        h.update(flat[a : a + step].tobytes())
+    return h.hexdigest()
+
+
 def _signature(S: np.ndarray, groups: list[np.ndarray], thickness: np.ndarray, tol: float) -> str:
-    h = hashlib.sha256(json.dumps([FORMAT, SKETCH, SEED, float(tol), list(S.shape), str(S.dtype)]).encode())
+    # the resultants' identity too: two bases of one geometry (e.g. two concrete classes) share shapes,
+    # groups and thicknesses, and a worker process may evaluate both
+    h = hashlib.sha256(json.dumps([FORMAT, SKETCH, SEED, float(tol), list(S.shape), str(S.dtype),
+                                   _identity(S)]).encode())
     for g in groups:
         h.update(np.ascontiguousarray(g, dtype=np.int64).tobytes())
         h.update(b"|")
