@@ -93,6 +93,22 @@ def test_widened_estimates_bound_those_of_the_exact_samples():
         assert np.all(u >= exact_u) and np.all(q <= exact_q)
 
 
+@pytest.fixture(autouse=True)
+def _small_models_too(monkeypatch):
+    """These cases are far below the size from which production uses the low-rank pass."""
+    monkeypatch.setattr(sup, "MIN_ENTRIES", 0)
+
+
+def test_small_models_keep_the_full_operator():
+    """Below ``MIN_ENTRIES`` (the build would cost more than it saves) the coarse pass uses the full rows."""
+    rec, basis, passage = _low_rank_case(seed=10)
+    kw = {"window_margin": None, "dtype": np.float64, "panel_length": 5.2, "method": "headline"}
+    full = sup.superpose_maxima(rec, basis, passage, **kw)
+    sup.MIN_ENTRIES = basis.extras[sup.EXTRAS_NAME].size + 1  # restored by the fixture
+    small = sup.superpose_maxima(rec, basis, passage, coarse_rank_tol=1e-6, **kw)
+    assert small.flops == full.flops
+
+
 def _low_rank_case(seed: int, n_pts: int = 30, n_real: int = 200, rank: int = 8):
     """The band-limited case of tests/test_stress_refine.py with low-rank resultants (rank 8 plus 10⁻⁵ noise)."""
     rec, basis, passage = _band_limited_case(300.0, n_real=n_real, seed=seed)

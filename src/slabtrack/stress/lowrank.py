@@ -47,6 +47,11 @@ SKETCH = 448
 SEED = 20221
 #: Layout version of the cached operators (a change makes old side files misses).
 FORMAT = 1
+#: Resultant entries (points · 6 · modes) below which the full operator is used: the build (≈ 2·(2·SKETCH + r)
+#: multiply-adds per entry, a side file) then costs more than the coarse passes of a basis's passages save.
+#: Measured: the design's quick model (2 867 points × 500 modes, 8.6·10⁶ entries) made `design --quick` 8 %
+#: slower (6 min 11 s against 5 min 44 s); the reference model has 8.3·10⁸ (benchmarks/RESULTS.md).
+MIN_ENTRIES = 50_000_000
 #: |Δσ_I| ≤ (1 + √2)·e when every plane-stress component moves by at most e.
 SIGMA1_LIPSCHITZ = 1.0 + np.sqrt(2.0)
 

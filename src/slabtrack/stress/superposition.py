@@ -33,7 +33,7 @@ from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.stream import take_rows
-from slabtrack.stress.lowrank import group_operators
+from slabtrack.stress.lowrank import MIN_ENTRIES, group_operators
 from slabtrack.stress.recovery import N_COMP, ShellRecovery
 from slabtrack.stress.refinement import Candidates, exact_pass, refine_group, refine_headline
 
@@ -229,7 +229,8 @@ def superpose_maxima(
     validity — coarse rate above 2·fmax — are stated; ``Maxima.refine_fraction``: the share of window steps
     evaluated exactly).
 
-    ``coarse_rank_tol`` > 0 ("headline" without ``correction``): the coarse pass uses each group's low-rank
+    ``coarse_rank_tol`` > 0 ("headline" without ``correction``, resultants of at least
+    :data:`slabtrack.stress.lowrank.MIN_ENTRIES` entries): the coarse pass uses each group's low-rank
     operator (:mod:`slabtrack.stress.lowrank`: singular values above this fraction of the largest, and the
     bound of its error, by which the estimates widen and kept coarse samples are lowered).
     """
@@ -258,7 +259,7 @@ def superpose_maxima(
     # within a group by x: neighbouring points peak at nearby times (narrower refinement unions)
     order = np.lexsort((recovery.xyz[:, 0], g))
     groups = np.split(order, np.flatnonzero(np.diff(g[order])) + 1)
-    use_rank = coarse_rank_tol > 0 and method == "headline" and correction is None
+    use_rank = coarse_rank_tol > 0 and method == "headline" and correction is None and S.size >= MIN_ENTRIES
     ops = group_operators(S, groups, recovery.thickness, coarse_rank_tol) if use_rank else None
     out = {k: np.full(n_pts, -np.inf) for k in ("max_Mxx", "max_Myy", "max_sigma1")}
     out |= {k: np.full(n_pts, np.inf) for k in ("min_Mxx", "min_Myy")}
