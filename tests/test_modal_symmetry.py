@@ -356,3 +356,17 @@ def test_substructure_store_keys_the_exact_matrices(tmp_path):
     np.testing.assert_array_equal(got[1], Phi)
     (tmp_path / f"{k}.npz").write_bytes((tmp_path / f"{k}.npz").read_bytes()[:100])
     assert store.get(k) is None
+
+
+def test_static_flexibility_by_parity_class_equals_the_whole_model_solve(track, gens):
+    """K⁻¹ at the rail DOFs from the four class factorisations (K is block diagonal in the parity classes)
+    equals the one factorisation of the whole K (the residual flexibility of the static correction)."""
+    from slabtrack.modal.complex import static_flexibility
+    from slabtrack.modal.solve import rail_dofs
+
+    _, m = track
+    dofs = rail_dofs(m)
+    whole = static_flexibility(m.K, dofs)
+    by_class = static_flexibility(m.K, dofs, classes=parity_classes(gens, m.dof_x))
+    np.testing.assert_allclose(by_class, whole, rtol=0, atol=1e-10 * np.abs(whole).max())
+    assert np.array_equal(by_class, by_class.T)

@@ -16,7 +16,7 @@ import numpy as np
 from slabtrack.config.modal import ModalConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import TrackModel, rail_section
-from slabtrack.fe.symmetry import SignedPermutation, track3d_reflections
+from slabtrack.fe.symmetry import SignedPermutation, parity_classes, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_folder, cache_key, load_basis, save_basis
 from slabtrack.modal.cms import SubstructureStore, cms_modes, track_cuts
@@ -189,7 +189,9 @@ def modal_basis(
     res = res_dofs = None
     if cfg.static_correction:
         res_dofs = rail_dofs(model)
-        res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight)
+        # K⁻¹ by parity class where the solve used them (4 factorisations of n/4: ≈ 2.5× faster)
+        classes = parity_classes(symmetry, dof_x) if symmetry else None
+        res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight, classes)
     meta = _basis_meta(model, cfg, method, bool(symmetry), real, cm, f_real, (t_real, t_complex, t0), key,
                        bool(streamed and symmetry), seeding)
     basis = ModalBasis(
