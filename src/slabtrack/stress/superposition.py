@@ -91,12 +91,11 @@ def _projection_blocks(Z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     nr, nc = Z.shape
     A = sp.csr_matrix(Z != 0)
     n_comp, lab = connected_components(sp.bmat([[None, A], [A.T, None]]), directed=False)
-    out = [(np.arange(nr), np.arange(nc))] if n_comp == 1 else []
-    for k in range(n_comp if n_comp > 1 else 0):
-        r = np.flatnonzero(lab[:nr] == k)
-        c = np.flatnonzero(lab[nr:] == k)
-        if r.size and c.size:
-            out.append((r, c))
+    if n_comp == 1:
+        out = [(np.arange(nr), np.arange(nc))]
+    else:
+        labels = [(np.flatnonzero(lab[:nr] == k), np.flatnonzero(lab[nr:] == k)) for k in range(n_comp)]
+        out = [(r, c) for r, c in labels if r.size and c.size]
     _BLOCKS[:] = [weakref.ref(Z), out]
     return out
 
