@@ -370,3 +370,12 @@ def test_static_flexibility_by_parity_class_equals_the_whole_model_solve(track, 
     by_class = static_flexibility(m.K, dofs, classes=parity_classes(gens, m.dof_x))
     np.testing.assert_allclose(by_class, whole, rtol=0, atol=1e-10 * np.abs(whole).max())
     assert np.array_equal(by_class, by_class.T)
+
+
+def test_a_store_that_cannot_write_only_costs_time(tmp_path):
+    """A full or read-only scratch folder: ``put`` does not raise, and ``get`` then misses (the class solves)."""
+    from slabtrack.modal.cms import SubstructureStore
+
+    store = SubstructureStore(tmp_path / "missing" / "folder")  # writing there fails
+    store.put("k", np.zeros(2), np.zeros((3, 2)))
+    assert store.get("k") is None

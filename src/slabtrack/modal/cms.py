@@ -127,8 +127,11 @@ class SubstructureStore:
 
     def put(self, key: str, mu: np.ndarray, Phi: np.ndarray) -> None:
         tmp = self.folder / f".{key}.{os.getpid()}.npz"  # a scratch folder: no fsync, renamed whole
-        np.savez(tmp, mu=mu, Phi=Phi)
-        os.replace(tmp, self.folder / f"{key}.npz")
+        try:
+            np.savez(tmp, mu=mu, Phi=Phi)
+            os.replace(tmp, self.folder / f"{key}.npz")
+        except OSError:  # e.g. a full temporary disk: the store only saves time, the other classes solve
+            tmp.unlink(missing_ok=True)
 
 
 def _same(a: sp.spmatrix, b: sp.spmatrix, rtol: float = 1e-10) -> bool:

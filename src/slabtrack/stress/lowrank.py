@@ -209,7 +209,10 @@ def group_operators(S: np.ndarray, groups: list[np.ndarray], thickness: np.ndarr
             residual[rows] = res.reshape(rows.size, N_COMP)
         ops = GroupOperators(groups, left, right, residual, tol)
         if path is not None:
-            _save(path, ops, sig)
+            try:
+                _save(path, ops, sig)
+            except OSError:  # e.g. a full cache disk: the operators are kept in memory, rebuilt next time
+                pass
     _MEMO.clear()  # one basis's operators at a time (they are large)
     _MEMO[sig] = ops
     return ops
