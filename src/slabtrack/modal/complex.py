@@ -309,14 +309,20 @@ def static_flexibility(K: sp.spmatrix, dofs: np.ndarray, block: int = 256, class
 
     K = sp.csc_matrix(K)
     fac = ShiftFactor(K, sp.csc_matrix(K.shape), 0.0)  # PARDISO (large models) or SuperLU
+    out = _unit_solves(fac, n, dofs, block)
+    fac.free()
+    return 0.5 * (out + out.T)
+
+
+def _unit_solves(fac, n: int, dofs: np.ndarray, block: int) -> np.ndarray:
+    """(A⁻¹)[dofs, dofs] from the factorisation ``fac`` of the n × n A, in blocks of unit right-hand sides."""
     out = np.empty((dofs.size, dofs.size))
     for s in range(0, dofs.size, block):
         cols = dofs[s : s + block]
         B = np.zeros((n, cols.size))
         B[cols, np.arange(cols.size)] = 1.0
         out[:, s : s + block] = fac.solve(B)[dofs]
-    fac.free()
-    return 0.5 * (out + out.T)
+    return out
 
 
 def _static_flexibility_by_class(K: sp.spmatrix, dofs: np.ndarray, classes: list, block: int) -> np.ndarray:
@@ -332,12 +338,7 @@ def _static_flexibility_by_class(K: sp.spmatrix, dofs: np.ndarray, classes: list
             continue
         Kc = sp.csc_matrix(V.T @ K @ V)
         fac = ShiftFactor(Kc, sp.csc_matrix(Kc.shape), 0.0)
-        Y = np.empty((cols.size, cols.size))
-        for s in range(0, cols.size, block):
-            c = cols[s : s + block]
-            B = np.zeros((Kc.shape[0], c.size))
-            B[c, np.arange(c.size)] = 1.0
-            Y[:, s : s + block] = fac.solve(B)[cols]
+        Y = _unit_solves(fac, Kc.shape[0], cols, block)
         fac.free()
         Vc = Vr[:, cols].toarray()
         out += Vc @ (0.5 * (Y + Y.T)) @ Vc.T

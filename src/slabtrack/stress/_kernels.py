@@ -23,6 +23,19 @@ def _principal_max(sx, sy, txy):  # pragma: no cover - compiled
     return 0.5 * (sx + sy) + math.sqrt(d * d + txy * txy)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _face_sigma1(R, r, j, a, c):  # pragma: no cover - compiled
+    """σ_I on the top and on the bottom face of the point whose rows start at ``r``, at column ``j``
+    (``a`` = 1/t, ``c`` = 6/t²): σ = N/t ∓ 6M/t²."""
+    sx = np.float64(R[r, j]) * a
+    sy = np.float64(R[r + 1, j]) * a
+    txy = np.float64(R[r + 2, j]) * a
+    mx = np.float64(R[r + 3, j]) * c
+    my = np.float64(R[r + 4, j]) * c
+    mt = np.float64(R[r + 5, j]) * c
+    return _principal_max(sx - mx, sy - my, txy - mt), _principal_max(sx + mx, sy + my, txy + mt)
+
+
 @njit(cache=True, nogil=True)
 def reduce_block(R, rows, t_inv, t_inv6, steps, max_mxx, min_mxx, arg_mxx, max_myy, min_myy, arg_myy,
                  max_s1, arg_s1, face):  # pragma: no cover - compiled
@@ -58,18 +71,11 @@ def reduce_block(R, rows, t_inv, t_inv6, steps, max_mxx, min_mxx, arg_mxx, max_m
                 ay = steps[j]
             if myy < ly:
                 ly = myy
-            sx = np.float64(R[b, j]) * a
-            sy = np.float64(R[b + 1, j]) * a
-            txy = np.float64(R[b + 2, j]) * a
-            mx = mxx * c
-            my = myy * c
-            mt = np.float64(R[b + 5, j]) * c
-            p1 = _principal_max(sx - mx, sy - my, txy - mt)  # top face
+            p1, p2 = _face_sigma1(R, b, j, a, c)  # top face, bottom face
             if p1 > bs:
                 bs = p1
                 as_ = steps[j]
                 fs = 0
-            p2 = _principal_max(sx + mx, sy + my, txy + mt)  # bottom face
             if p2 > bs:
                 bs = p2
                 as_ = steps[j]
@@ -107,18 +113,11 @@ def type_estimates(R, t_inv, t_inv6, safety, starts, errors, upper, qmax):  # pr
         for j in range(n_c):
             mxx = np.float64(R[r + 3, j])
             myy = np.float64(R[r + 4, j])
-            sx = np.float64(R[r, j]) * a
-            sy = np.float64(R[r + 1, j]) * a
-            txy = np.float64(R[r + 2, j]) * a
-            mx = mxx * c
-            my = myy * c
-            mt = np.float64(R[r + 5, j]) * c
             q[0, j] = mxx
             q[1, j] = -mxx
             q[2, j] = myy
             q[3, j] = -myy
-            q[4, j] = _principal_max(sx - mx, sy - my, txy - mt)
-            q[5, j] = _principal_max(sx + mx, sy + my, txy + mt)
+            q[4, j], q[5, j] = _face_sigma1(R, r, j, a, c)
         for i in range(6):
             e = errors[p, i]
             top = -np.inf

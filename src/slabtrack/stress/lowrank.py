@@ -69,10 +69,6 @@ class GroupOperators:
     residual: np.ndarray
     tol: float
 
-    @property
-    def ranks(self) -> np.ndarray:
-        return np.array([-1 if w is None else w.shape[0] for w in self.right])
-
     def coarse_operator(self, k: int, t_inv: np.ndarray, t_inv6: np.ndarray, step_norms: np.ndarray,
                         dtype) -> LowRank | None:
         """Group ``k``'s operator for the coarse pass (None: it keeps its full rows); ``step_norms``: ‖x(t)‖₂
