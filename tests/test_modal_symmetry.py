@@ -188,10 +188,10 @@ def test_modal_basis_symmetric_matches_whole_model_solve(track):
 def test_cms_by_class_is_accurate(track, exact):
     cfg, m = track
     mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "cms", "cms_mode_factor": 4.0}}).modal
-    assert mc.symmetry == "auto" and mc.cms_cuts_per_panel == 1
+    assert mc.symmetry == "auto" and mc.cms_cuts_per_panel is None  # automatic: one cut per panel here
     b = modal_basis(m, mc, cache=False)
     assert b.meta["real_method"] == "cms" and len(b.meta["symmetry"]["classes"]) == 4
-    # per class (x ≤ L/2): the beam zone and the two shell panels
+    # per class (x ≤ L/2): the beam zone and the two shell panels, uncut (each well below SUBSTRUCTURE_DOFS)
     assert b.meta["cms"]["n_substructures"] == 4 * 3
     lam_c = (2 * np.pi * F_CHECK) ** 2
     nu = int(np.sum(exact < lam_c))
@@ -230,6 +230,31 @@ def test_errors_survive_pickling():
     assert isinstance(e, NumericalCheckError) and e.quantity == "Sturm count" and "3 ≠ 4" in str(e)
     f = pickle.loads(pickle.dumps(SlabtrackInputError("modal.fmax", "must be > 0")))
     assert f.field == "modal.fmax"
+
+
+def test_automatic_cuts_size_the_substructures_of_the_solved_classes(track, monkeypatch):
+    """``cms_cuts_per_panel = None``: each panel is cut into ⌈(largest panel DOFs of a parity class) /
+    SUBSTRUCTURE_DOFS⌉ parts, counted on the classes that are solved; the basis and its cache key are those
+    of the same number given explicitly."""
+    from slabtrack.modal import cms, solve
+
+    cfg, m = track
+    classes = parity_classes(solve.symmetry_candidates(m, cfg.modal), m.dof_x)
+    dof_xs = [c.dof_x for c in classes]
+    joints = cms.track_cuts(m.parts, 1)
+    largest = max(int(np.histogram(x, bins=joints)[0].max()) for x in dof_xs)  # counted by hand
+    assert cms.cuts_per_panel(m.parts, dof_xs) == 1  # this 0.5 m mesh: far below the default size
+    monkeypatch.setattr(cms, "SUBSTRUCTURE_DOFS", largest // 2 + 1)
+    assert cms.cuts_per_panel(m.parts, dof_xs) == 2
+    assert cms.cuts_per_panel(m.parts, dof_xs, requested=3) == 3
+    assert cms.cuts_per_panel(m.parts, [m.dof_x]) >= 3  # the whole track: the y mirror no longer halves a panel
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "cms"}}).modal
+    auto = modal_basis(m, mc, cache=False)
+    given = modal_basis(m, cfg.updated({"modal": {"fmax": F_CHECK, "method": "cms",
+                                                  "cms_cuts_per_panel": 2}}).modal, cache=False)
+    assert auto.meta["cache_key"] == given.meta["cache_key"]
+    assert auto.meta["cms"]["n_substructures"] == given.meta["cms"]["n_substructures"] > 4 * 3
+    np.testing.assert_array_equal(auto.lam, given.lam)
 
 
 def test_finer_cuts_are_ritz_bounds_that_converge_with_the_cutoff(track, exact):
@@ -370,6 +395,25 @@ def test_static_flexibility_by_parity_class_equals_the_whole_model_solve(track, 
     by_class = static_flexibility(m.K, dofs, classes=parity_classes(gens, m.dof_x))
     np.testing.assert_allclose(by_class, whole, rtol=0, atol=1e-10 * np.abs(whole).max())
     assert np.array_equal(by_class, by_class.T)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_class_workers_sum_the_static_flexibility_of_the_basis(track, workers):
+    """The residual flexibility of a symmetric basis, whose K⁻¹ part the class workers compute next to their
+    modes, equals the one factorisation of the whole K minus the kept modes' part (forked workers or not)."""
+    from slabtrack.modal.complex import static_flexibility, static_modal_flexibility
+    from slabtrack.modal.solve import rail_dofs
+
+    cfg, m = track
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse", "workers": workers}}).modal
+    assert mc.static_correction
+    b = modal_basis(m, mc, cache=False)
+    assert b.meta["symmetry"] is not None and "static_flexibility" not in b.meta
+    dofs = rail_dofs(m)
+    phi = b.real_shapes[np.searchsorted(b.real_dofs, dofs)] @ b.projection
+    want = static_flexibility(m.K, dofs) - static_modal_flexibility(phi, b.lam, b.weight)
+    np.testing.assert_array_equal(b.residual_dofs, dofs)
+    np.testing.assert_allclose(b.residual_flexibility, want, rtol=0, atol=1e-9 * np.abs(want).max())
 
 
 def test_a_store_that_cannot_write_only_costs_time(tmp_path):

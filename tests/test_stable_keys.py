@@ -26,16 +26,21 @@ from slabtrack.study.spec import content_hash, hashable_config
 #: it moves max/min/std of the contact force by 2–6 % at the 1000 Hz cut, docs/dynamics.md, Modal
 #: truncation; the modal basis then also holds the residual flexibility, so its cache key moves, and
 #: every run key with it: co2 68d45093ef → 9a4386521c, simulate e03163e3f9 → 5ab55755e7, default 2D
-#: basis 8bc6335afb… → e13b931e89…).  Every field added since is key-neutral (the last test below
-#: checks that the earlier behaviour's values are the only difference in the dumped config), and so
-#: is the ``[output]`` section (receivers) at its default.
+#: basis 8bc6335afb… → e13b931e89…).  Then the CMS cuts became automatic (``modal.cms_cuts_per_panel``
+#: 1 → None: two substructures per panel at the 0.11 m reference mesh, frequencies below fmax up by
+#: ≤ 0.1 %, one per panel at 0.22 m and coarser, whose cached bases keep their keys): every run key
+#: hashes the whole config, co2 9a4386521c → 2d1061ea7c, simulate 5ab55755e7 → c59f1ae918.  Every field
+#: added since is key-neutral (the last test below checks that the earlier behaviour's values are the only
+#: difference in the dumped config), and so is the ``[output]`` section (receivers) at its default.
 REFERENCE_KEYS = {
-    "co2": "9a4386521c",
-    "simulate": "5ab55755e7",
+    "co2": "2d1061ea7c",
+    "simulate": "c59f1ae918",
     "modal2d": "0290376011f5b5e2bdd795f5bb9bf20d76d3c67c",
     "basis2d": "e13b931e89c0764d5eee60d6edb3a1da86ec796b",
 }
-#: The same keys with the static correction off (the release before it became the default).
+#: The keys with one CMS cut per panel (the release before the automatic cuts).
+KEYS_WITH_ONE_CUT_PER_PANEL = {"co2": "9a4386521c", "simulate": "5ab55755e7"}
+#: The same keys with the static correction off too (the release before it became the default).
 KEYS_WITHOUT_STATIC_CORRECTION = {"co2": "68d45093ef", "simulate": "e03163e3f9",
                                   "basis2d": "8bc6335afb75d6bb0deac4ff1674b44883a74731"}
 
@@ -79,10 +84,13 @@ def test_default_keys_unchanged_since_the_previous_release():
     assert _keys(SlabtrackConfig()) == REFERENCE_KEYS
 
 
-def test_only_the_static_correction_moved_the_keys_of_this_release():
-    """Set back to off, the static correction gives exactly the previous keys (the ``[output]``
-    section and every other addition of this release are key-neutral)."""
-    old = _keys(SlabtrackConfig().updated({"modal": {"static_correction": False}}))
+def test_only_the_static_correction_and_the_cuts_moved_the_keys():
+    """Set back to one cut per panel, the keys are the previous release's; with the static correction
+    off too, those of the release before (the ``[output]`` section and every other addition are
+    key-neutral)."""
+    one_cut = SlabtrackConfig().updated({"modal": {"cms_cuts_per_panel": 1}})
+    assert {k: v for k, v in _keys(one_cut).items() if k in KEYS_WITH_ONE_CUT_PER_PANEL} == KEYS_WITH_ONE_CUT_PER_PANEL
+    old = _keys(one_cut.updated({"modal": {"static_correction": False}}))
     assert {k: old[k] for k in KEYS_WITHOUT_STATIC_CORRECTION} == KEYS_WITHOUT_STATIC_CORRECTION
     assert old["modal2d"] == REFERENCE_KEYS["modal2d"]
     receivers = SlabtrackConfig().updated({"output": {"receivers": [{"x": 5.0}]}})
@@ -138,10 +146,11 @@ def test_only_the_deliberately_changed_defaults_differ_from_the_previous_release
     """The dumped default config differs from 7b2d57c's only where a default was changed on purpose:
     set back to the earlier behaviour, the co2 key differs from 7b2d57c's exactly by the two fields
     added since (they are written out: a value that is no longer the default must survive a reload);
-    ``modal.static_correction`` existed then, so false restores its old dump exactly."""
+    ``modal.static_correction`` and ``modal.cms_cuts_per_panel`` existed then, so false and 1 restore
+    their old dump exactly."""
     old_behaviour = SlabtrackConfig().updated({"irregularity": {"scaling": "sample"},
                                                "stress": {"maxima_method": "brute"},
-                                               "modal": {"static_correction": False}})
+                                               "modal": {"static_correction": False, "cms_cuts_per_panel": 1}})
     dump = old_behaviour.model_dump(mode="json")
     assert dump["irregularity"].pop("scaling") == "sample"
     assert dump["stress"].pop("maxima_method") == "brute"

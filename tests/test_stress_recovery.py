@@ -209,3 +209,26 @@ def test_surface_stress_T6_and_principal():
     # membrane part: N/t on both faces
     s2 = surface_stresses(np.array([[1.9e5, 0, 0, 0, 0, 0]]), np.array([0.19]))
     assert s2[0, :, 0] == pytest.approx([1.0e6, 1.0e6])
+
+
+@pytest.mark.parametrize("points", ["nodes", "gauss"])
+def test_recovery_matrix_is_the_staged_product_and_composes_with_a_basis(points):
+    """The one sparse recovery matrix equals the staged recovery written out here (gather q_e = (T q)[el],
+    the element operators of shell8, the average over the elements at a node), and the streamed modal
+    hook composed with a basis V (a parity class's V_χ) takes V's coordinates: apply(x) = resultants(V x)."""
+    model, _, _ = _plate(6, 4, 2.0, 1.5, 0.05, k=2e7)
+    rec = shell_recovery(model, points=points)
+    rng = np.random.default_rng(5)
+    q = rng.standard_normal((rec.T_rows.shape[1], 3))
+    ue = (rec.T_rows @ q)[rec.el_local]  # (n_el, 40, 3)
+    staged = np.einsum("erc,eck->erk", rec.operator, ue).reshape(-1, 6 * 3)
+    staged = (rec.averaging @ staged).reshape(rec.n_points, 6, 3)
+    got = rec.resultants(q)
+    assert np.allclose(got, staged, rtol=0, atol=1e-12 * np.abs(staged).max())
+    V = sp.random(rec.T_rows.shape[1], 9, density=0.3, random_state=2, format="csr")
+    x = rng.standard_normal((9, 4))
+    op = rec.modal_extras(np.float64).composed(V)
+    out = op.apply(x)["stress_resultants"]
+    want = rec.resultants(V @ x)
+    assert out.shape == (rec.n_points, 6, 4)
+    assert np.allclose(out, want, rtol=0, atol=1e-12 * np.abs(want).max())

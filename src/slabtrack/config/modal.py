@@ -47,11 +47,14 @@ class ModalConfig(StrictModel):
         description="auto: component mode synthesis for 3D tracks from this many DOFs (the 0.26 m study "
         "model of Fig. 12 has 24 666)",
     )
-    cms_cuts_per_panel: int = Field(
-        default=1, ge=1, le=8,
-        description="CMS: substructures per shell panel (cut at the joints and at equal spacing between). "
-        "Smaller substructures are solved faster but the Ritz error grows: 0.22 m track, modes < 1000 Hz, "
-        "max error 0.12 % (1) vs 0.16 % (2), basis 53 s vs 47 s with SuperLU substructures (benchmarks/RESULTS.md)",
+    cms_cuts_per_panel: int | None = Field(
+        default=None, ge=1, le=8,
+        description="CMS: substructures per shell panel (cut at the joints and at equal spacing between); None: "
+        "automatic, panels of the solved (parity-class) model cut into parts of at most ≈ 12 000 DOFs "
+        "(slabtrack.modal.cms.SUBSTRUCTURE_DOFS: 2 at the 0.11 m reference mesh, 1 at 0.22 m and coarser). Smaller "
+        "substructures are solved faster but the Ritz error grows: reference mesh, class y+x+, 1 → 2 cuts, class solve "
+        "57.6 s → 33.0 s, largest frequency error below fmax against the exact class spectrum 0.06 % → 0.14 % "
+        "(benchmarks/RESULTS.md)",
     )
     cms_mode_factor: float = Field(
         default=3.0, ge=1.2, le=6.0,

@@ -62,6 +62,12 @@ from slabtrack.modal.reduced import Component, ReducedModel, reduced_modes_dense
 #: 9 s, N = 4314 20 s / 16 s, N = 6191 62 s / 34 s, N = 9171 (0.22 m track) 307 s / 63 s.
 DENSE_REDUCED_MAX = 4000
 REDUCED_LANCZOS_TOL = 1e-11
+#: Automatic cuts (:func:`cuts_per_panel`): shell panels are cut into equal parts of at most about this many DOFs
+#: of the solved model.  Why: a substructure's spectrum slicing costs ≈ n·m² (m ∝ n modes below the cutoff), the
+#: reduced model only grows with the interface.  Measured at the reference mesh (one parity class, one core): a
+#: 19 300-DOF panel substructure (589 modes to 3 kHz) takes 17–18 s, each of its two 9 700-DOF halves 4.7–5.8 s;
+#: three parts per panel gain little more (class 34 → 32 s, the reduced solve 5 → 10 s).
+SUBSTRUCTURE_DOFS = 12_000
 
 
 def interface_mask(pattern: sp.spmatrix, group: np.ndarray) -> np.ndarray:
@@ -392,6 +398,18 @@ def _relative_residuals(
     KP = D * (K @ P)
     R = KP - D * (M @ P) * lam[idx]
     return np.linalg.norm(R, axis=0) / np.maximum(np.linalg.norm(KP, axis=0), 1e-300)
+
+
+def cuts_per_panel(parts: Track3DParts, dof_xs: list[np.ndarray], requested: int | None = None) -> int:
+    """Substructures per shell panel: ``requested``, or (None) enough that no substructure of the solved
+    models (``dof_xs``: the ``dof_x`` of each, e.g. of each parity class) holds more than
+    :data:`SUBSTRUCTURE_DOFS` DOFs (at most 8)."""
+    if requested is not None:
+        return int(requested)
+    joints = track_cuts(parts, 1)
+    largest = max((int(np.histogram(np.asarray(x, dtype=float), bins=joints)[0].max(initial=0)) for x in dof_xs),
+                  default=0)
+    return int(np.clip(math.ceil(largest / SUBSTRUCTURE_DOFS), 1, 8))
 
 
 def track_cuts(parts: Track3DParts, per_panel: int = 1) -> np.ndarray:

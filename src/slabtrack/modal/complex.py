@@ -326,29 +326,40 @@ def _unit_solves(fac, n: int, dofs: np.ndarray, block: int) -> np.ndarray:
 
 
 def _static_flexibility_by_class(K: sp.spmatrix, dofs: np.ndarray, classes: list, block: int) -> np.ndarray:
-    from slabtrack.modal.factor import ShiftFactor
-
     K = sp.csr_matrix(K)
     out = np.zeros((dofs.size, dofs.size))
     for cls in classes:
         V = sp.csr_matrix(cls.basis)
-        Vr = V[dofs].tocsc()  # (|dofs|, n_χ): the class vectors of the orbits of the dofs
-        cols = np.flatnonzero(np.diff(Vr.indptr))
-        if cols.size == 0:
-            continue
-        Kc = sp.csc_matrix(V.T @ K @ V)
-        fac = ShiftFactor(Kc, sp.csc_matrix(Kc.shape), 0.0)
-        Y = _unit_solves(fac, Kc.shape[0], cols, block)
-        fac.free()
-        Vc = Vr[:, cols].toarray()
-        out += Vc @ (0.5 * (Y + Y.T)) @ Vc.T
+        out += class_static_flexibility(V.T @ K @ V, V[dofs], block)
     return 0.5 * (out + out.T)
+
+
+def class_static_flexibility(Kc: sp.spmatrix, V_at_dofs: sp.spmatrix, block: int = 256) -> np.ndarray:
+    """One parity class's share of K⁻¹ at some DOFs, V_χ[dofs] K_χ⁻¹ V_χ[dofs]ᵀ (``Kc`` = V_χᵀ K V_χ,
+    ``V_at_dofs`` = V_χ[dofs]): solved only for the class vectors of the orbits of the DOFs.  The sum over
+    the classes is K⁻¹ at the DOFs (:func:`static_flexibility`); a class worker computes its share next to
+    its modes (:func:`slabtrack.modal.symmetric.symmetric_real_modes`)."""
+    from slabtrack.modal.factor import ShiftFactor
+
+    Vr = sp.csc_matrix(V_at_dofs)  # (|dofs|, n_χ)
+    cols = np.flatnonzero(np.diff(Vr.indptr))
+    if cols.size == 0:
+        return np.zeros((Vr.shape[0], Vr.shape[0]))
+    Kc = sp.csc_matrix(Kc)
+    fac = ShiftFactor(Kc, sp.csc_matrix(Kc.shape), 0.0)
+    Y = _unit_solves(fac, Kc.shape[0], cols, block)
+    fac.free()
+    Vc = Vr[:, cols].toarray()
+    return Vc @ (0.5 * (Y + Y.T)) @ Vc.T
 
 
 def residual_flexibility(
     K: sp.spmatrix, dofs: np.ndarray, phi_at_dofs: np.ndarray, lam: np.ndarray, weight: np.ndarray,
-    classes: list | None = None,
+    classes: list | None = None, static: np.ndarray | None = None,
 ) -> np.ndarray:
     """Static correction for the truncated modes at ``dofs`` (docs/modal.md, Complex modes): K⁻¹ − (−Σ_kept φφᵀ/λ)
-    (``classes``: the parity classes of symmetries of K, see :func:`static_flexibility`)."""
-    return static_flexibility(K, dofs, classes=classes) - static_modal_flexibility(phi_at_dofs, lam, weight)
+    (``classes``: the parity classes of symmetries of K, see :func:`static_flexibility`; ``static``: K⁻¹ at
+    ``dofs`` when already known, e.g. summed from the class workers)."""
+    if static is None:
+        static = static_flexibility(K, dofs, classes=classes)
+    return static - static_modal_flexibility(phi_at_dofs, lam, weight)

@@ -19,7 +19,7 @@ from slabtrack.fe.model import TrackModel, rail_section
 from slabtrack.fe.symmetry import SignedPermutation, parity_classes, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_folder, cache_key, load_basis, save_basis
-from slabtrack.modal.cms import SubstructureStore, cms_modes, track_cuts
+from slabtrack.modal.cms import SubstructureStore, cms_modes, cuts_per_panel, track_cuts
 from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
 from slabtrack.modal.real import RealModes, real_modes
 from slabtrack.modal.stream import ModeOperator, assemble, stream_part
@@ -75,7 +75,7 @@ def model_symmetries(model: TrackModel, cfg: ModalConfig) -> list[SignedPermutat
     return verified_symmetries(symmetry_candidates(model, cfg), [model.K, model.M, model.C])
 
 
-def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | None = None) -> dict[str, Any]:
+def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | None = None, cuts: int = 1) -> dict[str, Any]:
     opts = {
         "fmax": cfg.fmax,
         "real_mode_factor": cfg.real_mode_factor,
@@ -89,8 +89,8 @@ def _options(cfg: ModalConfig, method: str, symmetry: list[SignedPermutation] | 
         opts["complex_decouple_tol"] = cfg.complex_decouple_tol
     if method == "cms":  # a Ritz basis: a different basis from the exact one
         opts |= {"method": "cms", "cms_mode_factor": cfg.cms_mode_factor}
-        if cfg.cms_cuts_per_panel != 1:
-            opts["cms_cuts_per_panel"] = cfg.cms_cuts_per_panel
+        if cuts != 1:  # the effective number (automatic or given): one cut per panel keeps the earlier keys
+            opts["cms_cuts_per_panel"] = cuts
     if symmetry:  # per-class CMS substructures give a different Ritz basis
         opts["symmetry"] = [g.name for g in symmetry]  # the candidates (see modal_basis)
     if cfg.keep_full:  # the key names what is stored: a basis with the full Φ is another entry
@@ -146,7 +146,8 @@ def modal_basis(
     # The key names the candidates (cheap, from coordinates); the matrix check (≈ 3 s at the
     # reference mesh) runs only on a cache miss.  Its outcome is a function of the same inputs.
     candidates = symmetry_candidates(model, cfg)
-    options = _options(cfg, method, candidates) | {"extras_key": extras_key}
+    cuts = _cms_cuts(model, cfg, candidates) if method == "cms" else 1
+    options = _options(cfg, method, candidates, cuts) | {"extras_key": extras_key}
     key = cache_key(model, options, keep)
     t0 = time.perf_counter()
     if cache:
@@ -165,7 +166,7 @@ def modal_basis(
     seeding = _Seeding(model, cfg, key, options, keep, sink, f_real) if reusing else None
     # the parity classes of a CMS solve share the fixed-interface modes of equal substructures
     store = SubstructureStore.temporary() if method == "cms" and len(symmetry) > 1 else None
-    solve = _real_solver(model, cfg, method, f_real, store)
+    solve = _real_solver(model, cfg, method, f_real, store, cuts)
     try:
         out = _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink,
                                   progress, progress_total, t0, seeding)
@@ -191,7 +192,8 @@ def modal_basis(
         res_dofs = rail_dofs(model)
         # K⁻¹ by parity class where the solve used them (4 factorisations of n/4: ≈ 2.5× faster)
         classes = parity_classes(symmetry, dof_x) if symmetry else None
-        res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight, classes)
+        res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight, classes,
+                                   static=real.meta.pop("static_flexibility", None))  # from the class workers
     meta = _basis_meta(model, cfg, method, bool(symmetry), real, cm, f_real, (t_real, t_complex, t0), key,
                        bool(streamed and symmetry), seeding)
     basis = ModalBasis(
@@ -207,8 +209,16 @@ def modal_basis(
     return _replace(basis, meta=meta | {"cache_hit": False})
 
 
+def _cms_cuts(model: TrackModel, cfg: ModalConfig, candidates: list[SignedPermutation]) -> int:
+    """CMS substructures per panel (:func:`slabtrack.modal.cms.cuts_per_panel`), sized on the models that are
+    solved: the parity classes of the candidate reflections (the key names them too), else the whole track."""
+    dof_xs = [c.dof_x for c in parity_classes(candidates, model.dof_x)] if candidates else [model.dof_x]
+    return cuts_per_panel(model.parts, dof_xs, cfg.cms_cuts_per_panel)
+
+
 def _real_solver(
     model: TrackModel, cfg: ModalConfig, method: str, f_real: float, store: SubstructureStore | None = None,
+    cuts: int = 1,
 ) -> Callable[..., RealModes]:
     """The real-mode solve of ``modal_basis`` (whole model or one parity class): CMS Ritz modes
     (:func:`slabtrack.modal.cms.cms_modes`, sharing substructure modes through ``store``) or exact ones
@@ -217,7 +227,7 @@ def _real_solver(
     def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
         if method == "cms":
             return cms_modes(
-                K, M, dof_x, track_cuts(model.parts, cfg.cms_cuts_per_panel), f_real, cfg.fmax,
+                K, M, dof_x, track_cuts(model.parts, cuts), f_real, cfg.fmax,
                 sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
                 tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total, store=store,
             )
@@ -342,6 +352,7 @@ def _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, 
             after=lambda r, Cr: complex_step(r, projection=Cr), workers=workers, progress=progress, lean=lean,
             phi_out=_full_on_disk(sink / "Phi.npy") if cfg.keep_full and sink is not None else None,
             reuse=None if seeding is None else seeding.reuse, seed_out=None if seeding is None else seeding.seed_out,
+            flexibility_dofs=rail_dofs(model) if cfg.static_correction else None,
         )
         # wall time of the class stage (real modes and, inside it, each class's complex step; the
         # per-class seconds of both are in meta["symmetry"]["classes"])

@@ -22,6 +22,7 @@ import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,6 +41,15 @@ class ModeOperator:
     dtype: np.dtype
     apply: Callable[[np.ndarray], dict[str, np.ndarray]]
     block: int = 64
+    #: ``compose(V)`` → the operator of ``q ↦ apply(V q)`` in a cheaper form (e.g. one sparse product with the
+    #: basis folded in); None: :meth:`composed` wraps ``apply``.
+    compose: Callable[[Any], ModeOperator] | None = None
+
+    def composed(self, V: Any) -> ModeOperator:
+        """The operator applied to ``V @ block`` (a parity class's modes are V_χ Φ_χ): Φ_χ columns go in."""
+        if self.compose is not None:
+            return self.compose(V)
+        return ModeOperator(self.shapes, self.dtype, lambda blk: self.apply(V @ blk), self.block)
 
 
 def _write_npy_header(fh, shape: tuple[int, ...], dtype: np.dtype) -> None:

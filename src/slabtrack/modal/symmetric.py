@@ -28,7 +28,7 @@ import scipy.sparse as sp
 from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of, parity_classes
 from slabtrack.jit import HAVE_NUMBA, njit, prange
 from slabtrack.modal.blas import blas_threads
-from slabtrack.modal.complex import project_damping
+from slabtrack.modal.complex import class_static_flexibility, project_damping
 from slabtrack.modal.real import RealModes, check_m_orthonormal
 from slabtrack.modal.stream import ModeOperator, assemble, remove_parts, stream_part
 
@@ -61,6 +61,7 @@ def symmetric_real_modes(
     phi_out: Callable[[int, int], np.ndarray] | None = None,
     reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None,
     seed_out: Callable[[str, np.ndarray], None] | None = None,
+    flexibility_dofs: np.ndarray | None = None,
 ) -> tuple[RealModes, list[tuple[Any, np.ndarray]] | None]:
     """Real modes of (K, M) from the parity subspaces of ``generators`` (module doc).
 
@@ -89,13 +90,16 @@ def symmetric_real_modes(
     makes the (n, m) array (e.g. a memory-mapped file) the full Φ is scattered into.
     ``reuse(K_χ, M_χ, name)`` → (modes or None, certificate): a class basis from a neighbour's seed
     (:mod:`slabtrack.modal.reuse`), the class solved afresh when it returns None; ``seed_out(name,
-    Φ_χ)`` stores each class basis as a seed for later designs."""
+    Φ_χ)`` stores each class basis as a seed for later designs.  ``flexibility_dofs``: each class worker also
+    computes its share of K⁻¹ at these DOFs (:func:`slabtrack.modal.complex.class_static_flexibility`, one
+    factorisation of K_χ before its modes, so that it runs side by side with the other classes); their sum
+    is ``meta["static_flexibility"]``."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
     n = K.shape[0]
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
-    jobs = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out) for cls in classes]
+    jobs = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out, flexibility_dofs) for cls in classes]
     # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance); but the classes
     # even in x go before the odd ones: a pair that differs only in the x parity shares its CMS substructures
     # off the plane x = 0 (slabtrack.modal.cms.SubstructureStore), so the two must not run side by side
@@ -108,6 +112,7 @@ def symmetric_real_modes(
         if progress is not None:
             progress(sol.omega2.size)
     records = [sol.record for sol in solutions]
+    flexibilities = [sol.static_flexibility for sol in solutions]  # the solutions are freed below
     lam_max = min(sol.lambda_max for sol in solutions)
     omega2 = np.concatenate([sol.omega2 for sol in solutions])
     label = np.concatenate([np.full(sol.omega2.size, k, dtype=np.int64) for k, sol in enumerate(solutions)])
@@ -168,6 +173,9 @@ def symmetric_real_modes(
     }
     if lean_meta is not None:
         meta["lean"] = lean_meta
+    if flexibility_dofs is not None:
+        flex = sum(flexibilities)
+        meta["static_flexibility"] = 0.5 * (flex + flex.T)
     real = RealModes(omega2[order], Phi, lam_max, int(sum(rec["sturm_count"] for rec in records)), meta=meta)
     return real, (outputs if after is not None else None)
 
@@ -183,6 +191,7 @@ class _ClassJob:
     lean: LeanRequest | None = None
     reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None
     seed_out: Callable[[str, np.ndarray], None] | None = None
+    flexibility_dofs: np.ndarray | None = None
 
     def run(self) -> _ClassSolution:
         ts = time.perf_counter()
@@ -190,6 +199,9 @@ class _ClassJob:
         Kc = (V.T @ self.K @ V).tocsr()
         Mc = (V.T @ self.M @ V).tocsr()
         Kc, Mc = 0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T)
+        flex = None  # first: its factorisation never coexists with the class modes (peak memory)
+        if self.flexibility_dofs is not None:
+            flex = class_static_flexibility(Kc, sp.csr_matrix(V)[self.flexibility_dofs])
         r, cert = (None, None) if self.reuse is None else self.reuse(Kc, Mc, self.cls.name)
         if r is None:  # no seed, or its certificate failed: the full class solve
             r = self.solve(Kc, Mc, self.cls.dof_x)
@@ -207,15 +219,15 @@ class _ClassJob:
             lean = self.lean
             keep_shapes = np.asarray(sp.csr_matrix(V)[lean.keep] @ r.Phi)
             if lean.operator is not None:
-                Vr = sp.csr_matrix(V)
-                op_outputs = stream_part(lean.operator, lambda a, b: Vr @ r.Phi[:, a:b], r.n_modes, lean.sink)
+                op = lean.operator.composed(sp.csr_matrix(V))
+                op_outputs = stream_part(op, lambda a, b: r.Phi[:, a:b], r.n_modes, lean.sink)
             Phi = None  # only the rows the consumers asked for leave the worker
         te = time.perf_counter()
         record = {"name": self.cls.name, "n_dofs": self.cls.n_dofs, "n_modes": r.n_modes,
                   "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
         if cert is not None:
             record["reuse"] = cert
-        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs)
+        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs, flex)
 
 
 @dataclass
@@ -227,6 +239,7 @@ class _ClassSolution:
     record: dict[str, Any]
     keep_shapes: np.ndarray | None = None
     op_outputs: dict[str, Any] | None = None
+    static_flexibility: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ stores the resultants of every *real* mode (the complex ones are ``S_real @ Z``)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -93,35 +94,53 @@ class ShellRecovery:
     def is_panel(self) -> np.ndarray:
         return self.point_panel >= 0
 
-    def resultants(self, q: np.ndarray, *, chunk: int = 64, dtype: Any = np.float64) -> np.ndarray:
-        """Resultants of reduced vectors ``q`` (n_red,) → (n_pts, 6) or (n_red, m) → (n_pts, 6, m)."""
+    @cached_property
+    def matrix(self) -> sp.csr_matrix:
+        """The whole recovery as one sparse matrix, (n_pts·6) × n_red, rows point-major: averaging ∘ element
+        operators ∘ gather ∘ T.  Why: one sparse product per block of vectors instead of the staged gather
+        and the batched 48 × 40 products (reference mesh: 7.2·10⁶ entries; 32 modes in 0.08–0.10 s
+        against 0.17 s staged, one core)."""
+        n_el, n_rows, n_cols = self.operator.shape
+        rows = np.broadcast_to(np.arange(n_el * n_rows).reshape(n_el, n_rows, 1), self.operator.shape)
+        cols = np.broadcast_to(self.el_local[:, None, :], self.operator.shape)
+        element = sp.csr_matrix((self.operator.ravel(), (rows.ravel(), cols.ravel())),
+                                shape=(n_el * n_rows, self.T_rows.shape[0]))
+        # element rows are (element, local point, component): averaging acts per component
+        average = sp.kron(self.averaging, sp.identity(N_COMP, format="csr"), format="csr")
+        return (average @ element @ self.T_rows).tocsr()
+
+    def resultants(self, q: np.ndarray, *, chunk: int = 64, dtype: Any = np.float64,
+                   matrix: sp.csr_matrix | None = None) -> np.ndarray:
+        """Resultants of reduced vectors ``q`` (n_red,) → (n_pts, 6) or (n_red, m) → (n_pts, 6, m).
+
+        ``matrix``: the recovery composed with a basis (``q`` its coordinates), default :attr:`matrix`."""
+        R = self.matrix if matrix is None else matrix
         q = np.asarray(q)
         single = q.ndim == 1
         Q = q[:, None] if single else q
         m = Q.shape[1]
         out_dtype = np.result_type(dtype, Q.dtype) if np.iscomplexobj(Q) else np.dtype(dtype)
         out = np.empty((self.n_points, N_COMP, m), dtype=out_dtype)
-        n_el = self.el_local.shape[0]
-        n_loc = self.operator.shape[1] // N_COMP
-        for s in range(0, m, chunk):
+        for s in range(0, m, chunk):  # float64 products, stored in ``dtype`` a chunk at a time
             blk = Q[:, s : s + chunk]
-            full = self.T_rows @ blk  # (n_used, mc)
-            ue = full[self.el_local]  # (n_el, 40, mc)
-            r = np.matmul(self.operator, ue)  # (n_el, n_loc*6, mc)
-            r = r.reshape(n_el * n_loc, N_COMP * blk.shape[1])
-            out[:, :, s : s + chunk] = (self.averaging @ r).reshape(self.n_points, N_COMP, blk.shape[1])
+            out[:, :, s : s + chunk] = (R @ blk).reshape(self.n_points, N_COMP, blk.shape[1])
         return out[:, :, 0] if single else out
 
     def modal_extras(self, dtype: Any = np.float32) -> ModeOperator:
         """The streamed hook for :func:`slabtrack.modal.modal_basis`: per-real-mode resultants
         (n_pts, 6, n_real), computed from column blocks of Φ as they are expanded (the full Φ is
-        never formed, :mod:`slabtrack.modal.stream`)."""
+        never formed, :mod:`slabtrack.modal.stream`).  Composed with a parity-class basis V_χ, the
+        matrix takes the class coordinates directly (R V_χ: no n_red × block product per block)."""
+        shapes = {"stress_resultants": (self.n_points, N_COMP)}
 
-        def apply(block: np.ndarray) -> dict[str, np.ndarray]:
-            return {"stress_resultants": self.resultants(block, dtype=dtype)}
+        def operator(R: sp.csr_matrix | None) -> ModeOperator:
+            def apply(block: np.ndarray) -> dict[str, np.ndarray]:
+                return {"stress_resultants": self.resultants(block, dtype=dtype, matrix=R)}
 
-        return ModeOperator(shapes={"stress_resultants": (self.n_points, N_COMP)}, dtype=np.dtype(dtype),
-                            apply=apply, block=32)
+            return ModeOperator(shapes=shapes, dtype=np.dtype(dtype), apply=apply, block=32,
+                                compose=lambda V: operator((self.matrix if R is None else R) @ V))
+
+        return operator(None)
 
 
 def _select_elements(shell: ShellZone, parts: tuple[str, ...]) -> np.ndarray:
