@@ -138,28 +138,9 @@ def symmetric_real_modes(
         # V_χ orthonormal and mutually orthogonal, Φ_χ M_χ-orthonormal (checked by each class solver)
         # ⇒ ΦᵀMΦ = I: the class checks stand for the whole basis, which is never formed.
         Phi = None
-        m = omega2.size
-        keep_shapes = np.empty((lean.keep.size, m))
-        parts: dict[str, list] = {name: [] for name in (lean.operator.shapes if lean.operator else {})}
-        for sol in solutions:
-            m_c = sol.omega2.size
-            rows = position[start : start + m_c]
-            start += m_c
-            keep_shapes[:, rows] = sol.keep_shapes
-            for name in parts:
-                parts[name].append((sol.op_outputs[name], rows))
-            outputs.append((sol.output, rows))
+        lean_meta = _assemble_lean(solutions, position, lean, outputs)
         solutions = []
-        final = {}
-        try:
-            for name, plist in parts.items():
-                target = None if lean.sink is None else lean.sink / f"{name}.npy"
-                final[name] = assemble(plist, lean.operator.shapes[name], m, lean.operator.dtype, target)
-        finally:
-            for plist in parts.values():
-                remove_parts(plist)
         orth_err = max((float(rec["meta"].get("orthonormality_error") or 0.0) for rec in records), default=0.0)
-        lean_meta = {"keep_shapes": keep_shapes, "outputs": final}
     first = records[0]["meta"] if records else {}
     meta: dict[str, Any] = {
         "method": first.get("method"),
@@ -178,6 +159,32 @@ def symmetric_real_modes(
         meta["static_flexibility"] = 0.5 * (flex + flex.T)
     real = RealModes(omega2[order], Phi, lam_max, int(sum(rec["sturm_count"] for rec in records)), meta=meta)
     return real, (outputs if after is not None else None)
+
+
+def _assemble_lean(solutions: list, position: np.ndarray, lean: LeanRequest, outputs: list) -> dict[str, Any]:
+    """The kept rows and the operator outputs of the classes in the global mode order (``position`` of each
+    class's modes, classes in order); appends (output, rows) per class to ``outputs``."""
+    m = position.size
+    keep_shapes = np.empty((lean.keep.size, m))
+    parts: dict[str, list] = {name: [] for name in (lean.operator.shapes if lean.operator else {})}
+    start = 0
+    for sol in solutions:
+        m_c = sol.omega2.size
+        rows = position[start : start + m_c]
+        start += m_c
+        keep_shapes[:, rows] = sol.keep_shapes
+        for name in parts:
+            parts[name].append((sol.op_outputs[name], rows))
+        outputs.append((sol.output, rows))
+    final = {}
+    try:
+        for name, plist in parts.items():
+            target = None if lean.sink is None else lean.sink / f"{name}.npy"
+            final[name] = assemble(plist, lean.operator.shapes[name], m, lean.operator.dtype, target)
+    finally:
+        for plist in parts.values():
+            remove_parts(plist)
+    return {"keep_shapes": keep_shapes, "outputs": final}
 
 
 @dataclass
