@@ -68,6 +68,12 @@ REDUCED_LANCZOS_TOL = 1e-11
 #: 19 300-DOF panel substructure (589 modes to 3 kHz) takes 17–18 s, each of its two 9 700-DOF halves 4.7–5.8 s;
 #: three parts per panel gain little more (class 34 → 32 s, the reduced solve 5 → 10 s).
 SUBSTRUCTURE_DOFS = 12_000
+#: Lanczos tolerance of the substructure modes (at least; the reduced solve keeps its own, tighter one).  Why:
+#: they only span the Ritz space, whose error (≈ 10⁻³ at fmax) is set by the substructure cutoff, and the
+#: Rayleigh–Ritz step makes each basis exactly M_ss-orthonormal anyway.  Measured at the reference mesh (class
+#: y+x+, two cuts per panel): 10⁻¹⁰ → 10⁻⁶ takes the substructures from 28.0 to 20.5 s and moves the class's
+#: frequencies by ≤ 1.5·10⁻¹⁰ (a panel substructure alone: eigenvalues 1.6·10⁻¹⁰, residuals ≤ 2.7·10⁻⁴).
+SUBSTRUCTURE_LANCZOS_TOL = 1e-6
 
 
 def interface_mask(pattern: sp.spmatrix, group: np.ndarray) -> np.ndarray:
@@ -175,6 +181,7 @@ def cms_modes(
     ``sturm_count`` refer to it.  ``sub_f_max_hz``: cutoff of the fixed-interface substructure modes
     (default 2 × ``f_check_hz``).  Completeness: at least ν(f_check) Ritz values must lie below
     f_check·(1 + ``check_tolerance``), else :class:`NumericalCheckError` (raise ``sub_f_max_hz``).
+    ``tol``: the Lanczos tolerance (of the substructures at least :data:`SUBSTRUCTURE_LANCZOS_TOL`).
     The reduced model (N = n_η + n_Γ DOFs) is solved dense for N ≤ ``dense_reduced_max``
     (:func:`slabtrack.modal.reduced.reduced_modes_dense`), else by spectrum slicing with
     Schur-complement shift factorisations (:func:`slabtrack.modal.reduced.reduced_modes_sliced`).
@@ -191,7 +198,7 @@ def cms_modes(
     lam_check = (2 * math.pi * f_check_hz) ** 2
     f_sub = 2.0 * f_check_hz if sub_f_max_hz is None else float(sub_f_max_hz)
     red, G = _craig_bampton(K, M, dof_x, cuts, f_sub, sub_dense_max=sub_dense_max,
-                            modes_per_slice=modes_per_slice, tol=tol, store=store)
+                            modes_per_slice=modes_per_slice, tol=max(tol, SUBSTRUCTURE_LANCZOS_TOL), store=store)
     comps, eta_off, N = red.comps, red.eta_off, red.shape[0]
     m_sub = np.diff(eta_off)
     t_sub = time.perf_counter() - t0

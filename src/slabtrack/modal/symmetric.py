@@ -99,20 +99,29 @@ def symmetric_real_modes(
     M = sp.csr_matrix(M)
     n = K.shape[0]
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
-    jobs = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out, flexibility_dofs) for cls in classes]
+    jobs: list[Any] = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out) for cls in classes]
     # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance); but the classes
     # even in x go before the odd ones: a pair that differs only in the x parity shares its CMS substructures
     # off the plane x = 0 (slabtrack.modal.cms.SubstructureStore), so the two must not run side by side
     xi = next((i for i, g in enumerate(generators) if g.name == "x"), None)
-    order_jobs = sorted(range(len(jobs)), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi],
-                                                         -jobs[k].cls.n_dofs))
-    solutions: list[_ClassSolution | None] = [None] * len(jobs)
+    n_cls = len(classes)
+    order_jobs = sorted(range(n_cls), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi], -jobs[k].cls.n_dofs))
+    if flexibility_dofs is not None:
+        # after the first classes: the worker that finishes first fills the wait of the other with these short
+        # jobs (≈ 3 s each at the reference mesh; the classes odd in y hold more modes and take longer)
+        jobs += [_FlexibilityJob(cls, K, flexibility_dofs) for cls in classes]
+        n_first = sum(1 for k in order_jobs if xi is not None and jobs[k].cls.parity[xi] > 0) or n_cls
+        order_jobs = order_jobs[:n_first] + list(range(n_cls, 2 * n_cls)) + order_jobs[n_first:]
+    solutions: list[_ClassSolution | None] = [None] * n_cls
+    flex = 0.0
     for k, sol in _run_jobs(jobs, order_jobs, workers):
+        if k >= n_cls:
+            flex = flex + sol
+            continue
         solutions[k] = sol
         if progress is not None:
             progress(sol.omega2.size)
     records = [sol.record for sol in solutions]
-    flexibilities = [sol.static_flexibility for sol in solutions]  # the solutions are freed below
     lam_max = min(sol.lambda_max for sol in solutions)
     omega2 = np.concatenate([sol.omega2 for sol in solutions])
     label = np.concatenate([np.full(sol.omega2.size, k, dtype=np.int64) for k, sol in enumerate(solutions)])
@@ -155,7 +164,6 @@ def symmetric_real_modes(
     if lean_meta is not None:
         meta["lean"] = lean_meta
     if flexibility_dofs is not None:
-        flex = sum(flexibilities)
         meta["static_flexibility"] = 0.5 * (flex + flex.T)
     real = RealModes(omega2[order], Phi, lam_max, int(sum(rec["sturm_count"] for rec in records)), meta=meta)
     return real, (outputs if after is not None else None)
@@ -198,7 +206,6 @@ class _ClassJob:
     lean: LeanRequest | None = None
     reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None
     seed_out: Callable[[str, np.ndarray], None] | None = None
-    flexibility_dofs: np.ndarray | None = None
 
     def run(self) -> _ClassSolution:
         ts = time.perf_counter()
@@ -206,9 +213,6 @@ class _ClassJob:
         Kc = (V.T @ self.K @ V).tocsr()
         Mc = (V.T @ self.M @ V).tocsr()
         Kc, Mc = 0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T)
-        flex = None  # first: its factorisation never coexists with the class modes (peak memory)
-        if self.flexibility_dofs is not None:
-            flex = class_static_flexibility(Kc, sp.csr_matrix(V)[self.flexibility_dofs])
         r, cert = (None, None) if self.reuse is None else self.reuse(Kc, Mc, self.cls.name)
         if r is None:  # no seed, or its certificate failed: the full class solve
             r = self.solve(Kc, Mc, self.cls.dof_x)
@@ -234,7 +238,7 @@ class _ClassJob:
                   "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
         if cert is not None:
             record["reuse"] = cert
-        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs, flex)
+        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs)
 
 
 @dataclass
@@ -246,7 +250,20 @@ class _ClassSolution:
     record: dict[str, Any]
     keep_shapes: np.ndarray | None = None
     op_outputs: dict[str, Any] | None = None
-    static_flexibility: np.ndarray | None = None
+
+
+@dataclass
+class _FlexibilityJob:
+    """One class's share of K⁻¹ at ``dofs`` (:func:`slabtrack.modal.complex.class_static_flexibility`)."""
+
+    cls: ParityClass
+    K: sp.csr_matrix
+    dofs: np.ndarray
+
+    def run(self) -> np.ndarray:
+        V = sp.csr_matrix(self.cls.basis)
+        Kc = (V.T @ self.K @ V).tocsr()
+        return class_static_flexibility(0.5 * (Kc + Kc.T), V[self.dofs])
 
 
 @dataclass(frozen=True)
@@ -274,17 +291,17 @@ def class_workers(requested: int | None, n_classes: int) -> int:
 
 
 #: The jobs of the running forked map (read by the children, which inherit it through fork).
-_FORKED_JOBS: list[_ClassJob] = []
+_FORKED_JOBS: list[Any] = []
 
 
-def _forked_job(k: int) -> tuple[int, _ClassSolution]:
+def _forked_job(k: int) -> tuple[int, Any]:
     # one thread per worker: MKL loaded after this point reads the variable, loaded libraries are set
     os.environ["MKL_NUM_THREADS"] = "1"
     with blas_threads(1):
         return k, _FORKED_JOBS[k].run()
 
 
-def _run_jobs(jobs: list[_ClassJob], order: list[int], workers: int) -> Iterator[tuple[int, _ClassSolution]]:
+def _run_jobs(jobs: list[Any], order: list[int], workers: int) -> Iterator[tuple[int, Any]]:
     if workers <= 1:
         for k in order:
             yield k, jobs[k].run()
