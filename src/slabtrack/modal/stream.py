@@ -9,8 +9,9 @@ so Φ is never assembled.
 
 Layout: the outputs of one solve ("part", e.g. a parity class) are written mode-major (one
 contiguous record per block of modes, so writing never holds more than a block); the final array
-(``*shape``, n_modes) is then assembled row block by row block in the global mode order.  On disk
-(``sink`` folder) the final arrays are plain ``.npy`` files opened memory-mapped; a consumer reads
+(``*shape``, n_modes) is then assembled row block by row block in the global mode order, by a compiled
+tiled transposition (NumPy's transposed fancy-indexed store took 6.9 s for the 3.3 GB of the reference
+mesh's resultants).  On disk (``sink`` folder) the final arrays are plain ``.npy`` files opened memory-mapped; a consumer reads
 the rows it needs with :func:`take_rows`, which maps the file only for the copy (the file pages
 then leave the process, so a long maxima pass does not accumulate the whole file in its RSS).
 """
@@ -25,6 +26,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from slabtrack.jit import HAVE_NUMBA, njit, prange
 
 #: Bytes of one block of outputs written or assembled at a time.
 BLOCK_BYTES = 1 << 27
@@ -108,19 +111,41 @@ def assemble(parts: list[tuple[np.ndarray | str, np.ndarray]], shape: tuple[int,
     tmp = Path(f"{target}.tmp-{os.getpid()}")
     with open(tmp, "wb") as fh:
         _write_npy_header(fh, (*shape, m), dtype)
+        blk = np.empty((step, m), dtype=dtype)
         for r0 in range(0, R, step):
             r1 = min(R, r0 + step)
-            blk = np.empty((r1 - r0, m), dtype=dtype)
+            out = blk[: r1 - r0]
             for data, pos in parts:
                 if isinstance(data, str):
-                    mm = np.load(data, mmap_mode="r")
-                    blk[:, pos] = mm[:, r0:r1].T
+                    mm = np.load(data, mmap_mode="r")  # mode-major (m_part, R)
+                    _scatter_transposed(out, mm[:, r0:r1], np.asarray(pos, dtype=np.int64))
                     del mm
                 else:
-                    blk[:, pos] = np.asarray(data).reshape(R, -1)[r0:r1]
-            blk.tofile(fh)
+                    out[:, pos] = np.asarray(data).reshape(R, -1)[r0:r1]
+            out.tofile(fh)
     os.replace(tmp, target)
     return np.load(target, mmap_mode="r")
+
+
+def _scatter_transposed(dst: np.ndarray, src: np.ndarray, cols: np.ndarray) -> None:
+    """``dst[:, cols] = src.T`` (``src`` a mode-major slab of a part)."""
+    if HAVE_NUMBA and dst.dtype == src.dtype:
+        _scatter_transposed_kernel(dst, src, cols)
+    else:
+        dst[:, cols] = src.T
+
+
+@njit(cache=True, parallel=True)
+def _scatter_transposed_kernel(dst, src, cols):  # pragma: no cover - compiled
+    # tiles of 64 rows: a tile of dst (64 × m) stays in cache while every mode's 64 values are read
+    n_rows, n_src = dst.shape[0], src.shape[0]
+    for tile in prange((n_rows + 63) // 64):
+        i0 = tile * 64
+        i1 = min(n_rows, i0 + 64)
+        for j in range(n_src):
+            c = cols[j]
+            for i in range(i0, i1):
+                dst[i, c] = src[j, i]
 
 
 def take_rows(a: np.ndarray, rows: np.ndarray | slice) -> np.ndarray:

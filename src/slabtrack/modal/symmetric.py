@@ -107,11 +107,10 @@ def symmetric_real_modes(
     n_cls = len(classes)
     order_jobs = sorted(range(n_cls), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi], -jobs[k].cls.n_dofs))
     if flexibility_dofs is not None:
-        # after the first classes: the worker that finishes first fills the wait of the other with these short
-        # jobs (≈ 3 s each at the reference mesh; the classes odd in y hold more modes and take longer)
+        # last: the worker that finishes its classes first fills the other's tail with these short jobs (≈ 4 s
+        # each at the reference mesh, where the classes odd in y hold more modes and take ≈ 10 s longer)
         jobs += [_FlexibilityJob(cls, K, flexibility_dofs) for cls in classes]
-        n_first = sum(1 for k in order_jobs if xi is not None and jobs[k].cls.parity[xi] > 0) or n_cls
-        order_jobs = order_jobs[:n_first] + list(range(n_cls, 2 * n_cls)) + order_jobs[n_first:]
+        order_jobs += list(range(n_cls, 2 * n_cls))
     solutions: list[_ClassSolution | None] = [None] * n_cls
     flex = 0.0
     for k, sol in _run_jobs(jobs, order_jobs, workers):
