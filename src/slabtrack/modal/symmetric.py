@@ -260,9 +260,8 @@ class _FlexibilityJob:
     dofs: np.ndarray
 
     def run(self) -> np.ndarray:
-        V = sp.csr_matrix(self.cls.basis)
-        Kc = (V.T @ self.K @ V).tocsr()
-        return class_static_flexibility(0.5 * (Kc + Kc.T), V[self.dofs])
+        V = sp.csr_matrix(self.cls.basis)  # K_χ as static_flexibility forms it (same factorisation, same values)
+        return class_static_flexibility(V.T @ self.K @ V, V[self.dofs])
 
 
 @dataclass(frozen=True)
