@@ -199,7 +199,7 @@ def test_sliced_cms_modes_keep_the_mirror_symmetry_split(track, cms_by_factor):
 @pytest.fixture(scope="module")
 def reduced(track):
     _, m = track
-    red, _ = _craig_bampton(sp.csr_matrix(m.K), sp.csr_matrix(m.M), m.dof_x, track_cuts(m.parts),
+    red, _, _ = _craig_bampton(sp.csr_matrix(m.K), sp.csr_matrix(m.M), m.dof_x, track_cuts(m.parts),
                             2.0 * F_CHECK, sub_dense_max=4000, modes_per_slice=300, tol=1e-10)
     Kr, Mr = red.dense()
     return red, Kr, Mr, la.eigh(Kr, Mr, eigvals_only=True)
@@ -278,7 +278,7 @@ def test_blocked_expansion_equals_whole_width_formula(track):
         return _craig_bampton(K, M, m.dof_x, track_cuts(m.parts), 2.0 * F_CHECK,
                               sub_dense_max=4000, modes_per_slice=300, tol=1e-10)
 
-    red, G = reduced_model()
+    red, G, _ = reduced_model()
     X = np.random.default_rng(3).standard_normal((red.shape[0], 37))
     ref = np.zeros((K.shape[0], X.shape[1]))
     ref[G] = X[red.n_eta:]
@@ -287,3 +287,25 @@ def test_blocked_expansion_equals_whole_width_formula(track):
     blocked = _expand(K.shape[0], G, red, X, block_bytes=8 * 50 * 5)  # ~5 columns per block
     np.testing.assert_allclose(blocked, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
     assert all(c.Phi is None and c.Psi is None for c in red.comps)  # bases released as it goes
+
+
+def test_static_flexibility_from_the_partition_is_k_inverse(track):
+    """K⁻¹ at chosen DOFs from the substructure factorisations and the condensed interface stiffness
+    (block elimination: diag(K_II⁻¹, 0) + [Ψ; I] S⁻¹ [Ψ; I]ᵀ) equals LAPACK's inverse of the whole K, for DOFs
+    inside substructures, on the interface and in repeated (translated) substructures."""
+    from slabtrack.modal.solve import rail_dofs
+
+    _, m = track
+    K = sp.csr_matrix(m.K)
+    cuts = track_cuts(m.parts, 2)
+    group = np.searchsorted(np.sort(cuts), m.dof_x + 1e-9 * max(1.0, float(np.ptp(m.dof_x))), side="left")
+    iface = interface_mask((abs(K) + abs(sp.csr_matrix(m.M))).tocsr(), group)
+    rng = np.random.default_rng(4)
+    dofs = np.unique(np.concatenate([rail_dofs(m), rng.choice(np.flatnonzero(iface), 12, replace=False),
+                                     rng.choice(m.n_dofs, 40, replace=False)]))
+    r = cms_modes(m.K, m.M, m.dof_x, cuts, 1.5 * F_CHECK, F_CHECK, sub_f_max_hz=2 * F_CHECK,
+                  flexibility_dofs=dofs)
+    assert r.meta["n_substructures"] > r.meta["n_computed_substructures"]  # translated copies are covered
+    F = r.meta.pop("static_flexibility")
+    want = la.inv(K.toarray())[np.ix_(dofs, dofs)]
+    np.testing.assert_allclose(F, want, rtol=0, atol=1e-9 * np.abs(want).max())

@@ -397,15 +397,16 @@ def test_static_flexibility_by_parity_class_equals_the_whole_model_solve(track, 
     assert np.array_equal(by_class, by_class.T)
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_class_workers_sum_the_static_flexibility_of_the_basis(track, workers):
-    """The residual flexibility of a symmetric basis, whose K⁻¹ part the class workers compute next to their
-    modes, equals the one factorisation of the whole K minus the kept modes' part (forked workers or not)."""
+@pytest.mark.parametrize(("method", "workers"), [("sparse", 1), ("sparse", 2), ("cms", 2)])
+def test_class_workers_sum_the_static_flexibility_of_the_basis(track, method, workers):
+    """The residual flexibility of a symmetric basis, whose K⁻¹ part the workers compute (jobs of their own,
+    or inside each CMS class solve from its partition), equals the one factorisation of the whole K minus the
+    kept modes' part (forked workers or not)."""
     from slabtrack.modal.complex import static_flexibility, static_modal_flexibility
     from slabtrack.modal.solve import rail_dofs
 
     cfg, m = track
-    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": "sparse", "workers": workers}}).modal
+    mc = cfg.updated({"modal": {"fmax": F_CHECK, "method": method, "workers": workers}}).modal
     assert mc.static_correction
     b = modal_basis(m, mc, cache=False)
     assert b.meta["symmetry"] is not None and "static_flexibility" not in b.meta

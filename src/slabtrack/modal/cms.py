@@ -173,6 +173,7 @@ def cms_modes(
     progress: Callable[[int], None] | None = None,
     progress_total: Callable[[int], None] | None = None,
     store: SubstructureStore | None = None,
+    flexibility_dofs: np.ndarray | None = None,
 ) -> RealModes:
     """Ritz approximations of all modes with f ≤ ``f_max_hz`` by Craig–Bampton CMS (module doc).
 
@@ -185,7 +186,10 @@ def cms_modes(
     The reduced model (N = n_η + n_Γ DOFs) is solved dense for N ≤ ``dense_reduced_max``
     (:func:`slabtrack.modal.reduced.reduced_modes_dense`), else by spectrum slicing with
     Schur-complement shift factorisations (:func:`slabtrack.modal.reduced.reduced_modes_sliced`).
-    ``store``: fixed-interface modes shared with other solves of the same basis (:class:`SubstructureStore`)."""
+    ``store``: fixed-interface modes shared with other solves of the same basis (:class:`SubstructureStore`).
+    ``flexibility_dofs``: also K⁻¹ at these DOFs, exactly, from the substructure factorisations the constraint
+    modes need (:func:`_static_flexibility`), as ``meta["static_flexibility"]`` (an array: pop it before the
+    meta is stored)."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
@@ -197,8 +201,12 @@ def cms_modes(
     lam_max = (2 * math.pi * f_max_hz) ** 2
     lam_check = (2 * math.pi * f_check_hz) ** 2
     f_sub = 2.0 * f_check_hz if sub_f_max_hz is None else float(sub_f_max_hz)
-    red, G = _craig_bampton(K, M, dof_x, cuts, f_sub, sub_dense_max=sub_dense_max,
-                            modes_per_slice=modes_per_slice, tol=max(tol, SUBSTRUCTURE_LANCZOS_TOL), store=store)
+    flex_dofs = None if flexibility_dofs is None else np.asarray(flexibility_dofs, dtype=np.int64)
+    red, G, pieces = _craig_bampton(K, M, dof_x, cuts, f_sub, sub_dense_max=sub_dense_max,
+                                    modes_per_slice=modes_per_slice, tol=max(tol, SUBSTRUCTURE_LANCZOS_TOL),
+                                    store=store, flex_dofs=flex_dofs)
+    flexibility = None if flex_dofs is None else _static_flexibility(flex_dofs, G, pieces, red.Kgg)
+    del pieces
     comps, eta_off, N = red.comps, red.eta_off, red.shape[0]
     m_sub = np.diff(eta_off)
     t_sub = time.perf_counter() - t0
@@ -218,25 +226,8 @@ def cms_modes(
     red.Kgg = red.Mgg = None  # the expansion below needs the substructure bases only
     t_red = time.perf_counter() - t0 - t_sub
 
-    # ---- completeness at f_check: Sturm count of the full model.  Factorised before the expansion so
-    # that the factor (≈ 1–2 GB at the reference mesh) never coexists with the full Φ (peak memory).
-    ts = time.perf_counter()
-    fac = ShiftFactor(K, M, lam_check)
-    nu_check = fac.nu
-    fac.free()
-    del fac
-    t_sturm = time.perf_counter() - ts
-    # Ritz values are upper bounds (k-th Ritz value ≥ k-th eigenvalue), so "no missed mode" means:
-    # at least ν(f_check) Ritz values lie below f_check·(1 + check_tolerance).
-    n_check = int(np.count_nonzero(omega2 < lam_check * (1.0 + check_tolerance) ** 2))
-    n_strict = int(np.count_nonzero(omega2 < lam_check))
-    if n_check < nu_check:
-        raise NumericalCheckError(
-            "Sturm count",
-            f"CMS found {n_check} modes below {f_check_hz * (1 + check_tolerance):.6g} Hz but the inertia of "
-            f"the full K − λM counts {nu_check} below {f_check_hz:.6g} Hz; raise modal.cms_mode_factor "
-            f"(substructure modes now up to {f_sub:.6g} Hz)",
-        )
+    # ---- completeness at f_check, before the expansion (module doc, Checks; peak memory)
+    nu_check, n_strict, t_sturm = _check_complete(K, M, omega2, lam_check, f_check_hz, f_sub, check_tolerance)
 
     # ---- expansion Φ = T X
     ts = time.perf_counter()
@@ -270,15 +261,43 @@ def cms_modes(
         "time_sturm_s": t_sturm,
         "reduced_slices": red_slices,
     }
+    if flexibility is not None:
+        meta["static_flexibility"] = flexibility
     return RealModes(omega2, Phi, lam_check, nu_check, meta=meta)
+
+
+def _check_complete(K: sp.csr_matrix, M: sp.csr_matrix, omega2: np.ndarray, lam_check: float, f_check_hz: float,
+                    f_sub: float, check_tolerance: float) -> tuple[int, int, float]:
+    """The Sturm count ν of the full K − λM at f_check against the Ritz values: (ν, Ritz values strictly
+    below, seconds).  Factorised before the expansion so that the factor (≈ 1–2 GB at the reference mesh)
+    never coexists with the full Φ (peak memory)."""
+    ts = time.perf_counter()
+    fac = ShiftFactor(K, M, lam_check)
+    nu_check = fac.nu
+    fac.free()
+    del fac
+    t_sturm = time.perf_counter() - ts
+    # Ritz values are upper bounds (k-th Ritz value ≥ k-th eigenvalue), so "no missed mode" means:
+    # at least ν(f_check) Ritz values lie below f_check·(1 + check_tolerance).
+    n_check = int(np.count_nonzero(omega2 < lam_check * (1.0 + check_tolerance) ** 2))
+    if n_check < nu_check:
+        raise NumericalCheckError(
+            "Sturm count",
+            f"CMS found {n_check} modes below {f_check_hz * (1 + check_tolerance):.6g} Hz but the inertia of "
+            f"the full K − λM counts {nu_check} below {f_check_hz:.6g} Hz; raise modal.cms_mode_factor "
+            f"(substructure modes now up to {f_sub:.6g} Hz)",
+        )
+    return nu_check, int(np.count_nonzero(omega2 < lam_check)), t_sturm
 
 
 def _craig_bampton(
     K: sp.csr_matrix, M: sp.csr_matrix, dof_x: np.ndarray, cuts: np.ndarray, f_sub: float, *,
     sub_dense_max: int, modes_per_slice: int, tol: float, store: SubstructureStore | None = None,
-) -> tuple[ReducedModel, np.ndarray]:
+    flex_dofs: np.ndarray | None = None,
+) -> tuple[ReducedModel, np.ndarray, list]:
     """Steps 1–3 of the module doc: partition, substructure modes (Craig & Bampton 1968), reduced
-    model.  Returns the reduced model and the interface DOFs Γ (full numbering)."""
+    model.  Returns the reduced model, the interface DOFs Γ (full numbering) and, for ``flex_dofs``, the
+    substructure pieces of K⁻¹ there (:func:`_flexibility_piece`)."""
     cuts = np.sort(np.asarray(cuts, dtype=float))
     # Nodes exactly on a cut belong to the group to its right (one side for every part of the mesh).
     group = np.searchsorted(cuts, dof_x + 1e-9 * max(1.0, float(np.ptp(dof_x))), side="left")
@@ -289,6 +308,7 @@ def _craig_bampton(
     K_cols_G = K[:, G].tocsr()
     M_cols_G = M[:, G].tocsr()
     comps: list[Component] = []
+    pieces: list = []
     keys: list[tuple[sp.spmatrix, ...]] = []
     for g in np.unique(group):
         ts = time.perf_counter()
@@ -310,6 +330,10 @@ def _craig_bampton(
             c = comps[src]
             comps.append(Component(interior, gamma, c.mu, c.Phi, c.Psi, c.K_hat, c.M_hat, c.M_eta_gamma,
                                     reused_from=src, time_s=time.perf_counter() - ts))
+            if flex_dofs is not None and np.isin(interior, flex_dofs).any():  # its own rows: factorise again
+                fac = ShiftFactor(Kss, Mss, 0.0)
+                pieces.append(_flexibility_piece(fac, interior, c.Psi, gamma, flex_dofs))
+                fac.free()
             continue
         # The loose check here is a sanity check only: the Rayleigh–Ritz step below makes the
         # substructure basis exactly M_ss-orthonormal, which the reduced model assumes (M_ηη = I).
@@ -327,6 +351,8 @@ def _craig_bampton(
         Psi = -np.asarray(fac.solve(np.asarray(KsG.toarray())))
         if Psi.ndim == 1:
             Psi = Psi[:, None]
+        if flex_dofs is not None:
+            pieces.append(_flexibility_piece(fac, interior, Psi, gamma, flex_dofs))
         fac.free()
         MPsi = Mss @ Psi
         K_hat = np.asarray(KsG.T @ Psi)  # K_Γs Ψ (plus K_ΓΓ later)
@@ -352,7 +378,41 @@ def _craig_bampton(
     Kgg = 0.5 * (Kgg + Kgg.T)
     Mgg = 0.5 * (Mgg + Mgg.T)
     mu = np.concatenate([c.mu for c in comps])
-    return ReducedModel(mu, comps, eta_off, Kgg, Mgg), G
+    return ReducedModel(mu, comps, eta_off, Kgg, Mgg), G, [p for p in pieces if p is not None]
+
+
+def _flexibility_piece(fac: ShiftFactor, interior: np.ndarray, Psi: np.ndarray, gamma: np.ndarray,
+                       flex_dofs: np.ndarray) -> tuple | None:
+    """A substructure's part of K⁻¹ at the ``flex_dofs`` inside it: (those DOFs, K_ss⁻¹ there, their rows
+    of Ψ_s, the Γ positions of Ψ_s's columns); None if it holds none."""
+    loc = np.flatnonzero(np.isin(interior, flex_dofs))  # interior is ascending
+    if loc.size == 0:
+        return None
+    unit = np.zeros((interior.size, loc.size))
+    unit[loc, np.arange(loc.size)] = 1.0
+    Y = np.asarray(fac.solve(unit)).reshape(interior.size, loc.size)[loc]
+    return interior[loc], 0.5 * (Y + Y.T), Psi[loc], gamma
+
+
+def _static_flexibility(flex_dofs: np.ndarray, G: np.ndarray, pieces: list, S: np.ndarray) -> np.ndarray:
+    """K⁻¹ at ``flex_dofs`` (ascending) from the Craig–Bampton partition, exactly: with the interior I, the
+    interface Γ and Ψ = −K_II⁻¹K_IΓ, K⁻¹ = diag(K_II⁻¹, 0) + [Ψ; I] S⁻¹ [Ψ; I]ᵀ, S = K_ΓΓ + K_ΓI Ψ the
+    condensed interface stiffness (``S`` = K̂_ΓΓ of the reduced model) — block elimination of the interior,
+    whose K_II is block diagonal over the substructures.  Why: the substructure factorisations exist for
+    Ψ anyway, so the static correction's K⁻¹ at the rail DOFs costs a few solves instead of a
+    factorisation of the whole (class) model."""
+    n_f = flex_dofs.size
+    F = np.zeros((n_f, n_f))
+    P = np.zeros((n_f, G.size))  # rows of [Ψ; I] at the DOFs
+    for rows, Y, Psi_rows, gamma in pieces:
+        ix = np.searchsorted(flex_dofs, rows)
+        F[np.ix_(ix, ix)] += Y
+        P[np.ix_(ix, gamma)] = Psi_rows
+    on_gamma = np.isin(flex_dofs, G)
+    P[np.flatnonzero(on_gamma), np.searchsorted(G, flex_dofs[on_gamma])] = 1.0
+    W = la.solve_triangular(la.cholesky(S, lower=True), P.T, lower=True)  # L⁻¹ Pᵀ, S = L Lᵀ
+    F += W.T @ W
+    return 0.5 * (F + F.T)
 
 
 def _expand(n: int, G: np.ndarray, red: ReducedModel, X: np.ndarray, block_bytes: int = 1 << 27) -> np.ndarray:

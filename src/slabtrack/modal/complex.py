@@ -334,23 +334,33 @@ def _static_flexibility_by_class(K: sp.spmatrix, dofs: np.ndarray, classes: list
     return 0.5 * (out + out.T)
 
 
-def class_static_flexibility(Kc: sp.spmatrix, V_at_dofs: sp.spmatrix, block: int = 256) -> np.ndarray:
+def class_static_flexibility(Kc: sp.spmatrix | None, V_at_dofs: sp.spmatrix, block: int = 256,
+                             inverse: np.ndarray | None = None) -> np.ndarray:
     """One parity class's share of K⁻¹ at some DOFs, V_χ[dofs] K_χ⁻¹ V_χ[dofs]ᵀ (``Kc`` = V_χᵀ K V_χ,
-    ``V_at_dofs`` = V_χ[dofs]): solved only for the class vectors of the orbits of the DOFs.  The sum over
-    the classes is K⁻¹ at the DOFs (:func:`static_flexibility`); a class worker computes its share next to
-    its modes (:func:`slabtrack.modal.symmetric.symmetric_real_modes`)."""
+    ``V_at_dofs`` = V_χ[dofs]): solved only for the class vectors of the orbits of the DOFs
+    (:func:`flexibility_columns`), or taken from ``inverse`` = K_χ⁻¹ at those vectors when already known
+    (e.g. from the CMS partition, :func:`slabtrack.modal.cms.cms_modes`).  The sum over the classes is K⁻¹
+    at the DOFs (:func:`static_flexibility`)."""
     from slabtrack.modal.factor import ShiftFactor
 
+    cols, Vc = flexibility_columns(V_at_dofs)
+    if cols.size == 0:
+        return np.zeros((Vc.shape[0], Vc.shape[0]))
+    Y = inverse
+    if Y is None:
+        Kc = sp.csc_matrix(Kc)
+        fac = ShiftFactor(Kc, sp.csc_matrix(Kc.shape), 0.0)
+        Y = _unit_solves(fac, Kc.shape[0], cols, block)
+        fac.free()
+    return Vc @ (0.5 * (Y + Y.T)) @ Vc.T
+
+
+def flexibility_columns(V_at_dofs: sp.spmatrix) -> tuple[np.ndarray, np.ndarray]:
+    """The class vectors of the orbits of some DOFs (``V_at_dofs`` = V_χ[dofs]): their indices, ascending,
+    and V_χ[dofs] restricted to them (dense)."""
     Vr = sp.csc_matrix(V_at_dofs)  # (|dofs|, n_χ)
     cols = np.flatnonzero(np.diff(Vr.indptr))
-    if cols.size == 0:
-        return np.zeros((Vr.shape[0], Vr.shape[0]))
-    Kc = sp.csc_matrix(Kc)
-    fac = ShiftFactor(Kc, sp.csc_matrix(Kc.shape), 0.0)
-    Y = _unit_solves(fac, Kc.shape[0], cols, block)
-    fac.free()
-    Vc = Vr[:, cols].toarray()
-    return Vc @ (0.5 * (Y + Y.T)) @ Vc.T
+    return cols, Vr[:, cols].toarray()
 
 
 def residual_flexibility(

@@ -224,12 +224,14 @@ def _real_solver(
     (:func:`slabtrack.modal.cms.cms_modes`, sharing substructure modes through ``store``) or exact ones
     (:func:`slabtrack.modal.real.real_modes`) up to ``f_real``."""
 
-    def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None) -> RealModes:
+    def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None,
+              flexibility_dofs: np.ndarray | None = None) -> RealModes:
         if method == "cms":
             return cms_modes(
                 K, M, dof_x, track_cuts(model.parts, cuts), f_real, cfg.fmax,
                 sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
                 tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total, store=store,
+                flexibility_dofs=flexibility_dofs,
             )
         return real_modes(
             K, M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
@@ -237,6 +239,7 @@ def _real_solver(
             progress_total=progress_total,
         )
 
+    solve.provides_flexibility = method == "cms"  # type: ignore[attr-defined]  (K⁻¹ at flexibility_dofs)
     return solve
 
 

@@ -28,7 +28,7 @@ import scipy.sparse as sp
 from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of, parity_classes
 from slabtrack.jit import HAVE_NUMBA, njit, prange
 from slabtrack.modal.blas import blas_threads
-from slabtrack.modal.complex import class_static_flexibility, project_damping
+from slabtrack.modal.complex import class_static_flexibility, flexibility_columns, project_damping
 from slabtrack.modal.real import RealModes, check_m_orthonormal
 from slabtrack.modal.stream import ModeOperator, assemble, remove_parts, stream_part
 
@@ -99,14 +99,18 @@ def symmetric_real_modes(
     M = sp.csr_matrix(M)
     n = K.shape[0]
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
-    jobs: list[Any] = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out) for cls in classes]
+    # a solver that gives K_χ⁻¹ at given DOFs (CMS: from its substructure factorisations) computes the static
+    # flexibility in the class jobs; otherwise short jobs of their own do
+    in_class = flexibility_dofs is not None and getattr(solve, "provides_flexibility", False)
+    jobs: list[Any] = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out,
+                                 flexibility_dofs if in_class else None) for cls in classes]
     # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance); but the classes
     # even in x go before the odd ones: a pair that differs only in the x parity shares its CMS substructures
     # off the plane x = 0 (slabtrack.modal.cms.SubstructureStore), so the two must not run side by side
     xi = next((i for i, g in enumerate(generators) if g.name == "x"), None)
     n_cls = len(classes)
     order_jobs = sorted(range(n_cls), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi], -jobs[k].cls.n_dofs))
-    if flexibility_dofs is not None:
+    if flexibility_dofs is not None and not in_class:
         # last: the worker that finishes its classes first fills the other's tail with these short jobs (≈ 4 s
         # each at the reference mesh, where the classes odd in y hold more modes and take ≈ 10 s longer)
         jobs += [_FlexibilityJob(cls, K, flexibility_dofs) for cls in classes]
@@ -118,6 +122,8 @@ def symmetric_real_modes(
             flex = flex + sol
             continue
         solutions[k] = sol
+        if sol.static_flexibility is not None:
+            flex = flex + sol.static_flexibility
         if progress is not None:
             progress(sol.omega2.size)
     records = [sol.record for sol in solutions]
@@ -205,6 +211,7 @@ class _ClassJob:
     lean: LeanRequest | None = None
     reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None
     seed_out: Callable[[str, np.ndarray], None] | None = None
+    flexibility_dofs: np.ndarray | None = None  # the solver gives K_χ⁻¹ there (``provides_flexibility``)
 
     def run(self) -> _ClassSolution:
         ts = time.perf_counter()
@@ -212,9 +219,17 @@ class _ClassJob:
         Kc = (V.T @ self.K @ V).tocsr()
         Mc = (V.T @ self.M @ V).tocsr()
         Kc, Mc = 0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T)
+        V_at = None if self.flexibility_dofs is None else sp.csr_matrix(V)[self.flexibility_dofs]
         r, cert = (None, None) if self.reuse is None else self.reuse(Kc, Mc, self.cls.name)
         if r is None:  # no seed, or its certificate failed: the full class solve
-            r = self.solve(Kc, Mc, self.cls.dof_x)
+            if V_at is None:
+                r = self.solve(Kc, Mc, self.cls.dof_x)
+            else:
+                r = self.solve(Kc, Mc, self.cls.dof_x, flexibility_dofs=flexibility_columns(V_at)[0])
+        flex = None
+        if V_at is not None:  # a reused basis brings none: then it is solved here
+            inverse = r.meta.pop("static_flexibility", None)
+            flex = class_static_flexibility(None if inverse is not None else V.T @ self.K @ V, V_at, inverse=inverse)
         if self.seed_out is not None:
             self.seed_out(self.cls.name, r.Phi)
         projected = None
@@ -237,7 +252,7 @@ class _ClassJob:
                   "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
         if cert is not None:
             record["reuse"] = cert
-        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs)
+        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs, flex)
 
 
 @dataclass
@@ -249,6 +264,7 @@ class _ClassSolution:
     record: dict[str, Any]
     keep_shapes: np.ndarray | None = None
     op_outputs: dict[str, Any] | None = None
+    static_flexibility: np.ndarray | None = None
 
 
 @dataclass
