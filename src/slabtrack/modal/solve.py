@@ -190,10 +190,10 @@ def modal_basis(
     res = res_dofs = None
     if cfg.static_correction:
         res_dofs = rail_dofs(model)
-        # K⁻¹ by parity class where the solve used them (4 factorisations of n/4: ≈ 2.5× faster)
+        # K⁻¹ at the rail DOFs: summed from the class workers of a symmetric solve, else one factorisation
         classes = parity_classes(symmetry, dof_x) if symmetry else None
         res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight, classes,
-                                   static=real.meta.pop("static_flexibility", None))  # from the class workers
+                                   static=real.meta.pop("static_flexibility", None))
     meta = _basis_meta(model, cfg, method, bool(symmetry), real, cm, f_real, (t_real, t_complex, t0), key,
                        bool(streamed and symmetry), seeding)
     basis = ModalBasis(

@@ -90,10 +90,10 @@ def symmetric_real_modes(
     makes the (n, m) array (e.g. a memory-mapped file) the full Φ is scattered into.
     ``reuse(K_χ, M_χ, name)`` → (modes or None, certificate): a class basis from a neighbour's seed
     (:mod:`slabtrack.modal.reuse`), the class solved afresh when it returns None; ``seed_out(name,
-    Φ_χ)`` stores each class basis as a seed for later designs.  ``flexibility_dofs``: each class worker also
-    computes its share of K⁻¹ at these DOFs (:func:`slabtrack.modal.complex.class_static_flexibility`, one
-    factorisation of K_χ before its modes, so that it runs side by side with the other classes); their sum
-    is ``meta["static_flexibility"]``."""
+    Φ_χ)`` stores each class basis as a seed for later designs.  ``flexibility_dofs``: the workers also compute
+    each class's share of K⁻¹ at these DOFs (:func:`slabtrack.modal.complex.class_static_flexibility`): inside
+    the class solve when ``solve.provides_flexibility`` (CMS, from its partition), else as one short job per
+    class after the classes; their sum is ``meta["static_flexibility"]``."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
