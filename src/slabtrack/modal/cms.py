@@ -74,6 +74,10 @@ SUBSTRUCTURE_DOFS = 12_000
 #: y+x+, two cuts per panel): 10⁻¹⁰ → 10⁻⁶ takes the substructures from 28.0 to 20.5 s and moves the class's
 #: frequencies by ≤ 1.5·10⁻¹⁰ (a panel substructure alone: eigenvalues 1.6·10⁻¹⁰, residuals ≤ 2.7·10⁻⁴).
 SUBSTRUCTURE_LANCZOS_TOL = 1e-6
+#: Substructures up to this many DOFs are solved dense (LAPACK), larger ones by spectrum slicing.  Measured (one
+#: core, modes to 3 kHz, 0.22 m class y+x+): 1 276 DOFs 0.50 s dense / 0.55 s sliced, 2 522 DOFs 3.45 / 1.31 s,
+#: 4 965 DOFs 31.4 / 4.5 s (dense ∝ n³).
+SUBSTRUCTURE_DENSE_MAX = 1500
 
 
 def interface_mask(pattern: sp.spmatrix, group: np.ndarray) -> np.ndarray:
@@ -166,7 +170,7 @@ def cms_modes(
     sub_f_max_hz: float | None = None,
     check_tolerance: float = 0.01,
     dense_reduced_max: int = DENSE_REDUCED_MAX,
-    sub_dense_max: int = 4000,
+    sub_dense_max: int = SUBSTRUCTURE_DENSE_MAX,
     modes_per_slice: int = 300,
     tol: float = 1e-10,
     residual_sample: int = 48,
