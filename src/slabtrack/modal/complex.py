@@ -327,11 +327,14 @@ def _unit_solves(fac, n: int, dofs: np.ndarray, block: int) -> np.ndarray:
 
 def _static_flexibility_by_class(K: sp.spmatrix, dofs: np.ndarray, classes: list, block: int) -> np.ndarray:
     K = sp.csr_matrix(K)
-    out = np.zeros((dofs.size, dofs.size))
-    for cls in classes:
-        V = sp.csr_matrix(cls.basis)
-        out += class_static_flexibility(V.T @ K @ V, V[dofs], block)
+    out = sum(class_share_of_flexibility(K, cls.basis, dofs, block) for cls in classes)
     return 0.5 * (out + out.T)
+
+
+def class_share_of_flexibility(K: sp.spmatrix, basis: sp.spmatrix, dofs: np.ndarray, block: int = 256) -> np.ndarray:
+    """:func:`class_static_flexibility` of the class with parity basis ``basis``, K_χ = V_χᵀ K V_χ formed here."""
+    V = sp.csr_matrix(basis)
+    return class_static_flexibility(V.T @ K @ V, V[dofs], block)
 
 
 def class_static_flexibility(Kc: sp.spmatrix | None, V_at_dofs: sp.spmatrix, block: int = 256,

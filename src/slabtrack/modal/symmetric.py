@@ -28,7 +28,12 @@ import scipy.sparse as sp
 from slabtrack.fe.symmetry import ParityClass, SignedPermutation, is_symmetry_of, parity_classes
 from slabtrack.jit import HAVE_NUMBA, njit, prange
 from slabtrack.modal.blas import blas_threads
-from slabtrack.modal.complex import class_static_flexibility, flexibility_columns, project_damping
+from slabtrack.modal.complex import (
+    class_share_of_flexibility,
+    class_static_flexibility,
+    flexibility_columns,
+    project_damping,
+)
 from slabtrack.modal.real import RealModes, check_m_orthonormal
 from slabtrack.modal.stream import ModeOperator, assemble, remove_parts, stream_part
 
@@ -229,7 +234,8 @@ class _ClassJob:
         flex = None
         if V_at is not None:  # a reused basis brings none: then it is solved here
             inverse = r.meta.pop("static_flexibility", None)
-            flex = class_static_flexibility(None if inverse is not None else V.T @ self.K @ V, V_at, inverse=inverse)
+            flex = (class_share_of_flexibility(self.K, V, self.flexibility_dofs) if inverse is None
+                    else class_static_flexibility(None, V_at, inverse=inverse))
         if self.seed_out is not None:
             self.seed_out(self.cls.name, r.Phi)
         projected = None
@@ -276,8 +282,7 @@ class _FlexibilityJob:
     dofs: np.ndarray
 
     def run(self) -> np.ndarray:
-        V = sp.csr_matrix(self.cls.basis)  # K_χ as static_flexibility forms it (same factorisation, same values)
-        return class_static_flexibility(V.T @ self.K @ V, V[self.dofs])
+        return class_share_of_flexibility(self.K, self.cls.basis, self.dofs)  # as static_flexibility forms it
 
 
 @dataclass(frozen=True)

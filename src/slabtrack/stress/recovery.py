@@ -100,7 +100,7 @@ class ShellRecovery:
         operators ∘ gather ∘ T.  Why: one sparse product per block of vectors instead of the staged gather
         and the batched 48 × 40 products (reference mesh: 7.2·10⁶ entries; 32 modes in 0.08–0.10 s
         against 0.17 s staged, one core)."""
-        n_el, n_rows, n_cols = self.operator.shape
+        n_el, n_rows, _ = self.operator.shape
         rows = np.broadcast_to(np.arange(n_el * n_rows).reshape(n_el, n_rows, 1), self.operator.shape)
         cols = np.broadcast_to(self.el_local[:, None, :], self.operator.shape)
         element = sp.csr_matrix((self.operator.ravel(), (rows.ravel(), cols.ravel())),
