@@ -87,3 +87,34 @@ def test_dense_path_frequencies(track, dense_eigs):
     modes = real_modes(track.K, track.M, 1000, method="dense")
     assert modes.n_modes == int(np.sum(dense_eigs <= (2 * np.pi * 1000) ** 2))
     assert modes.frequencies_hz[-1] <= 1000
+
+
+def test_lanczos_trusted_radius_holds_every_eigenvalue():
+    """The trusted radius r of a block Lanczos run: every eigenvalue within r of σ is among the returned
+    converged ones (the slicing accepts a slice's modes up to σ + r and the next slice only above it, so a
+    mode left out here would be lost).  Reference: the eigenvalues set by construction, K = Q diag(λ) Qᵀ,
+    M = I, with near-multiple pairs (split by 10⁻⁹ … 10⁻⁶ relative, like translated substructures) and a
+    loose tolerance.  Bounding r by the nearest unconverged Ritz value alone, 1/|θ|, failed this for 7 of
+    these 24 runs: that Ritz value's eigenvalue can lie nearer σ, by up to its residual (a mode of a
+    cracked reference-panel substructure was lost so at a slice boundary)."""
+    import scipy.sparse as sp
+
+    from slabtrack.modal.factor import ShiftFactor
+    from slabtrack.modal.lanczos import block_lanczos
+
+    n, sigma = 400, -1.0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        lam = np.sort(rng.uniform(1.0, 100.0, n)) ** 2
+        pair = rng.choice(n - 1, 40, replace=False)
+        lam[pair + 1] = lam[pair] * (1 + 10 ** rng.uniform(-9, -6, pair.size))
+        lam = np.sort(lam)
+        Q = np.linalg.qr(rng.standard_normal((n, n)))[0]
+        K = sp.csc_matrix(Q @ np.diag(lam) @ Q.T)
+        M = sp.identity(n, format="csc")
+        fac = ShiftFactor(K, M, sigma, "superlu")
+        for k in (20, 40):
+            w, _V, r = block_lanczos(K, M, fac, sigma, 0, None, k, 1e-6, block=8, seed=seed)
+            within = np.abs(lam - sigma) < r
+            assert np.count_nonzero(within) == w.size, (seed, k)
+            np.testing.assert_allclose(w, lam[within], rtol=1e-6)

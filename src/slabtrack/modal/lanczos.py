@@ -72,9 +72,11 @@ def block_lanczos(
 
     Operator (K − σM)⁻¹M (M-self-adjoint); Ritz values θ give λ = σ + 1/θ, residual ‖B s_last‖.
     Runs until (i) ``need_below`` converged eigenvalues lie in (σ − reach, σ) — the exact number from
-    the inertia count —, and (ii) the trusted radius r (distance of the nearest unconverged Ritz
-    value, every converged one inside it) is ≥ ``reach`` (first slice: ≥ ``k_hint`` converged).
-    Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending.  Only ``M @ X``,
+    the inertia count —, and (ii) the trusted radius r (the nearest distance from σ at which an
+    unconverged Ritz value's eigenvalue can lie, every converged one inside it) is ≥ ``reach`` (first slice: ≥ ``k_hint`` converged).
+    Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending; r is bounded by the residual
+    intervals of the unconverged Ritz values, so no eigenvalue they stand for lies within r (an eigenvalue
+    that no Ritz value approximates is caught by the caller's Sturm count).  Only ``M @ X``,
     ``M.shape`` and ``fac.solve`` are used (K is not needed: the operator is (K − σM)⁻¹M)."""
     n = M.shape[0]
     rng = np.random.default_rng(seed)
@@ -115,7 +117,13 @@ def block_lanczos(
                 lam = sigma + 1.0 / theta
             conv = res <= tol * np.abs(theta) * 10 + 1e-14 * np.abs(theta).max()
             dist = np.abs(lam - sigma)
-            r = float(np.min(dist[~conv])) if np.any(~conv) else np.inf
+            # trusted radius: no eigenvalue not yet converged lies closer to σ.  An unconverged Ritz value θ
+            # has an eigenvalue of the operator within its residual (|θ* − θ| ≤ ‖B s‖, the operator being
+            # M-self-adjoint), possibly *nearer* σ than its own 1/|θ|: that eigenvalue lies at least
+            # 1/(|θ| + ‖B s‖) from σ.  (Bounding by 1/|θ| alone lost a mode at a slice boundary: the next
+            # slice found it just below the trusted bound, 3·10⁻⁹ relative, and left it out.)
+            unconv_reach = 1.0 / (np.abs(theta[~conv]) + res[~conv])
+            r = float(np.min(unconv_reach)) if np.any(~conv) else np.inf
             inside = conv & (dist < r)
             lower = sigma - reach if reach is not None else -np.inf
             n_below = int(np.count_nonzero(inside & (lam < sigma) & (lam > lower)))
