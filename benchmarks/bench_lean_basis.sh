@@ -1,7 +1,8 @@
 #!/bin/bash
 # One benchmark run for the lean-basis / fast-maxima targets: the old commit (worktree OLD) and this
 # tree (NEW), same machine, same session, each command under benchmarks/memtree.py (peak RSS and PSS
-# summed over the process tree).  Cold = a fresh, empty modal cache folder.
+# summed over the process tree).  Cold = a fresh, empty modal cache folder.  Steps: gemm, old_/new_modes,
+# old_/new_stress (cold, then a warm second seed), maxima, reuse, old_/new_full (full reproduction).
 #   git worktree add /tmp/old <previous commit>
 #   OLD=/tmp/old NEW=. OUT=/tmp/lean-basis PY=.venv/bin/python benchmarks/bench_lean_basis.sh [steps...]
 set -u
@@ -30,6 +31,16 @@ new_stress) rm -rf "$OUT/c-new-stress"; run new-stress-cold $NEW "$OUT/c-new-str
 maxima) SLABTRACK_CACHE_DIR="$OUT/c-new-stress" PYTHONPATH=$NEW/src $PY $NEW/benchmarks/memtree.py --label maxima \
           --json "$OUT/maxima.json" -- $PY $NEW/benchmarks/bench_stress_maxima.py --seed 2 --strides 4 8 \
           --safety 2 --points 16 64 2>>"$OUT/maxima.stderr";;
+# The full reproduction with the OLD commit's plan (its examples/paper.toml: no sections added since), cold:
+# each run writes to its own folder, whose modal cache starts empty.
+old_full) rm -rf "$OUT/full-old" "$OUT/c-old-full"; run old-full-cold $OLD "$OUT/c-old-full" reproduce \
+            --config "$OLD/examples/paper.toml" --out "$OUT/full-old" --json;;
+new_full) # the old plan: sections added since are off (the large-sample columns of Tables 6–7 default to 50 2D
+          # and 20 3D realisations per cell)
+          sed '/^dynamics_model = /a large_sample_realisations_2d = 0\nlarge_sample_realisations_3d = 0' \
+            "$OLD/examples/paper.toml" > "$OUT/paper_old_plan.toml"
+          rm -rf "$OUT/full-new" "$OUT/c-new-full"; run new-full-cold $NEW "$OUT/c-new-full" reproduce \
+            --config "$OUT/paper_old_plan.toml" --out "$OUT/full-new" --json;;
 reuse) rm -rf "$OUT/c-reuse"; mkdir -p "$OUT/c-reuse"; SLABTRACK_CACHE_DIR="$OUT/c-reuse" PYTHONPATH=$NEW/src \
           $PY $NEW/benchmarks/bench_reuse.py --designs t1=0.20 > "$OUT/reuse.json" 2>>"$OUT/reuse.stderr";;
 esac; done
