@@ -73,7 +73,8 @@ def block_lanczos(
     Operator (K − σM)⁻¹M (M-self-adjoint); Ritz values θ give λ = σ + 1/θ, residual ‖B s_last‖.
     Runs until (i) ``need_below`` converged eigenvalues lie in (σ − reach, σ) — the exact number from
     the inertia count —, and (ii) the trusted radius r (the nearest distance from σ at which an
-    unconverged Ritz value's eigenvalue can lie, every converged one inside it) is ≥ ``reach`` (first slice: ≥ ``k_hint`` converged).
+    unconverged Ritz value's eigenvalue can lie, every converged one inside it) is ≥ ``reach`` (first
+    slice: ≥ ``k_hint`` converged).
     Returns (λ, Φ, r): the converged eigenpairs within r of σ, ascending; r is bounded by the residual
     intervals of the unconverged Ritz values, so no eigenvalue they stand for lies within r (an eigenvalue
     that no Ritz value approximates is caught by the caller's Sturm count).  Only ``M @ X``,
