@@ -292,7 +292,9 @@ def test_blocked_expansion_equals_whole_width_formula(track):
 def test_static_flexibility_from_the_partition_is_k_inverse(track):
     """K⁻¹ at chosen DOFs from the substructure factorisations and the condensed interface stiffness
     (block elimination: diag(K_II⁻¹, 0) + [Ψ; I] S⁻¹ [Ψ; I]ᵀ) equals LAPACK's inverse of the whole K, for DOFs
-    inside substructures, on the interface and in repeated (translated) substructures."""
+    inside substructures, on the interface and in repeated (translated) substructures — those with the DOFs at
+    other interior positions than in their original (chosen at random) and those with them alike (the rail DOFs
+    alone: a copy takes its original's K_ss⁻¹ block)."""
     from slabtrack.modal.solve import rail_dofs
 
     _, m = track
@@ -303,9 +305,11 @@ def test_static_flexibility_from_the_partition_is_k_inverse(track):
     rng = np.random.default_rng(4)
     dofs = np.unique(np.concatenate([rail_dofs(m), rng.choice(np.flatnonzero(iface), 12, replace=False),
                                      rng.choice(m.n_dofs, 40, replace=False)]))
-    r = cms_modes(m.K, m.M, m.dof_x, cuts, 1.5 * F_CHECK, F_CHECK, sub_f_max_hz=2 * F_CHECK,
-                  flexibility_dofs=dofs)
-    assert r.meta["n_substructures"] > r.meta["n_computed_substructures"]  # translated copies are covered
-    F = r.meta.pop("static_flexibility")
-    want = la.inv(K.toarray())[np.ix_(dofs, dofs)]
-    np.testing.assert_allclose(F, want, rtol=0, atol=1e-9 * np.abs(want).max())
+    inverse = la.inv(K.toarray())
+    for chosen in (dofs, rail_dofs(m)):
+        r = cms_modes(m.K, m.M, m.dof_x, cuts, 1.5 * F_CHECK, F_CHECK, sub_f_max_hz=2 * F_CHECK,
+                      flexibility_dofs=chosen)
+        assert r.meta["n_substructures"] > r.meta["n_computed_substructures"]  # translated copies are covered
+        F = r.meta.pop("static_flexibility")
+        want = inverse[np.ix_(chosen, chosen)]
+        np.testing.assert_allclose(F, want, rtol=0, atol=1e-9 * np.abs(want).max())

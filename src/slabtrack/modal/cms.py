@@ -232,7 +232,6 @@ def cms_modes(
 
     # ---- completeness at f_check, before the expansion (module doc, Checks; peak memory)
     nu_check, n_strict, t_sturm = _check_complete(K, M, omega2, lam_check, f_check_hz, f_sub, check_tolerance)
-
     # ---- expansion Φ = T X
     ts = time.perf_counter()
     Phi = _expand(n, G, red, X)
@@ -334,10 +333,8 @@ def _craig_bampton(
             c = comps[src]
             comps.append(Component(interior, gamma, c.mu, c.Phi, c.Psi, c.K_hat, c.M_hat, c.M_eta_gamma,
                                     reused_from=src, time_s=time.perf_counter() - ts))
-            if flex_dofs is not None and np.isin(interior, flex_dofs).any():  # its own rows: factorise again
-                fac = ShiftFactor(Kss, Mss, 0.0)
-                pieces.append(_flexibility_piece(fac, interior, c.Psi, gamma, flex_dofs))
-                fac.free()
+            if flex_dofs is not None:  # its own rows of K_ss⁻¹: the original's where they sit alike
+                pieces.append(_flexibility_piece(None, interior, c.Psi, gamma, flex_dofs, pieces[src], (Kss, Mss)))
             continue
         # The loose check here is a sanity check only: the Rayleigh–Ritz step below makes the
         # substructure basis exactly M_ss-orthonormal, which the reduced model assumes (M_ηη = I).
@@ -385,30 +382,34 @@ def _craig_bampton(
     return ReducedModel(mu, comps, eta_off, Kgg, Mgg), G, [p for p in pieces if p is not None]
 
 
-def _flexibility_piece(fac: ShiftFactor, interior: np.ndarray, Psi: np.ndarray, gamma: np.ndarray,
-                       flex_dofs: np.ndarray) -> tuple | None:
+def _flexibility_piece(fac: ShiftFactor | None, interior: np.ndarray, Psi: np.ndarray, gamma: np.ndarray,
+                       flex_dofs: np.ndarray, like: tuple | None = None, matrices: tuple | None = None) -> tuple | None:
     """A substructure's part of K⁻¹ at the ``flex_dofs`` inside it: (those DOFs, K_ss⁻¹ there, their rows
-    of Ψ_s, the Γ positions of Ψ_s's columns); None if it holds none."""
+    of Ψ_s, the Γ positions of Ψ_s's columns, their interior positions); None if it holds none.  A copy (``like``:
+    its original's piece) takes the original's K_ss⁻¹ block if its DOFs sit alike, else factorises ``matrices``."""
     loc = np.flatnonzero(np.isin(interior, flex_dofs))  # interior is ascending
     if loc.size == 0:
         return None
+    if like is not None and np.array_equal(like[4], loc):
+        return interior[loc], like[1], Psi[loc], gamma, loc
+    own = ShiftFactor(*matrices, 0.0) if fac is None else None
     unit = np.zeros((interior.size, loc.size))
     unit[loc, np.arange(loc.size)] = 1.0
-    Y = np.asarray(fac.solve(unit)).reshape(interior.size, loc.size)[loc]
-    return interior[loc], 0.5 * (Y + Y.T), Psi[loc], gamma
+    Y = np.asarray((own if fac is None else fac).solve(unit)).reshape(interior.size, loc.size)[loc]
+    if own is not None:
+        own.free()
+    return interior[loc], 0.5 * (Y + Y.T), Psi[loc], gamma, loc
 
 
 def _static_flexibility(flex_dofs: np.ndarray, G: np.ndarray, pieces: list, S: np.ndarray) -> np.ndarray:
     """K⁻¹ at ``flex_dofs`` (ascending) from the Craig–Bampton partition, exactly: with the interior I, the
     interface Γ and Ψ = −K_II⁻¹K_IΓ, K⁻¹ = diag(K_II⁻¹, 0) + [Ψ; I] S⁻¹ [Ψ; I]ᵀ, S = K_ΓΓ + K_ΓI Ψ the
-    condensed interface stiffness (``S`` = K̂_ΓΓ of the reduced model) — block elimination of the interior,
-    whose K_II is block diagonal over the substructures.  Why: the substructure factorisations exist for
-    Ψ anyway, so the static correction's K⁻¹ at the rail DOFs costs a few solves instead of a
-    factorisation of the whole (class) model."""
+    condensed interface stiffness (``S`` = K̂_ΓΓ of the reduced model; K_II block diagonal over the substructures).
+    Why: the substructure factorisations exist for Ψ anyway, so K⁻¹ at the rail DOFs costs a few solves."""
     n_f = flex_dofs.size
     F = np.zeros((n_f, n_f))
     P = np.zeros((n_f, G.size))  # rows of [Ψ; I] at the DOFs
-    for rows, Y, Psi_rows, gamma in pieces:
+    for rows, Y, Psi_rows, gamma, _ in pieces:
         ix = np.searchsorted(flex_dofs, rows)
         F[np.ix_(ix, ix)] += Y
         P[np.ix_(ix, gamma)] = Psi_rows
@@ -454,9 +455,8 @@ def _rayleigh_ritz(K: sp.spmatrix, M: sp.spmatrix, V: np.ndarray) -> tuple[np.nd
     return mu, W @ Q
 
 
-def _relative_residuals(
-    K: sp.spmatrix, M: sp.spmatrix, Phi: np.ndarray, lam: np.ndarray, lam_check: float, sample: int
-) -> np.ndarray:
+def _relative_residuals(K: sp.spmatrix, M: sp.spmatrix, Phi: np.ndarray, lam: np.ndarray, lam_check: float,
+                        sample: int) -> np.ndarray:
     """‖D(Kφ − λMφ)‖/‖DKφ‖ for ``sample`` modes below ``lam_check`` (evenly spread, always the top
     one), D = diag(K)^(-1/2): the Jacobi scaling makes translations and rotations comparable."""
     below = np.flatnonzero(lam < lam_check)
