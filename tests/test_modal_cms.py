@@ -24,7 +24,7 @@ from slabtrack.config import load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.track2d import build_track2d
 from slabtrack.fe.track3d import build_track3d
-from slabtrack.modal.cms import _craig_bampton, cms_modes, interface_mask, track_cuts
+from slabtrack.modal.cms import _craig_bampton, cms_modes, cms_solve, interface_mask, track_cuts
 from slabtrack.modal.real import check_m_orthonormal
 from slabtrack.modal.reduced import SchurShiftFactor, reduced_modes_dense, reduced_modes_sliced
 from slabtrack.modal.solve import modal_basis, real_method
@@ -307,9 +307,10 @@ def test_static_flexibility_from_the_partition_is_k_inverse(track):
                                      rng.choice(m.n_dofs, 40, replace=False)]))
     inverse = la.inv(K.toarray())
     for chosen in (dofs, rail_dofs(m)):
-        r = cms_modes(m.K, m.M, m.dof_x, cuts, 1.5 * F_CHECK, F_CHECK, sub_f_max_hz=2 * F_CHECK,
-                      flexibility_dofs=chosen)
+        solved = cms_solve(m.K, m.M, m.dof_x, cuts, 1.5 * F_CHECK, F_CHECK, sub_f_max_hz=2 * F_CHECK,
+                           flexibility_dofs=chosen)
+        r, F = solved.modes, solved.static_flexibility
         assert r.meta["n_substructures"] > r.meta["n_computed_substructures"]  # translated copies are covered
-        F = r.meta.pop("static_flexibility")
+        assert "static_flexibility" not in r.meta  # a typed field, not an array carried in meta
         want = inverse[np.ix_(chosen, chosen)]
         np.testing.assert_allclose(F, want, rtol=0, atol=1e-9 * np.abs(want).max())

@@ -26,8 +26,9 @@ from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.symmetry import is_symmetry_of, parity_classes
 from slabtrack.fe.track3d import build_track3d
 from slabtrack.modal.complex import complex_modes, merge_complex_modes, project_damping
-from slabtrack.modal.real import check_m_orthonormal, real_modes
+from slabtrack.modal.real import check_m_orthonormal
 from slabtrack.modal.receptance import receptance_modal
+from slabtrack.modal.request import ClassSolver, ComplexStep, ExactSolver, ModalRequest
 from slabtrack.modal.solve import modal_basis, model_symmetries
 from slabtrack.modal.symmetric import class_workers, scatter_modes, symmetric_real_modes
 
@@ -57,7 +58,18 @@ def exact(track):
 
 
 def _dense_solver(f_max):
-    return lambda K, M, x: real_modes(K, M, f_max, method="dense")
+    return ExactSolver(f_max, method="dense")
+
+
+class _Projection:
+    """A class step that returns the class's projected damping Φ_χᵀ C_χ Φ_χ (to compare it with ΦᵀCΦ)."""
+
+    def __call__(self, real, C=None, projection=None):
+        return projection
+
+
+def _request(gens, step=None):
+    return ModalRequest(fmax=F_CHECK, symmetry=tuple(gens), complex_step=step)
 
 
 def test_both_reflections_are_verified_involutions_that_commute(track, gens):
@@ -108,7 +120,12 @@ def test_parity_subspaces_split_the_space_orthogonally(track, gens):
 def test_class_solve_gives_the_lapack_eigenvalues(track, gens, exact):
     _, m = track
     f_max = 2 * F_CHECK
-    real, _ = symmetric_real_modes(m.K, m.M, gens, m.dof_x, _dense_solver(f_max))
+    solver = _dense_solver(f_max)
+    assert isinstance(solver, ClassSolver) and not solver.provides_flexibility  # declared, not looked up
+    stage = symmetric_real_modes(m.K, m.M, m.dof_x, solver, _request(gens))
+    real = stage.real
+    assert stage.class_outputs is None and stage.static_flexibility is None
+    assert np.array_equal(np.bincount(stage.parity_class), [rec["n_modes"] for rec in real.meta["classes"]])
     np.testing.assert_allclose(real.omega2, exact, rtol=1e-9)
     assert real.sturm_count == exact.size
     assert np.all(np.diff(real.omega2) >= 0)
@@ -129,11 +146,9 @@ def test_forked_workers_match_the_serial_solve(track, gens):
     f_max = 2 * F_CHECK
     solve = _dense_solver(f_max)
 
-    def after(r, Cr):
-        return Cr
-
-    r1, o1 = symmetric_real_modes(m.K, m.M, gens, m.dof_x, solve, project=m.C, after=after, workers=1)
-    r2, o2 = symmetric_real_modes(m.K, m.M, gens, m.dof_x, solve, project=m.C, after=after, workers=2)
+    s1 = symmetric_real_modes(m.K, m.M, m.dof_x, solve, _request(gens, _Projection()), C=m.C, workers=1)
+    s2 = symmetric_real_modes(m.K, m.M, m.dof_x, solve, _request(gens, _Projection()), C=m.C, workers=2)
+    (r1, o1), (r2, o2) = (s1.real, s1.class_outputs), (s2.real, s2.class_outputs)
     assert r2.meta["workers"] == 2
     np.testing.assert_allclose(r2.omega2, r1.omega2, rtol=1e-12)
     for (c1, rows1), (c2, rows2) in zip(o1, o2, strict=True):
@@ -144,8 +159,9 @@ def test_forked_workers_match_the_serial_solve(track, gens):
 def test_class_damping_projection_is_the_whole_projection(track, gens):
     """Per class Φ_χᵀC_χΦ_χ equals the blocks of ΦᵀCΦ, and the blocks between classes vanish."""
     _, m = track
-    real, out = symmetric_real_modes(m.K, m.M, gens, m.dof_x, _dense_solver(2 * F_CHECK),
-                                     project=m.C, after=lambda r, Cr: Cr)
+    stage = symmetric_real_modes(m.K, m.M, m.dof_x, _dense_solver(2 * F_CHECK), _request(gens, _Projection()),
+                                 C=m.C)
+    real, out = stage.real, stage.class_outputs
     whole = project_damping(real.Phi, m.C)
     assembled = np.zeros_like(whole)
     for Cr, rows in out:
@@ -155,9 +171,9 @@ def test_class_damping_projection_is_the_whole_projection(track, gens):
 
 def test_complex_modes_by_class_match_one_block(track, gens):
     _, m = track
-    real, out = symmetric_real_modes(m.K, m.M, gens, m.dof_x, _dense_solver(2 * F_CHECK),
-                                     project=m.C, after=lambda r, Cr: complex_modes(r, None, F_CHECK,
-                                                                                    damping_projection=Cr))
+    step = ComplexStep(F_CHECK, dense_max_modes=2000, per_shift=300, coverage_damping=0.3, decouple_tol=1e-5)
+    stage = symmetric_real_modes(m.K, m.M, m.dof_x, _dense_solver(2 * F_CHECK), _request(gens, step), C=m.C)
+    real, out = stage.real, stage.class_outputs
     merged = merge_complex_modes(out, real.n_modes)
     whole = complex_modes(real, m.C, F_CHECK, decouple_tol=0.0)
     assert merged.info["n_blocks"] == 4 and whole.info["n_blocks"] == 1
@@ -358,7 +374,7 @@ def test_classes_even_and_odd_in_x_share_the_substructures_off_the_mirror_plane(
 def test_substructure_store_keys_the_exact_matrices(tmp_path):
     """The key ignores the storage order of a sparse matrix but not a changed entry; a missing or truncated
     entry is a miss (the substructure is solved), a stored one comes back exactly."""
-    from slabtrack.modal.cms import SubstructureStore
+    from slabtrack.modal.store import SubstructureStore
 
     rng = np.random.default_rng(0)
     A = sp.random(30, 30, density=0.2, random_state=1, format="csc") + sp.eye(30, format="csc")
@@ -419,7 +435,7 @@ def test_class_workers_sum_the_static_flexibility_of_the_basis(track, method, wo
 
 def test_a_store_that_cannot_write_only_costs_time(tmp_path):
     """A full or read-only scratch folder: ``put`` does not raise, and ``get`` then misses (the class solves)."""
-    from slabtrack.modal.cms import SubstructureStore
+    from slabtrack.modal.store import SubstructureStore
 
     store = SubstructureStore(tmp_path / "missing" / "folder")  # writing there fails
     store.put("k", np.zeros(2), np.zeros((3, 2)))

@@ -35,15 +35,9 @@ Method (Craig & Bampton 1968; one level of the AMLS idea, Bennighof & Lehoucq 20
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
-import shutil
-import tempfile
 import time
-import zipfile
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -53,8 +47,9 @@ import scipy.sparse as sp
 from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.model import Track3DParts
 from slabtrack.modal.factor import ShiftFactor
-from slabtrack.modal.real import RealModes, check_m_orthonormal, real_modes
+from slabtrack.modal.real import RealModes, SolvedModes, check_m_orthonormal, real_modes
 from slabtrack.modal.reduced import Component, ReducedModel, reduced_modes_dense, reduced_modes_sliced
+from slabtrack.modal.store import SubstructureStore
 
 #: Reduced models up to this many DOFs are solved dense (LAPACK ``syevr`` of the standard form, O(N³));
 #: larger ones by spectrum slicing with Schur-complement factorisations (:func:`slabtrack.modal.reduced.reduced_modes_sliced`,
@@ -101,55 +96,6 @@ def interface_mask(pattern: sp.spmatrix, group: np.ndarray) -> np.ndarray:
     return mask
 
 
-class SubstructureStore:
-    """Fixed-interface modes (μ_s, Φ_s) shared between the CMS solves of one basis, in files of a folder.
-
-    Why: the parity classes of a mirror-symmetric track (:mod:`slabtrack.modal.symmetric`) that differ only
-    in the parity of the reflection across x = 0 have the same K_ss, M_ss for every substructure that does
-    not touch that plane (all but the centre one): their fixed-interface modes — most of a class solve —
-    are computed once.  Files, not memory: the classes run in forked processes (and the Φ_s are large).
-    An entry is named by a digest of the exact bytes of K_ss, M_ss and the solver options, so a hit is the
-    result the solve would give."""
-
-    def __init__(self, folder: str | Path) -> None:
-        self.folder = Path(folder)
-
-    @classmethod
-    def temporary(cls) -> SubstructureStore:
-        return cls(tempfile.mkdtemp(prefix="slabtrack-cms-"))
-
-    def remove(self) -> None:
-        shutil.rmtree(self.folder, ignore_errors=True)
-
-    @staticmethod
-    def key(Kss: sp.spmatrix, Mss: sp.spmatrix, options: tuple) -> str:
-        h = hashlib.sha256(repr(options).encode())
-        for A in (Kss, Mss):
-            A = sp.csc_matrix(A, copy=True)
-            A.sum_duplicates()
-            A.sort_indices()
-            h.update(repr((A.shape, A.dtype.str, A.indptr.dtype.str)).encode())
-            for arr in (A.indptr, A.indices, A.data):
-                h.update(np.ascontiguousarray(arr).tobytes())
-        return h.hexdigest()
-
-    def get(self, key: str) -> tuple[np.ndarray, np.ndarray] | None:
-        path = self.folder / f"{key}.npz"
-        try:
-            with np.load(path) as data:
-                return data["mu"], data["Phi"]
-        except (OSError, KeyError, ValueError, zipfile.BadZipFile):  # absent or unreadable: solve
-            return None
-
-    def put(self, key: str, mu: np.ndarray, Phi: np.ndarray) -> None:
-        tmp = self.folder / f".{key}.{os.getpid()}.npz"  # a scratch folder: no fsync, renamed whole
-        try:
-            np.savez(tmp, mu=mu, Phi=Phi)
-            os.replace(tmp, self.folder / f"{key}.npz")
-        except OSError:  # e.g. a full temporary disk: the store only saves time, the other classes solve
-            tmp.unlink(missing_ok=True)
-
-
 def _same(a: sp.spmatrix, b: sp.spmatrix, rtol: float = 1e-10) -> bool:
     """Equal up to round-off (the sparsity patterns may differ by explicit zeros)."""
     if a.shape != b.shape:
@@ -159,7 +105,13 @@ def _same(a: sp.spmatrix, b: sp.spmatrix, rtol: float = 1e-10) -> bool:
     return bool(d.nnz == 0 or d.max() <= rtol * scale)
 
 
-def cms_modes(
+def cms_modes(K: sp.spmatrix, M: sp.spmatrix, dof_x: np.ndarray, cuts: np.ndarray, f_max_hz: float,
+              f_check_hz: float, **options: Any) -> RealModes:
+    """The Ritz modes of :func:`cms_solve` (same parameters, without ``flexibility_dofs``)."""
+    return cms_solve(K, M, dof_x, cuts, f_max_hz, f_check_hz, **options).modes
+
+
+def cms_solve(
     K: sp.spmatrix,
     M: sp.spmatrix,
     dof_x: np.ndarray,
@@ -178,7 +130,7 @@ def cms_modes(
     progress_total: Callable[[int], None] | None = None,
     store: SubstructureStore | None = None,
     flexibility_dofs: np.ndarray | None = None,
-) -> RealModes:
+) -> SolvedModes:
     """Ritz approximations of all modes with f ≤ ``f_max_hz`` by Craig–Bampton CMS (module doc).
 
     ``f_check_hz`` ≤ ``f_max_hz``: the frequency of interest (the complex cutoff); the completeness
@@ -192,8 +144,13 @@ def cms_modes(
     Schur-complement shift factorisations (:func:`slabtrack.modal.reduced.reduced_modes_sliced`).
     ``store``: fixed-interface modes shared with other solves of the same basis (:class:`SubstructureStore`).
     ``flexibility_dofs``: also K⁻¹ at these DOFs, exactly, from the substructure factorisations the constraint
-    modes need (:func:`_static_flexibility`), as ``meta["static_flexibility"]`` (an array: pop it before the
-    meta is stored)."""
+    modes need (:func:`_static_flexibility`).
+
+    Returns
+    -------
+    SolvedModes
+        The Ritz modes (``lambda_max``/``sturm_count`` at ``f_check_hz``; figures of the solve in their
+        ``meta``) and, for ``flexibility_dofs``, K⁻¹ there (m/N, rad/(N·m)), else None."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
@@ -264,9 +221,7 @@ def cms_modes(
         "time_sturm_s": t_sturm,
         "reduced_slices": red_slices,
     }
-    if flexibility is not None:
-        meta["static_flexibility"] = flexibility
-    return RealModes(omega2, Phi, lam_check, nu_check, meta=meta)
+    return SolvedModes(RealModes(omega2, Phi, lam_check, nu_check, meta=meta), flexibility)
 
 
 def _check_complete(K: sp.csr_matrix, M: sp.csr_matrix, omega2: np.ndarray, lam_check: float, f_check_hz: float,

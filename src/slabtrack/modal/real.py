@@ -44,7 +44,7 @@ class RealModes:
     """M-orthonormal undamped modes: ``K Φ = M Φ diag(omega2)``, ``Φᵀ M Φ = I``, ascending."""
 
     omega2: np.ndarray  # (m,)
-    Phi: np.ndarray  # (n, m)
+    Phi: np.ndarray | None  # (n, m); None after a class stage that returns only kept rows (modal.symmetric)
     lambda_max: float  # the modes are complete up to this eigenvalue (ω²)
     sturm_count: int  # ν(λ_max) from the inertia of K − λ_max M
     meta: dict[str, Any] = field(default_factory=dict)
@@ -57,6 +57,15 @@ class RealModes:
     def n_modes(self) -> int:
         return int(self.omega2.size)
 
+
+@dataclass(frozen=True)
+class SolvedModes:
+    """What a class solver returns (:class:`slabtrack.modal.request.ClassSolver`): the real modes and, when
+    the solver provides it and was asked for it, the static flexibility K⁻¹ at the requested DOFs
+    (m/N or rad/(N·m) per entry, rows and columns in the order of those DOFs)."""
+
+    modes: RealModes
+    static_flexibility: np.ndarray | None = None
 
 
 def check_m_orthonormal(

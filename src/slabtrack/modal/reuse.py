@@ -39,6 +39,9 @@ import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
 
+from slabtrack.config.modal import ModalConfig
+from slabtrack.fe.model import TrackModel
+from slabtrack.modal.cache import cache_folder
 from slabtrack.modal.factor import ShiftFactor
 from slabtrack.modal.real import RealModes, check_m_orthonormal
 
@@ -256,3 +259,70 @@ def save_seed(path: Path, Phi: np.ndarray) -> None:
     with open(tmp, "wb") as fh:
         np.save(fh, np.asarray(Phi, dtype=np.float32))
     os.replace(tmp, path)
+
+
+class BasisSeeding:
+    """Basis reuse for one ``modal_basis`` call (module doc), a :class:`slabtrack.modal.request.ClassSeeds`:
+    the nearest cached seed, the per-class reuse solve, and the storing of this basis's own class bases as
+    seeds (written to ``sink``, moved into the cache by :meth:`settle`, indexed by :meth:`record`).
+
+    Parameters
+    ----------
+    model : TrackModel
+        The track (its K, M diagonals find the nearest seed).
+    cfg : ModalConfig
+        ``config.modal`` (cache folder, ``fmax``, ``reuse_residual_tol``).
+    key : str
+        The cache key of the basis being computed.
+    options : dict
+        The options of its cache key (``reuse`` left out of the layout signature).
+    keep : ndarray of int
+        The kept DOFs (part of the layout signature).
+    sink : Path
+        The private folder the seeds are written to first.
+    f_real : float
+        The real-mode cut, Hz."""
+
+    def __init__(self, model: TrackModel, cfg: ModalConfig, key: str, options: dict[str, Any], keep: np.ndarray,
+                 sink: Path, f_real: float) -> None:
+        self.cfg, self.key, self.sink, self.f_real = cfg, key, sink, f_real
+        self.dir = cache_folder(cfg.cache_dir)
+        kept = hashlib.blake2b(np.ascontiguousarray(keep, dtype=np.int64).tobytes(), digest_size=16).hexdigest()
+        extra = {k: v for k, v in options.items() if k != "reuse"} | {"keep": kept}
+        self.signature = layout_signature(model.n_dofs, model.dof_x, extra)
+        self.diag = diagonals(model.K, model.M)
+        self.seed = nearest_seed(self.dir, self.signature, self.diag, exclude=key)
+        self.classes: list[str] = []
+
+    def reuse(self, K: sp.csr_matrix, M: sp.csr_matrix, name: str) -> tuple[RealModes | None, dict | None]:
+        """The class ``name``'s modes from the seed and the certificate (:func:`reuse_modes`); (None, None)
+        without a seed."""
+        if self.seed is None:
+            return None, None
+        seed = np.load(seed_file(self.dir, self.seed["key"], name))
+        return reuse_modes(K, M, seed, self.f_real, self.cfg.fmax, residual_tol=self.cfg.reuse_residual_tol)
+
+    def save(self, name: str, Phi: np.ndarray) -> None:
+        """Write the class basis as this basis's seed (in the private folder until :meth:`settle`)."""
+        save_seed(self.sink / f"seed-{name}.npy", Phi)
+
+    def settle(self) -> None:
+        """Move the written seeds into the cache under this basis's key."""
+        for f in self.sink.glob("seed-*.npy"):
+            name = f.name[len("seed-") : -len(".npy")]
+            os.replace(f, seed_file(self.dir, self.key, name))
+            self.classes.append(name)
+
+    def record(self) -> None:
+        """Index this basis's seeds (after the basis itself is stored)."""
+        if self.classes:
+            record_seed(self.dir, self.key, self.signature, self.diag, sorted(self.classes))
+
+    def provenance(self, real_meta: dict[str, Any]) -> dict[str, Any]:
+        """The seed used and each class's certificate (``real_meta``: the class stage's ``meta``)."""
+        per = {rec["name"]: rec.get("reuse") for rec in real_meta.get("classes", [])}
+        return {"seed_key": None if self.seed is None else self.seed["key"],
+                "seed_distance": None if self.seed is None else self.seed["distance"],
+                "classes": per,
+                "reused_classes": [k for k, v in per.items() if v and v.get("passed")],
+                "fallback_classes": [k for k, v in per.items() if v and not v.get("passed")]}

@@ -19,11 +19,22 @@ from slabtrack.fe.model import TrackModel, rail_section
 from slabtrack.fe.symmetry import SignedPermutation, parity_classes, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.cache import cache_folder, cache_key, load_basis, save_basis
-from slabtrack.modal.cms import SubstructureStore, cms_modes, cuts_per_panel, track_cuts
-from slabtrack.modal.complex import ComplexModes, complex_modes, merge_complex_modes, residual_flexibility
-from slabtrack.modal.real import RealModes, real_modes
+from slabtrack.modal.cms import cuts_per_panel, track_cuts
+from slabtrack.modal.complex import ComplexModes, merge_complex_modes, residual_flexibility
+from slabtrack.modal.real import RealModes
+from slabtrack.modal.request import (
+    BasisParts,
+    ClassSolver,
+    CmsSolver,
+    ComplexStep,
+    ExactSolver,
+    ModalRequest,
+    ModeHook,
+)
+from slabtrack.modal.reuse import BasisSeeding
+from slabtrack.modal.store import SubstructureStore
 from slabtrack.modal.stream import ModeOperator, assemble, stream_part
-from slabtrack.modal.symmetric import LeanRequest, class_workers, symmetric_real_modes, verified_symmetries
+from slabtrack.modal.symmetric import class_workers, symmetric_real_modes, verified_symmetries
 
 
 def rail_dofs(model: TrackModel) -> np.ndarray:
@@ -106,7 +117,7 @@ def modal_basis(
     cache: bool = True,
     *,
     keep_dofs: np.ndarray | None = None,
-    extras: ModeOperator | Callable[[RealModes], dict[str, np.ndarray]] | None = None,
+    extras: ModeOperator | ModeHook | None = None,
     extras_key: str | None = None,
     progress: Callable[[int], None] | None = None,
     progress_total: Callable[[int], None] | None = None,
@@ -158,19 +169,20 @@ def modal_basis(
 
     f_real = float("inf") if cfg.all_modes else cfg.real_mode_factor * cfg.fmax
     symmetry = verified_symmetries(candidates, [model.K, model.M, model.C]) if candidates else []
-    complex_step = _complex_solver(cfg)
-    dof_x = model.dof_x
-    streamed = isinstance(extras, ModeOperator)
+    request = ModalRequest(
+        fmax=cfg.fmax, f_real=f_real, symmetry=tuple(symmetry), keep=keep,
+        flexibility_dofs=rail_dofs(model) if cfg.static_correction else None, resultants=extras,
+        resultants_key=extras_key, complex_step=ComplexStep.from_config(cfg), keep_full=cfg.keep_full,
+    )
     reusing = cfg.reuse == "auto" and cache and bool(symmetry)
-    sink = _sink_dir(key, cfg) if cache and (streamed or cfg.keep_full or reusing) else None
-    seeding = _Seeding(model, cfg, key, options, keep, sink, f_real) if reusing else None
+    sink = _sink_dir(key, cfg) if cache and (request.streamed or cfg.keep_full or reusing) else None
+    seeding = BasisSeeding(model, cfg, key, options, keep, sink, f_real) if reusing else None
     # the parity classes of a CMS solve share the fixed-interface modes of equal substructures
     store = SubstructureStore.temporary() if method == "cms" and len(symmetry) > 1 else None
-    solve = _real_solver(model, cfg, method, f_real, store, cuts)
+    solver = class_solver(model, cfg, method, f_real, store, cuts)
     try:
-        out = _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink,
-                                  progress, progress_total, t0, seeding)
-        real, cm, real_shapes, extra_arrays, full, t_real, t_complex = out
+        parts = _solve_parts(model, cfg, request, solver, sink, seeding, (progress, progress_total), t0)
+        extra_arrays, full = parts.extras, parts.full_shapes
         if sink is not None:  # move the streamed files into the cache under this key
             extra_arrays = {k: _settle(v, _extra_file(key, cfg, k)) for k, v in extra_arrays.items()}
             if full is not None:
@@ -183,19 +195,21 @@ def modal_basis(
         if store is not None:
             store.remove()
 
+    real, cm, real_shapes = parts.real, parts.complex, parts.real_shapes
+
     def phi_of(d: np.ndarray) -> np.ndarray:
         return real_shapes[np.searchsorted(keep, d)] @ cm.Z
 
     shapes = _rail_shapes(model, phi_of, cm.lam.size)
     res = res_dofs = None
     if cfg.static_correction:
-        res_dofs = rail_dofs(model)
+        res_dofs = request.flexibility_dofs
         # K⁻¹ at the rail DOFs: summed from the class workers of a symmetric solve, else one factorisation
-        classes = parity_classes(symmetry, dof_x) if symmetry else None
+        classes = parity_classes(symmetry, model.dof_x) if symmetry else None
         res = residual_flexibility(model.K, res_dofs, phi_of(res_dofs), cm.lam, cm.weight, classes,
-                                   static=real.meta.pop("static_flexibility", None))
-    meta = _basis_meta(model, cfg, method, bool(symmetry), real, cm, f_real, (t_real, t_complex, t0), key,
-                       bool(streamed and symmetry), seeding)
+                                   static=parts.static_flexibility)
+    meta = _basis_meta(model, cfg, method, bool(symmetry), real, cm, f_real, (parts.time_real_s, parts.time_complex_s, t0),
+                       key, bool(request.streamed and symmetry), seeding)
     basis = ModalBasis(
         lam=cm.lam, weight=cm.weight, rail_x=model.rails[0].x, rail_shapes=shapes,
         real_frequencies_hz=real.frequencies_hz, projection=cm.Z, residual_flexibility=res,
@@ -216,51 +230,39 @@ def _cms_cuts(model: TrackModel, cfg: ModalConfig, candidates: list[SignedPermut
     return cuts_per_panel(model.parts, dof_xs, cfg.cms_cuts_per_panel)
 
 
-def _real_solver(
+def class_solver(
     model: TrackModel, cfg: ModalConfig, method: str, f_real: float, store: SubstructureStore | None = None,
     cuts: int = 1,
-) -> Callable[..., RealModes]:
-    """The real-mode solve of ``modal_basis`` (whole model or one parity class): CMS Ritz modes
-    (:func:`slabtrack.modal.cms.cms_modes`, sharing substructure modes through ``store``) or exact ones
-    (:func:`slabtrack.modal.real.real_modes`) up to ``f_real``."""
+) -> ClassSolver:
+    """The real-mode solver of ``modal_basis`` (whole model or one parity class).
 
-    def solve(K: Any, M: Any, dof_x: np.ndarray | None, progress: Any = None, progress_total: Any = None,
-              flexibility_dofs: np.ndarray | None = None) -> RealModes:
-        if method == "cms":
-            return cms_modes(
-                K, M, dof_x, track_cuts(model.parts, cuts), f_real, cfg.fmax,
-                sub_f_max_hz=cfg.cms_mode_factor * cfg.fmax, modes_per_slice=cfg.modes_per_slice,
-                tol=cfg.lanczos_tol, progress=progress, progress_total=progress_total, store=store,
-                flexibility_dofs=flexibility_dofs,
-            )
-        return real_modes(
-            K, M, f_real, method=method, dense_max_dofs=cfg.dense_max_dofs,
-            modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, progress=progress,
-            progress_total=progress_total,
-        )
+    Parameters
+    ----------
+    model : TrackModel
+        The track (its panel joints place the CMS cuts).
+    cfg : ModalConfig
+        ``config.modal`` (cutoffs, tolerances, slice sizes).
+    method : str
+        The resolved method (:func:`real_method`): "cms" gives a :class:`~slabtrack.modal.request.CmsSolver`
+        (sharing substructure modes through ``store``, ``cuts`` substructures per panel), any other an
+        :class:`~slabtrack.modal.request.ExactSolver` with that method.
+    f_real : float
+        The real-mode cut, Hz.
 
-    solve.provides_flexibility = method == "cms"  # type: ignore[attr-defined]  (K⁻¹ at flexibility_dofs)
-    return solve
-
-
-def _complex_solver(cfg: ModalConfig) -> Callable[..., ComplexModes]:
-    """The complex-mode step of ``modal_basis`` (:func:`slabtrack.modal.complex.complex_modes`), kept
-    up to ``fmax`` (all modes with ``all_modes``)."""
-    f_keep = float("inf") if cfg.all_modes else cfg.fmax
-
-    def complex_step(real: RealModes, C: Any = None, projection: np.ndarray | None = None) -> ComplexModes:
-        return complex_modes(
-            real, C, f_keep, dense_max_modes=cfg.complex_dense_max_modes, per_shift=cfg.modes_per_slice,
-            coverage_damping=cfg.complex_coverage_damping, decouple_tol=cfg.complex_decouple_tol,
-            damping_projection=projection,
-        )
-
-    return complex_step
+    Returns
+    -------
+    ClassSolver
+        The solver, with its declared ``provides_flexibility``."""
+    if method == "cms":
+        return CmsSolver(track_cuts(model.parts, cuts), f_real, cfg.fmax, cfg.cms_mode_factor * cfg.fmax,
+                         modes_per_slice=cfg.modes_per_slice, tol=cfg.lanczos_tol, store=store)
+    return ExactSolver(f_real, method, dense_max_dofs=cfg.dense_max_dofs, modes_per_slice=cfg.modes_per_slice,
+                       tol=cfg.lanczos_tol)
 
 
 def _basis_meta(
     model: TrackModel, cfg: ModalConfig, method: str, symmetric: bool, real: RealModes, cm: ComplexModes,
-    f_real: float, times: tuple[float, float, float], key: str, streamed: bool, seeding: _Seeding | None,
+    f_real: float, times: tuple[float, float, float], key: str, streamed: bool, seeding: BasisSeeding | None,
 ) -> dict[str, Any]:
     """The ``meta`` record of a freshly computed basis (``times``: real and complex seconds, start)."""
     t_real, t_complex, t0 = times
@@ -290,89 +292,34 @@ def _basis_meta(
     }
 
 
-class _Seeding:
-    """Basis reuse for one ``modal_basis`` call (:mod:`slabtrack.modal.reuse`): the nearest cached
-    seed, the per-class reuse solver, and the storing of this basis's own class bases as seeds."""
-
-    def __init__(self, model, cfg, key, options, keep, sink, f_real):
-        from slabtrack.modal import reuse as ru
-
-        self.ru, self.cfg, self.key, self.sink, self.f_real = ru, cfg, key, sink, f_real
-        self.dir = cache_folder(cfg.cache_dir)
-        import hashlib
-
-        kept = hashlib.blake2b(np.ascontiguousarray(keep, dtype=np.int64).tobytes(), digest_size=16).hexdigest()
-        extra = {k: v for k, v in options.items() if k != "reuse"} | {"keep": kept}
-        dof_x = model.dof_x
-        self.signature = ru.layout_signature(model.n_dofs, dof_x, extra)
-        self.diag = ru.diagonals(model.K, model.M)
-        self.seed = ru.nearest_seed(self.dir, self.signature, self.diag, exclude=key)
-        self.classes: list[str] = []
-
-    def reuse(self, Kc, Mc, name):
-        if self.seed is None:
-            return None, None
-        seed = np.load(self.ru.seed_file(self.dir, self.seed["key"], name))
-        return self.ru.reuse_modes(Kc, Mc, seed, self.f_real, self.cfg.fmax,
-                                   residual_tol=self.cfg.reuse_residual_tol)
-
-    def seed_out(self, name, Phi):
-        self.ru.save_seed(self.sink / f"seed-{name}.npy", Phi)
-
-    def settle(self):
-        for f in self.sink.glob("seed-*.npy"):
-            name = f.name[len("seed-") : -len(".npy")]
-            os.replace(f, self.ru.seed_file(self.dir, self.key, name))
-            self.classes.append(name)
-
-    def record(self):
-        if self.classes:
-            self.ru.record_seed(self.dir, self.key, self.signature, self.diag, sorted(self.classes))
-
-    def provenance(self, real_meta):
-        per = {rec["name"]: rec.get("reuse") for rec in real_meta.get("classes", [])}
-        return {"seed_key": None if self.seed is None else self.seed["key"],
-                "seed_distance": None if self.seed is None else self.seed["distance"],
-                "classes": per,
-                "reused_classes": [k for k, v in per.items() if v and v.get("passed")],
-                "fallback_classes": [k for k, v in per.items() if v and not v.get("passed")]}
-
-
-def _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, extras, sink, progress,
-                        progress_total, t0, seeding=None):
-    """Real and complex modes with the kept rows and the extras; the full Φ only where needed."""
-    streamed = isinstance(extras, ModeOperator)
-    full = None
-    if symmetry:
+def _solve_parts(model: TrackModel, cfg: ModalConfig, request: ModalRequest, solver: ClassSolver,
+                 sink: Path | None, seeding: BasisSeeding | None,
+                 progress: tuple[Callable[[int], None] | None, Callable[[int], None] | None], t0: float) -> BasisParts:
+    """Real and complex modes with the kept rows and the resultants; the full Φ only where needed.
+    ``progress``: (per solved modes, once with the total count) callbacks of the caller."""
+    keep, extras, step = request.keep, request.resultants, request.complex_step
+    full = flex = None
+    if request.symmetry:
         # the complex step runs per parity class, where the class was solved (module doc of
         # slabtrack.modal.symmetric): C couples no two classes, so this is the same decomposition
-        workers = class_workers(cfg.workers, 2 ** len(symmetry))
-        lean = None
-        if not cfg.keep_full and (extras is None or streamed):
-            lean = LeanRequest(keep=keep, operator=extras if streamed else None, sink=sink)
-        real, per_class = symmetric_real_modes(
-            model.K, model.M, symmetry, dof_x, solve, project=model.C,
-            after=lambda r, Cr: complex_step(r, projection=Cr), workers=workers, progress=progress, lean=lean,
-            phi_out=_full_on_disk(sink / "Phi.npy") if cfg.keep_full and sink is not None else None,
-            reuse=None if seeding is None else seeding.reuse, seed_out=None if seeding is None else seeding.seed_out,
-            flexibility_dofs=rail_dofs(model) if cfg.static_correction else None,
-        )
+        workers = class_workers(cfg.workers, 2 ** len(request.symmetry))
+        stage = symmetric_real_modes(model.K, model.M, model.dof_x, solver, request, C=model.C, workers=workers,
+                                     progress=progress[0], seeds=seeding, sink=sink)
         # wall time of the class stage (real modes and, inside it, each class's complex step; the
         # per-class seconds of both are in meta["symmetry"]["classes"])
-        t_real = float(real.meta["time_symmetric_s"])
-        cm = merge_complex_modes(per_class, real.n_modes)
-        del per_class
-        if lean is not None:
-            got = real.meta.pop("lean")
+        real, t_real, flex = stage.real, float(stage.time_s), stage.static_flexibility
+        cm = merge_complex_modes(stage.class_outputs, real.n_modes)
+        if request.rows_only:
             t_complex = time.perf_counter() - t0 - t_real
-            return real, cm, got["keep_shapes"], got["outputs"], None, t_real, t_complex
+            return BasisParts(real, cm, stage.keep_shapes, stage.outputs, None, flex, t_real, t_complex)
+        del stage
     else:
-        real = solve(model.K, model.M, dof_x, progress, progress_total)
+        real = solver.solve(model.K, model.M, model.dof_x, progress=progress[0], progress_total=progress[1]).modes
         t_real = time.perf_counter() - t0
-        cm = complex_step(real, model.C)
+        cm = step(real, model.C)
     t_complex = time.perf_counter() - t0 - t_real
     real_shapes = np.ascontiguousarray(real.Phi[keep])
-    if streamed:
+    if request.streamed:
         m = real.n_modes
         parts = {name: [(v, np.arange(m))] for name, v in
                  stream_part(extras, lambda a, b: real.Phi[:, a:b], m, None).items()}
@@ -384,18 +331,9 @@ def _solve_real_complex(model, cfg, symmetry, dof_x, solve, complex_step, keep, 
         path = sink / "Phi.npy"
         np.save(path, real.Phi)
         full = np.load(path, mmap_mode="r")
-    elif cfg.keep_full and sink is not None:
-        full = real.Phi
     elif cfg.keep_full:
         full = real.Phi
-    return real, cm, real_shapes, extra_arrays, full, t_real, t_complex
-
-
-def _full_on_disk(path: Path) -> Callable[[int, int], np.ndarray]:
-    def make(n: int, m: int) -> np.ndarray:
-        return np.lib.format.open_memmap(path, mode="w+", dtype=np.float64, shape=(n, m))
-
-    return make
+    return BasisParts(real, cm, real_shapes, extra_arrays, full, flex, t_real, t_complex)
 
 
 def _sink_dir(key: str, cfg: ModalConfig) -> Path:

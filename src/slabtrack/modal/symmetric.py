@@ -20,6 +20,7 @@ import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,9 +36,8 @@ from slabtrack.modal.complex import (
     project_damping,
 )
 from slabtrack.modal.real import RealModes, check_m_orthonormal
-from slabtrack.modal.stream import ModeOperator, assemble, remove_parts, stream_part
-
-ClassSolver = Callable[[sp.csr_matrix, sp.csr_matrix, np.ndarray], RealModes]
+from slabtrack.modal.request import ClassResult, ClassSeeds, ClassSolver, ClassStage, ModalRequest
+from slabtrack.modal.stream import assemble, remove_parts, stream_part
 
 
 def verified_symmetries(candidates: list[SignedPermutation], matrices: list[sp.spmatrix],
@@ -59,78 +59,58 @@ def _commute(g: SignedPermutation, h: SignedPermutation) -> bool:
 
 
 def symmetric_real_modes(
-    K: sp.spmatrix, M: sp.spmatrix, generators: list[SignedPermutation], dof_x: np.ndarray,
-    solve: ClassSolver, *, project: sp.spmatrix | None = None,
-    after: Callable[[RealModes, np.ndarray | None], Any] | None = None, workers: int = 1,
-    progress: Callable[[int], None] | None = None, lean: LeanRequest | None = None,
-    phi_out: Callable[[int, int], np.ndarray] | None = None,
-    reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None,
-    seed_out: Callable[[str, np.ndarray], None] | None = None,
-    flexibility_dofs: np.ndarray | None = None,
-) -> tuple[RealModes, list[tuple[Any, np.ndarray]] | None]:
-    """Real modes of (K, M) from the parity subspaces of ``generators`` (module doc).
+    K: sp.spmatrix, M: sp.spmatrix, dof_x: np.ndarray, solver: ClassSolver, request: ModalRequest, *,
+    C: sp.spmatrix | None = None, workers: int = 1, progress: Callable[[int], None] | None = None,
+    seeds: ClassSeeds | None = None, sink: Path | None = None,
+) -> ClassStage:
+    """Real modes of (K, M) from the parity subspaces of ``request.symmetry`` (module doc).
 
-    ``solve(K_χ, M_χ, dof_x_χ)`` returns the class modes (any real-mode method).  The modes are in
-    ascending order with ``meta["parity_class"]`` (class index of each mode), ``meta["classes"]``
-    (name, DOFs, modes, wall time and the solver's own meta per class) and ``meta["method"]`` of
-    the class solver.
+    Parameters
+    ----------
+    K, M : sparse matrix
+        Stiffness (N/m) and mass (kg) of the whole model, invariant under the reflections.
+    dof_x : ndarray
+        x of every DOF, m (the parity classes and the CMS cuts use it).
+    solver : ClassSolver
+        The real-mode solve of each class (any method); with ``request.flexibility_dofs`` it gives the class's
+        K_χ⁻¹ there when it declares ``provides_flexibility`` (CMS, from its partition), else one short job per
+        class after the classes computes it (:func:`slabtrack.modal.complex.class_share_of_flexibility`).
+    request : ModalRequest
+        The reflections, the kept rows (with :attr:`ModalRequest.rows_only` the full Φ is not formed: each class
+        worker returns only Φ at ``keep`` and the streamed ``resultants`` of its expanded columns V_χ Φ_χ,
+        :mod:`slabtrack.modal.stream`), ``flexibility_dofs``, ``keep_full`` and the ``complex_step``, run on each
+        class where it was solved with the class projection Φ_χᵀ C_χ Φ_χ of ``C`` (formed in the ≈ n/4-DOF class
+        space: the blocks between classes are zero).
+    C : sparse matrix, optional
+        The damping (N·s/m), invariant under the group; needed with a ``complex_step``.
+    workers : int
+        > 1: the classes are solved in that many forked processes with one BLAS thread each
+        (:func:`class_workers`).  Why processes: SciPy's LAPACK eigensolvers hold the GIL, and the dense
+        eigensolvers that dominate a class solve gain only ≈ 1.3× from a second BLAS thread, while two classes
+        side by side gain ≈ 2×.
+    progress : callable, optional
+        Called with each class's mode count as it finishes.
+    seeds : ClassSeeds, optional
+        Basis reuse (:mod:`slabtrack.modal.reuse`): a class basis from a neighbour's seed, the class solved
+        afresh when its certificate fails; each class basis is stored as a seed for later designs.
+    sink : Path, optional
+        Folder of the on-disk outputs (the streamed resultants, and the full Φ with ``keep_full``); None: in
+        memory.
 
-    ``project`` (e.g. the damping C, invariant under the group) is projected per class,
-    Φ_χᵀ C_χ Φ_χ in the ≈ n/4-DOF class space (the blocks between classes are zero), and
-    ``after(class_modes, projection)`` (e.g. the complex step) runs on each class where it was
-    solved; then the second return value lists (output, positions of the class's modes in the
-    returned basis) per class, else it is None.
-
-    ``workers`` > 1: the classes are solved in that many forked processes with one BLAS thread
-    each (:func:`class_workers`).  Why processes: SciPy's LAPACK eigensolvers hold the GIL, and the
-    dense eigensolvers that dominate a class solve gain only ≈ 1.3× from a second BLAS thread, while
-    two classes side by side gain ≈ 2×.  ``progress(n)`` is called with each class's mode count as
-    it finishes.
-
-    ``lean`` (:class:`LeanRequest`): the full Φ is not assembled (``Phi`` of the result is None);
-    each class worker returns only Φ at ``lean.keep`` and the outputs of ``lean.operator`` applied
-    to its expanded columns V_χ Φ_χ (module :mod:`slabtrack.modal.stream`), and the result's
-    ``meta["lean"]`` holds ``keep_shapes`` (n_keep × m) and ``outputs`` {name: (*shape, m)}
-    assembled in the global mode order (on disk in ``lean.sink`` when given).  ``phi_out(n, m)``:
-    makes the (n, m) array (e.g. a memory-mapped file) the full Φ is scattered into.
-    ``reuse(K_χ, M_χ, name)`` → (modes or None, certificate): a class basis from a neighbour's seed
-    (:mod:`slabtrack.modal.reuse`), the class solved afresh when it returns None; ``seed_out(name,
-    Φ_χ)`` stores each class basis as a seed for later designs.  ``flexibility_dofs``: the workers also compute
-    each class's share of K⁻¹ at these DOFs (:func:`slabtrack.modal.complex.class_static_flexibility`): inside
-    the class solve when ``solve.provides_flexibility`` (CMS, from its partition), else as one short job per
-    class after the classes; their sum is ``meta["static_flexibility"]``."""
+    Returns
+    -------
+    ClassStage
+        The modes in ascending order (``real.meta``: ``classes`` with name, DOFs, modes, wall time and the
+        solver's own meta per class, ``method`` of the class solver, ``time_symmetric_s``), the class of each
+        mode, the per-class step outputs with the positions of the class's modes, the kept rows and streamed
+        outputs (rows-only), and the summed static flexibility."""
     t0 = time.perf_counter()
     K = sp.csr_matrix(K)
     M = sp.csr_matrix(M)
     n = K.shape[0]
+    generators = list(request.symmetry)
     classes = parity_classes(generators, np.asarray(dof_x, dtype=float))
-    # a solver that gives K_χ⁻¹ at given DOFs (CMS: from its substructure factorisations) computes the static
-    # flexibility in the class jobs; otherwise short jobs of their own do
-    in_class = flexibility_dofs is not None and getattr(solve, "provides_flexibility", False)
-    jobs: list[Any] = [_ClassJob(cls, K, M, project, solve, after, lean, reuse, seed_out,
-                                 flexibility_dofs if in_class else None) for cls in classes]
-    # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance); but the classes
-    # even in x go before the odd ones: a pair that differs only in the x parity shares its CMS substructures
-    # off the plane x = 0 (slabtrack.modal.cms.SubstructureStore), so the two must not run side by side
-    xi = next((i for i, g in enumerate(generators) if g.name == "x"), None)
-    n_cls = len(classes)
-    order_jobs = sorted(range(n_cls), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi], -jobs[k].cls.n_dofs))
-    if flexibility_dofs is not None and not in_class:
-        # last: the worker that finishes its classes first fills the other's tail with these short jobs (≈ 4 s
-        # each at the reference mesh, where the classes odd in y hold more modes and take ≈ 10 s longer)
-        jobs += [_FlexibilityJob(cls, K, flexibility_dofs) for cls in classes]
-        order_jobs += list(range(n_cls, 2 * n_cls))
-    solutions: list[_ClassSolution | None] = [None] * n_cls
-    flex = 0.0
-    for k, sol in _run_jobs(jobs, order_jobs, workers):
-        if k >= n_cls:
-            flex = flex + sol
-            continue
-        solutions[k] = sol
-        if sol.static_flexibility is not None:
-            flex = flex + sol.static_flexibility
-        if progress is not None:
-            progress(sol.omega2.size)
+    solutions, shares, order_jobs = _solve_classes(K, M, C, classes, solver, request, seeds, sink, workers, progress)
     records = [sol.record for sol in solutions]
     lam_max = min(sol.lambda_max for sol in solutions)
     omega2 = np.concatenate([sol.omega2 for sol in solutions])
@@ -138,11 +118,11 @@ def symmetric_real_modes(
     order = np.argsort(omega2, kind="stable")
     position = np.empty_like(order)
     position[order] = np.arange(order.size)
-    outputs = []
-    lean_meta: dict[str, Any] | None = None
+    outputs: list[tuple[Any, np.ndarray]] = []
+    keep_shapes, streamed = None, {}
     start = 0
-    if lean is None:
-        Phi = np.empty((n, omega2.size)) if phi_out is None else phi_out(n, omega2.size)
+    if not request.rows_only:
+        Phi = _full_phi(n, omega2.size, sink if request.keep_full else None)
         for k in range(len(solutions)):
             sol = solutions[k]
             solutions[k] = None  # each class basis is freed once it is scattered (peak memory)
@@ -157,34 +137,86 @@ def symmetric_real_modes(
         # V_χ orthonormal and mutually orthogonal, Φ_χ M_χ-orthonormal (checked by each class solver)
         # ⇒ ΦᵀMΦ = I: the class checks stand for the whole basis, which is never formed.
         Phi = None
-        lean_meta = _assemble_lean(solutions, position, lean, outputs)
+        keep_shapes, streamed = _assemble_lean(solutions, position, request, sink, outputs)
         solutions = []
         orth_err = max((float(rec["meta"].get("orthonormality_error") or 0.0) for rec in records), default=0.0)
     first = records[0]["meta"] if records else {}
     meta: dict[str, Any] = {
         "method": first.get("method"),
         "symmetry": [g.name for g in generators],
-        "parity_class": label[order],
         "classes": records,
         "workers": int(workers),
         "orthonormality_error": orth_err,
         "slices": [s for rec in records for s in rec["meta"].get("slices", [])],
         "time_symmetric_s": time.perf_counter() - t0,
     }
-    if lean_meta is not None:
-        meta["lean"] = lean_meta
-    if flexibility_dofs is not None:
-        meta["static_flexibility"] = 0.5 * (flex + flex.T)
+    flex = None
+    if request.flexibility_dofs is not None:
+        # summed in the serial order of the jobs, whatever order forked workers finish them in (reproducible)
+        total = 0.0
+        for k in order_jobs:
+            if k in shares:
+                total = total + shares[k]
+        flex = 0.5 * (total + total.T)
     real = RealModes(omega2[order], Phi, lam_max, int(sum(rec["sturm_count"] for rec in records)), meta=meta)
-    return real, (outputs if after is not None else None)
+    return ClassStage(real, label[order], outputs if request.complex_step is not None else None, keep_shapes,
+                      streamed, flex, meta["time_symmetric_s"])
 
 
-def _assemble_lean(solutions: list, position: np.ndarray, lean: LeanRequest, outputs: list) -> dict[str, Any]:
-    """The kept rows and the operator outputs of the classes in the global mode order (``position`` of each
+def _solve_classes(K: sp.csr_matrix, M: sp.csr_matrix, C: sp.spmatrix | None, classes: list[ParityClass],
+                   solver: ClassSolver, request: ModalRequest, seeds: ClassSeeds | None, sink: Path | None,
+                   workers: int, progress: Callable[[int], None] | None,
+                   ) -> tuple[list[ClassResult], dict[int, np.ndarray], list[int]]:
+    """Run the class jobs (and the static-flexibility jobs where the solver gives none): the class results in
+    class order, the shares of K⁻¹ by job index, and the job order (the serial order of the run)."""
+    generators = list(request.symmetry)
+    flex_dofs = request.flexibility_dofs
+    # a solver that gives K_χ⁻¹ at given DOFs (CMS: from its substructure factorisations) computes the static
+    # flexibility in the class jobs; otherwise short jobs of their own do
+    in_class = flex_dofs is not None and solver.provides_flexibility
+    jobs: list[Any] = [_ClassJob(cls, K, M, C, solver, request, seeds, sink, flex_dofs if in_class else None)
+                       for cls in classes]
+    # largest classes first: the odd-in-y classes hold ≈ 30 % more modes (load balance); but the classes
+    # even in x go before the odd ones: a pair that differs only in the x parity shares its CMS substructures
+    # off the plane x = 0 (slabtrack.modal.store.SubstructureStore), so the two must not run side by side
+    xi = next((i for i, g in enumerate(generators) if g.name == "x"), None)
+    n_cls = len(classes)
+    order_jobs = sorted(range(n_cls), key=lambda k: (0 if xi is None else -jobs[k].cls.parity[xi], -jobs[k].cls.n_dofs))
+    if flex_dofs is not None and not in_class:
+        # last: the worker that finishes its classes first fills the other's tail with these short jobs (≈ 4 s
+        # each at the reference mesh, where the classes odd in y hold more modes and take ≈ 10 s longer)
+        jobs += [_FlexibilityJob(cls, K, flex_dofs) for cls in classes]
+        order_jobs += list(range(n_cls, 2 * n_cls))
+    solutions: list[ClassResult | None] = [None] * n_cls
+    shares: dict[int, np.ndarray] = {}
+    for k, sol in _run_jobs(jobs, order_jobs, workers):
+        if k >= n_cls:
+            shares[k] = sol
+            continue
+        solutions[k] = sol
+        if sol.static_flexibility is not None:
+            shares[k] = sol.static_flexibility
+        if progress is not None:
+            progress(sol.omega2.size)
+    return solutions, shares, order_jobs
+
+
+def _full_phi(n: int, m: int, sink: Path | None) -> np.ndarray:
+    """The (n, m) array the class bases are scattered into: in memory, or memory-mapped in ``sink``."""
+    if sink is None:
+        return np.empty((n, m))
+    return np.lib.format.open_memmap(sink / "Phi.npy", mode="w+", dtype=np.float64, shape=(n, m))
+
+
+def _assemble_lean(solutions: list, position: np.ndarray, request: ModalRequest, sink: Path | None,
+                   outputs: list) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The kept rows and the streamed outputs of the classes in the global mode order (``position`` of each
     class's modes, classes in order); appends (output, rows) per class to ``outputs``."""
     m = position.size
-    keep_shapes = np.empty((lean.keep.size, m))
-    parts: dict[str, list] = {name: [] for name in (lean.operator.shapes if lean.operator else {})}
+    keep = request.keep
+    operator = request.resultants if request.streamed else None
+    keep_shapes = np.empty((keep.size, m))
+    parts: dict[str, list] = {name: [] for name in (operator.shapes if operator else {})}
     start = 0
     for sol in solutions:
         m_c = sol.omega2.size
@@ -197,12 +229,12 @@ def _assemble_lean(solutions: list, position: np.ndarray, lean: LeanRequest, out
     final = {}
     try:
         for name, plist in parts.items():
-            target = None if lean.sink is None else lean.sink / f"{name}.npy"
-            final[name] = assemble(plist, lean.operator.shapes[name], m, lean.operator.dtype, target)
+            target = None if sink is None else sink / f"{name}.npy"
+            final[name] = assemble(plist, operator.shapes[name], m, operator.dtype, target)
     finally:
         for plist in parts.values():
             remove_parts(plist)
-    return {"keep_shapes": keep_shapes, "outputs": final}
+    return keep_shapes, final
 
 
 @dataclass
@@ -210,67 +242,53 @@ class _ClassJob:
     cls: ParityClass
     K: sp.csr_matrix
     M: sp.csr_matrix
-    project: sp.spmatrix | None
-    solve: ClassSolver
-    after: Callable[[RealModes, np.ndarray | None], Any] | None
-    lean: LeanRequest | None = None
-    reuse: Callable[[sp.csr_matrix, sp.csr_matrix, str], tuple[RealModes | None, dict]] | None = None
-    seed_out: Callable[[str, np.ndarray], None] | None = None
+    C: sp.spmatrix | None
+    solver: ClassSolver
+    request: ModalRequest
+    seeds: ClassSeeds | None = None
+    sink: Path | None = None
     flexibility_dofs: np.ndarray | None = None  # the solver gives K_χ⁻¹ there (``provides_flexibility``)
 
-    def run(self) -> _ClassSolution:
+    def run(self) -> ClassResult:
         ts = time.perf_counter()
         V = self.cls.basis
         Kc = (V.T @ self.K @ V).tocsr()
         Mc = (V.T @ self.M @ V).tocsr()
         Kc, Mc = 0.5 * (Kc + Kc.T), 0.5 * (Mc + Mc.T)
         V_at = None if self.flexibility_dofs is None else sp.csr_matrix(V)[self.flexibility_dofs]
-        r, cert = (None, None) if self.reuse is None else self.reuse(Kc, Mc, self.cls.name)
+        r, cert = (None, None) if self.seeds is None else self.seeds.reuse(Kc, Mc, self.cls.name)
+        inverse = None
         if r is None:  # no seed, or its certificate failed: the full class solve
-            if V_at is None:
-                r = self.solve(Kc, Mc, self.cls.dof_x)
-            else:
-                r = self.solve(Kc, Mc, self.cls.dof_x, flexibility_dofs=flexibility_columns(V_at)[0])
+            at = None if V_at is None else flexibility_columns(V_at)[0]
+            solved = self.solver.solve(Kc, Mc, self.cls.dof_x, flexibility_dofs=at)
+            r, inverse = solved.modes, solved.static_flexibility
         flex = None
         if V_at is not None:  # a reused basis brings none: then it is solved here
-            inverse = r.meta.pop("static_flexibility", None)
             flex = (class_share_of_flexibility(self.K, V, self.flexibility_dofs) if inverse is None
                     else class_static_flexibility(None, V_at, inverse=inverse))
-        if self.seed_out is not None:
-            self.seed_out(self.cls.name, r.Phi)
+        if self.seeds is not None:
+            self.seeds.save(self.cls.name, r.Phi)
         projected = None
-        if self.project is not None:
-            Ac = (V.T @ self.project @ V).tocsr()
+        if self.C is not None:
+            Ac = (V.T @ self.C @ V).tocsr()
             projected = project_damping(r.Phi, 0.5 * (Ac + Ac.T))
         ta = time.perf_counter()
-        output = self.after(r, projected) if self.after is not None else None
+        step = self.request.complex_step
+        output = step(r, projection=projected) if step is not None else None
         keep_shapes = op_outputs = None
         Phi = r.Phi
-        if self.lean is not None:
-            lean = self.lean
-            keep_shapes = np.asarray(sp.csr_matrix(V)[lean.keep] @ r.Phi)
-            if lean.operator is not None:
-                op = lean.operator.composed(sp.csr_matrix(V))
-                op_outputs = stream_part(op, lambda a, b: r.Phi[:, a:b], r.n_modes, lean.sink)
+        if self.request.rows_only:
+            keep_shapes = np.asarray(sp.csr_matrix(V)[self.request.keep] @ r.Phi)
+            if self.request.streamed:
+                op = self.request.resultants.composed(sp.csr_matrix(V))
+                op_outputs = stream_part(op, lambda a, b: r.Phi[:, a:b], r.n_modes, self.sink)
             Phi = None  # only the rows the consumers asked for leave the worker
         te = time.perf_counter()
         record = {"name": self.cls.name, "n_dofs": self.cls.n_dofs, "n_modes": r.n_modes,
                   "sturm_count": r.sturm_count, "time_s": te - ts, "time_after_s": te - ta, "meta": r.meta}
         if cert is not None:
             record["reuse"] = cert
-        return _ClassSolution(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs, flex)
-
-
-@dataclass
-class _ClassSolution:
-    omega2: np.ndarray
-    Phi: np.ndarray | None
-    lambda_max: float
-    output: Any
-    record: dict[str, Any]
-    keep_shapes: np.ndarray | None = None
-    op_outputs: dict[str, Any] | None = None
-    static_flexibility: np.ndarray | None = None
+        return ClassResult(r.omega2, Phi, r.lambda_max, output, record, keep_shapes, op_outputs, flex)
 
 
 @dataclass
@@ -283,16 +301,6 @@ class _FlexibilityJob:
 
     def run(self) -> np.ndarray:
         return class_share_of_flexibility(self.K, self.cls.basis, self.dofs)  # as static_flexibility forms it
-
-
-@dataclass(frozen=True)
-class LeanRequest:
-    """What the consumers of a lean symmetric solve need: Φ at the ``keep`` DOFs, and the outputs
-    of ``operator`` (None: none); ``sink`` the folder of the on-disk outputs (None: in memory)."""
-
-    keep: np.ndarray
-    operator: ModeOperator | None = None
-    sink: Any = None
 
 
 def class_workers(requested: int | None, n_classes: int) -> int:
