@@ -16,6 +16,7 @@ import numpy as np
 
 from slabtrack.codes import ec2
 from slabtrack.codes.co2 import concrete_co2_per_m, steel_co2
+from slabtrack.config import SlabtrackConfig
 from slabtrack.rc.min_steel import spacing_grid, steel_mass_per_area
 
 #: Minimum clear distance between bars, EC2 8.2 (2): max(k1 φ, d_g + k2, 20 mm) with k1 = 1, k2 = 5 mm and
@@ -62,14 +63,14 @@ def margin(demand: float, capacity: float) -> float:
 
 
 # ------------------------------------------------------------------------------------------ CO2
-def co2_concrete(config, panel_class: str, t1: float, t2: float, w1: float, w2: float) -> float:
+def co2_concrete(config: SlabtrackConfig, panel_class: str, t1: float, t2: float, w1: float, w2: float) -> float:
     """Cement CO2 of panel + roadbed per metre of track (paper Eq. 1), kg/m."""
     mat = config.materials
     c_panel = mat.concrete_class(panel_class, field="dynamic_design.concrete_classes").require_cement_content()
     return float(concrete_co2_per_m(mat.alpha_c, c_panel, w1, t1, mat.roadbed.cement_content, w2, t2))
 
 
-def co2_steel(config, bar_diameter: float, spacing: float, w1: float) -> float:
+def co2_steel(config: SlabtrackConfig, bar_diameter: float, spacing: float, w1: float) -> float:
     """Reinforcement CO2 per metre of track: the mesh mass per panel area (all ``rc.steel_layers_per_panel``
     layers) over the panel width, times α_s (paper §5.3), kg/m."""
     steel = config.materials.steel
@@ -78,7 +79,7 @@ def co2_steel(config, bar_diameter: float, spacing: float, w1: float) -> float:
 
 
 # ------------------------------------------------------------------------------------------ static
-def static_margins(config, panel_class: str, t1: float, t2: float, w1: float, w2: float,
+def static_margins(config: SlabtrackConfig, panel_class: str, t1: float, t2: float, w1: float, w2: float,
                    with_min_thickness: bool) -> tuple[float, dict[str, float], float]:
     """(margin, safety factors, max panel curling stress Pa) of the EN 16432-2-style static check.
 
@@ -126,7 +127,7 @@ class Reinforcement:
         return {**asdict(self), "margin": self.margin}
 
 
-def minimum_area(config, panel_class: str, t1: float, bar_diameter: float) -> float:
+def minimum_area(config: SlabtrackConfig, panel_class: str, t1: float, bar_diameter: float) -> float:
     """EC2 minimum steel per layer and direction, m²/m: the larger of Eq. 7.1 (k_c = 0.4 in bending,
     k(h), f_ct,eff = f_ctm, A_ct = t1/2, σ_s = f_yk) and 9.2.1.1 (1) (0.26 f_ctm/f_yk b d ≥ 0.0013 b d)."""
     cc = config.materials.concrete_class(panel_class, field="dynamic_design.concrete_classes")
@@ -137,12 +138,12 @@ def minimum_area(config, panel_class: str, t1: float, bar_diameter: float) -> fl
     return max(a71, a921)
 
 
-def fits(config, t1: float, bar_diameter: float) -> bool:
+def fits(config: SlabtrackConfig, t1: float, bar_diameter: float) -> bool:
     """Two layers each way at top and at bottom: cover + 2 φ within each half of the panel."""
     return bool(config.design.reinforcement.cover + 2.0 * bar_diameter < t1 / 2.0)
 
 
-def depth_margin(config, t1: float, bar_diameter: float) -> float:
+def depth_margin(config: SlabtrackConfig, t1: float, bar_diameter: float) -> float:
     """1 − (cover + 2 φ)/(t1/2): the share of each half of the panel left beside its two layers."""
     return float(1.0 - (config.design.reinforcement.cover + 2.0 * bar_diameter) / (t1 / 2.0))
 
@@ -152,13 +153,13 @@ def spacing_limits(t1: float, bar_diameter: float) -> tuple[float, float]:
     return bar_diameter + max(bar_diameter, MIN_CLEAR_SPACING), min(2.0 * t1, MAX_SPACING_ABS)
 
 
-def _mesh(config, panel_class, t1, w1, phi, s, qualified) -> Reinforcement:
+def _mesh(config: SlabtrackConfig, panel_class, t1, w1, phi, s, qualified) -> Reinforcement:
     lo, hi = spacing_limits(t1, phi)
     return Reinforcement(phi, s, math.pi * phi**2 / 4.0 / s, minimum_area(config, panel_class, t1, phi), hi,
                          co2_steel(config, phi, s, w1), fits(config, t1, phi), qualified, depth_margin(config, t1, phi))
 
 
-def minimum_reinforcement(config, panel_class: str, t1: float, w1: float, bar_diameters: Sequence[float],
+def minimum_reinforcement(config: SlabtrackConfig, panel_class: str, t1: float, w1: float, bar_diameters: Sequence[float],
                           continuous: bool = False, s_allowed: dict[float, float] | None = None) -> Reinforcement:
     """The lightest mesh of ``bar_diameters`` that fits and meets the EC2 minimum, with the largest spacing
     ≤ ``s_allowed[φ]`` (the crack/fatigue/yield limit of the RC check, when given).
@@ -200,7 +201,7 @@ def minimum_reinforcement(config, panel_class: str, t1: float, w1: float, bar_di
 
 
 # ------------------------------------------------------------------------------------------ RC check
-def rc_margins(config, panel_class: str, t1: float, reinforcement: Reinforcement, moment: float
+def rc_margins(config: SlabtrackConfig, panel_class: str, t1: float, reinforcement: Reinforcement, moment: float
                ) -> dict[str, float]:
     """Crack width, steel stress and SWT fatigue margins of the cracked panel (State II, long term,
     ``slabtrack.rc.check_panel``) under the characteristic moment per metre."""
@@ -214,7 +215,7 @@ def rc_margins(config, panel_class: str, t1: float, reinforcement: Reinforcement
             "fatigue": margin(c.fatigue_equivalent_stress_Pa, c.fatigue_limit_Pa)}
 
 
-def rc_reinforcement(config, panel_class: str, t1: float, w1: float, moment: float, bar_diameters: Sequence[float],
+def rc_reinforcement(config: SlabtrackConfig, panel_class: str, t1: float, w1: float, moment: float, bar_diameters: Sequence[float],
                      continuous: bool = False) -> tuple[Reinforcement, dict[str, float]]:
     """The lightest mesh that satisfies the RC check under ``moment`` (the minimum-steel search of Fig. 17,
     ``slabtrack.rc.min_steel.min_steel_search``) as well as the EC2 minimum and detailing; its RC margins."""

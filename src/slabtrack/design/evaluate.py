@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from slabtrack.config import SlabtrackConfig
 from slabtrack.study.tasks import Task, cracked_panel_sections
 
 #: Maxima a passage reports (per realisation: the maximum over the panel / the roadbed and time).
@@ -52,7 +53,7 @@ class PassageRequest:
         return asdict(self)
 
 
-def request_config(config, req: PassageRequest, quick: bool):
+def request_config(config: SlabtrackConfig, req: PassageRequest, quick: bool) -> SlabtrackConfig:
     """The full config of one request: the design, the bed modulus (c_f scaled as in the thickness study,
     ``stress.thickness.study_config``) and, in quick mode, the study-size model of ``[stress]`` with
     ``dynamic_design.quick_overrides`` on top (:func:`quick_model`)."""
@@ -72,14 +73,14 @@ def request_config(config, req: PassageRequest, quick: bool):
     return quick_model(study_config(base, req.t1, req.bed_modulus))
 
 
-def quick_model(study_cfg):
+def quick_model(study_cfg: SlabtrackConfig) -> SlabtrackConfig:
     """The quick design model: a thickness-study config (``stress.thickness.study_config``) with
     ``dynamic_design.quick_overrides`` applied."""
     ov = study_cfg.dynamic_design.quick_overrides
     return study_cfg.updated(ov) if ov else study_cfg
 
 
-def _passage(config, track_class: str, speed_kmh: float, seed: int, panel_state: str = "uncracked") -> dict[str, float]:
+def _passage(config: SlabtrackConfig, track_class: str, speed_kmh: float, seed: int, panel_state: str = "uncracked") -> dict[str, float]:
     """Panel and roadbed maxima of one passage (``stress.analysis.stress_analysis``)."""
     from slabtrack.stress.analysis import stress_analysis
 
@@ -149,7 +150,7 @@ class FunctionEvaluator:
 class StudyEvaluator:
     """Requests as runs of :data:`passage_task` in the study folder ``out_dir`` (resumable, Dask)."""
 
-    def __init__(self, config, out_dir: str | Path, *, quick: bool, executor: str | None = None,
+    def __init__(self, config: SlabtrackConfig, out_dir: str | Path, *, quick: bool, executor: str | None = None,
                  progress: Callable[[int], None] | None = None):
         self.config = config
         self.out_dir = Path(out_dir)

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack import __version__
+from slabtrack.config import SlabtrackConfig
 from slabtrack.design import constraints as cons
 from slabtrack.design.evaluate import StudyEvaluator
 from slabtrack.design.point import Problem, evaluate_point
@@ -22,7 +23,7 @@ from slabtrack.errors import SlabtrackInputError
 Evaluator = Callable[[list], list]
 
 
-def validate_request(config) -> None:
+def validate_request(config: SlabtrackConfig) -> None:
     """Bad input of a design request, raised before anything is computed or written."""
     dd = config.dynamic_design
     for name in dd.concrete_classes:
@@ -43,7 +44,7 @@ def validate_request(config) -> None:
             raise SlabtrackInputError(f"dynamic_design.quick_overrides.{err.field}", err.message) from None
 
 
-def static_optimum(config, cls: str, prob: Problem) -> StaticOptimum:
+def static_optimum(config: SlabtrackConfig, cls: str, prob: Problem) -> StaticOptimum:
     """The static-standard optimum (``static.optimise.optimise_class``) and its EC2 minimum steel."""
     from slabtrack.static.optimise import optimise_class
 
@@ -54,7 +55,7 @@ def static_optimum(config, cls: str, prob: Problem) -> StaticOptimum:
     return StaticOptimum(o.t1_m, o.t2_m, o.co2_kg_per_m, r.co2_kg_per_m, o.limiting)
 
 
-def static_boundary(config, cls: str, prob: Problem) -> list[tuple[float, float]]:
+def static_boundary(config: SlabtrackConfig, cls: str, prob: Problem) -> list[tuple[float, float]]:
     """(t1, smallest statically feasible t2) on the t1 grid: the Fig. 6 boundary."""
     from slabtrack.static.chain import StaticChain
     from slabtrack.static.check import active_checks
@@ -98,7 +99,7 @@ def _sensitivity(prob: Problem, cls: str, best, extra_k, extra_v):
     return rows
 
 
-def _refine_on_reference(config, designs: list[ClassDesign], ref: Evaluator) -> None:
+def _refine_on_reference(config: SlabtrackConfig, designs: list[ClassDesign], ref: Evaluator) -> None:
     """The full design's last step: at each class's quick optimum t2, bracket and bisect the critical t1
     again on the reference model, starting from the quick optimum's t1 (a fresh :class:`Problem`, so the
     response model of the quick model does not predict the reference one)."""
@@ -112,7 +113,7 @@ def _refine_on_reference(config, designs: list[ClassDesign], ref: Evaluator) -> 
         d.verification = next((p for p in b.trials if p.dynamic_evaluated and abs(p.t1 - quick_best.t1) < 1e-9), None)
 
 
-def run_design(config, out_dir: str | Path | None = None, *, quick: bool = False,
+def run_design(config: SlabtrackConfig, out_dir: str | Path | None = None, *, quick: bool = False,
                evaluator: Evaluator | None = None, reference_evaluator: Evaluator | None = None,
                progress: Callable[[int], None] | None = None) -> DesignResult:
     """Optimise every class of ``[dynamic_design]``; evaluations go to ``out_dir/evaluations`` (study store)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.codes.ec2 import f_ctm_fl
+from slabtrack.config import SlabtrackConfig
 from slabtrack.design import constraints as cons
 from slabtrack.design.evaluate import PassageRequest
 
@@ -27,7 +28,7 @@ Search = Generator[list[PassageRequest], list[dict[str, float]], Any]
 class Problem:
     """What one design run evaluates: the config and the resolved ``[dynamic_design]`` options."""
 
-    config: Any
+    config: SlabtrackConfig
     constraints: tuple[str, ...]
     k: float
     seeds: tuple[int, ...]
@@ -50,7 +51,7 @@ class Problem:
     memo: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
-    def from_config(cls, config, constraints: Sequence[str] | None = None) -> Problem:
+    def from_config(cls, config: SlabtrackConfig, constraints: Sequence[str] | None = None) -> Problem:
         from slabtrack.static.optimise import W_LOWER
 
         dd = config.dynamic_design

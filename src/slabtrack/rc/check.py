@@ -13,6 +13,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.rc.crack import crack_width
 from slabtrack.rc.fatigue import fatigue_assessment
@@ -216,7 +217,7 @@ class CrackCheck:
 
 
 def check_panel(
-    config,
+    config: SlabtrackConfig,
     moment_per_m: float | None = None,
     restraint: Restraint = "none",
     term: Term = "long",

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.rc.materials import panel_materials
 from slabtrack.rc.section import PanelGeometry, term_stiffness
@@ -35,7 +36,7 @@ class EquivalentPanel:
     EI_per_m: float  #: E t³/12, N·m²/m
 
 
-def equivalent_panel_properties(config, state: EquivalentState) -> EquivalentPanel:
+def equivalent_panel_properties(config: SlabtrackConfig, state: EquivalentState) -> EquivalentPanel:
     """E, t and density of the equivalent panel of ``config`` in ``state``."""
     design = config.design
     concrete = config.materials.concrete_class(design.panel_class, field="design.panel_class")
@@ -56,7 +57,7 @@ def equivalent_panel_properties(config, state: EquivalentState) -> EquivalentPan
     return EquivalentPanel(state, float(E), float(t), float(rho), float(E * t**3 / 12.0))
 
 
-def equivalent_panel(config, state: EquivalentState) -> tuple[float, float]:
+def equivalent_panel(config: SlabtrackConfig, state: EquivalentState) -> tuple[float, float]:
     """(E, t) of the equivalent homogeneous panel for the dynamic model (Pa, m)."""
     p = equivalent_panel_properties(config, state)
     return p.E, p.t

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from slabtrack.codes import ec2
+from slabtrack.config import SlabtrackConfig
 from slabtrack.paper import TABLE3_EPS_CD_0 as PAPER_EPS_CD_0
 
 Term = Literal["short", "long"]
@@ -57,7 +58,7 @@ def notional_size(rule: str, t1: float, panel_width: float, value: float | None 
     return float(value)
 
 
-def panel_materials(config, panel_class: str | None = None, t1: float | None = None) -> PanelMaterials:
+def panel_materials(config: SlabtrackConfig, panel_class: str | None = None, t1: float | None = None) -> PanelMaterials:
     """Materials of the panel of ``config`` (a :class:`~slabtrack.config.SlabtrackConfig`), optionally
     for another class or thickness (the studies sweep over Table 5's three panels).
 

@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from slabtrack.codes import ec2
 from slabtrack.codes.co2 import steel_co2
+from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.rc.check import Restraint, evaluate
 from slabtrack.rc.materials import Term, panel_materials
@@ -27,13 +28,13 @@ def steel_mass_per_area(bar_diameter: ArrayLike, spacing: ArrayLike, density: fl
     return layers * np.pi * phi**2 / 4.0 / np.asarray(spacing, dtype=float) * density
 
 
-def panel_area(config) -> float:
+def panel_area(config: SlabtrackConfig) -> float:
     """Panel plan area, m² (``rc.panel_length`` × ``rc.panel_width`` or ``design.w1``) [assumption 5.2 × 2.6 m]."""
     width = config.rc.panel_width if config.rc.panel_width is not None else config.design.w1
     return config.rc.panel_length * width
 
 
-def steel_mass_per_panel(config, bar_diameter: ArrayLike, spacing: ArrayLike) -> np.ndarray:
+def steel_mass_per_panel(config: SlabtrackConfig, bar_diameter: ArrayLike, spacing: ArrayLike) -> np.ndarray:
     """Steel mass of one panel, kg (paper Fig. 17; ρ_s = 7800 kg/m³)."""
     steel = config.materials.steel
     return steel_mass_per_area(bar_diameter, spacing, steel.density, config.rc.steel_layers_per_panel) * panel_area(config)
@@ -46,7 +47,7 @@ def steel_ratio(bar_diameter: ArrayLike, spacing: ArrayLike, t1: ArrayLike, laye
     return layers * np.pi * phi**2 / 4.0 / (np.asarray(spacing, dtype=float) * np.asarray(t1, dtype=float))
 
 
-def spacing_grid(config) -> np.ndarray:
+def spacing_grid(config: SlabtrackConfig) -> np.ndarray:
     start, stop, step = config.rc.spacing_range
     n = int(np.floor((stop - start) / step + 1e-9)) + 1
     return start + step * np.arange(n)
@@ -79,7 +80,7 @@ _CRITERIA = ("fatigue", "crack_width", "yield", "restraint")
 
 
 def min_steel_search(
-    config,
+    config: SlabtrackConfig,
     moment_per_m: float | None = None,
     restraint: Restraint = "none",
     term: Term = "long",

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from slabtrack import paper
+from slabtrack.config import SlabtrackConfig
 from slabtrack.io.atomic import write_text_atomic
 from slabtrack.io.figures import save_png
 from slabtrack.io.results import provenance
@@ -55,7 +56,7 @@ class Table9Row:
     h0_m: float
 
 
-def table9(config) -> list[Table9Row]:
+def table9(config: SlabtrackConfig) -> list[Table9Row]:
     """Bending stiffness per metre of the panels in ``config.rc.study_classes`` (class → t1; paper
     Table 5) with the reinforcement of ``config.design`` (c = 20 mm, φ20/140 by default)."""
     rows = []
@@ -103,7 +104,7 @@ class CoverStudy:
     crack_width_limit: float
 
 
-def cover_study(config, moment_per_m: float | None = None) -> CoverStudy:
+def cover_study(config: SlabtrackConfig, moment_per_m: float | None = None) -> CoverStudy:
     """Maximum steel stress and crack width against cover for the Table 5 panels (Figs. 13–14).
 
     Covers that do not fit the bars (c + φ ≥ t1/2) are NaN."""
@@ -147,7 +148,7 @@ class RatioStudy:
     moment_per_m: float
 
 
-def fatigue_max_stress_line(config) -> float:
+def fatigue_max_stress_line(config: SlabtrackConfig) -> float:
     """Maximum steel stress of a pulsating cycle that just meets the configured fatigue check
     (Fig. 15 horizontal line): √2 k_tot f_u/2 for SWT, Δσ limit/γ_F,fat for the EC2 checks."""
     rc, steel = config.rc, config.materials.steel
@@ -158,7 +159,7 @@ def fatigue_max_stress_line(config) -> float:
     return rc.fatigue_simplified_range
 
 
-def ratio_study(config, moment_per_m: float | None = None) -> RatioStudy:
+def ratio_study(config: SlabtrackConfig, moment_per_m: float | None = None) -> RatioStudy:
     """Steel stress and crack width against steel ratio for ``rc.fig15_spacings`` (bar diameter swept),
     State II long term, no and full restraint; panel class and t1 of ``config.design`` (C25/30)."""
     rc = config.rc
@@ -186,7 +187,7 @@ def ratio_study(config, moment_per_m: float | None = None) -> RatioStudy:
 # --------------------------------------------------------------------------------------------------
 
 
-def min_steel_study(config, moment_per_m: float | None = None) -> dict[str, list[MinSteelResult]]:
+def min_steel_study(config: SlabtrackConfig, moment_per_m: float | None = None) -> dict[str, list[MinSteelResult]]:
     """Fig. 17: minimum steel and CO2 per panel against bar diameter, no and full restraint."""
     return {r: min_steel_search(config, moment_per_m, r) for r in ("none", "full")}
 
@@ -220,14 +221,14 @@ def _titled(fig, axes, title: str):
     return fig
 
 
-def _moment_label(M: float, config) -> str:
+def _moment_label(M: float, config: SlabtrackConfig | None) -> str:
 
     tag = " (paper's max. lateral moment)" if abs(M - paper.FIG10_MAX_MOMENT_LATERAL_NM_PER_M) < 1e-9 else ""
     return f"M = {M / 1e3:.2f} kNm/m{tag}"
 
 
-def _plot_cover(study: CoverStudy, cases, values: dict, scale: float, ylabel: str, title: str, config,
-                labels, limit: float | None = None, strip: int = 0):
+def _plot_cover(study: CoverStudy, cases, values: dict, scale: float, ylabel: str, title: str,
+                config: SlabtrackConfig | None, labels, limit: float | None = None, strip: int = 0):
     """Figs. 13–14: one panel per case, one line per class against the cover (mm)."""
     fig, axes = _figure(len(cases))
     for ax, (key, label, *_rest) in zip(axes, cases, strict=True):
@@ -239,21 +240,22 @@ def _plot_cover(study: CoverStudy, cases, values: dict, scale: float, ylabel: st
     return _titled(fig, axes, f"{title}, {_moment_label(study.moment_per_m, config)}")
 
 
-def plot_fig13(study: CoverStudy, config=None):
+def plot_fig13(study: CoverStudy, config: SlabtrackConfig | None = None):
     """Paper Fig. 13: maximum steel stress against cover, four cases."""
     labels = [f"{name}, t1 = {study.thicknesses[i] * 100:.0f} cm" for i, name in enumerate(study.classes)]
     return _plot_cover(study, FIG13_CASES, study.steel_stress, 1e-6, "max. steel stress [MPa]",
                        "Fig. 13 reproduction: steel stress vs cover", config, labels)
 
 
-def plot_fig14(study: CoverStudy, config=None):
+def plot_fig14(study: CoverStudy, config: SlabtrackConfig | None = None):
     """Paper Fig. 14: crack width against cover, with the 0.3 mm limit."""
     return _plot_cover(study, FIG14_CASES, study.crack_width, 1e3, "crack width w [mm]",
                        "Fig. 14 reproduction: crack width vs cover", config, list(study.classes),
                        limit=study.crack_width_limit, strip=4)
 
 
-def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: float, title: str, config):
+def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: float, title: str,
+                config: SlabtrackConfig | None):
     fig, axes = _figure(2)
     for ax, restraint in zip(axes, ("none", "full"), strict=True):
         styles = ("-", "--", ":", "-.")
@@ -267,17 +269,17 @@ def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: 
     return _titled(fig, axes, f"{title}, {study.panel_class} long term, {_moment_label(study.moment_per_m, config)}")
 
 
-def plot_fig15(study: RatioStudy, config=None):
+def plot_fig15(study: RatioStudy, config: SlabtrackConfig | None = None):
     """Paper Fig. 15: steel stress against steel ratio, fatigue line."""
     return _plot_ratio(study, study.steel_stress, study.fatigue_stress_line, "steel stress [MPa]", 1e-6, "Fig. 15 reproduction", config)
 
 
-def plot_fig16(study: RatioStudy, config=None):
+def plot_fig16(study: RatioStudy, config: SlabtrackConfig | None = None):
     """Paper Fig. 16: crack width against steel ratio, 0.3 mm line."""
     return _plot_ratio(study, study.crack_width, study.crack_width_limit, "crack width [mm]", 1e3, "Fig. 16 reproduction", config)
 
 
-def plot_fig17(results: dict[str, list[MinSteelResult]], config=None):
+def plot_fig17(results: dict[str, list[MinSteelResult]], config: SlabtrackConfig | None = None):
     """Paper Fig. 17: minimum steel mass and CO2 per panel against bar diameter, with φ20/140."""
     fig, axes = _figure(2)
     for ax, restraint in zip(axes, ("none", "full"), strict=True):
@@ -307,7 +309,7 @@ def plot_fig17(results: dict[str, list[MinSteelResult]], config=None):
 # --------------------------------------------------------------------------------------------------
 
 
-def write_studies(config, out_dir: str | Path, moment_per_m: float | None = None, plots: bool = True) -> list[Path]:
+def write_studies(config: SlabtrackConfig, out_dir: str | Path, moment_per_m: float | None = None, plots: bool = True) -> list[Path]:
     """Compute Table 9 and Figs. 13–17 and write CSV (+ PNG) files and a provenance JSON to ``out_dir``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq
 
+from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.rc.materials import PanelMaterials, Term
 
@@ -291,7 +292,7 @@ def stiffness(geom: PanelGeometry, mat: PanelMaterials) -> SectionStiffness:
     )
 
 
-def section_stiffness(config, panel_class: str | None = None, t1: float | None = None) -> SectionStiffness:
+def section_stiffness(config: SlabtrackConfig, panel_class: str | None = None, t1: float | None = None) -> SectionStiffness:
     """Table 9 stiffness of the panel of ``config`` (optionally another class/thickness; the
     reinforcement is ``config.design.reinforcement``)."""
     from slabtrack.rc.materials import panel_materials
