@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "slabtrack"
 
 #: Rank of each unit (docs/architecture.md, Layers); a module may import its own rank or a lower one.
 RANK = {
-    "slabtrack": 0, "paper": 0, "types": 0, "units": 0, "errors": 0, "statistics": 0, "jit": 0,
+    "slabtrack": 0, "paper": 0, "types": 0, "units": 0, "errors": 0, "statistics": 0, "jit": 0, "caches": 0,
     "codes": 1,
     "config": 2,
     "io.atomic": 3, "io.tables": 3, "io.figures": 3, "io.results": 3,

@@ -26,6 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from slabtrack.caches import register
 from slabtrack.errors import SlabtrackInputError
 
 FAMILIES = ("gumbel", "normal")
@@ -68,6 +69,9 @@ def _pivots(n: int, family: str) -> tuple[np.ndarray, np.ndarray]:
     return s / sd_pop, (z.mean(axis=1) - mean_pop) / s
 
 
+register(_pivots.cache_clear)
+
+
 @lru_cache(maxsize=256)
 def pivot_quantiles(n: int, level: float = 0.90, family: str = "gumbel") -> dict[str, tuple[float, float]]:
     """Lower and upper (1 ± level)/2 quantiles of S/σ (``"sd"``) and (X̄ − E X)/S (``"mean"``)."""
@@ -78,6 +82,9 @@ def pivot_quantiles(n: int, level: float = 0.90, family: str = "gumbel") -> dict
     sd, mean = _pivots(int(n), family)
     q = [(1 - level) / 2, (1 + level) / 2]
     return {"sd": tuple(float(v) for v in np.quantile(sd, q)), "mean": tuple(float(v) for v in np.quantile(mean, q))}
+
+
+register(pivot_quantiles.cache_clear)
 
 
 def std_over_mean_interval(x, level: float = 0.90, family: str = "gumbel") -> tuple[float, float]:
@@ -105,6 +112,9 @@ def ratio_of_two_estimates_range(n: int, level: float = 0.90, family: str = "gum
     r = sd[:half] / sd[half: 2 * half]
     q = np.quantile(r, [(1 - level) / 2, (1 + level) / 2])
     return float(q[0]), float(q[1])
+
+
+register(ratio_of_two_estimates_range.cache_clear)
 
 
 def ratio_range_from_sample(population, n: int = 5, level: float = 0.90, draws: int = 20000,

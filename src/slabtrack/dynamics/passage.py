@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from slabtrack.caches import ProcessCache
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import irregularity_from_config
 from slabtrack.dynamics.receivers import receiver_dofs, receiver_histories
@@ -31,7 +32,8 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
 
-_TRACK_CACHE: dict[str, tuple[Any, Any]] = {}
+#: (TrackModel, ModalBasis) per design: a worker seldom alternates between more; a 3D entry is ≈ 1 GB.
+_TRACK_CACHE = ProcessCache("dynamics.track_and_basis", maxsize=4)
 
 
 def _check_state(panel_state: str) -> None:

@@ -13,6 +13,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from slabtrack.caches import register
 from slabtrack.codes import en16432 as en
 from slabtrack.config.materials import ConcreteClass, MaterialsConfig
 from slabtrack.config.static import StaticConfig
@@ -79,6 +80,9 @@ def _beam_table(P_key: tuple[float, ...], x_key: tuple[float, ...]) -> tuple[Arr
     return _beam_extremes(np.asarray(P_key), np.asarray(x_key), _L_TABLE)
 
 
+register(_beam_table.cache_clear)
+
+
 def _interp_cubic(lg: Array, table: Array) -> Array:
     """Catmull-Rom cubic interpolation of ``table`` (on the uniform grid ln ``_L_TABLE``) at ln L = ``lg``."""
     lt0 = np.log(_L_TABLE[0])
@@ -101,6 +105,9 @@ def _slab_neighbours(F: Array, dx: Array, dy: Array, ell: Array, nu: float) -> t
 def _slab_table(F_key: tuple[float, ...], dx_key: tuple[float, ...], dy_key: tuple[float, ...], nu: float):
     """Neighbour plate moments per unit load scale on the log grid ``_L_TABLE`` of ℓ."""
     return _slab_neighbours(np.asarray(F_key), np.asarray(dx_key), np.asarray(dy_key), _L_TABLE, nu)
+
+
+register(_slab_table.cache_clear)
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack import paper
+from slabtrack.caches import ProcessCache
 from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
@@ -34,7 +35,7 @@ from slabtrack.types import PANEL_STATES, TRACK_CLASSES
 #: Paper §5.2 (Figs. 9–11, Table 8), C25/30, t1 0.19, t2 0.26 m, 250 km/h, class C, uncracked.
 PAPER_MAXIMA = paper.STRESS_MAXIMA
 
-_SETUP: dict[str, tuple[Any, ShellRecovery, Any]] = {}
+_SETUP = ProcessCache("stress.stress_setup", maxsize=1)  # (track, recovery, basis): one reference model at a time
 
 
 def _setup_key(config, panel_state: str) -> str:

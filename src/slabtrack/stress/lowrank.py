@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slabtrack.caches import ProcessCache
 from slabtrack.io.atomic import atomic_path
 from slabtrack.modal.stream import take_rows
 from slabtrack.stress.recovery import N_COMP
@@ -178,7 +179,7 @@ def _load(path: Path, groups: list[np.ndarray], sig: str) -> GroupOperators | No
         return None
 
 
-_MEMO: dict[str, GroupOperators] = {}
+_MEMO = ProcessCache("stress.group_operators", maxsize=1)  # one basis's operators at a time (they are large)
 
 
 def group_operators(S: np.ndarray, groups: list[np.ndarray], thickness: np.ndarray, tol: float) -> GroupOperators:

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
+from slabtrack.caches import register
 from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import NumericalCheckError
 from slabtrack.fe.model import TrackModel
@@ -80,6 +81,7 @@ def step_coordinates(basis: ModalBasis, eta: np.ndarray, dtype: Any = np.float64
 
 #: (weak reference to Z, its blocks) of the last basis: the connected components cost ≈ 0.1 s per call.
 _BLOCKS: list = []
+register(_BLOCKS.clear)
 
 
 def _projection_blocks(Z: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
