@@ -342,7 +342,7 @@ def class_static_flexibility(Kc: sp.spmatrix | None, V_at_dofs: sp.spmatrix, blo
     """One parity class's share of K⁻¹ at some DOFs, V_χ[dofs] K_χ⁻¹ V_χ[dofs]ᵀ (``Kc`` = V_χᵀ K V_χ,
     ``V_at_dofs`` = V_χ[dofs]): solved only for the class vectors of the orbits of the DOFs
     (:func:`flexibility_columns`), or taken from ``inverse`` = K_χ⁻¹ at those vectors when already known
-    (e.g. from the CMS partition, :func:`slabtrack.modal.cms.cms_modes`).  The sum over the classes is K⁻¹
+    (e.g. from the CMS partition, :func:`slabtrack.modal.cms.cms_solve`).  The sum over the classes is K⁻¹
     at the DOFs (:func:`static_flexibility`)."""
     from slabtrack.modal.factor import ShiftFactor
 
