@@ -36,12 +36,14 @@ def test_check_options_and_units(capsys):
 
 def test_check_table(capsys):
     code, out, _ = run(capsys, ["check", "--panel-class", "C40/50", "--t1", "0.18", "--t2", "0.15"])
-    assert code == 0 and "limiting" in out and "CO2" in out and ("PASSED" in out or "FAILED" in out)
+    assert "limiting" in out and "CO2" in out and ("PASSED" in out or "FAILED" in out)
+    assert code == (0 if "PASSED" in out else 1)  # exit 1: the check ran and failed
 
 
 def test_check_single_layer_flag(capsys):
     code, out, _ = run(capsys, ["check", "--t1", "0.3", "--single-layer", "--json"])
-    assert code == 0 and json.loads(out)["t2_m"] == 0.0
+    d = json.loads(out)
+    assert d["t2_m"] == 0.0 and code == (0 if d["passed"] else 1)
 
 
 def test_optimise_json_contract(capsys):

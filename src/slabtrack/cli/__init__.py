@@ -1,7 +1,7 @@
 """The ``slabtrack`` command line.  Each command parses options, calls the library and formats the
-result; no physics here.  Bad input becomes one line on stderr and exit code 2, a failed numerical
-self-check exit code 3, never a traceback (``SLABTRACK_DEBUG=1`` shows one for an internal error, which
-exits 1).  Every command uses one idiom: a module-level function per command whose options are
+result; no physics here.  Exit codes (``cli.exit_codes``, docs/user_guide.md): 0 done, 1 a check that
+ran and failed, 2 bad input (one line on stderr), 3 a failed numerical self-check, 4 an infeasible design,
+70 an internal error (one line; ``slabtrack --debug`` or ``SLABTRACK_DEBUG=1`` shows the traceback).  Every command uses one idiom: a module-level function per command whose options are
 ``Annotated[..., typer.Option(...)]`` parameters (the shared ones are the aliases of ``cli.common``),
 added to the app by its module's ``register(app)``."""
 
@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
+import traceback
 from typing import Annotated
 
 import click
@@ -25,6 +26,8 @@ from slabtrack.cli import (
     study_cmds,
     track_cmds,
 )
+from slabtrack.cli.unit_hints import explain as explain_units
+from slabtrack.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_NUMERICAL
 from slabtrack.cli.common import set_cli_quiet
 from slabtrack.config.base import buffer_warnings, flush_warnings
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
@@ -52,6 +55,8 @@ app = typer.Typer(
 def _root(
     version: Annotated[bool, typer.Option("--version", help="Print the version and exit.", is_eager=True)] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No warnings or progress on stderr.")] = False,
+    debug: Annotated[bool, typer.Option(
+        "--debug", help="On an internal error (exit 70) print the Python traceback, not one line.")] = False,
 ) -> None:
     if quiet:
         set_cli_quiet(True)
@@ -64,8 +69,8 @@ for _module in (static_cmds, rc_cmds, track_cmds, mesh_cmds, dynamics_cmds, stre
     _module.register(app)
 
 
-def _fail(message: str, code: int = 2) -> int:
-    _failed[0] = code in (2, 3)
+def _fail(message: str, code: int = EXIT_BAD_INPUT) -> int:
+    _failed[0] = code in (EXIT_BAD_INPUT, EXIT_NUMERICAL)
     sys.stderr.write(f"error: {' '.join(message.split())}\n")
     return code
 
@@ -141,7 +146,9 @@ def _main(argv: list[str] | None) -> int:
     # --quiet is accepted after the command name too (it is an option of the root command)
     head, sep, tail = (args[: args.index("--")], ["--"], args[args.index("--") + 1:]) if "--" in args else (args, [], [])
     quiet = "--quiet" in head
-    args = [a for a in head if a != "--quiet"] + sep + tail
+    # --debug too: the traceback of an internal error is printed here, outside click
+    debug = "--debug" in head or bool(os.environ.get("SLABTRACK_DEBUG"))
+    args = [a for a in head if a not in ("--quiet", "--debug")] + sep + tail
     set_cli_quiet(quiet)
     _failed[0] = False
     if quiet and not args:
@@ -152,6 +159,7 @@ def _main(argv: list[str] | None) -> int:
             return _fail(f"{twice}: given more than once")
         result = command.main(args=args, prog_name="slabtrack", standalone_mode=False)
     except SlabtrackInputError as err:
+        err = explain_units(err)
         return _fail(f"{err.field}: {err.message}")
     except _exc("NoSuchOption") as err:
         return _fail(err.format_message())
@@ -163,22 +171,24 @@ def _main(argv: list[str] | None) -> int:
     except _exc("UsageError") as err:
         return _fail(err.format_message())
     except _exc("Abort"):
-        return _fail("aborted", 130)
+        return _fail("aborted", EXIT_INTERRUPTED)
     except _exc("Exit") as err:
         return err.exit_code
     except NumericalCheckError as err:
-        return _fail(str(err), 3)
+        return _fail(str(err), EXIT_NUMERICAL)
     except KeyboardInterrupt:
-        return _fail("interrupted", 130)
+        return _fail("interrupted", EXIT_INTERRUPTED)
     except OSError as err:  # a file system problem met while writing results (disk full, permissions)
-        if os.environ.get("SLABTRACK_DEBUG"):
-            raise
+        if debug:
+            traceback.print_exc()
         where = err.filename or "output"
         return _fail(f"{where}: {err.strerror or err}")
     except Exception as err:  # noqa: BLE001 — a bug: one line, the traceback on request
-        if os.environ.get("SLABTRACK_DEBUG"):
-            raise
-        return _fail(f"internal error ({type(err).__name__}: {err}); rerun with SLABTRACK_DEBUG=1 for the traceback", 1)
+        if debug:
+            traceback.print_exc()
+            return _fail(f"internal error ({type(err).__name__}: {err})", EXIT_INTERNAL)
+        return _fail(f"internal error ({type(err).__name__}: {err}); rerun with slabtrack --debug for the traceback",
+                     EXIT_INTERNAL)
     if isinstance(result, int):
         return result
     return 0

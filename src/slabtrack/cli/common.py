@@ -24,7 +24,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from slabtrack.config import SlabtrackConfig, load_config
-from slabtrack.config.base import flush_warnings, set_quiet
+from slabtrack.config.base import flush_warnings, set_quiet, warn_input
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.io.results import finite_json_data, plain_data
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -58,12 +58,15 @@ T2Option = Annotated[float | None, typer.Option("--t2", help="Roadbed thickness,
 ElementSizeOption = Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")]
 FmaxOption = Annotated[float | None, typer.Option("--fmax", help="Cutoff of the complex modes, Hz.")]
 TrackClassOption = Annotated[str | None, typer.Option("--track-class", help="Track class A–E (EN 13848-6).")]
-SpeedOption = Annotated[float | None, typer.Option("--speed", help="Vehicle speed, km/h.")]
+SpeedOption = Annotated[float | None, typer.Option(
+    "--speed-kmh", "--speed", help="Vehicle speed, km/h (--speed: the same; default: simulation.speed, 250 km/h).")]
 SeedOption = Annotated[int | None, typer.Option("--seed", help="Seed of the irregularity realisation (integer).")]
 PanelStateOption = Annotated[str, typer.Option("--panel-state", help="uncracked, cracked_short or cracked_long.")]
 
 #: Largest speed accepted at the CLI, km/h (the config's hard limit is 200 m/s = 720 km/h).
 MAX_SPEED_KMH = 720.0
+#: Below this a speed in km/h is more likely a speed in m/s (a warning says so), km/h.
+LOW_SPEED_KMH = 30.0
 
 
 def design_overrides(panel_class: str | None = None, t1: float | None = None, t2: float | None = None,
@@ -92,12 +95,16 @@ def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = Tr
         check_cache_dir(cfg)
 
 
-def check_speed_kmh(v: float, flag: str = "--speed") -> float:
-    """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s."""
+def check_speed_kmh(v: float, flag: str = "--speed-kmh") -> float:
+    """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s.  Below
+    ``LOW_SPEED_KMH`` a held-back warning asks whether m/s was meant."""
     if not (math.isfinite(v) and v > 0):
         raise SlabtrackInputError(flag, f"must be a finite speed > 0 km/h, got {v}")
     if v > MAX_SPEED_KMH:
         raise SlabtrackInputError(flag, f"must be ≤ {MAX_SPEED_KMH:g} km/h, got {v:g}")
+    if v < LOW_SPEED_KMH:
+        warn_input(flag, f"{v:g} km/h is below {LOW_SPEED_KMH:g} km/h; did you mean {ms_to_kmh(v):.6g} km/h "
+                   f"({v:g} m/s)?")
     return kmh_to_ms(v)
 
 

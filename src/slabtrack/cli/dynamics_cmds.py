@@ -160,14 +160,11 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
     try:
         v_list = [float(s) for s in speeds.split(",") if s.strip()]
     except ValueError:
-        raise SlabtrackInputError("--speeds", f"must be comma-separated numbers, got {speeds!r}") from None
+        raise SlabtrackInputError("--speeds-kmh", f"must be comma-separated numbers in km/h, got {speeds!r}") from None
     for v in v_list:
-        try:
-            check_speed_kmh(v)
-        except SlabtrackInputError as err:
-            raise SlabtrackInputError("--speeds", err.message) from None
+        check_speed_kmh(v, "--speeds-kmh")
     if not v_list:
-        raise SlabtrackInputError("--speeds", "no speed given")
+        raise SlabtrackInputError("--speeds-kmh", "no speed given")
     cls_list = [check_track_class(c, "--classes") for c in classes.replace(",", "") if c.strip()]
     st_list = [check_panel_state(s.strip()) for s in panel_states.split(",") if s.strip()]
     if not cls_list:
@@ -175,7 +172,7 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
     if not st_list:
         raise SlabtrackInputError("--panel-states", "no panel state given")
     if len(set(v_list)) != len(v_list) or len(set(cls_list)) != len(cls_list) or len(set(st_list)) != len(st_list):
-        raise SlabtrackInputError("--speeds", "speeds, classes and panel states must each be distinct")
+        raise SlabtrackInputError("--speeds-kmh", "speeds, classes and panel states must each be distinct")
     return v_list, cls_list, st_list
 
 
@@ -184,7 +181,7 @@ def contact_study_cmd(
     config: ConfigOption = None,
     model: Annotated[str, typer.Option("--model", help="Track model: 2d or 3d.")] = "2d",
     realisations: Annotated[int, typer.Option("--realisations", help="Irregularity realisations per case.")] = 5,
-    speeds: Annotated[str, typer.Option("--speeds", help="Comma-separated speeds, km/h.")] = "250,300",
+    speeds: Annotated[str, typer.Option("--speeds-kmh", "--speeds", help="Comma-separated speeds, km/h (--speeds: the same).")] = "250,300",
     classes: Annotated[str, typer.Option("--classes", help="Track classes, e.g. ABCDE.")] = "".join(TRACK_CLASSES),
     panel_states: Annotated[str, typer.Option("--panel-states", help="Comma-separated panel states.")] = ",".join(PANEL_STATES),
     base_seed: Annotated[int, typer.Option("--seed", help="Seed of realisation 1 (then +1, +2, …).")] = 1,

@@ -7,6 +7,7 @@ moment 9.72 kNm/m.
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any
@@ -19,17 +20,24 @@ from slabtrack.cli.common import (
     PanelClassOption,
     T1Option,
     check_output_dir,
+    conflict,
     console,
     emit,
     emit_json,
     status,
 )
+from slabtrack.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_OK
 from slabtrack.config import SlabtrackConfig, load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.types import PANEL_STATES
+from slabtrack.units import kNm
 
 #: |moment| accepted, N·m/m (as the hard limit of ``rc.moment_per_m``).
 MAX_MOMENT = 1e7
+#: Usual |moment| per metre of a slab-track panel, N·m/m (the typical range of ``rc.moment_per_m`` is
+#: ±100 kNm/m; below 100 N·m/m the number was most likely meant in kNm/m: the paper's is 9.72 kNm/m).
+MIN_USUAL_MOMENT = 100.0
+MAX_USUAL_MOMENT = 1e5
 
 
 class RestraintOpt(StrEnum):
@@ -58,7 +66,11 @@ StateOption = Annotated[StateOpt, typer.Option("--state", help="auto (cracks if 
 OutOption = Annotated[Path, typer.Option("--out", help="Output directory for CSV and PNG files.")]
 NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write the CSV files only.")]
 MomentOption = Annotated[float | None, typer.Option(
-    "--moment", help="Bending moment per metre width, N·m/m (default 9720: the paper's max. lateral moment).")]
+    "--moment", help="Bending moment per metre width, N·m/m (SI; default: rc.moment_per_m, 9720 N·m/m, the paper's "
+    "maximum lateral moment).")]
+MomentKNmOption = Annotated[float | None, typer.Option(
+    "--moment-kNm", help="The same moment in kNm/m (e.g. 9.72); give --moment or --moment-kNm.")]
+
 
 
 def _config(
@@ -81,17 +93,35 @@ def _config(
     return cfg
 
 
-def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
-    M = cfg.rc.moment_per_m if value is None else value
-    field = "rc.moment_per_m" if value is None else "--moment"  # the config field, or the option as typed
-    if M != M or M in (float("inf"), float("-inf")):
-        raise SlabtrackInputError(field, f"must be a finite number, got {M!r}")
+def _moment(value: float | None, cfg: SlabtrackConfig, value_knm: float | None = None) -> float:
+    """The moment of ``--moment`` (N·m/m), ``--moment-kNm`` (kNm/m) or ``rc.moment_per_m`` (N·m/m), in
+    N·m/m, checked.  A number plausible only in the other unit is refused where out of range and warned
+    about (held back until the input is accepted) where in range, naming what was probably meant."""
+    if value is not None and value_knm is not None:
+        raise conflict("--moment", "--moment-kNm", "give the moment once, in N·m/m or in kNm/m")
+    if value_knm is not None:
+        field, unit, scale, given = "--moment-kNm", "kNm/m", kNm, value_knm
+    else:
+        field, unit, scale = ("--moment", "N·m/m", 1.0) if value is not None else ("rc.moment_per_m", "N·m/m", 1.0)
+        given = cfg.rc.moment_per_m if value is None else value
+    if not math.isfinite(given):
+        raise SlabtrackInputError(field, f"must be a finite number of {unit}, got {given!r}")
+    M = given * scale
+    other_scale = 1.0 if scale == kNm else kNm  # the number read in the other unit, N·m/m
+    if MIN_USUAL_MOMENT <= abs(given * other_scale) <= MAX_USUAL_MOMENT:
+        meant = {"--moment-kNm": f"--moment {given:g}", "--moment": f"--moment-kNm {given:g}",
+                 "rc.moment_per_m": f"rc.moment_per_m = {given * kNm:g}"}[field]
+        hint = f"; did you mean {meant} ({given * other_scale:g} N·m/m)?"
+    else:
+        hint = ""
     if abs(M) > MAX_MOMENT:
-        raise SlabtrackInputError(field, f"must be within ±{MAX_MOMENT:g} N·m/m (the limit of rc.moment_per_m), got {M:g}")
-    if value is not None:
-        from slabtrack.config.base import warn_if_unusual
+        raise SlabtrackInputError(field, f"must be within ±{MAX_MOMENT / scale:g} {unit}, got {given:g} {unit}{hint}")
+    if 0 < abs(M) < MIN_USUAL_MOMENT or abs(M) > MAX_USUAL_MOMENT:
+        from slabtrack.config.base import warn_input
 
-        warn_if_unusual("--moment", float(M), (-1e5, 1e5), "N·m/m")
+        side, bound = ("below", MIN_USUAL_MOMENT) if abs(M) < MIN_USUAL_MOMENT else ("above", MAX_USUAL_MOMENT)
+        warn_input(field, f"|{given:g}| {unit} is {side} the usual {bound / scale:g} {unit}"
+                   + (hint or "; check the value and unit"))
     return float(M)
 
 
@@ -134,22 +164,24 @@ def stiffness_cmd(
 
 def check_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None,
-    moment: MomentOption = None,
+    moment: MomentOption = None, moment_knm: MomentKNmOption = None,
     restraint: RestraintOption = RestraintOpt.none,
     term: TermOption = TermOpt.long,
     state: StateOption = StateOpt.auto,
     cover: CoverOption = None, bar_diameter: BarDiameterOption = None, spacing: SpacingOption = None,
     config: ConfigOption = None,
     json_out: JsonOption = False,
-) -> None:
-    """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre."""
+) -> int:
+    """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre.
+    Exits 0 if every check passes, 1 if one fails (the verdict is printed, also with --json)."""
     from slabtrack.rc.check import check_panel
 
     cfg = _config(config, panel_class, t1, cover, bar_diameter, spacing)
-    r = check_panel(cfg, _moment(moment, cfg), restraint.value, term.value, state.value)
+    r = check_panel(cfg, _moment(moment, cfg, moment_knm), restraint.value, term.value, state.value)
+    code = EXIT_OK if r.passed else EXIT_CHECK_FAILED
     if json_out:
         emit_json(r.to_dict())
-        return
+        return code
     verdict = "[green]passed[/green]" if r.passed else "[red]failed[/red]"
     console.print(
         f"[bold]{r.panel_class}, t1 = {r.t1_m:.3f} m, M = {r.moment_per_m_Nm / 1e3:.2f} kNm/m, "
@@ -161,11 +193,12 @@ def check_cmd(
     console.print(
         f"  fatigue ({r.fatigue_method})     {r.fatigue_equivalent_stress_Pa / 1e6:8.2f} MPa (limit {r.fatigue_limit_Pa / 1e6:.1f})"
     )
+    return code
 
 
 def min_steel_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None,
-    moment: MomentOption = None,
+    moment: MomentOption = None, moment_knm: MomentKNmOption = None,
     restraint: RestraintOption = RestraintOpt.none,
     cover: CoverOption = None,
     config: ConfigOption = None,
@@ -175,7 +208,7 @@ def min_steel_cmd(
     from slabtrack.rc.min_steel import min_steel_search
 
     cfg = _config(config, panel_class, t1, cover)
-    rows = min_steel_search(cfg, _moment(moment, cfg), restraint.value)
+    rows = min_steel_search(cfg, _moment(moment, cfg, moment_knm), restraint.value)
     if json_out:
         emit_json([r.to_dict() for r in rows])
         return
@@ -213,7 +246,7 @@ def equivalent_cmd(
 
 def studies_cmd(
     out: OutOption = Path("rc_studies"),
-    moment: MomentOption = None,
+    moment: MomentOption = None, moment_knm: MomentKNmOption = None,
     no_plots: NoPlotsOption = False,
     config: ConfigOption = None,
     json_out: JsonOption = False,
@@ -222,7 +255,7 @@ def studies_cmd(
     from slabtrack.rc.parametric import write_studies
 
     cfg = _config(config)
-    m = _moment(moment, cfg)
+    m = _moment(moment, cfg, moment_knm)
     check_output_dir(out, "--out")
     status("rc studies: Table 9 and Figs 13–17")
     paths = write_studies(cfg, out, m, plots=not no_plots)

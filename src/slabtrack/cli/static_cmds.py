@@ -23,15 +23,20 @@ from slabtrack.cli.common import (
     emit_json,
     status,
 )
+from slabtrack.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_INFEASIBLE_DESIGN, EXIT_OK
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.units import cm, tonne
+from slabtrack.units import cm, g_n, kN, plausible_in, tonne
 
 #: The axle-load option of the static commands (tonnes at this edge, kg inside).
-AxleLoadOption = Annotated[float | None, typer.Option("--axle-load", help="Axle load, tonnes (default: [static.load], 17 t).")]
+AxleLoadOption = Annotated[float | None, typer.Option(
+    "--axle-load-t", "--axle-load", help="Axle load, t (--axle-load: the same; default: static.load.axle_load, 17 t).")]
 OutOption = Annotated[Path, typer.Option("--out", help="Output directory for PNG + CSV (+ JSON with --json).")]
 
 #: Axle loads accepted at the CLI, tonnes (the config's hard limits are 0.1–100 t).
 AXLE_LOAD_RANGE_T = (0.1, 100.0)
+#: Usual axle loads, t (as the typical range of static.load.axle_load): a refused value that falls in it
+#: once read as kg or kN gets a "did you mean".
+AXLE_LOAD_TYPICAL_T = (5.0, 40.0)
 
 
 def _short(name: str) -> str:
@@ -40,12 +45,16 @@ def _short(name: str) -> str:
             .replace("_top", " top").replace("panel_min_thickness", "min. t1"))
 
 
-def _axle_kg(tonnes: float, name: str = "--axle-load") -> float:
+def _axle_kg(tonnes: float, name: str = "--axle-load-t") -> float:
+    """An axle-load option in tonnes, checked; returned in kg."""
     if not (isinstance(tonnes, (int, float)) and math.isfinite(tonnes) and tonnes > 0):
         raise SlabtrackInputError(name, f"axle load must be a finite number of tonnes > 0, got {tonnes!r}")
     lo, hi = AXLE_LOAD_RANGE_T
     if not lo <= tonnes <= hi:
-        raise SlabtrackInputError(name, f"axle load must be between {lo:g} and {hi:g} t, got {tonnes:g}")
+        t_lo, t_hi = AXLE_LOAD_TYPICAL_T
+        hit = plausible_in(tonnes, {"kg": 1 / tonne, "kN": kN / (g_n * tonne)}, lambda t: t_lo <= t <= t_hi)
+        hint = f"; did you mean {name} {hit[1]:.4g} ({tonnes:g} {hit[0]})?" if hit else ""
+        raise SlabtrackInputError(name, f"axle load must be between {lo:g} and {hi:g} t, got {tonnes:g} t{hint}")
     return float(tonnes) * tonne
 
 
@@ -71,8 +80,9 @@ def check_cmd(
     single_layer: Annotated[bool, typer.Option("--single-layer", help="Single-layer variant (no roadbed).")] = False,
     config: ConfigOption = None,
     json_out: JsonOption = False,
-) -> None:
-    """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2."""
+) -> int:
+    """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2.
+    Exits 0 if the design passes, 1 if it fails (the verdict is printed, also with --json)."""
     from slabtrack.static.check import check_design
 
     if single_layer and t2 is not None:
@@ -91,9 +101,10 @@ def check_cmd(
     cfg.materials.concrete_class(cfg.design.panel_class, field="--panel-class")
     axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
     res = check_design(cfg, axle_load_kg=axle)
+    code = EXIT_OK if res.passed else EXIT_CHECK_FAILED
     if json_out:
         emit_json(res.to_dict())
-        return
+        return code
     d = cfg.design
     tab = Table(title=f"Static check {d.panel_class}, t1 = {d.t1 * 100:.1f} cm, t2 = {d.t2 * 100:.1f} cm, "
                 f"w = {d.w1:g}/{d.w2:g} m, {axle / tonne:g} t  [{res.method_name}]; stresses in MPa")
@@ -111,14 +122,16 @@ def check_cmd(
     console.print(tab)
     console.print(f"{'PASSED' if res.passed else 'FAILED'}; limiting: {res.limiting}; "
                   f"CO2 = {res.co2_kg_per_m:.1f} kg/m (paper Eq. 1)")
+    return code
 
 
 def optimise_cmd(
     axle_load: AxleLoadOption = None,
     config: ConfigOption = None,
     json_out: JsonOption = False,
-) -> None:
-    """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours."""
+) -> int:
+    """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours.
+    Exits 4 if no class has a feasible design in the search range."""
     from slabtrack.static.optimise import best_design, optimise_classes
 
     if axle_load is not None:
@@ -126,10 +139,11 @@ def optimise_cmd(
     cfg = config_from_options(config)
     axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
     designs = optimise_classes(cfg, axle)
+    code = EXIT_OK if any(d.feasible for d in designs) else EXIT_INFEASIBLE_DESIGN
     if json_out:
         keys = ("concrete_class", "co2_kg_per_m", "t1_m", "w1_m", "t2_m", "w2_m", "limiting")
         emit_json([{k: d.to_dict()[k] for k in keys} | {"near_active": list(d.near_active)} for d in designs])
-        return
+        return code
     tab = Table(title=f"CO2-optimal slab track at {axle / tonne:g} t, method {cfg.static.method_name}"
                 + (f" (paper Table 5 is for {paper.TABLE5_AXLE_LOAD_T:g} t)" if abs(axle - paper.TABLE5_AXLE_LOAD_T * tonne) > 1e-6 else ""))
     for col in ("class", "CO2 kg/m", "t1 cm", "w1 m", "t2 cm", "w2 m", "paper CO2", "paper t1", "paper t2"):
@@ -154,6 +168,7 @@ def optimise_cmd(
         console.print(f"f_opt (Eq. 3): {b.concrete_class}, {b.co2_kg_per_m:.1f} kg CO2/m")
     except ValueError:
         console.print("no feasible design in the search range")
+    return code
 
 
 def feasibility_map_cmd(
@@ -193,9 +208,9 @@ def feasibility_map_cmd(
 
 def axle_load_study_cmd(
     out: OutOption,
-    min_load: Annotated[float, typer.Option("--min", help="Smallest axle load, tonnes.")] = 15.0,
-    max_load: Annotated[float, typer.Option("--max", help="Largest axle load, tonnes.")] = 30.0,
-    step: Annotated[float, typer.Option("--step", help="Axle-load step, tonnes.")] = 1.0,
+    min_load: Annotated[float, typer.Option("--min-t", "--min", help="Smallest axle load, t (--min: the same).")] = 15.0,
+    max_load: Annotated[float, typer.Option("--max-t", "--max", help="Largest axle load, t (--max: the same).")] = 30.0,
+    step: Annotated[float, typer.Option("--step-t", "--step", help="Axle-load step, t (--step: the same).")] = 1.0,
     config: ConfigOption = None,
     json_out: JsonOption = False,
 ) -> None:
@@ -204,14 +219,14 @@ def axle_load_study_cmd(
 
     from slabtrack.static.feasibility import axle_load_study
 
-    lo, hi = _axle_kg(min_load, "--min"), _axle_kg(max_load, "--max")
+    lo, hi = _axle_kg(min_load, "--min-t"), _axle_kg(max_load, "--max-t")
     if hi < lo:
-        raise SlabtrackInputError("--max", "must not be below --min")
+        raise SlabtrackInputError("--max-t", "must not be below --min-t")
     if not (math.isfinite(step) and step > 0):
-        raise SlabtrackInputError("--step", f"must be > 0, got {step!r}")
+        raise SlabtrackInputError("--step-t", f"must be > 0 t, got {step!r}")
     n_loads = math.floor((hi - lo + 1e-6) / (step * tonne)) + 1  # before allocating anything
     if n_loads > 200:
-        raise SlabtrackInputError("--step", f"{n_loads} axle loads requested (at most 200)")
+        raise SlabtrackInputError("--step-t", f"{n_loads} axle loads requested (at most 200)")
     loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * tonne))
     cfg = config_from_options(config)
     out = _out_dir(out)

@@ -1,0 +1,105 @@
+"""Units in the error and warning lines of the command line (docs/user_guide.md, Units).
+
+A range error names the unit of the field and, where the value would be plausible in a neighbouring
+unit (km/h for m/s, cm or mm for m, t for kg, kNm/m for N·m/m), asks "did you mean …?".  Config fields
+are validated by the schema (``slabtrack.config``); its range errors are completed here, at the CLI
+edge, from the field's own limits and typical range, so the schema stays the one home of both.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from pydantic import BaseModel
+
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.units import KMH_PER_MS, cm, g_n, kNm, mm, plausible_in, tonne
+
+#: Config fields that users give in the wrong unit most often: SI unit and neighbouring units (how
+#: many of the SI unit one neighbour is).  Matched on the end of the dotted field name, so a sweep
+#: parameter (``study.sweeps.<name>.design.t1``) is explained as well.
+FIELD_UNITS: dict[str, tuple[str, dict[str, float]]] = {
+    "simulation.speed": ("m/s", {"km/h": 1 / KMH_PER_MS}),
+    "design.t1": ("m", {"cm": cm, "mm": mm}),
+    "design.t2": ("m", {"cm": cm, "mm": mm}),
+    "design.w1": ("m", {"cm": cm, "mm": mm}),
+    "design.w2": ("m", {"cm": cm, "mm": mm}),
+    "track.mesh.element_size": ("m", {"cm": cm, "mm": mm}),
+    "static.load.axle_load": ("kg", {"t": tonne, "kN": 1e3 / g_n}),
+    "rc.moment_per_m": ("N·m/m", {"kNm/m": kNm}),
+}
+
+_BOUND = re.compile(r"^Input should be (greater|less) than( or equal to)? (\S+) \(got (.+)\)$")
+
+
+def _field(path: str) -> Any:
+    """The pydantic FieldInfo of a dotted config path (None if it is not one)."""
+    from slabtrack.config import SlabtrackConfig
+
+    cls: Any = SlabtrackConfig
+    info = None
+    for part in path.split("."):
+        info = cls.model_fields.get(part) if cls is not None else None
+        if info is None:
+            return None
+        ann = info.annotation
+        cls = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return info
+
+
+def _limits(info: Any) -> tuple[float, float, bool, bool]:
+    """(low, high, low inclusive, high inclusive) of a field."""
+    lo, hi, lo_in, hi_in = float("-inf"), float("inf"), True, True
+    for m in info.metadata:
+        if getattr(m, "ge", None) is not None:
+            lo, lo_in = float(m.ge), True
+        if getattr(m, "gt", None) is not None:
+            lo, lo_in = float(m.gt), False
+        if getattr(m, "le", None) is not None:
+            hi, hi_in = float(m.le), True
+        if getattr(m, "lt", None) is not None:
+            hi, hi_in = float(m.lt), False
+    return lo, hi, lo_in, hi_in
+
+
+def field_unit(field: str) -> tuple[str, str, dict[str, float]] | None:
+    """(config path, SI unit, neighbours) of a field of :data:`FIELD_UNITS` (by its end), else None."""
+    for path, (unit, neighbours) in FIELD_UNITS.items():
+        if field == path or field.endswith("." + path):
+            return path, unit, neighbours
+    return None
+
+
+def config_value_hint(path: str, value: float, unit: str, neighbours: dict[str, float]) -> str:
+    """``"; did you mean 69.4444 m/s (250 km/h)?"`` if ``value`` is plausible in a neighbouring unit
+    (inside the field's typical range, or its limits without one), else ``""``."""
+    info = _field(path)
+    if info is None:
+        return ""
+    lo, hi, _, _ = _limits(info)
+    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    t_lo, t_hi = extra.get("typical", (lo, hi))
+    hit = plausible_in(value, neighbours, lambda v: t_lo <= v <= t_hi and lo <= v <= hi and v != value)
+    if hit is None:
+        return ""
+    other, si = hit
+    return f"; did you mean {si:.6g} {unit} ({value:g} {other})?"
+
+
+def explain(err: SlabtrackInputError) -> SlabtrackInputError:
+    """A config range error with the field's unit and, where it helps, "did you mean …?"; any other
+    error unchanged."""
+    known = field_unit(err.field)
+    match = _BOUND.match(err.message)
+    if known is None or match is None:
+        return err
+    path, unit, neighbours = known
+    side, inclusive, bound, got = match.groups()
+    op = ("≥" if inclusive else ">") if side == "greater" else ("≤" if inclusive else "<")
+    try:
+        value = float(got)
+    except ValueError:
+        return err
+    message = f"must be {op} {bound} {unit}, got {value:g}" + config_value_hint(path, value, unit, neighbours)
+    return SlabtrackInputError(err.field, message)

@@ -1,0 +1,160 @@
+"""Units at the command line (docs/user_guide.md, Units): options in a non-SI unit carry it in their
+name, the earlier spellings are aliases, every range error names its unit, and a number plausible only
+in a neighbouring unit gets "did you mean …?" — as an error where it is out of range, as a held-back
+warning where it is in range (dropped when the input is then refused).
+
+References: the conversions are the definitions (1 km/h = 1/3.6 m/s, 1 t = 1000 kg, a tonne weighs
+9.80665 kN with the standard gravity of ISO 80000-3, 1 kNm = 1000 N·m, 1 cm = 0.01 m); the RC values
+are the paper's lateral moment 9.72 kNm/m and its T6 case (σ_s = 125.81 MPa at full restraint, also
+checked in tests/test_cli_rc.py).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from slabtrack.cli import main
+from slabtrack.cli.unit_hints import explain
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.units import g_n, kmh_to_ms, plausible_in
+
+
+def run(capsys, *args):
+    code = main(list(args))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_plausible_in_takes_the_first_neighbour_that_fits():
+    assert plausible_in(250.0, {"km/h": 1 / 3.6}, lambda v: v <= 200) == ("km/h", pytest.approx(69.4444, rel=1e-5))
+    assert plausible_in(5000.0, {"km/h": 1 / 3.6}, lambda v: v <= 200) is None
+    assert plausible_in(170.0, {"kg": 1e-3, "kN": 1 / g_n}, lambda t: 5 <= t <= 40)[0] == "kN"
+
+
+# ----------------------------------------------------------------------------- rc moment
+def test_moment_in_knm_equals_moment_in_si(capsys):
+    a = run(capsys, "rc", "check", "--moment", "9720", "--restraint", "full", "--json")
+    b = run(capsys, "rc", "check", "--moment-kNm", "9.72", "--restraint", "full", "--json")
+    assert a[0] == b[0] == 0 and a[2] == b[2] == ""  # no warning for the paper's moment in either unit
+    da, db = json.loads(a[1]), json.loads(b[1])
+    assert da["moment_per_m_Nm"] == db["moment_per_m_Nm"] == 9720.0
+    assert db["steel_stress_Pa"] == pytest.approx(125.81e6, rel=1e-3)  # T6
+
+
+def test_moment_plausible_only_in_knm_warns_with_the_meant_option(capsys):
+    code, out, err = run(capsys, "rc", "check", "--moment", "9.72", "--json")
+    assert code == 0 and json.loads(out)["moment_per_m_Nm"] == 9.72  # SI as documented, not reinterpreted
+    assert err.count("\n") == 1 and err.startswith("warning: --moment:")
+    assert "N·m/m" in err and "did you mean --moment-kNm 9.72" in err
+
+
+def test_moment_knm_plausible_only_in_si(capsys):
+    code, _, err = run(capsys, "rc", "check", "--moment-kNm", "9720", "--json")
+    assert code == 1 and "warning: --moment-kNm:" in err and "did you mean --moment 9720" in err  # 9.72 MNm/m fails
+    code, out, err = run(capsys, "rc", "check", "--moment-kNm", "50000")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith("error: --moment-kNm: must be within ±10000 kNm/m") and "did you mean --moment 50000" in err
+
+
+def test_moment_range_error_states_the_unit(capsys):
+    code, _, err = run(capsys, "rc", "check", "--moment", "1e15")
+    assert code == 2 and "N·m/m" in err and "did you mean" not in err  # plausible in no unit
+
+
+def test_moment_given_twice_in_two_units_is_refused(capsys):
+    code, _, err = run(capsys, "rc", "check", "--moment", "9720", "--moment-kNm", "9.72")
+    assert code == 2 and err.startswith("error: --moment: cannot be combined with --moment-kNm")
+
+
+def test_moment_warning_dropped_when_the_input_is_then_refused(capsys):
+    code, _, err = run(capsys, "rc", "check", "--moment", "9.72", "--cover", "-1")
+    assert code == 2 and err.count("\n") == 1 and err.startswith("error:") and "warning" not in err
+
+
+def test_config_moment_in_knm_warns(capsys, tmp_path):
+    cfg = tmp_path / "m.toml"
+    cfg.write_text("[rc]\nmoment_per_m = 9.72\n")
+    code, _, err = run(capsys, "rc", "check", "--config", str(cfg), "--json")
+    assert code == 0 and "warning: rc.moment_per_m:" in err and "did you mean rc.moment_per_m = 9720" in err
+
+
+# ----------------------------------------------------------------------------- speed
+def test_speed_kmh_and_its_alias_are_one_option(capsys):
+    from slabtrack.cli.common import passage_overrides
+
+    assert passage_overrides(speed=250.0)["simulation"]["speed"] == kmh_to_ms(250.0)
+    code, _, err = run(capsys, "simulate", "--speed-kmh", "250", "--speed", "300", "--t1", "-1")
+    assert code == 2 and "given more than once" in err  # the two spellings are one option
+
+
+def test_low_speed_warns_that_m_s_may_be_meant(capsys):
+    from slabtrack.cli.common import check_speed_kmh
+    from slabtrack.config.base import buffer_warnings, flush_warnings
+
+    buffer_warnings(True)
+    try:
+        assert check_speed_kmh(20.0) == pytest.approx(20 / 3.6)
+    finally:
+        flush_warnings()
+        buffer_warnings(False)
+    err = capsys.readouterr().err
+    assert "warning: --speed-kmh: 20 km/h is below 30 km/h; did you mean 72 km/h (20 m/s)?" in err
+
+
+def test_low_speed_warning_dropped_with_bad_input(capsys):
+    code, _, err = run(capsys, "simulate", "--speed", "20", "--t1", "-1")
+    assert code == 2 and err.count("\n") == 1 and "warning" not in err
+
+
+@pytest.mark.parametrize("args", [["simulate", "--speed-kmh", "2000"], ["stress", "--speed", "2000"],
+                                  ["contact-study", "--out", "OUT", "--speeds-kmh", "250,2000"]])
+def test_speed_range_error_states_km_h(capsys, tmp_path, args):
+    code, _, err = run(capsys, *[str(tmp_path / "o") if a == "OUT" else a for a in args])
+    assert code == 2 and err.count("\n") == 1 and "km/h" in err and "--speed" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_config_speed_in_km_h_says_m_s_and_did_you_mean(capsys, tmp_path):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text("[simulation]\nspeed = 250\n")
+    code, _, err = run(capsys, "simulate", "--config", str(cfg))
+    assert code == 2 and err.count("\n") == 1
+    assert err.strip() == "error: simulation.speed: must be ≤ 200 m/s, got 250; did you mean 69.4444 m/s (250 km/h)?"
+
+
+# ----------------------------------------------------------------------------- lengths and axle loads
+def test_thickness_in_cm_gets_did_you_mean_m(capsys):
+    code, _, err = run(capsys, "check", "--t1", "19", "--t2", "0.26")
+    assert code == 2 and err.strip() == "error: design.t1: must be ≤ 2 m, got 19; did you mean 0.19 m (19 cm)?"
+    code, _, err = run(capsys, "check", "--t1", "0.19", "--t2", "260")
+    assert code == 2 and "m, got 260; did you mean 0.26 m (260 mm)?" in err
+
+
+def test_sweep_parameter_is_explained_by_its_end():
+    err = explain(SlabtrackInputError("study.sweeps.s.design.t1", "Input should be less than or equal to 2 (got 19.0)"))
+    assert err.field == "study.sweeps.s.design.t1" and err.message == "must be ≤ 2 m, got 19; did you mean 0.19 m (19 cm)?"
+    other = SlabtrackInputError("modal.fmax", "Input should be greater than 0 (got -1)")
+    assert explain(other) is other  # a field without neighbouring units keeps its message
+
+
+@pytest.mark.parametrize(("given", "meant"), [("17000", "--axle-load-t 17 (17000 kg)"),
+                                              ("170", "--axle-load-t 17.34 (170 kN)")])
+def test_axle_load_in_kg_or_kn(capsys, given, meant):
+    code, out, err = run(capsys, "check", "--axle-load", given, "--json")
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith("error: --axle-load-t: axle load must be between 0.1 and 100 t") and f"did you mean {meant}?" in err
+
+
+def test_axle_load_t_and_alias_agree(capsys):
+    a = json.loads(run(capsys, "check", "--axle-load-t", "25", "--json")[1])
+    b = json.loads(run(capsys, "check", "--axle-load", "25", "--json")[1])
+    assert a == b and a["axle_load_kg"] == 25000.0
+
+
+def test_axle_load_study_options_in_tonnes(capsys, tmp_path):
+    code, _, err = run(capsys, "axle-load-study", "--min-t", "20", "--max", "15", "--out", str(tmp_path / "o"))
+    assert code == 2 and err.startswith("error: --max-t: must not be below --min-t")
+    code, _, err = run(capsys, "axle-load-study", "--step-t", "-1", "--out", str(tmp_path / "o"))
+    assert code == 2 and "> 0 t" in err
