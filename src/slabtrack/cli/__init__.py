@@ -26,9 +26,9 @@ from slabtrack.cli import (
     study_cmds,
     track_cmds,
 )
-from slabtrack.cli.unit_hints import explain as explain_units
-from slabtrack.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_NUMERICAL
 from slabtrack.cli.common import set_cli_quiet
+from slabtrack.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_NUMERICAL
+from slabtrack.cli.unit_hints import explain as explain_units
 from slabtrack.config.base import buffer_warnings, flush_warnings
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 
