@@ -17,6 +17,7 @@ import typer
 
 from slabtrack import __version__
 from slabtrack.cli import (
+    cache_cmds,
     design_cmds,
     dynamics_cmds,
     mesh_cmds,
@@ -27,6 +28,7 @@ from slabtrack.cli import (
     track_cmds,
 )
 from slabtrack.cli.common import set_cli_quiet
+from slabtrack.cli.examples import polish
 from slabtrack.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_NUMERICAL
 from slabtrack.cli.unit_hints import explain as explain_units
 from slabtrack.config.base import buffer_warnings, flush_warnings
@@ -65,7 +67,8 @@ def _root(
         raise typer.Exit()
 
 
-for _module in (static_cmds, rc_cmds, track_cmds, mesh_cmds, dynamics_cmds, stress_cmds, study_cmds, design_cmds):
+for _module in (static_cmds, rc_cmds, track_cmds, mesh_cmds, dynamics_cmds, stress_cmds, study_cmds, design_cmds,
+                cache_cmds):
     _module.register(app)
 
 
@@ -134,7 +137,7 @@ def _click_command() -> click.Command:
     """The click command of ``app``, built once per process (typer rebuilds it from the signatures
     on every call, ≈ 0.1–0.3 s)."""
     if not _command:
-        _command.append(typer.main.get_command(app))
+        _command.append(polish(typer.main.get_command(app)))
     return _command[0]
 
 

@@ -13,7 +13,6 @@ import math
 import os
 import sys
 import tempfile
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -34,12 +33,13 @@ from slabtrack.units import kmh_to_ms, ms_to_kmh
 console = Console()
 err_console = Console(stderr=True)
 
-_state = {"quiet": False}
+_state: dict[str, Any] = {"quiet": False}
 
 
 def set_cli_quiet(quiet: bool) -> None:
     """``slabtrack --quiet``: no warnings and no progress on stderr (errors are always printed)."""
     _state["quiet"] = bool(quiet)
+    _state.pop("cache_dir", None)  # set at the start of every command: nothing left from an earlier one
     set_quiet(quiet)
 
 
@@ -48,20 +48,33 @@ def is_quiet() -> bool:
 
 
 # ---------------------------------------------------------------------------------- shared options
+#: The built-in config, whose values the help texts name as the defaults (one home: the config schema).
+DEFAULTS = _D = SlabtrackConfig()
 ConfigOption = Annotated[Path | None, typer.Option(
     "--config", help="TOML configuration file (see docs/config_reference.md; default: the paper's case).")]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
 JsonSummaryOption = Annotated[bool, typer.Option("--json", help="Print a JSON summary.")]
-PanelClassOption = Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")]
-T1Option = Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")]
-T2Option = Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")]
-ElementSizeOption = Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")]
-FmaxOption = Annotated[float | None, typer.Option("--fmax", help="Cutoff of the complex modes, Hz.")]
-TrackClassOption = Annotated[str | None, typer.Option("--track-class", help="Track class A–E (EN 13848-6).")]
+PanelClassOption = Annotated[str | None, typer.Option(
+    "--panel-class", help=f"Panel concrete class, e.g. C40/50 (default: design.panel_class, {_D.design.panel_class}).")]
+T1Option = Annotated[float | None, typer.Option("--t1", help=f"Panel thickness, m (default: design.t1, {_D.design.t1:g} m).")]
+T2Option = Annotated[float | None, typer.Option("--t2", help=f"Roadbed thickness, m (default: design.t2, {_D.design.t2:g} m).")]
+ElementSizeOption = Annotated[float | None, typer.Option(
+    "--element-size", help=f"Shell element size, m (default: track.mesh.element_size, {_D.track.mesh.element_size:g} m).")]
+FmaxOption = Annotated[float | None, typer.Option(
+    "--fmax", help=f"Cutoff of the complex modes, Hz (default: modal.fmax, {_D.modal.fmax:g} Hz).")]
+TrackClassOption = Annotated[str | None, typer.Option(
+    "--track-class", help=f"Track class A–E (EN 13848-6; default: irregularity.track_class, {_D.irregularity.track_class}).")]
 SpeedOption = Annotated[float | None, typer.Option(
-    "--speed-kmh", "--speed", help="Vehicle speed, km/h (--speed: the same; default: simulation.speed, 250 km/h).")]
-SeedOption = Annotated[int | None, typer.Option("--seed", help="Seed of the irregularity realisation (integer).")]
+    "--speed-kmh", "--speed",
+    help=f"Vehicle speed, km/h (--speed: the same; default: simulation.speed, {ms_to_kmh(_D.simulation.speed):.6g} km/h).")]
+SeedOption = Annotated[int | None, typer.Option(
+    "--seed", help=f"Seed of the irregularity realisation, an integer (default: simulation.seed, {_D.simulation.seed}).")]
 PanelStateOption = Annotated[str, typer.Option("--panel-state", help="uncracked, cracked_short or cracked_long.")]
+#: The one default track model of the dynamic commands and the API: ``simulation.model`` of the config,
+#: 3d (the paper's reference model) unless the config says 2d.
+MODEL_HELP = (f"Track model: 3d or 2d (default: simulation.model, {_D.simulation.model} — 3d is the paper's shell "
+              "model, 2d quick beams).")
+ModelOption = Annotated[str | None, typer.Option("--model", help=MODEL_HELP)]
 
 #: Largest speed accepted at the CLI, km/h (the config's hard limit is 200 m/s = 720 km/h).
 MAX_SPEED_KMH = 720.0
@@ -282,6 +295,14 @@ def check_cache_dir(cfg: SlabtrackConfig) -> None:
     if target.exists() and not target.is_dir():
         raise SlabtrackInputError(field, f"{target} exists and is not a folder")
     _probe_writable_dir(target, field)
+    _state["cache_dir"] = target  # named once the work starts, if it holds no basis yet
+
+
+def _announce_cache() -> None:
+    if _state.get("cache_dir") is not None:
+        from slabtrack.cli.cache_cmds import announce_new_cache
+
+        announce_new_cache(_state.pop("cache_dir"))
 
 
 # ---------------------------------------------------------------------------------------- progress
@@ -289,6 +310,7 @@ def status(message: str) -> None:
     """One progress line on stderr (not with --quiet); the input is accepted by then, so the warnings
     held back during validation are printed first."""
     flush_warnings()
+    _announce_cache()
     if not is_quiet():
         sys.stderr.write(f"{message}\n")
         sys.stderr.flush()
@@ -297,25 +319,24 @@ def status(message: str) -> None:
 @contextmanager
 def progress_bar(description: str, total: int | None, enabled: bool = True) -> Iterator[Any]:
     """A rich progress bar on stderr; yields ``advance(n=1)``.  Disabled output (or --quiet) yields a
-    no-op.  On a stderr that is not a terminal (a log, CI) it prints plain lines instead: one at the
-    start and at most one every 10 s after, so a long command always shows it is alive."""
+    no-op.  On a stderr that is not a terminal (a log, CI) it prints plain lines instead
+    (:class:`slabtrack.cli.progress.LogProgress`): started, k/N with elapsed time and ETA at least every
+    10 s, and "done in X s"."""
     flush_warnings()
+    _announce_cache()
     if not enabled or is_quiet():
         yield lambda n=1: None
         return
-    if not sys.stderr.isatty():
-        done = [0, time.monotonic()]
-        of = f"/{total}" if total else ""
-        status(f"{description}: started")
+    if not sys.stderr.isatty():  # a log: k/N, elapsed and ETA at least every 10 s, then "done in" (cli.progress)
+        from slabtrack.cli.progress import LogProgress
 
-        def advance(n: int = 1) -> None:
-            done[0] += n
-            now = time.monotonic()
-            if now - done[1] >= 10.0:
-                done[1] = now
-                status(f"{description}: {done[0]}{of}")
-
-        yield advance
+        log = LogProgress(description, total, write=lambda line: (sys.stderr.write(line + "\n"), sys.stderr.flush()))
+        try:
+            yield log.advance
+        except BaseException:
+            log.stop()
+            raise
+        log.close()
         return
     columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()]
     with Progress(*columns, console=err_console, transient=True) as prog:

@@ -13,6 +13,7 @@ from slabtrack.cli.common import (
     ConfigOption,
     JsonOption,
     JsonSummaryOption,
+    ModelOption,
     PanelClassOption,
     PanelStateOption,
     SeedOption,
@@ -93,7 +94,7 @@ def simulate_cmd(
     config: ConfigOption = None,
     panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
     track_class: TrackClassOption = None, speed: SpeedOption = None, seed: SeedOption = None,
-    model: Annotated[str | None, typer.Option("--model", help="Track model: 3d or 2d.")] = None,
+    model: ModelOption = None,
     panel_state: PanelStateOption = "uncracked",
     time_step: Annotated[float | None, typer.Option("--time-step", help="Time step, s.")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for the netCDF result (passage.nc).")] = None,
@@ -179,9 +180,9 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
 def contact_study_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder for the CSV and PNG files.")],
     config: ConfigOption = None,
-    model: Annotated[str, typer.Option("--model", help="Track model: 2d or 3d.")] = "2d",
+    model: ModelOption = None,
     realisations: Annotated[int, typer.Option("--realisations", help="Irregularity realisations per case.")] = 5,
-    speeds: Annotated[str, typer.Option("--speeds-kmh", "--speeds", help="Comma-separated speeds, km/h (--speeds: the same).")] = "250,300",
+    speeds: Annotated[str, typer.Option("--speeds-kmh", "--speeds", show_default=False, help="Comma-separated speeds, km/h (--speeds: the same; default 250,300 km/h).")] = "250,300",
     classes: Annotated[str, typer.Option("--classes", help="Track classes, e.g. ABCDE.")] = "".join(TRACK_CLASSES),
     panel_states: Annotated[str, typer.Option("--panel-states", help="Comma-separated panel states.")] = ",".join(PANEL_STATES),
     base_seed: Annotated[int, typer.Option("--seed", help="Seed of realisation 1 (then +1, +2, …).")] = 1,
@@ -209,6 +210,7 @@ def contact_study_cmd(
         raise SlabtrackInputError("--realisations", f"{realisations} realisations make {n_passages} passages "
                                   f"(more than {MAX_PASSAGES}); pass --yes to run them")
     cfg = config_from_options(config)
+    mdl = mdl or cfg.simulation.model
     check_time_step(cfg)
     check_run_inputs(cfg, out)
     tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,

@@ -15,6 +15,7 @@ from typing import Annotated, Any
 import typer
 
 from slabtrack.cli.common import (
+    DEFAULTS,
     ConfigOption,
     JsonOption,
     PanelClassOption,
@@ -56,14 +57,16 @@ class StateOpt(StrEnum):
     II = "II"
 
 
+_R = DEFAULTS.design.reinforcement
 #: Options shared by the ``rc`` subcommands (the ones shared with other commands are in cli/common.py).
-CoverOption = Annotated[float | None, typer.Option("--cover", help="Concrete cover to the outer bars, m.")]
-BarDiameterOption = Annotated[float | None, typer.Option("--bar-diameter", help="Bar diameter, m.")]
-SpacingOption = Annotated[float | None, typer.Option("--spacing", help="Bar spacing, m.")]
+CoverOption = Annotated[float | None, typer.Option("--cover", help=f"Concrete cover to the outer bars, m (default: design.reinforcement.cover, {_R.cover:g} m).")]
+BarDiameterOption = Annotated[float | None, typer.Option("--bar-diameter", help=f"Bar diameter, m (default: design.reinforcement.bar_diameter, {_R.bar_diameter:g} m).")]
+SpacingOption = Annotated[float | None, typer.Option("--spacing", help=f"Bar spacing, m (default: design.reinforcement.spacing, {_R.spacing:g} m).")]
 RestraintOption = Annotated[RestraintOpt, typer.Option("--restraint", help="External restraint bound.")]
 TermOption = Annotated[TermOpt, typer.Option("--term", help="Short- or long-term (creep, shrinkage, k_t).")]
 StateOption = Annotated[StateOpt, typer.Option("--state", help="auto (cracks if f_ctm,fl is reached), I or II.")]
-OutOption = Annotated[Path, typer.Option("--out", help="Output directory for CSV and PNG files.")]
+OutOption = Annotated[Path, typer.Option(
+    "--out", show_default=False, help="Output directory for CSV and PNG files (default: ./rc_studies).")]
 NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write the CSV files only.")]
 MomentOption = Annotated[float | None, typer.Option(
     "--moment", help="Bending moment per metre width, N·m/m (SI; default: rc.moment_per_m, 9720 N·m/m, the paper's "

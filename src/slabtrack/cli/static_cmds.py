@@ -12,6 +12,7 @@ from rich.table import Table
 
 from slabtrack import paper
 from slabtrack.cli.common import (
+    DEFAULTS,
     ConfigOption,
     JsonOption,
     PanelClassOption,
@@ -29,7 +30,8 @@ from slabtrack.units import cm, g_n, kN, plausible_in, tonne
 
 #: The axle-load option of the static commands (tonnes at this edge, kg inside).
 AxleLoadOption = Annotated[float | None, typer.Option(
-    "--axle-load-t", "--axle-load", help="Axle load, t (--axle-load: the same; default: static.load.axle_load, 17 t).")]
+    "--axle-load-t", "--axle-load",
+    help=f"Axle load, t (--axle-load: the same; default: static.load.axle_load, {DEFAULTS.static.load.axle_load / tonne:g} t).")]
 OutOption = Annotated[Path, typer.Option("--out", help="Output directory for PNG + CSV (+ JSON with --json).")]
 
 #: Axle loads accepted at the CLI, tonnes (the config's hard limits are 0.1–100 t).
@@ -74,8 +76,8 @@ def _out_dir(out: Path) -> Path:
 def check_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None,
     t2: Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m (use --single-layer for none).")] = None,
-    w1: Annotated[float | None, typer.Option("--w1", help="Panel width, m (default 2.6).")] = None,
-    w2: Annotated[float | None, typer.Option("--w2", help="Roadbed width, m (default 3.2).")] = None,
+    w1: Annotated[float | None, typer.Option("--w1", help=f"Panel width, m (default: design.w1, {DEFAULTS.design.w1:g} m).")] = None,
+    w2: Annotated[float | None, typer.Option("--w2", help=f"Roadbed width, m (default: design.w2, {DEFAULTS.design.w2:g} m).")] = None,
     axle_load: AxleLoadOption = None,
     single_layer: Annotated[bool, typer.Option("--single-layer", help="Single-layer variant (no roadbed).")] = False,
     config: ConfigOption = None,
@@ -208,9 +210,9 @@ def feasibility_map_cmd(
 
 def axle_load_study_cmd(
     out: OutOption,
-    min_load: Annotated[float, typer.Option("--min-t", "--min", help="Smallest axle load, t (--min: the same).")] = 15.0,
-    max_load: Annotated[float, typer.Option("--max-t", "--max", help="Largest axle load, t (--max: the same).")] = 30.0,
-    step: Annotated[float, typer.Option("--step-t", "--step", help="Axle-load step, t (--step: the same).")] = 1.0,
+    min_load: Annotated[float, typer.Option("--min-t", "--min", show_default=False, help="Smallest axle load, t (--min: the same; default 15 t).")] = 15.0,
+    max_load: Annotated[float, typer.Option("--max-t", "--max", show_default=False, help="Largest axle load, t (--max: the same; default 30 t).")] = 30.0,
+    step: Annotated[float, typer.Option("--step-t", "--step", show_default=False, help="Axle-load step, t (--step: the same; default 1 t).")] = 1.0,
     config: ConfigOption = None,
     json_out: JsonOption = False,
 ) -> None:

@@ -140,14 +140,19 @@ def results_cmd(
     csv: Annotated[Path | None, typer.Option("--csv", help="Write a summary table (one row per run) here.")] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Exit 2 if any run file is corrupt.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print the runs as a JSON list.")] = False,
+    where: Annotated[list[str] | None, typer.Option(
+        "--where", help="Keep the runs whose KEY equals VALUE, e.g. design.t1=0.19 or task=simulate (repeatable).")] = None,
 ) -> int:
-    """List the runs stored in a study folder (corrupt files marked as such) and export a summary CSV."""
+    """List the runs stored in a study folder (corrupt files marked as such), with their swept parameters,
+    and export a summary CSV; --where filters the runs (list and CSV)."""
+    from slabtrack.cli.results_filter import cell, filter_rows, parameter_columns, parse_where
     from slabtrack.study import list_runs, write_summary_csv
     from slabtrack.study.store import manifest_status
 
     if not directory.is_dir():
         raise SlabtrackInputError("DIR", f"not a folder: {directory}")
     check_output_file(csv, "--csv")
+    conditions = parse_where(where)
     rows = list_runs(directory)
     corrupt = [r["name"] for r in rows if r.get("status") == "corrupt"]
     if corrupt and strict:
@@ -159,6 +164,7 @@ def results_cmd(
     state = manifest_status(directory)
     if state == "interrupted":
         warn_input("DIR", "the study writing this folder was interrupted; run it again to complete it")
+    rows = filter_rows(rows, conditions)
     if csv is not None:
         write_summary_csv(rows, csv)
     if json_out:
@@ -167,12 +173,13 @@ def results_cmd(
     from rich.table import Table
 
     table = Table(title=f"{len(rows)} runs in {directory}" + (f" ({state})" if state else ""))
-    for col in ("name", "task", "seed", "wall_time_s", "status"):
+    params = parameter_columns(rows)
+    for col in ("name", "task", *params, "seed", "wall_time_s", "status"):
         table.add_column(col)
     for row in rows:
         wt = row.get("wall_time_s")
-        table.add_row(str(row["name"]), str(row.get("task", "")), str(row.get("seed") or ""),
-                      f"{float(wt):.2f}" if wt is not None else "", str(row.get("status", "")))
+        table.add_row(str(row["name"]), str(row.get("task", "")), *(cell(row.get(p)) for p in params),
+                      str(row.get("seed") or ""), f"{float(wt):.2f}" if wt is not None else "", str(row.get("status", "")))
     console.print(table)
     if csv is not None:
         console.print(f"summary written to {csv}")

@@ -15,6 +15,7 @@ from slabtrack.cli.common import (
     FmaxOption,
     JsonOption,
     JsonSummaryOption,
+    ModelOption,
     PanelClassOption,
     T1Option,
     T2Option,
@@ -88,7 +89,7 @@ def modes_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
     element_size: ElementSizeOption = None,
     fmax: FmaxOption = None,
-    model: Annotated[str | None, typer.Option("--model", help="Track model: 3d (default) or 2d.")] = None,
+    model: ModelOption = None,
     regression: Annotated[bool, typer.Option("--regression", help="Use the 2D regression track of docs/verification.md.")] = False,
     json_out: JsonOption = False,
 ) -> int:
@@ -96,9 +97,9 @@ def modes_cmd(
     t0 = time.perf_counter()
     _regression_conflicts(regression, model, **{"--element-size": element_size, "--panel-class": panel_class,
                                                 "--t1": t1, "--t2": t2})
-    model = model or "3d"
     check_finite("--fmax", fmax)
     cfg = _config(config, panel_class, t1, t2, element_size, fmax)
+    model = "2d" if regression else (model or cfg.simulation.model)
     track = _build_model(cfg, model.lower(), regression)
     basis = _solve(cfg, track)
     f = basis.frequencies_hz
@@ -128,12 +129,12 @@ def modes_cmd(
 def receptance_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder for receptance.csv and receptance.png.")],
     config: ConfigOption = None,
-    model: Annotated[str | None, typer.Option("--model", help="Track model: 2d (default) or 3d.")] = None,
+    model: ModelOption = None,
     regression: Annotated[bool, typer.Option("--regression", help="Use the 2D regression track of docs/verification.md.")] = False,
     x: Annotated[list[float] | None, typer.Option("--x", help="Response point(s) on rail 0, m (repeatable).")] = None,
     x_force: Annotated[float | None, typer.Option("--x-force", help="Force point, m (default: each --x, point FRF).")] = None,
-    f_min: Annotated[float, typer.Option("--f-min", help="Lowest frequency, Hz.")] = 10.0,
-    f_max: Annotated[float, typer.Option("--f-max", help="Highest frequency, Hz.")] = 1500.0,
+    f_min: Annotated[float, typer.Option("--f-min", show_default=False, help="Lowest frequency, Hz (default 10 Hz).")] = 10.0,
+    f_max: Annotated[float, typer.Option("--f-max", show_default=False, help="Highest frequency, Hz (default 1500 Hz).")] = 1500.0,
     n_freq: Annotated[int, typer.Option("--n-freq", help="Number of log-spaced frequencies.")] = 200,
     direct: Annotated[bool, typer.Option("--direct/--no-direct", help="Also solve (K − ω²M + iωC)⁻¹ directly.")] = True,
     element_size: ElementSizeOption = None,
@@ -145,7 +146,6 @@ def receptance_cmd(
     from slabtrack.modal.receptance import receptance_direct, receptance_modal, write_receptance
 
     _regression_conflicts(regression, model, **{"--element-size": element_size})
-    model = model or "2d"
     check_finite("--f-min", f_min, positive=True, unit="Hz")
     check_finite("--f-max", f_max, maximum=1e6, unit="Hz")
     if not f_max > f_min:
@@ -157,6 +157,7 @@ def receptance_cmd(
     for xv in x or []:
         check_finite("--x", xv)
     cfg = _config(config, None, None, None, element_size, fmax)
+    model = "2d" if regression else (model or cfg.simulation.model)
     check_output_dir(out, "--out")
     track = _build_model(cfg, model.lower(), regression)
     rail = track.rails[0]

@@ -40,7 +40,7 @@ def contact_study_tasks(
     panel_states: Iterable[str] = PANEL_STATES,
     realisations: int = 5,
     base_seed: int = 1,
-    model: str = "2d",
+    model: str = "3d",
 ) -> list[dict[str, Any]]:
     """Keyword arguments of every :func:`run_passage` call of the study (speed in m/s)."""
     tasks = []
@@ -159,7 +159,7 @@ def aggregate_contact_study(records: Iterable[dict[str, Any]]) -> ContactStudy:
 def run_contact_study(
     config,
     *,
-    model: str = "2d",
+    model: str | None = None,
     realisations: int = 5,
     speeds_kmh: Iterable[float] = (250.0, 300.0),
     classes: Iterable[str] = TRACK_CLASSES,
@@ -170,6 +170,7 @@ def run_contact_study(
     """Sequential study (the studies engineer may instead map :func:`run_passage` over
     :func:`contact_study_tasks` with dask and call :func:`aggregate_contact_study`)."""
     records = []
+    model = config.simulation.model if model is None else model  # the one default (3D)
     for task in contact_study_tasks(speeds_kmh=speeds_kmh, classes=classes, panel_states=panel_states,
                                     realisations=realisations, base_seed=base_seed, model=model):
         kwargs = {k: v for k, v in task.items() if k != "realisation"}

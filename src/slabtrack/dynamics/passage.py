@@ -55,8 +55,10 @@ def panel_properties(config, panel_state: str) -> tuple[float | None, float | No
     return p.E, p.t, p.density
 
 
-def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
-    """The track model of ``config`` with the panel in ``panel_state`` (2D beams or 3D shells)."""
+def build_track(config, panel_state: str = "uncracked", model: str | None = None):
+    """The track model of ``config`` with the panel in ``panel_state`` (2D beams or 3D shells; ``model``
+    None: ``config.simulation.model``, the one default of the API and the CLI, 3D)."""
+    model = config.simulation.model if model is None else model
     _check_model(model)
     if config.track.base == "rigid":
         if panel_state != "uncracked":
@@ -77,12 +79,13 @@ def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
     return build_track2d(config)
 
 
-def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", progress=None):
+def track_and_basis(config, panel_state: str = "uncracked", model: str | None = None, progress=None):
     """(TrackModel, ModalBasis), memoised in this process (the basis is also cached on disk by
     :func:`slabtrack.modal.solve.modal_basis`).  Panel and roadbed receivers (``[[output.receivers]]``)
     add the DOFs they read to the basis (``keep_dofs``: another cache entry, the same modes)."""
     from slabtrack.modal.solve import modal_basis
 
+    model = config.simulation.model if model is None else model  # the one default (3D)
     key = json.dumps([config.model_dump(mode="json", exclude={"simulation", "irregularity", "vehicle", "study"}),
                       panel_state, model], sort_keys=True, default=str)
     if key not in _TRACK_CACHE:
@@ -172,7 +175,7 @@ def run_passage(
     speed: float,
     seed: int,
     panel_state: str = "uncracked",
-    model: str = "2d",
+    model: str | None = None,
     *,
     track_basis: tuple[Any, Any] | None = None,
     progress: Callable[[int], None] | None = None,
@@ -180,7 +183,8 @@ def run_passage(
 ) -> Passage:
     """One passage (speed in m/s) of the bogie over the track of ``config`` with a random
     irregularity of ``track_class`` from ``seed``; returns the :class:`Passage` (modal coordinates
-    included for stress recovery).  ``track_basis`` reuses a prebuilt (TrackModel, ModalBasis)."""
+    included for stress recovery).  ``track_basis`` reuses a prebuilt (TrackModel, ModalBasis);
+    ``model`` None is ``config.simulation.model`` (3D unless the config says 2d)."""
     if track_class not in TRACK_CLASSES:
         raise SlabtrackInputError("track_class", f"unknown track class {track_class!r} (expected A–E)")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
@@ -188,6 +192,7 @@ def run_passage(
     if not speed > 0:
         raise SlabtrackInputError("speed", f"must be > 0, got {speed}")
     _check_state(panel_state)
+    model = config.simulation.model if model is None else model  # the one default (3D)
     _check_model(model)
     check_time_step(config)
     track, basis = track_basis if track_basis is not None else track_and_basis(config, panel_state, model)
@@ -228,7 +233,7 @@ TRUNCATION_TOLERANCE = 0.005
 
 
 def truncation_check(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
-                     model: str = "2d", *, reference: Passage | None = None,
+                     model: str | None = None, *, reference: Passage | None = None,
                      fmax_factor: float = 1.5) -> dict[str, Any]:
     """Modal truncation made visible: the passage rerun (same irregularity) with the static correction
     of the truncated modes switched the other way (``static_correction`` when ``config`` has it off,

@@ -39,6 +39,7 @@ from slabtrack.study.store import (
     RUNS_FOLDER,
     FolderLock,
     StudyResult,
+    adopt_legacy_file,
     previous_checksums,
     remove_stale_temporaries,
     run_path,
@@ -212,6 +213,7 @@ def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client
     pending = []
     for r in runs:
         path = run_path(out, r)
+        adopt_legacy_file(out, r, recorded)
         if path.exists():
             reason, digest = verify_run(path, recorded.get(r.name))
             if reason is None:

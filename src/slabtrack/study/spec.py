@@ -22,6 +22,7 @@ from slabtrack.config.study import SweepConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.io.results import to_json
 from slabtrack.study.tasks import check_task_allowed, resolve_task
+from slabtrack.units import ms_to_kmh
 
 #: Config sections that define the dynamic track model and therefore its modal basis (a task adds
 #: its own with a ``basis_sections(options)`` attribute, e.g. ``rc`` for a cracked panel).
@@ -50,9 +51,22 @@ class RunSpec:
 
     @cached_property
     def name(self) -> str:
-        """Readable, filesystem-safe, unique: ``<sweep>__<param>-<value>__...__<hash>``."""
+        """Readable, filesystem-safe, unique: ``<sweep>__<param>-<value>__...__<hash>``; a speed reads in
+        km/h (``speed-kmh-250``), as the ``speed_kmh`` option of other tasks does, one unit in every name."""
+        return self._stem(kmh=True)
+
+    @cached_property
+    def legacy_name(self) -> str:
+        """The name the release before km/h in names gave this run (``speed-69.4444``, m/s), so that a
+        study folder it wrote resumes without recomputation; equal to :attr:`name` without a speed."""
+        return self._stem(kmh=False)
+
+    def _stem(self, kmh: bool) -> str:
         parts = [_safe(self.sweep)]
         for path, value in self.params.items():
+            if kmh and path == "simulation.speed" and isinstance(value, (int, float)) and not isinstance(value, bool):
+                parts.append(f"speed-kmh-{_format_value(round(ms_to_kmh(float(value)), 6))}")
+                continue
             parts.append(f"{_safe(path.split('.')[-1])}-{_format_value(value)}")
         for opt, value in self.options.items():
             if isinstance(value, (str, int, float, bool)):

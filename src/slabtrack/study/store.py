@@ -72,6 +72,18 @@ def run_path(out_dir: str | Path, run: RunSpec) -> Path:
     return Path(out_dir) / RUNS_FOLDER / run.filename()
 
 
+def adopt_legacy_file(out: Path, run: RunSpec, recorded: dict[str, str]) -> None:
+    """A run stored under its earlier name (:attr:`RunSpec.legacy_name`, a speed in m/s) is renamed to
+    the present one, with its recorded checksum, so the study resumes instead of recomputing it."""
+    if run.legacy_name == run.name:
+        return
+    old, new = Path(out) / RUNS_FOLDER / f"{run.legacy_name}.nc", run_path(out, run)
+    if old.exists() and not new.exists():
+        os.replace(old, new)
+        if run.legacy_name in recorded:
+            recorded[run.name] = recorded.pop(run.legacy_name)
+
+
 @contextlib.contextmanager
 def local_write_locks() -> Iterator[None]:
     """xarray picks its netCDF write lock from the active dask scheduler: with a ``distributed.Client``
