@@ -22,9 +22,10 @@ def test_stiffness_json(capsys):
                        "--bar-diameter", "0.02", "--spacing", "0.14", "--json")
     assert code == 0
     d = json.loads(out)
-    for key in ("EI_state1", "EI_state2_short", "EI_state2_long", "ratio_short", "ratio_long", "phi_creep", "eps_cs"):
+    for key in ("EI_state1_Nm2_per_m", "EI_state2_short_Nm2_per_m", "EI_state2_long_Nm2_per_m", "ratio_short",
+                "ratio_long", "phi_creep", "eps_cs"):
         assert key in d
-    assert d["EI_state1"] == pytest.approx(21.113e6, rel=1e-4)  # R12
+    assert d["EI_state1_Nm2_per_m"] == pytest.approx(21.113e6, rel=1e-4)  # R12
     assert d["ratio_short"] == pytest.approx(0.339, abs=0.0015)  # Table 9
     assert d["ratio_long"] == pytest.approx(0.274, abs=0.0015)
     assert d["phi_creep"] == pytest.approx(1.8413, rel=1e-4) and d["eps_cs"] == pytest.approx(2.5271e-4, rel=1e-4)

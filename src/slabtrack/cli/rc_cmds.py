@@ -142,12 +142,12 @@ def stiffness_cmd(
     out = {
         "panel_class": s.panel_class,
         "t1_m": s.t1,
-        "EI_state1": s.EI_state1,
-        "EI_state2_short": s.EI_state2_short,
-        "EI_state2_long": s.EI_state2_long,
+        "EI_state1_Nm2_per_m": s.EI_state1,
+        "EI_state2_short_Nm2_per_m": s.EI_state2_short,
+        "EI_state2_long_Nm2_per_m": s.EI_state2_long,
         "ratio_short": s.ratio_short,
         "ratio_long": s.ratio_long,
-        "EI_state1_long": s.EI_state1_long,
+        "EI_state1_long_Nm2_per_m": s.EI_state1_long,
         "phi_creep": s.phi_creep,
         "eps_cs": s.eps_cs,
         "h0_m": s.h0,
@@ -155,7 +155,7 @@ def stiffness_cmd(
         "E_c_eff_long_Pa": s.E_c_eff_long,
         "beta_short": s.beta_short,
         "beta_long": s.beta_long,
-        "units": "EI in N*m^2/m; ratios are fractions of EI_state1 (short term)",
+        "units": "every key carries its unit (EI in N·m²/m); ratios are fractions of EI_state1 (short term)",
     }
     emit(out, json_out,
          f"[bold]{s.panel_class}, t1 = {s.t1:.3f} m[/bold]  (φ(∞,t0) = {s.phi_creep:.4f}, ε_cs = {s.eps_cs:.4e}, "
@@ -241,7 +241,8 @@ def equivalent_cmd(
     cfg = _config(config, panel_class, t1)
     rows = [equivalent_panel_properties(cfg, s) for s in PANEL_STATES]
     if json_out:
-        emit_json({r.state: {"E_Pa": r.E, "t_m": r.t, "density_kg_m3": r.density, "EI_per_m": r.EI_per_m} for r in rows})
+        emit_json({r.state: {"E_Pa": r.E, "t_m": r.t, "density_kg_per_m3": r.density, "EI_Nm2_per_m": r.EI_per_m}
+                   for r in rows})
         return
     for r in rows:
         console.print(f"  {r.state:14s} E = {r.E / 1e9:6.2f} GPa, t = {r.t:.4f} m, ρ = {r.density:.0f} kg/m³")
