@@ -135,8 +135,17 @@ def test_thickness_in_cm_gets_did_you_mean_m(capsys):
 def test_sweep_parameter_is_explained_by_its_end():
     err = explain(SlabtrackInputError("study.sweeps.s.design.t1", "Input should be less than or equal to 2 (got 19.0)"))
     assert err.field == "study.sweeps.s.design.t1" and err.message == "must be ≤ 2 m, got 19; did you mean 0.19 m (19 cm)?"
-    other = SlabtrackInputError("modal.fmax", "Input should be greater than 0 (got -1)")
-    assert explain(other) is other  # a field without neighbouring units keeps its message
+    fmax = explain(SlabtrackInputError("modal.fmax", "Input should be greater than 0 (got -1)"))
+    assert fmax.message == "must be > 0 Hz, got -1"  # the unit of the schema's description, no neighbours
+    count = SlabtrackInputError("modal.modes_per_slice", "Input should be greater than or equal to 1 (got 0)")
+    assert explain(count) is count  # a number without a unit keeps its message
+
+
+def test_config_range_errors_name_the_unit(capsys, tmp_path):
+    cfg = tmp_path / "t.toml"
+    cfg.write_text("[simulation]\ntime_step = 1.0\n")
+    code, _, err = run(capsys, "simulate", "--config", str(cfg))
+    assert code == 2 and err.strip() == "error: simulation.time_step: must be ≤ 0.01 s, got 1"
 
 
 @pytest.mark.parametrize(("given", "meant"), [("17000", "--axle-load-t 17 (17000 kg)"),

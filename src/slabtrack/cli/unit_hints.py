@@ -30,6 +30,12 @@ FIELD_UNITS: dict[str, tuple[str, dict[str, float]]] = {
     "rc.moment_per_m": ("N·m/m", {"kNm/m": kNm}),
 }
 
+#: Unit names as the schema's field descriptions write them ("target shell element size, m").
+DESCRIPTION_UNITS = frozenset({
+    "m", "s", "Hz", "Pa", "N", "kg", "t", "m/s", "km/h", "N/m", "N/m²", "N/m³", "N·m/m", "N·m²", "kg·m²",
+    "kg/m³", "K", "K/m", "rad", "rad/m", "m²", "m³", "N·s/m", "days",
+})
+
 _BOUND = re.compile(r"^Input should be (greater|less) than( or equal to)? (\S+) \(got (.+)\)$")
 
 
@@ -63,6 +69,25 @@ def _limits(info: Any) -> tuple[float, float, bool, bool]:
     return lo, hi, lo_in, hi_in
 
 
+def description_unit(info: Any) -> str | None:
+    """The unit a field's description names (a comma- or semicolon-separated part that is a unit)."""
+    for part in re.split(r"[,;]", info.description or ""):
+        token = re.split(r" \[| \(", part.strip(), maxsplit=1)[0].strip()
+        if token in DESCRIPTION_UNITS:
+            return token
+    return None
+
+
+def _schema_path(field: str) -> str | None:
+    """The config path of an error field (a sweep parameter ``study.sweeps.<name>.<path>`` included)."""
+    parts = field.split(".")
+    for i in range(len(parts)):
+        candidate = ".".join(parts[i:])
+        if _field(candidate) is not None:
+            return candidate
+    return None
+
+
 def field_unit(field: str) -> tuple[str, str, dict[str, float]] | None:
     """(config path, SI unit, neighbours) of a field of :data:`FIELD_UNITS` (by its end), else None."""
     for path, (unit, neighbours) in FIELD_UNITS.items():
@@ -90,10 +115,16 @@ def config_value_hint(path: str, value: float, unit: str, neighbours: dict[str, 
 def explain(err: SlabtrackInputError) -> SlabtrackInputError:
     """A config range error with the field's unit and, where it helps, "did you mean …?"; any other
     error unchanged."""
-    known = field_unit(err.field)
     match = _BOUND.match(err.message)
-    if known is None or match is None:
+    if match is None:
         return err
+    known = field_unit(err.field)
+    if known is None:  # any other field: its unit from the schema's description, no neighbours
+        path = _schema_path(err.field)
+        unit = description_unit(_field(path)) if path is not None else None
+        if unit is None:
+            return err
+        known = (path, unit, {})
     path, unit, neighbours = known
     side, inclusive, bound, got = match.groups()
     op = ("≥" if inclusive else ">") if side == "greater" else ("≤" if inclusive else "<")
