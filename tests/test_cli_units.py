@@ -90,9 +90,10 @@ def test_speed_kmh_and_its_alias_are_one_option(capsys):
 
 
 def test_low_speed_warns_that_m_s_may_be_meant(capsys):
-    from slabtrack.cli.common import check_speed_kmh
+    from slabtrack.cli.common import check_speed_kmh, note_args
     from slabtrack.config.base import buffer_warnings, flush_warnings
 
+    note_args(["simulate", "--speed-kmh", "20"])
     buffer_warnings(True)
     try:
         assert check_speed_kmh(20.0) == pytest.approx(20 / 3.6)
@@ -101,6 +102,40 @@ def test_low_speed_warns_that_m_s_may_be_meant(capsys):
         buffer_warnings(False)
     err = capsys.readouterr().err
     assert "warning: --speed-kmh: 20 km/h is below 30 km/h; did you mean 72 km/h (20 m/s)?" in err
+
+
+def test_the_unitless_alias_names_its_unit_where_m_s_is_plausible(capsys):
+    """``--speed 69.44`` (69.44 m/s meant) runs at 69.44 km/h as always, but no longer silently; with the
+    unit in the name, or at the paper's 250 km/h (not a usual speed in m/s), nothing is said."""
+    from slabtrack.cli.common import check_speed_kmh, note_args
+    from slabtrack.config.base import buffer_warnings, flush_warnings
+
+    buffer_warnings(True)
+    try:
+        note_args(["simulate", "--speed", "69.44"])
+        assert check_speed_kmh(69.44) == pytest.approx(69.44 / 3.6)
+        note_args(["simulate", "--speed", "250"])
+        check_speed_kmh(250.0)
+        note_args(["simulate", "--speed-kmh", "69.44"])
+        check_speed_kmh(69.44)
+    finally:
+        flush_warnings()
+        buffer_warnings(False)
+        note_args([])
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["warning: --speed: 69.44 is read as km/h (19.29 m/s); if m/s was meant, that is --speed-kmh 249.984 "
+                   "(write --speed-kmh to name the unit)"]
+
+
+def test_errors_name_the_spelling_typed(capsys, tmp_path):
+    code, _, err = run(capsys, "simulate", "--speed", "0")
+    assert code == 2 and err.startswith("error: --speed: must be a finite speed > 0 km/h")
+    code, _, err = run(capsys, "simulate", "--speed-kmh", "0")
+    assert code == 2 and err.startswith("error: --speed-kmh:")
+    code, _, err = run(capsys, "check", "--axle-load", "0")
+    assert code == 2 and err.startswith("error: --axle-load:")
+    code, _, err = run(capsys, "axle-load-study", "--min", "20", "--max", "15", "--out", str(tmp_path / "o"))
+    assert code == 2 and err.startswith("error: --max: must not be below --min")
 
 
 def test_low_speed_warning_dropped_with_bad_input(capsys):
@@ -148,12 +183,12 @@ def test_config_range_errors_name_the_unit(capsys, tmp_path):
     assert code == 2 and err.strip() == "error: simulation.time_step: must be ≤ 0.01 s, got 1"
 
 
-@pytest.mark.parametrize(("given", "meant"), [("17000", "--axle-load-t 17 (17000 kg)"),
-                                              ("170", "--axle-load-t 17.34 (170 kN)")])
+@pytest.mark.parametrize(("given", "meant"), [("17000", "--axle-load 17 (17000 kg)"),
+                                              ("170", "--axle-load 17.34 (170 kN)")])
 def test_axle_load_in_kg_or_kn(capsys, given, meant):
     code, out, err = run(capsys, "check", "--axle-load", given, "--json")
     assert code == 2 and out == "" and err.count("\n") == 1
-    assert err.startswith("error: --axle-load-t: axle load must be between 0.1 and 100 t") and f"did you mean {meant}?" in err
+    assert err.startswith("error: --axle-load: axle load must be between 0.1 and 100 t") and f"did you mean {meant}?" in err
 
 
 def test_axle_load_t_and_alias_agree(capsys):
@@ -164,6 +199,6 @@ def test_axle_load_t_and_alias_agree(capsys):
 
 def test_axle_load_study_options_in_tonnes(capsys, tmp_path):
     code, _, err = run(capsys, "axle-load-study", "--min-t", "20", "--max", "15", "--out", str(tmp_path / "o"))
-    assert code == 2 and err.startswith("error: --max-t: must not be below --min-t")
+    assert code == 2 and err.startswith("error: --max: must not be below --min-t")  # each as typed
     code, _, err = run(capsys, "axle-load-study", "--step-t", "-1", "--out", str(tmp_path / "o"))
     assert code == 2 and "> 0 t" in err

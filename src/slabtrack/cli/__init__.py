@@ -27,7 +27,7 @@ from slabtrack.cli import (
     study_cmds,
     track_cmds,
 )
-from slabtrack.cli.common import set_cli_quiet
+from slabtrack.cli.common import note_args, set_cli_quiet
 from slabtrack.cli.examples import polish
 from slabtrack.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_NUMERICAL
 from slabtrack.cli.unit_hints import explain as explain_units
@@ -153,6 +153,7 @@ def _main(argv: list[str] | None) -> int:
     debug = "--debug" in head or bool(os.environ.get("SLABTRACK_DEBUG"))
     args = [a for a in head if a not in ("--quiet", "--debug")] + sep + tail
     set_cli_quiet(quiet)
+    note_args(args)
     _failed[0] = False
     if quiet and not args:
         args = ["--help"]

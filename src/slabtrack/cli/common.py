@@ -47,6 +47,21 @@ def is_quiet() -> bool:
     return _state["quiet"]
 
 
+def note_args(args: list[str]) -> None:
+    """The command line as typed (the entry point records it), so that an option with an alias is
+    named in messages the way the user spelt it (:func:`as_typed`)."""
+    _state["args"] = list(args)
+
+
+def as_typed(main: str, *aliases: str) -> str:
+    """``main``, or the alias of it that the command line used (``--speed`` for ``--speed-kmh``)."""
+    for arg in _state.get("args", ()):
+        for alias in aliases:
+            if arg == alias or arg.startswith(alias + "="):
+                return alias
+    return main
+
+
 # ---------------------------------------------------------------------------------- shared options
 #: The built-in config, whose values the help texts name as the defaults (one home: the config schema).
 DEFAULTS = _D = SlabtrackConfig()
@@ -80,6 +95,9 @@ ModelOption = Annotated[str | None, typer.Option("--model", help=MODEL_HELP)]
 MAX_SPEED_KMH = 720.0
 #: Below this a speed in km/h is more likely a speed in m/s (a warning says so), km/h.
 LOW_SPEED_KMH = 30.0
+#: Fastest usual speed in m/s (as the typical range of ``simulation.speed``, 400 km/h): a number given
+#: with the unit-less alias ``--speed`` up to this is plausible in m/s too, and a warning names the unit.
+MAX_USUAL_SPEED_M_S = 111.2
 
 
 def design_overrides(panel_class: str | None = None, t1: float | None = None, t2: float | None = None,
@@ -108,9 +126,11 @@ def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = Tr
         check_cache_dir(cfg)
 
 
-def check_speed_kmh(v: float, flag: str = "--speed-kmh") -> float:
+def check_speed_kmh(v: float, flag: str | None = None) -> float:
     """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s.  Below
-    ``LOW_SPEED_KMH`` a held-back warning asks whether m/s was meant."""
+    ``LOW_SPEED_KMH`` a held-back warning asks whether m/s was meant, and so it does for the alias
+    ``--speed`` (its name gives no unit) up to ``MAX_USUAL_SPEED_M_S``."""
+    flag = flag or as_typed("--speed-kmh", "--speed")
     if not (math.isfinite(v) and v > 0):
         raise SlabtrackInputError(flag, f"must be a finite speed > 0 km/h, got {v}")
     if v > MAX_SPEED_KMH:
@@ -118,6 +138,9 @@ def check_speed_kmh(v: float, flag: str = "--speed-kmh") -> float:
     if v < LOW_SPEED_KMH:
         warn_input(flag, f"{v:g} km/h is below {LOW_SPEED_KMH:g} km/h; did you mean {ms_to_kmh(v):.6g} km/h "
                    f"({v:g} m/s)?")
+    elif flag in ("--speed", "--speeds") and v <= MAX_USUAL_SPEED_M_S:
+        warn_input(flag, f"{v:g} is read as km/h ({kmh_to_ms(v):.4g} m/s); if m/s was meant, that is "
+                   f"{flag}-kmh {ms_to_kmh(v):.6g} (write {flag}-kmh to name the unit)")
     return kmh_to_ms(v)
 
 

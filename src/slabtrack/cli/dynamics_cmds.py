@@ -21,6 +21,7 @@ from slabtrack.cli.common import (
     T1Option,
     T2Option,
     TrackClassOption,
+    as_typed,
     check_model,
     check_panel_state,
     check_run_inputs,
@@ -158,14 +159,15 @@ def simulate_cmd(
 
 def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[list[float], list[str], list[str]]:
     """The speeds (km/h), track classes and panel states of ``contact-study``, each checked and distinct."""
+    flag = as_typed("--speeds-kmh", "--speeds")
     try:
         v_list = [float(s) for s in speeds.split(",") if s.strip()]
     except ValueError:
-        raise SlabtrackInputError("--speeds-kmh", f"must be comma-separated numbers in km/h, got {speeds!r}") from None
+        raise SlabtrackInputError(flag, f"must be comma-separated numbers in km/h, got {speeds!r}") from None
     for v in v_list:
-        check_speed_kmh(v, "--speeds-kmh")
+        check_speed_kmh(v, flag)
     if not v_list:
-        raise SlabtrackInputError("--speeds-kmh", "no speed given")
+        raise SlabtrackInputError(flag, "no speed given")
     cls_list = [check_track_class(c, "--classes") for c in classes.replace(",", "") if c.strip()]
     st_list = [check_panel_state(s.strip()) for s in panel_states.split(",") if s.strip()]
     if not cls_list:
@@ -173,7 +175,7 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
     if not st_list:
         raise SlabtrackInputError("--panel-states", "no panel state given")
     if len(set(v_list)) != len(v_list) or len(set(cls_list)) != len(cls_list) or len(set(st_list)) != len(st_list):
-        raise SlabtrackInputError("--speeds-kmh", "speeds, classes and panel states must each be distinct")
+        raise SlabtrackInputError(as_typed("--speeds-kmh", "--speeds"), "speeds, classes and panel states must each be distinct")
     return v_list, cls_list, st_list
 
 

@@ -17,6 +17,7 @@ from slabtrack.cli.common import (
     JsonOption,
     PanelClassOption,
     T1Option,
+    as_typed,
     check_output_dir,
     config_from_options,
     conflict,
@@ -47,8 +48,9 @@ def _short(name: str) -> str:
             .replace("_top", " top").replace("panel_min_thickness", "min. t1"))
 
 
-def _axle_kg(tonnes: float, name: str = "--axle-load-t") -> float:
+def _axle_kg(tonnes: float, name: str | None = None) -> float:
     """An axle-load option in tonnes, checked; returned in kg."""
+    name = name or as_typed("--axle-load-t", "--axle-load")
     if not (isinstance(tonnes, (int, float)) and math.isfinite(tonnes) and tonnes > 0):
         raise SlabtrackInputError(name, f"axle load must be a finite number of tonnes > 0, got {tonnes!r}")
     lo, hi = AXLE_LOAD_RANGE_T
@@ -221,14 +223,15 @@ def axle_load_study_cmd(
 
     from slabtrack.static.feasibility import axle_load_study
 
-    lo, hi = _axle_kg(min_load, "--min-t"), _axle_kg(max_load, "--max-t")
+    f_min, f_max, f_step = as_typed("--min-t", "--min"), as_typed("--max-t", "--max"), as_typed("--step-t", "--step")
+    lo, hi = _axle_kg(min_load, f_min), _axle_kg(max_load, f_max)
     if hi < lo:
-        raise SlabtrackInputError("--max-t", "must not be below --min-t")
+        raise SlabtrackInputError(f_max, f"must not be below {f_min}")
     if not (math.isfinite(step) and step > 0):
-        raise SlabtrackInputError("--step-t", f"must be > 0 t, got {step!r}")
+        raise SlabtrackInputError(f_step, f"must be > 0 t, got {step!r}")
     n_loads = math.floor((hi - lo + 1e-6) / (step * tonne)) + 1  # before allocating anything
     if n_loads > 200:
-        raise SlabtrackInputError("--step-t", f"{n_loads} axle loads requested (at most 200)")
+        raise SlabtrackInputError(f_step, f"{n_loads} axle loads requested (at most 200)")
     loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * tonne))
     cfg = config_from_options(config)
     out = _out_dir(out)
