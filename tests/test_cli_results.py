@@ -75,6 +75,18 @@ def test_run_names_carry_km_h():
     assert r.legacy_name == "v__speed-69.4444__d793123796"
 
 
+def test_speed_option_of_a_task_reads_in_km_h_too():
+    """The report's passages take ``speed`` in m/s as an option: their names read km/h as well, and the
+    hash (the run key) does not depend on the name."""
+    from slabtrack.config import SlabtrackConfig
+    from slabtrack.study import make_run
+
+    r = make_run(SlabtrackConfig(), "contact", "slabtrack.report.dynamics:task_passage", {},
+                 {"track_class": "C", "speed": 300 / 3.6, "seed": 1})
+    assert "__speed-kmh-300__" in r.name and "__speed-83.3333__" in r.legacy_name
+    assert r.name.rsplit("__", 1)[1] == r.legacy_name.rsplit("__", 1)[1] == r.key
+
+
 def test_store_of_the_previous_release_resumes_without_recomputation(capsys, tmp_path):
     out = tmp_path / "store"
     shutil.copytree(HEAD_STORE, out)

@@ -64,12 +64,14 @@ class RunSpec:
     def _stem(self, kmh: bool) -> str:
         parts = [_safe(self.sweep)]
         for path, value in self.params.items():
-            if kmh and path == "simulation.speed" and isinstance(value, (int, float)) and not isinstance(value, bool):
-                parts.append(f"speed-kmh-{_format_value(round(ms_to_kmh(float(value)), 6))}")
+            if kmh and path == "simulation.speed" and _is_number(value):
+                parts.append(_speed_part(value))
                 continue
             parts.append(f"{_safe(path.split('.')[-1])}-{_format_value(value)}")
         for opt, value in self.options.items():
-            if isinstance(value, (str, int, float, bool)):
+            if kmh and opt == "speed" and _is_number(value):  # a task option in m/s (run_passage's)
+                parts.append(_speed_part(value))
+            elif isinstance(value, (str, int, float, bool)):
                 parts.append(f"{_safe(opt)}-{_format_value(value)}")
         stem = "__".join(parts)
         if len(stem) > 140:
@@ -95,6 +97,15 @@ def hashable_config(config: dict[str, Any]) -> dict[str, Any]:
 
 def content_hash(obj: Any, n: int = 10) -> str:
     return hashlib.sha256(to_json(obj).encode()).hexdigest()[:n]
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _speed_part(speed_m_s: float) -> str:
+    """A speed in m/s as it reads in a run name: ``speed-kmh-250``."""
+    return f"speed-kmh-{_format_value(round(ms_to_kmh(float(speed_m_s)), 6))}"
 
 
 def _safe(text: str) -> str:
