@@ -96,3 +96,5 @@ def test_store_of_the_previous_release_resumes_without_recomputation(capsys, tmp
     assert [p.name for p in (out / "runs").glob("*.nc")] == ["v__speed-kmh-250__d793123796.nc"]
     manifest = json.loads((out / "study.json").read_text())
     assert [r["name"] for r in manifest["runs"]] == ["v__speed-kmh-250__d793123796"]
+    code, res, _ = run(capsys, "results", str(out), "--json")
+    assert code == 0 and [r["name"] for r in json.loads(res)] == ["v__speed-kmh-250__d793123796"]

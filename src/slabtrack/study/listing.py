@@ -46,7 +46,7 @@ def _row(path: Path) -> dict[str, Any]:
     with xr.open_dataset(path) as ds:
         attrs = dict(ds.attrs)
         row: dict[str, Any] = {
-            "name": attrs.get("run_name", path.stem),
+            "name": path.stem,  # the file's name (an adopted file of an earlier release keeps its old run_name)
             "sweep": attrs.get("sweep", ""),
             "task": attrs.get("task", ""),
         }
