@@ -20,7 +20,7 @@ from slabtrack.cli.common import (
     config_from_options,
     design_overrides,
     emit,
-    status,
+    progress_bar,
 )
 from slabtrack.errors import SlabtrackInputError
 
@@ -72,8 +72,8 @@ def export_vtk_cmd(
         raise SlabtrackInputError("track.mesh.element_size", f"must be > 0, got {element_size}")
     cfg = config_from_options(config, **design_overrides(panel_class, t1, t2, element_size))
     check_run_inputs(cfg, out, cache=False)
-    status("export-vtk: building the 3D track model")
-    model = build_track3d(cfg)
+    with progress_bar("export-vtk: building the 3D track model", None):
+        model = build_track3d(cfg)
     files = [str(vtk.write_mesh(out / "track_mesh.vtu", model))]
     summary: dict = {"n_dofs": int(model.n_dofs), "files": files}
     if wanted:

@@ -25,7 +25,7 @@ from slabtrack.cli.common import (
     console,
     emit,
     emit_json,
-    status,
+    progress_bar,
 )
 from slabtrack.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_OK
 from slabtrack.config import SlabtrackConfig, load_config
@@ -261,8 +261,8 @@ def studies_cmd(
     cfg = _config(config)
     m = _moment(moment, cfg, moment_knm)
     check_output_dir(out, "--out")
-    status("rc studies: Table 9 and Figs 13–17")
-    paths = write_studies(cfg, out, m, plots=not no_plots)
+    with progress_bar("rc studies: Table 9 and Figs 13–17", None):
+        paths = write_studies(cfg, out, m, plots=not no_plots)
     if json_out:
         emit_json({"files": [str(p) for p in paths]})
         return

@@ -23,7 +23,7 @@ from slabtrack.cli.common import (
     conflict,
     console,
     emit_json,
-    status,
+    progress_bar,
 )
 from slabtrack.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_INFEASIBLE_DESIGN, EXIT_OK
 from slabtrack.errors import SlabtrackInputError
@@ -192,8 +192,8 @@ def feasibility_map_cmd(
     cfg = config_from_options(config)
     out = _out_dir(out)
     axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
-    status(f"feasibility-map: {points} × {points} designs per panel class")
-    fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
+    with progress_bar(f"feasibility-map: {points} × {points} designs per panel class", None):
+        fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
     stem = f"fig6_feasibility_{axle / tonne:g}t"
     files = [fm.plot(out / f"{stem}.png"), fm.to_csv(out / f"{stem}.csv")]
     if json_out:
@@ -235,8 +235,8 @@ def axle_load_study_cmd(
     loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * tonne))
     cfg = config_from_options(config)
     out = _out_dir(out)
-    status(f"axle-load-study: {len(loads)} axle loads")
-    st = axle_load_study(cfg, loads)
+    with progress_bar(f"axle-load-study: {len(loads)} axle loads", None):
+        st = axle_load_study(cfg, loads)
     files = [st.plot(out / "fig7_axle_load_study.png"), st.to_csv(out / "fig7_axle_load_study.csv")]
     if json_out:
         from slabtrack.io.atomic import write_text_atomic
