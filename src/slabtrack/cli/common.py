@@ -232,7 +232,7 @@ def check_finite(flag: str, value: float | None, *, positive: bool = False, mini
         return None
     u = f" {unit}" if unit else ""
     if not math.isfinite(value):
-        raise SlabtrackInputError(flag, f"must be a finite number, got {value}")
+        raise SlabtrackInputError(flag, f"must be a finite number{' of ' + unit if unit else ''}, got {value}")
     if positive and not value > 0:
         raise SlabtrackInputError(flag, f"must be > 0{u}, got {value:g}")
     if minimum is not None and value < minimum:

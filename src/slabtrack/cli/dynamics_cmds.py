@@ -54,7 +54,7 @@ def _simulate_config(config: Path | None, panel_class: str | None, t1: float | N
     mdl = check_model(model)
     state = check_panel_state(panel_state)
     if time_step is not None and not (time_step > 0 and time_step < float("inf")):
-        raise SlabtrackInputError("--time-step", f"must be a finite number > 0, got {time_step}")
+        raise SlabtrackInputError("--time-step", f"must be a finite number > 0 s, got {time_step}")
     passage["simulation"] |= {"model": mdl, "time_step": time_step}
     passage["irregularity"]["file"] = str(irregularity) if irregularity is not None else None
     cfg = config_from_options(config, design=design_overrides(panel_class, t1, t2)["design"], **passage)

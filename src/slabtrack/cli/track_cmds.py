@@ -97,7 +97,7 @@ def modes_cmd(
     t0 = time.perf_counter()
     _regression_conflicts(regression, model, **{"--element-size": element_size, "--panel-class": panel_class,
                                                 "--t1": t1, "--t2": t2})
-    check_finite("--fmax", fmax)
+    check_finite("--fmax", fmax, unit="Hz")
     cfg = _config(config, panel_class, t1, t2, element_size, fmax)
     model = "2d" if regression else (model or cfg.simulation.model)
     track = _build_model(cfg, model.lower(), regression)
@@ -149,13 +149,13 @@ def receptance_cmd(
     check_finite("--f-min", f_min, positive=True, unit="Hz")
     check_finite("--f-max", f_max, maximum=1e6, unit="Hz")
     if not f_max > f_min:
-        raise SlabtrackInputError("--f-max", f"must be > --f-min, got {f_max}")
+        raise SlabtrackInputError("--f-max", f"must be > --f-min ({f_min:g} Hz), got {f_max:g} Hz")
     if n_freq < 2 or n_freq > 100_000:
         raise SlabtrackInputError("--n-freq", f"must be between 2 and 100000, got {n_freq}")
-    check_finite("--fmax", fmax)
-    check_finite("--x-force", x_force)
+    check_finite("--fmax", fmax, unit="Hz")
+    check_finite("--x-force", x_force, unit="m")
     for xv in x or []:
-        check_finite("--x", xv)
+        check_finite("--x", xv, unit="m")
     cfg = _config(config, None, None, None, element_size, fmax)
     model = "2d" if regression else (model or cfg.simulation.model)
     check_output_dir(out, "--out")
