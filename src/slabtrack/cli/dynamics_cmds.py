@@ -107,8 +107,10 @@ def simulate_cmd(
     check_truncation: Annotated[bool, typer.Option(
         "--check-truncation", help="Rerun with the static correction switched the other way and with 1.5 × modal.fmax; print the changes.")] = False,
 ) -> int:
-    """One vehicle passage over the track with a random (or measured, --irregularity) irregularity:
-    contact-force statistics over the evaluation (shell) zone, normalised by the static wheel load P_0."""
+    """One vehicle passage over a random (or measured) irregularity: contact-force statistics.
+
+    The statistics are over the evaluation (shell) zone, normalised by the static wheel load P_0; the track
+    model is simulation.model (3d unless --model or the config says 2d)."""
     from slabtrack.dynamics.passage import run_passage, track_and_basis, truncation_check
 
     t0 = time.perf_counter()
@@ -191,8 +193,9 @@ def contact_study_cmd(
     yes: Annotated[bool, typer.Option("--yes", help=f"Run more than {MAX_PASSAGES} passages.")] = False,
     json_out: JsonSummaryOption = False,
 ) -> int:
-    """Paper Fig. 8 and Tables 6–7: max contact force / P_0 for track classes A–E, speeds and panel
-    states over several realisations (CSV + PNG)."""
+    """Paper Fig. 8 and Tables 6–7: max contact force / P_0 per track class, speed and panel state.
+
+    Several realisations per case (CSV + PNG), on simulation.model (3d unless --model or the config says 2d)."""
     from slabtrack.dynamics.contact_study import (
         aggregate_contact_study,
         contact_study_record,

@@ -176,6 +176,7 @@ def check_cmd(
     json_out: JsonOption = False,
 ) -> int:
     """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre.
+
     Exits 0 if every check passes, 1 if one fails (the verdict is printed, also with --json)."""
     from slabtrack.rc.check import check_panel
 

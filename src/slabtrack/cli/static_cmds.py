@@ -86,6 +86,7 @@ def check_cmd(
     json_out: JsonOption = False,
 ) -> int:
     """Static design check of one design (paper Fig. 1): named safety factors, limiting check, CO2.
+
     Exits 0 if the design passes, 1 if it fails (the verdict is printed, also with --json)."""
     from slabtrack.static.check import check_design
 
@@ -135,6 +136,7 @@ def optimise_cmd(
     json_out: JsonOption = False,
 ) -> int:
     """CO2-optimal dimensions per panel class (paper Eqs. 1-3), with the paper's Table 5 beside ours.
+
     Exits 4 if no class has a feasible design in the search range."""
     from slabtrack.static.optimise import best_design, optimise_classes
 

@@ -43,8 +43,9 @@ def stress_cmd(
     out: Annotated[Path | None, typer.Option("--out", help="Folder for maps (PNG), VTK and netCDF.")] = None,
     json_out: JsonOption = False,
 ) -> None:
-    """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11), always
-    on the 3D shell model (simulation.model does not apply: the 2D beams have no slab stresses)."""
+    """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11).
+
+    Always on the 3D shell model (simulation.model does not apply: the 2D beams have no slab stresses)."""
     from slabtrack.codes.ec2 import f_ctm_fl
     from slabtrack.stress.analysis import rc_check_of_field, stress_analysis
     from slabtrack.stress.analysis import table8 as run_table8

@@ -143,8 +143,9 @@ def results_cmd(
     where: Annotated[list[str] | None, typer.Option(
         "--where", help="Keep the runs whose KEY equals VALUE, e.g. design.t1=0.19 or task=simulate (repeatable).")] = None,
 ) -> int:
-    """List the runs stored in a study folder (corrupt files marked as such), with their swept parameters,
-    and export a summary CSV; --where filters the runs (list and CSV)."""
+    """List the runs stored in a study folder with their swept parameters; export a summary CSV.
+
+    Corrupt files are listed as such; --where filters the runs (list and CSV)."""
     from slabtrack.cli.results_filter import cell, filter_rows, parameter_columns, parse_where
     from slabtrack.study import list_runs, write_summary_csv
     from slabtrack.study.store import manifest_status
