@@ -96,10 +96,17 @@ def test_internal_error_70_one_line_traceback_with_debug(capsys, monkeypatch):
     assert code == EXIT_INTERNAL and "Traceback" in err
 
 
+@pytest.mark.parametrize("flag", ["--debug", "--quiet"])
+def test_global_flag_alone_shows_the_help(capsys, flag):
+    code, out, err = run(capsys, flag)
+    assert code == EXIT_OK and "Usage: slabtrack" in out and err == ""
+
+
 def test_warnings_of_a_failed_check_are_kept(capsys):
     """Exit 1 is not bad input: the held-back warnings of the accepted input are printed."""
-    code, _, err = run(capsys, "rc", "check", "--moment", "9.72", "--json")
-    assert code == EXIT_OK and "did you mean --moment-kNm 9.72" in err
+    code, out, err = run(capsys, "rc", "check", "--moment-kNm", "9720", "--json")  # 9.72 MNm/m: fails
+    assert code == EXIT_CHECK_FAILED and json.loads(out)["passed"] is False
+    assert err.startswith("warning: --moment-kNm:") and "did you mean --moment 9720" in err
 
 
 @pytest.mark.parametrize("args", [["rc", "studies", "--no-plots", "--out", "OUT"]])

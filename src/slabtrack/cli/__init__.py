@@ -155,7 +155,7 @@ def _main(argv: list[str] | None) -> int:
     set_cli_quiet(quiet)
     note_args(args)
     _failed[0] = False
-    if quiet and not args:
+    if not args:  # only --quiet / --debug given
         args = ["--help"]
     try:
         twice = _repeated_option(command, args)
