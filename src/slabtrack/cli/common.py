@@ -13,7 +13,6 @@ import math
 import os
 import sys
 import tempfile
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -24,7 +23,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from slabtrack.config import SlabtrackConfig, load_config
-from slabtrack.config.base import flush_warnings, set_quiet
+from slabtrack.config.base import flush_warnings, set_quiet, warn_input
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.io.results import finite_json_data, plain_data
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -34,12 +33,13 @@ from slabtrack.units import kmh_to_ms, ms_to_kmh
 console = Console()
 err_console = Console(stderr=True)
 
-_state = {"quiet": False}
+_state: dict[str, Any] = {"quiet": False}
 
 
 def set_cli_quiet(quiet: bool) -> None:
     """``slabtrack --quiet``: no warnings and no progress on stderr (errors are always printed)."""
     _state["quiet"] = bool(quiet)
+    _state.pop("cache_dir", None)  # set at the start of every command: nothing left from an earlier one
     set_quiet(quiet)
 
 
@@ -47,23 +47,57 @@ def is_quiet() -> bool:
     return _state["quiet"]
 
 
+def note_args(args: list[str]) -> None:
+    """The command line as typed (the entry point records it), so that an option with an alias is
+    named in messages the way the user spelt it (:func:`as_typed`)."""
+    _state["args"] = list(args)
+
+
+def as_typed(main: str, *aliases: str) -> str:
+    """``main``, or the alias of it that the command line used (``--speed`` for ``--speed-kmh``)."""
+    for arg in _state.get("args", ()):
+        for alias in aliases:
+            if arg == alias or arg.startswith(alias + "="):
+                return alias
+    return main
+
+
 # ---------------------------------------------------------------------------------- shared options
+#: The built-in config, whose values the help texts name as the defaults (one home: the config schema).
+DEFAULTS = _D = SlabtrackConfig()
 ConfigOption = Annotated[Path | None, typer.Option(
     "--config", help="TOML configuration file (see docs/config_reference.md; default: the paper's case).")]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print the result as JSON.")]
 JsonSummaryOption = Annotated[bool, typer.Option("--json", help="Print a JSON summary.")]
-PanelClassOption = Annotated[str | None, typer.Option("--panel-class", help="Panel concrete class, e.g. C25/30.")]
-T1Option = Annotated[float | None, typer.Option("--t1", help="Panel thickness, m.")]
-T2Option = Annotated[float | None, typer.Option("--t2", help="Roadbed thickness, m.")]
-ElementSizeOption = Annotated[float | None, typer.Option("--element-size", help="Shell element size, m.")]
-FmaxOption = Annotated[float | None, typer.Option("--fmax", help="Cutoff of the complex modes, Hz.")]
-TrackClassOption = Annotated[str | None, typer.Option("--track-class", help="Track class A–E (EN 13848-6).")]
-SpeedOption = Annotated[float | None, typer.Option("--speed", help="Vehicle speed, km/h.")]
-SeedOption = Annotated[int | None, typer.Option("--seed", help="Seed of the irregularity realisation (integer).")]
+PanelClassOption = Annotated[str | None, typer.Option(
+    "--panel-class", help=f"Panel concrete class, e.g. C40/50 (default: design.panel_class, {_D.design.panel_class}).")]
+T1Option = Annotated[float | None, typer.Option("--t1", help=f"Panel thickness, m (default: design.t1, {_D.design.t1:g} m).")]
+T2Option = Annotated[float | None, typer.Option("--t2", help=f"Roadbed thickness, m (default: design.t2, {_D.design.t2:g} m).")]
+ElementSizeOption = Annotated[float | None, typer.Option(
+    "--element-size", help=f"Shell element size, m (default: track.mesh.element_size, {_D.track.mesh.element_size:g} m).")]
+FmaxOption = Annotated[float | None, typer.Option(
+    "--fmax", help=f"Cutoff of the complex modes, Hz (default: modal.fmax, {_D.modal.fmax:g} Hz).")]
+TrackClassOption = Annotated[str | None, typer.Option(
+    "--track-class", help=f"Track class A–E (EN 13848-6; default: irregularity.track_class, {_D.irregularity.track_class}).")]
+SpeedOption = Annotated[float | None, typer.Option(
+    "--speed-kmh", "--speed",
+    help=f"Vehicle speed, km/h (--speed: the same; default: simulation.speed, {ms_to_kmh(_D.simulation.speed):.6g} km/h).")]
+SeedOption = Annotated[int | None, typer.Option(
+    "--seed", help=f"Seed of the irregularity realisation, an integer (default: simulation.seed, {_D.simulation.seed}).")]
 PanelStateOption = Annotated[str, typer.Option("--panel-state", help="uncracked, cracked_short or cracked_long.")]
+#: The one default track model of the dynamic commands and the API: ``simulation.model`` of the config,
+#: 3d (the paper's reference model) unless the config says 2d.
+MODEL_HELP = (f"Track model: 3d or 2d (default: simulation.model, {_D.simulation.model} — 3d is the paper's shell "
+              "model, 2d quick beams).")
+ModelOption = Annotated[str | None, typer.Option("--model", help=MODEL_HELP)]
 
 #: Largest speed accepted at the CLI, km/h (the config's hard limit is 200 m/s = 720 km/h).
 MAX_SPEED_KMH = 720.0
+#: Below this a speed in km/h is more likely a speed in m/s (a warning says so), km/h.
+LOW_SPEED_KMH = 30.0
+#: Fastest usual speed in m/s (as the typical range of ``simulation.speed``, 400 km/h): a number given
+#: with the unit-less alias ``--speed`` up to this is plausible in m/s too, and a warning names the unit.
+MAX_USUAL_SPEED_M_S = 111.2
 
 
 def design_overrides(panel_class: str | None = None, t1: float | None = None, t2: float | None = None,
@@ -92,12 +126,21 @@ def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = Tr
         check_cache_dir(cfg)
 
 
-def check_speed_kmh(v: float, flag: str = "--speed") -> float:
-    """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s."""
+def check_speed_kmh(v: float, flag: str | None = None) -> float:
+    """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s.  Below
+    ``LOW_SPEED_KMH`` a held-back warning asks whether m/s was meant, and so it does for the alias
+    ``--speed`` (its name gives no unit) up to ``MAX_USUAL_SPEED_M_S``."""
+    flag = flag or as_typed("--speed-kmh", "--speed")
     if not (math.isfinite(v) and v > 0):
         raise SlabtrackInputError(flag, f"must be a finite speed > 0 km/h, got {v}")
     if v > MAX_SPEED_KMH:
         raise SlabtrackInputError(flag, f"must be ≤ {MAX_SPEED_KMH:g} km/h, got {v:g}")
+    if v < LOW_SPEED_KMH:
+        warn_input(flag, f"{v:g} km/h is below {LOW_SPEED_KMH:g} km/h; did you mean {ms_to_kmh(v):.6g} km/h "
+                   f"({v:g} m/s)?")
+    elif flag in ("--speed", "--speeds") and v <= MAX_USUAL_SPEED_M_S:
+        warn_input(flag, f"{v:g} is read as km/h ({kmh_to_ms(v):.4g} m/s); if m/s was meant, that is "
+                   f"{flag}-kmh {ms_to_kmh(v):.6g} (write {flag}-kmh to name the unit)")
     return kmh_to_ms(v)
 
 
@@ -189,7 +232,7 @@ def check_finite(flag: str, value: float | None, *, positive: bool = False, mini
         return None
     u = f" {unit}" if unit else ""
     if not math.isfinite(value):
-        raise SlabtrackInputError(flag, f"must be a finite number, got {value}")
+        raise SlabtrackInputError(flag, f"must be a finite number{' of ' + unit if unit else ''}, got {value}")
     if positive and not value > 0:
         raise SlabtrackInputError(flag, f"must be > 0{u}, got {value:g}")
     if minimum is not None and value < minimum:
@@ -275,6 +318,14 @@ def check_cache_dir(cfg: SlabtrackConfig) -> None:
     if target.exists() and not target.is_dir():
         raise SlabtrackInputError(field, f"{target} exists and is not a folder")
     _probe_writable_dir(target, field)
+    _state["cache_dir"] = target  # named once the work starts, if it holds no basis yet
+
+
+def _announce_cache() -> None:
+    if _state.get("cache_dir") is not None:
+        from slabtrack.cli.cache_cmds import announce_new_cache
+
+        announce_new_cache(_state.pop("cache_dir"))
 
 
 # ---------------------------------------------------------------------------------------- progress
@@ -282,6 +333,7 @@ def status(message: str) -> None:
     """One progress line on stderr (not with --quiet); the input is accepted by then, so the warnings
     held back during validation are printed first."""
     flush_warnings()
+    _announce_cache()
     if not is_quiet():
         sys.stderr.write(f"{message}\n")
         sys.stderr.flush()
@@ -290,25 +342,24 @@ def status(message: str) -> None:
 @contextmanager
 def progress_bar(description: str, total: int | None, enabled: bool = True) -> Iterator[Any]:
     """A rich progress bar on stderr; yields ``advance(n=1)``.  Disabled output (or --quiet) yields a
-    no-op.  On a stderr that is not a terminal (a log, CI) it prints plain lines instead: one at the
-    start and at most one every 10 s after, so a long command always shows it is alive."""
+    no-op.  On a stderr that is not a terminal (a log, CI) it prints plain lines instead
+    (:class:`slabtrack.cli.progress.LogProgress`): started, k/N with elapsed time and ETA at least every
+    10 s, and "done in X s"."""
     flush_warnings()
+    _announce_cache()
     if not enabled or is_quiet():
         yield lambda n=1: None
         return
-    if not sys.stderr.isatty():
-        done = [0, time.monotonic()]
-        of = f"/{total}" if total else ""
-        status(f"{description}: started")
+    if not sys.stderr.isatty():  # a log: k/N, elapsed and ETA at least every 10 s, then "done in" (cli.progress)
+        from slabtrack.cli.progress import LogProgress
 
-        def advance(n: int = 1) -> None:
-            done[0] += n
-            now = time.monotonic()
-            if now - done[1] >= 10.0:
-                done[1] = now
-                status(f"{description}: {done[0]}{of}")
-
-        yield advance
+        log = LogProgress(description, total, write=lambda line: (sys.stderr.write(line + "\n"), sys.stderr.flush()))
+        try:
+            yield log.advance
+        except BaseException:
+            log.stop()
+            raise
+        log.close()
         return
     columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()]
     with Progress(*columns, console=err_console, transient=True) as prog:

@@ -13,6 +13,7 @@ from slabtrack.cli.common import (
     ConfigOption,
     JsonOption,
     JsonSummaryOption,
+    ModelOption,
     PanelClassOption,
     PanelStateOption,
     SeedOption,
@@ -20,6 +21,7 @@ from slabtrack.cli.common import (
     T1Option,
     T2Option,
     TrackClassOption,
+    as_typed,
     check_model,
     check_panel_state,
     check_run_inputs,
@@ -52,7 +54,7 @@ def _simulate_config(config: Path | None, panel_class: str | None, t1: float | N
     mdl = check_model(model)
     state = check_panel_state(panel_state)
     if time_step is not None and not (time_step > 0 and time_step < float("inf")):
-        raise SlabtrackInputError("--time-step", f"must be a finite number > 0, got {time_step}")
+        raise SlabtrackInputError("--time-step", f"must be a finite number > 0 s, got {time_step}")
     passage["simulation"] |= {"model": mdl, "time_step": time_step}
     passage["irregularity"]["file"] = str(irregularity) if irregularity is not None else None
     cfg = config_from_options(config, design=design_overrides(panel_class, t1, t2)["design"], **passage)
@@ -93,7 +95,7 @@ def simulate_cmd(
     config: ConfigOption = None,
     panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
     track_class: TrackClassOption = None, speed: SpeedOption = None, seed: SeedOption = None,
-    model: Annotated[str | None, typer.Option("--model", help="Track model: 3d or 2d.")] = None,
+    model: ModelOption = None,
     panel_state: PanelStateOption = "uncracked",
     time_step: Annotated[float | None, typer.Option("--time-step", help="Time step, s.")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for the netCDF result (passage.nc).")] = None,
@@ -105,8 +107,10 @@ def simulate_cmd(
     check_truncation: Annotated[bool, typer.Option(
         "--check-truncation", help="Rerun with the static correction switched the other way and with 1.5 × modal.fmax; print the changes.")] = False,
 ) -> int:
-    """One vehicle passage over the track with a random (or measured, --irregularity) irregularity:
-    contact-force statistics over the evaluation (shell) zone, normalised by the static wheel load P_0."""
+    """One vehicle passage over a random (or measured) irregularity: contact-force statistics.
+
+    The statistics are over the evaluation (shell) zone, normalised by the static wheel load P_0; the track
+    model is simulation.model (3d unless --model or the config says 2d)."""
     from slabtrack.dynamics.passage import run_passage, track_and_basis, truncation_check
 
     t0 = time.perf_counter()
@@ -157,17 +161,15 @@ def simulate_cmd(
 
 def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[list[float], list[str], list[str]]:
     """The speeds (km/h), track classes and panel states of ``contact-study``, each checked and distinct."""
+    flag = as_typed("--speeds-kmh", "--speeds")
     try:
         v_list = [float(s) for s in speeds.split(",") if s.strip()]
     except ValueError:
-        raise SlabtrackInputError("--speeds", f"must be comma-separated numbers, got {speeds!r}") from None
+        raise SlabtrackInputError(flag, f"must be comma-separated numbers in km/h, got {speeds!r}") from None
     for v in v_list:
-        try:
-            check_speed_kmh(v)
-        except SlabtrackInputError as err:
-            raise SlabtrackInputError("--speeds", err.message) from None
+        check_speed_kmh(v, flag)
     if not v_list:
-        raise SlabtrackInputError("--speeds", "no speed given")
+        raise SlabtrackInputError(flag, "no speed given")
     cls_list = [check_track_class(c, "--classes") for c in classes.replace(",", "") if c.strip()]
     st_list = [check_panel_state(s.strip()) for s in panel_states.split(",") if s.strip()]
     if not cls_list:
@@ -175,24 +177,25 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
     if not st_list:
         raise SlabtrackInputError("--panel-states", "no panel state given")
     if len(set(v_list)) != len(v_list) or len(set(cls_list)) != len(cls_list) or len(set(st_list)) != len(st_list):
-        raise SlabtrackInputError("--speeds", "speeds, classes and panel states must each be distinct")
+        raise SlabtrackInputError(as_typed("--speeds-kmh", "--speeds"), "speeds, classes and panel states must each be distinct")
     return v_list, cls_list, st_list
 
 
 def contact_study_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder for the CSV and PNG files.")],
     config: ConfigOption = None,
-    model: Annotated[str, typer.Option("--model", help="Track model: 2d or 3d.")] = "2d",
+    model: ModelOption = None,
     realisations: Annotated[int, typer.Option("--realisations", help="Irregularity realisations per case.")] = 5,
-    speeds: Annotated[str, typer.Option("--speeds", help="Comma-separated speeds, km/h.")] = "250,300",
+    speeds: Annotated[str, typer.Option("--speeds-kmh", "--speeds", show_default=False, help="Comma-separated speeds, km/h (--speeds: the same; default 250,300 km/h).")] = "250,300",
     classes: Annotated[str, typer.Option("--classes", help="Track classes, e.g. ABCDE.")] = "".join(TRACK_CLASSES),
     panel_states: Annotated[str, typer.Option("--panel-states", help="Comma-separated panel states.")] = ",".join(PANEL_STATES),
     base_seed: Annotated[int, typer.Option("--seed", help="Seed of realisation 1 (then +1, +2, …).")] = 1,
     yes: Annotated[bool, typer.Option("--yes", help=f"Run more than {MAX_PASSAGES} passages.")] = False,
     json_out: JsonSummaryOption = False,
 ) -> int:
-    """Paper Fig. 8 and Tables 6–7: max contact force / P_0 for track classes A–E, speeds and panel
-    states over several realisations (CSV + PNG)."""
+    """Paper Fig. 8 and Tables 6–7: max contact force / P_0 per track class, speed and panel state.
+
+    Several realisations per case (CSV + PNG), on simulation.model (3d unless --model or the config says 2d)."""
     from slabtrack.dynamics.contact_study import (
         aggregate_contact_study,
         contact_study_record,
@@ -212,6 +215,7 @@ def contact_study_cmd(
         raise SlabtrackInputError("--realisations", f"{realisations} realisations make {n_passages} passages "
                                   f"(more than {MAX_PASSAGES}); pass --yes to run them")
     cfg = config_from_options(config)
+    mdl = mdl or cfg.simulation.model
     check_time_step(cfg)
     check_run_inputs(cfg, out)
     tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,

@@ -7,6 +7,7 @@ moment 9.72 kNm/m.
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any
@@ -14,22 +15,30 @@ from typing import Annotated, Any
 import typer
 
 from slabtrack.cli.common import (
+    DEFAULTS,
     ConfigOption,
     JsonOption,
     PanelClassOption,
     T1Option,
     check_output_dir,
+    conflict,
     console,
     emit,
     emit_json,
-    status,
+    progress_bar,
 )
+from slabtrack.cli.exit_codes import EXIT_CHECK_FAILED, EXIT_OK
 from slabtrack.config import SlabtrackConfig, load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.types import PANEL_STATES
+from slabtrack.units import kNm
 
 #: |moment| accepted, N·m/m (as the hard limit of ``rc.moment_per_m``).
 MAX_MOMENT = 1e7
+#: Usual |moment| per metre of a slab-track panel, N·m/m (the typical range of ``rc.moment_per_m`` is
+#: ±100 kNm/m; below 100 N·m/m the number was most likely meant in kNm/m: the paper's is 9.72 kNm/m).
+MIN_USUAL_MOMENT = 100.0
+MAX_USUAL_MOMENT = 1e5
 
 
 class RestraintOpt(StrEnum):
@@ -48,17 +57,23 @@ class StateOpt(StrEnum):
     II = "II"
 
 
+_R = DEFAULTS.design.reinforcement
 #: Options shared by the ``rc`` subcommands (the ones shared with other commands are in cli/common.py).
-CoverOption = Annotated[float | None, typer.Option("--cover", help="Concrete cover to the outer bars, m.")]
-BarDiameterOption = Annotated[float | None, typer.Option("--bar-diameter", help="Bar diameter, m.")]
-SpacingOption = Annotated[float | None, typer.Option("--spacing", help="Bar spacing, m.")]
+CoverOption = Annotated[float | None, typer.Option("--cover", help=f"Concrete cover to the outer bars, m (default: design.reinforcement.cover, {_R.cover:g} m).")]
+BarDiameterOption = Annotated[float | None, typer.Option("--bar-diameter", help=f"Bar diameter, m (default: design.reinforcement.bar_diameter, {_R.bar_diameter:g} m).")]
+SpacingOption = Annotated[float | None, typer.Option("--spacing", help=f"Bar spacing, m (default: design.reinforcement.spacing, {_R.spacing:g} m).")]
 RestraintOption = Annotated[RestraintOpt, typer.Option("--restraint", help="External restraint bound.")]
 TermOption = Annotated[TermOpt, typer.Option("--term", help="Short- or long-term (creep, shrinkage, k_t).")]
 StateOption = Annotated[StateOpt, typer.Option("--state", help="auto (cracks if f_ctm,fl is reached), I or II.")]
-OutOption = Annotated[Path, typer.Option("--out", help="Output directory for CSV and PNG files.")]
+OutOption = Annotated[Path, typer.Option(
+    "--out", show_default=False, help="Output directory for CSV and PNG files (default: ./rc_studies).")]
 NoPlotsOption = Annotated[bool, typer.Option("--no-plots", help="Write the CSV files only.")]
 MomentOption = Annotated[float | None, typer.Option(
-    "--moment", help="Bending moment per metre width, N·m/m (default 9720: the paper's max. lateral moment).")]
+    "--moment", help="Bending moment per metre width, N·m/m (SI; default: rc.moment_per_m, 9720 N·m/m, the paper's "
+    "maximum lateral moment).")]
+MomentKNmOption = Annotated[float | None, typer.Option(
+    "--moment-kNm", help="The same moment in kNm/m (e.g. 9.72); give --moment or --moment-kNm.")]
+
 
 
 def _config(
@@ -81,17 +96,35 @@ def _config(
     return cfg
 
 
-def _moment(value: float | None, cfg: SlabtrackConfig) -> float:
-    M = cfg.rc.moment_per_m if value is None else value
-    field = "rc.moment_per_m" if value is None else "--moment"  # the config field, or the option as typed
-    if M != M or M in (float("inf"), float("-inf")):
-        raise SlabtrackInputError(field, f"must be a finite number, got {M!r}")
+def _moment(value: float | None, cfg: SlabtrackConfig, value_knm: float | None = None) -> float:
+    """The moment of ``--moment`` (N·m/m), ``--moment-kNm`` (kNm/m) or ``rc.moment_per_m`` (N·m/m), in
+    N·m/m, checked.  A number plausible only in the other unit is refused where out of range and warned
+    about (held back until the input is accepted) where in range, naming what was probably meant."""
+    if value is not None and value_knm is not None:
+        raise conflict("--moment", "--moment-kNm", "give the moment once, in N·m/m or in kNm/m")
+    if value_knm is not None:
+        field, unit, scale, given = "--moment-kNm", "kNm/m", kNm, value_knm
+    else:
+        field, unit, scale = ("--moment", "N·m/m", 1.0) if value is not None else ("rc.moment_per_m", "N·m/m", 1.0)
+        given = cfg.rc.moment_per_m if value is None else value
+    if not math.isfinite(given):
+        raise SlabtrackInputError(field, f"must be a finite number of {unit}, got {given!r}")
+    M = given * scale
+    other_scale = 1.0 if scale == kNm else kNm  # the number read in the other unit, N·m/m
+    if MIN_USUAL_MOMENT <= abs(given * other_scale) <= MAX_USUAL_MOMENT:
+        meant = {"--moment-kNm": f"--moment {given:g}", "--moment": f"--moment-kNm {given:g}",
+                 "rc.moment_per_m": f"rc.moment_per_m = {given * kNm:g}"}[field]
+        hint = f"; did you mean {meant} ({given * other_scale:g} N·m/m)?"
+    else:
+        hint = ""
     if abs(M) > MAX_MOMENT:
-        raise SlabtrackInputError(field, f"must be within ±{MAX_MOMENT:g} N·m/m (the limit of rc.moment_per_m), got {M:g}")
-    if value is not None:
-        from slabtrack.config.base import warn_if_unusual
+        raise SlabtrackInputError(field, f"must be within ±{MAX_MOMENT / scale:g} {unit}, got {given:g} {unit}{hint}")
+    if 0 < abs(M) < MIN_USUAL_MOMENT or abs(M) > MAX_USUAL_MOMENT:
+        from slabtrack.config.base import warn_input
 
-        warn_if_unusual("--moment", float(M), (-1e5, 1e5), "N·m/m")
+        side, bound = ("below", MIN_USUAL_MOMENT) if abs(M) < MIN_USUAL_MOMENT else ("above", MAX_USUAL_MOMENT)
+        warn_input(field, f"|{given:g}| {unit} is {side} the usual {bound / scale:g} {unit}"
+                   + (hint or "; check the value and unit"))
     return float(M)
 
 
@@ -109,12 +142,12 @@ def stiffness_cmd(
     out = {
         "panel_class": s.panel_class,
         "t1_m": s.t1,
-        "EI_state1": s.EI_state1,
-        "EI_state2_short": s.EI_state2_short,
-        "EI_state2_long": s.EI_state2_long,
+        "EI_state1_Nm2_per_m": s.EI_state1,
+        "EI_state2_short_Nm2_per_m": s.EI_state2_short,
+        "EI_state2_long_Nm2_per_m": s.EI_state2_long,
         "ratio_short": s.ratio_short,
         "ratio_long": s.ratio_long,
-        "EI_state1_long": s.EI_state1_long,
+        "EI_state1_long_Nm2_per_m": s.EI_state1_long,
         "phi_creep": s.phi_creep,
         "eps_cs": s.eps_cs,
         "h0_m": s.h0,
@@ -122,7 +155,7 @@ def stiffness_cmd(
         "E_c_eff_long_Pa": s.E_c_eff_long,
         "beta_short": s.beta_short,
         "beta_long": s.beta_long,
-        "units": "EI in N*m^2/m; ratios are fractions of EI_state1 (short term)",
+        "units": "every key carries its unit (EI in N·m²/m); ratios are fractions of EI_state1 (short term)",
     }
     emit(out, json_out,
          f"[bold]{s.panel_class}, t1 = {s.t1:.3f} m[/bold]  (φ(∞,t0) = {s.phi_creep:.4f}, ε_cs = {s.eps_cs:.4e}, "
@@ -134,22 +167,25 @@ def stiffness_cmd(
 
 def check_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None,
-    moment: MomentOption = None,
+    moment: MomentOption = None, moment_knm: MomentKNmOption = None,
     restraint: RestraintOption = RestraintOpt.none,
     term: TermOption = TermOpt.long,
     state: StateOption = StateOpt.auto,
     cover: CoverOption = None, bar_diameter: BarDiameterOption = None, spacing: SpacingOption = None,
     config: ConfigOption = None,
     json_out: JsonOption = False,
-) -> None:
-    """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre."""
+) -> int:
+    """Steel stress, crack width, restraint and fatigue of the panel for one moment per metre.
+
+    Exits 0 if every check passes, 1 if one fails (the verdict is printed, also with --json)."""
     from slabtrack.rc.check import check_panel
 
     cfg = _config(config, panel_class, t1, cover, bar_diameter, spacing)
-    r = check_panel(cfg, _moment(moment, cfg), restraint.value, term.value, state.value)
+    r = check_panel(cfg, _moment(moment, cfg, moment_knm), restraint.value, term.value, state.value)
+    code = EXIT_OK if r.passed else EXIT_CHECK_FAILED
     if json_out:
         emit_json(r.to_dict())
-        return
+        return code
     verdict = "[green]passed[/green]" if r.passed else "[red]failed[/red]"
     console.print(
         f"[bold]{r.panel_class}, t1 = {r.t1_m:.3f} m, M = {r.moment_per_m_Nm / 1e3:.2f} kNm/m, "
@@ -161,11 +197,12 @@ def check_cmd(
     console.print(
         f"  fatigue ({r.fatigue_method})     {r.fatigue_equivalent_stress_Pa / 1e6:8.2f} MPa (limit {r.fatigue_limit_Pa / 1e6:.1f})"
     )
+    return code
 
 
 def min_steel_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None,
-    moment: MomentOption = None,
+    moment: MomentOption = None, moment_knm: MomentKNmOption = None,
     restraint: RestraintOption = RestraintOpt.none,
     cover: CoverOption = None,
     config: ConfigOption = None,
@@ -175,7 +212,7 @@ def min_steel_cmd(
     from slabtrack.rc.min_steel import min_steel_search
 
     cfg = _config(config, panel_class, t1, cover)
-    rows = min_steel_search(cfg, _moment(moment, cfg), restraint.value)
+    rows = min_steel_search(cfg, _moment(moment, cfg, moment_knm), restraint.value)
     if json_out:
         emit_json([r.to_dict() for r in rows])
         return
@@ -205,7 +242,8 @@ def equivalent_cmd(
     cfg = _config(config, panel_class, t1)
     rows = [equivalent_panel_properties(cfg, s) for s in PANEL_STATES]
     if json_out:
-        emit_json({r.state: {"E_Pa": r.E, "t_m": r.t, "density_kg_m3": r.density, "EI_per_m": r.EI_per_m} for r in rows})
+        emit_json({r.state: {"E_Pa": r.E, "t_m": r.t, "density_kg_per_m3": r.density, "EI_Nm2_per_m": r.EI_per_m}
+                   for r in rows})
         return
     for r in rows:
         console.print(f"  {r.state:14s} E = {r.E / 1e9:6.2f} GPa, t = {r.t:.4f} m, ρ = {r.density:.0f} kg/m³")
@@ -213,7 +251,7 @@ def equivalent_cmd(
 
 def studies_cmd(
     out: OutOption = Path("rc_studies"),
-    moment: MomentOption = None,
+    moment: MomentOption = None, moment_knm: MomentKNmOption = None,
     no_plots: NoPlotsOption = False,
     config: ConfigOption = None,
     json_out: JsonOption = False,
@@ -222,10 +260,10 @@ def studies_cmd(
     from slabtrack.rc.parametric import write_studies
 
     cfg = _config(config)
-    m = _moment(moment, cfg)
+    m = _moment(moment, cfg, moment_knm)
     check_output_dir(out, "--out")
-    status("rc studies: Table 9 and Figs 13–17")
-    paths = write_studies(cfg, out, m, plots=not no_plots)
+    with progress_bar("rc studies: Table 9 and Figs 13–17", None):
+        paths = write_studies(cfg, out, m, plots=not no_plots)
     if json_out:
         emit_json({"files": [str(p) for p in paths]})
         return

@@ -22,6 +22,7 @@ from slabtrack.config.study import SweepConfig
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.io.results import to_json
 from slabtrack.study.tasks import check_task_allowed, resolve_task
+from slabtrack.units import ms_to_kmh
 
 #: Config sections that define the dynamic track model and therefore its modal basis (a task adds
 #: its own with a ``basis_sections(options)`` attribute, e.g. ``rc`` for a cracked panel).
@@ -50,12 +51,27 @@ class RunSpec:
 
     @cached_property
     def name(self) -> str:
-        """Readable, filesystem-safe, unique: ``<sweep>__<param>-<value>__...__<hash>``."""
+        """Readable, filesystem-safe, unique: ``<sweep>__<param>-<value>__...__<hash>``; a speed reads in
+        km/h (``speed-kmh-250``), as the ``speed_kmh`` option of other tasks does, one unit in every name."""
+        return self._stem(kmh=True)
+
+    @cached_property
+    def legacy_name(self) -> str:
+        """The name the release before km/h in names gave this run (``speed-69.4444``, m/s), so that a
+        study folder it wrote resumes without recomputation; equal to :attr:`name` without a speed."""
+        return self._stem(kmh=False)
+
+    def _stem(self, kmh: bool) -> str:
         parts = [_safe(self.sweep)]
         for path, value in self.params.items():
+            if kmh and path == "simulation.speed" and _is_number(value):
+                parts.append(_speed_part(value))
+                continue
             parts.append(f"{_safe(path.split('.')[-1])}-{_format_value(value)}")
         for opt, value in self.options.items():
-            if isinstance(value, (str, int, float, bool)):
+            if kmh and opt == "speed" and _is_number(value):  # a task option in m/s (run_passage's)
+                parts.append(_speed_part(value))
+            elif isinstance(value, (str, int, float, bool)):
                 parts.append(f"{_safe(opt)}-{_format_value(value)}")
         stem = "__".join(parts)
         if len(stem) > 140:
@@ -81,6 +97,15 @@ def hashable_config(config: dict[str, Any]) -> dict[str, Any]:
 
 def content_hash(obj: Any, n: int = 10) -> str:
     return hashlib.sha256(to_json(obj).encode()).hexdigest()[:n]
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _speed_part(speed_m_s: float) -> str:
+    """A speed in m/s as it reads in a run name: ``speed-kmh-250``."""
+    return f"speed-kmh-{_format_value(round(ms_to_kmh(float(speed_m_s)), 6))}"
 
 
 def _safe(text: str) -> str:
