@@ -25,6 +25,7 @@ from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import Irregularity, RailProfile
 from slabtrack.dynamics.newmark import simulate_newmark
 from slabtrack.dynamics.vehicle import build_bogie, build_half_bogie_2d
+from slabtrack.fe.model import RailSection
 from slabtrack.modal.basis import ModalBasis
 
 
@@ -59,9 +60,9 @@ def bench_kernel(n_modes: int) -> None:
     geo = RunGeometry(speed=250 / 3.6, x_start=20.0, duration=0.4, time_step=2e-5)
     # compile (cache=True: later runs load it from disk)
     small = RunGeometry(speed=250 / 3.6, x_start=20.0, duration=2e-4, time_step=2e-5)
-    simulate_modal(basis, veh, irr, small, rail_EI=6.4e6, rail_kappa_GA=250e6, rail_y=[0.75, -0.75])
+    simulate_modal(basis, veh, irr, small, rail_section=RailSection(6.4e6, 250e6), rail_y=[0.75, -0.75])
     t0, c0 = time.perf_counter(), time.process_time()
-    p = simulate_modal(basis, veh, irr, geo, rail_EI=6.4e6, rail_kappa_GA=250e6, rail_y=[0.75, -0.75])
+    p = simulate_modal(basis, veh, irr, geo, rail_section=RailSection(6.4e6, 250e6), rail_y=[0.75, -0.75])
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     print(f"kernel 3D-size passage: {n_modes} synthetic complex modes, {basis.rail_x.size} rail nodes x 2 rails, "
           f"{geo.n_steps} steps (0.4 s, 250 km/h, h 2e-5): wall {wall:.2f} s, cpu {cpu:.2f} s, "

@@ -27,8 +27,14 @@ RANK = {
     "design": 8,
     "report": 9,
     "cli": 10,
+    "api": 10,  # the documented entry points (docs/api.md), over every layer
     "io": 10,  # the package's own __init__ (re-exports), imported by nothing below the top
+    # deprecated aliases of the renamed dynamics modules (they only re-export them)
+    "vehicle": 6, "interaction": 6, "irregularity": 6,
 }
+#: The package's ``__init__`` re-exports the public API lazily (PEP 562 ``__getattr__``): the one import
+#: that may go up.
+UPWARD_ALLOWED = {("slabtrack", "slabtrack.api")}
 #: The analyses share a rank; their package imports must form a DAG.
 ANALYSES = {u for u, r in RANK.items() if r == 6}
 
@@ -81,7 +87,7 @@ def test_imports_run_downward_only():
     for name, _, tree in _modules():
         own = RANK.get(_unit(name), 0)
         for target, _, line in _imports(tree):
-            if RANK.get(_unit(target), 0) > own:
+            if RANK.get(_unit(target), 0) > own and (name, target) not in UPWARD_ALLOWED:
                 bad.append(f"{name}:{line} imports {target}")
     assert not bad, "\n".join(bad)
 

@@ -15,13 +15,13 @@ from slabtrack.dynamics.newmark import simulate_newmark
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d
 from slabtrack.fe.assembly import assemble
 from slabtrack.fe.elements.beam import rayleigh_timoshenko_matrices, shear_parameter, weighted_shape_gram
-from slabtrack.fe.model import RailLine, TrackModel
+from slabtrack.fe.model import RailLine, RailSection, TrackModel
 from slabtrack.fe.track2d import BeamLayer, Support, build_beam_track, build_regression_track2d
 from slabtrack.io.results import read_netcdf
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.solve import modal_basis
 
-RAIL = {"rail_EI": 6.4e6, "rail_kappa_GA": 250e6}
+RAIL = {"rail_section": RailSection(6.4e6, 250e6)}
 V250 = 250 / 3.6
 #: irregularity of the 2D regression case (docs/verification.md) (dip positive), the same for both wheels
 REG_IRR = Irregularity((RailProfile.from_sines([1e-3, 0.3e-3, 0.1e-3], [10.0, 3.0, 1.3], [0.3, 1.1, 2.0]),))
@@ -222,7 +222,7 @@ def test_moving_constant_load_on_winkler_beam():
     V = 300.0
     geo = RunGeometry(speed=V, x_start=6.0, duration=0.04, time_step=2e-5)
     p = simulate_newmark(model, veh, Irregularity((RailProfile(np.zeros(1), np.zeros(1), np.zeros(1)),)), geo,
-                         rail_EI=EI, rail_kappa_GA=1e13)
+                         rail_section=RailSection(EI, 1e13))
     w_end = p.rail_displacement[-200:, 0].mean()
 
     def integrand(xi):

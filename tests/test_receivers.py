@@ -113,7 +113,8 @@ def test_receiver_output_saved_and_summarised(slow_2d, tmp_path):
     summ = p.receivers.summary()
     assert set(summ["b"]) == {"max_panel_moment_x", "min_panel_moment_x", "max_rail_acceleration",
                               "min_rail_acceleration"}
-    assert p.plot(tmp_path / "p.png").stat().st_size > 0
+    p.plot(tmp_path / "p.png")
+    assert (tmp_path / "p.png").stat().st_size > 0
 
 
 TINY3D = {"track": {"layout": {"n_seats": 12, "seats_per_panel": 4, "shell_panels": 1},

@@ -14,6 +14,7 @@ from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import Irregularity, RailProfile
 from slabtrack.dynamics.newmark import simulate_newmark
 from slabtrack.dynamics.passage import build_track, vehicle_for
+from slabtrack.fe.model import RailSection, RigidBaseParts
 from slabtrack.modal.solve import modal_basis
 
 V250 = 250 / 3.6
@@ -27,7 +28,7 @@ def rigid():
 
 
 def _rail(cfg):
-    return {"rail_EI": cfg.track.rail.EI, "rail_kappa_GA": cfg.track.rail.kappa_GA}
+    return {"rail_section": RailSection(cfg.track.rail.EI, cfg.track.rail.kappa_GA)}
 
 
 def timoshenko_winkler_moving_load(P, V, EI, kGA, m, rho_I, k):
@@ -46,7 +47,8 @@ def test_rigid_base_model_statics(rigid):
     """The rigid-base track carries a static seat load on its pad: the deflection at a seat under P is
     between P/(k_pad) (one pad) and the continuous-support value Pβ/2k (docs/verification.md F5: 0.959 mm at P_0)."""
     cfg, track = rigid
-    assert track.parts["kind"] == "rigid_base" and len(track.rails) == 1
+    assert isinstance(track.parts, RigidBaseParts) and len(track.rails) == 1
+    assert track.rail_section == RailSection(cfg.track.rail.EI, cfg.track.rail.kappa_GA)
     P = 83.876e3
     f = np.zeros(track.n_dofs)
     seat = 20 * 4 + 2

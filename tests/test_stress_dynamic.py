@@ -21,6 +21,7 @@ from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import generate
 from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.dynamics.vehicle import build_bogie
+from slabtrack.fe.model import RailSection
 from slabtrack.fe.track3d import build_track3d
 from slabtrack.modal import modal_basis
 from slabtrack.stress import superposition as sup
@@ -36,7 +37,7 @@ def _passage(cfg, model, basis):
     geo = RunGeometry(speed=250 / 3.6, x_start=1.5, duration=0.04, time_step=2e-5, eta_stride=5)
     irr = generate(cfg.irregularity, seed=1, track_class="C", speed=geo.speed, n_rails=2, scale_range=(0.0, 7.8),
                    scaling="sample")  # the profile this test was designed with
-    return simulate_modal(basis, veh, irr, geo, rail_EI=cfg.track.rail.EI, rail_kappa_GA=cfg.track.rail.kappa_GA,
+    return simulate_modal(basis, veh, irr, geo, rail_section=RailSection(cfg.track.rail.EI, cfg.track.rail.kappa_GA),
                           rail_y=[r.y for r in model.rails], backend="numpy")
 
 

@@ -145,7 +145,8 @@ def simulate_cmd(
     if out is not None:
         result["netcdf"] = str(passage.save(Path(out) / "passage.nc"))
     if plot is not None:
-        result["png"] = str(passage.plot(plot))
+        passage.plot(plot)
+        result["png"] = str(plot)
     if passage.receivers is not None:
         result["receivers"] = passage.receivers.summary()
     if json_out:

@@ -194,13 +194,10 @@ class DesignResult:
     def plot_region(self, path: str | Path, dpi: int = 120) -> Path:
         """Feasible region in the (t1, t2) plane per class: static boundary (Fig. 6), dynamic boundary,
         evaluated designs and the optima."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from slabtrack.io.figures import subplots
 
         n = len(self.classes)
-        fig, axes = plt.subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False)
+        fig, axes = subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False)
         for ax, c in zip(axes[0], self.classes, strict=True):
             if c.static_boundary:
                 sb = np.array(c.static_boundary, dtype=float)
@@ -241,12 +238,9 @@ class DesignResult:
         rows = [(c.panel_class, r) for c in self.classes for r in c.sensitivity if r.get("t1_m") is not None]
         if not rows:
             return None
-        import matplotlib
+        from slabtrack.io.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(2, 2, figsize=(9.0, 6.4), squeeze=False)
+        fig, axes = subplots(2, 2, figsize=(9.0, 6.4), squeeze=False)
         for j, (kind, xkey, xlab, scale) in enumerate((("bed_modulus", "bed_modulus_N_per_m3", "bed modulus k$_f$, MN/m³", 1e-6),
                                                       ("speed", "speed_kmh", "speed, km/h", 1.0))):
             for cls in dict.fromkeys(c for c, _ in rows):

@@ -101,14 +101,11 @@ class ContactStudy:
 
     def plot(self, path: str | Path) -> Path:
         """Fig. 8: mean F_max/P_0 per track class, one line per speed and panel state, DAF 1.5 line."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from slabtrack.io.figures import subplots
 
 
         g = self.groups()
-        fig, ax = plt.subplots(figsize=(6.5, 4.2))
+        fig, ax = subplots(figsize=(6.5, 4.2))
         styles = {"uncracked": "-", "cracked_short": "--", "cracked_long": ":"}
         markers = {250.0: "o", 300.0: "s"}
         colours = {250.0: "C0", 300.0: "C3"}

@@ -39,7 +39,7 @@ from slabtrack.dynamics.receivers import Receivers
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import RailLine
+from slabtrack.fe.model import RailLine, RailSection
 from slabtrack.io.results import provenance, write_netcdf
 from slabtrack.modal.basis import ModalBasis
 
@@ -141,21 +141,33 @@ class Passage:
         """Write the netCDF file atomically (``slabtrack.io.results.write_netcdf``)."""
         return write_netcdf(self.to_dataset(), path)
 
-    def plot(self, path) -> Any:
+    def plot(self, path=None, *, ax=None) -> Any:
         """Contact forces F/P_0 against the contact position (evaluation zone shaded) and, if any, one
-        panel per receiver quantity against time (``[[output.receivers]]``)."""
-        import matplotlib
+        panel per receiver quantity against time (``[[output.receivers]]``).
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it.
+        ax : matplotlib.axes.Axes, optional
+            Draw the contact forces into this axes (e.g. ``plt.subplots()[1]`` in a notebook); the
+            receiver panels are then left out.
 
-        from slabtrack.io.figures import save_png
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn (``ax.figure`` when ``ax`` is given); the backend is never switched.
+        """
+        from slabtrack.io.figures import save_png, subplots
 
         rc = self.receivers
-        quantities = [] if rc is None else list(rc.values)
+        quantities = [] if rc is None or ax is not None else list(rc.values)
         n = 1 + len(quantities)
-        fig, axes = plt.subplots(n, 1, figsize=(7.0, 2.4 * n), squeeze=False)
-        ax = axes[0, 0]
+        if ax is None:
+            fig, axes = subplots(n, 1, figsize=(7.0, 2.4 * n), squeeze=False)
+            ax = axes[0, 0]
+        else:
+            fig, axes = ax.figure, np.array([[ax]])
         for j, name in enumerate(self.contact_names):
             ax.plot(self.contact_x[:, j], self.contact_force[:, j] / self.static_wheel_load, lw=0.7, label=f"wheel {name}")
         ev = self.contact_x[self.eval_mask]
@@ -173,8 +185,33 @@ class Passage:
             ax.set_ylabel(f"{long} [{unit.replace('m/s2', 'm/s²')}]")
             ax.set_xlabel("time [s]")
             ax.legend(fontsize=7)
-        fig.tight_layout()
-        return save_png(fig, path, dpi=120)
+        if path is not None:
+            save_png(fig, path, dpi=120)
+        return fig
+
+
+def resolve_rail_section(rail_section: RailSection | None, rail_EI: float | None, rail_kappa_GA: float | None,
+                         recorded: RailSection | None) -> RailSection:
+    """The rail section an integrator uses: ``rail_section`` if given, else the deprecated pair
+    ``rail_EI``/``rail_kappa_GA`` (with a :class:`DeprecationWarning`), else ``recorded`` (the model's).
+
+    Raises
+    ------
+    SlabtrackInputError
+        If none of them gives a section (a bare matrix model without a rail section).
+    """
+    if rail_EI is not None or rail_kappa_GA is not None:
+        import warnings
+
+        warnings.warn("rail_EI/rail_kappa_GA are deprecated: the rail section comes from the model "
+                      "(TrackModel.rail_section); pass rail_section=RailSection(EI, kappa_GA) to override",
+                      DeprecationWarning, stacklevel=3)
+        if rail_section is None and rail_EI is not None and rail_kappa_GA is not None:
+            rail_section = RailSection(float(rail_EI), float(rail_kappa_GA))
+    rs = rail_section if rail_section is not None else recorded
+    if rs is None:
+        raise SlabtrackInputError("rail_section", "the model records no rail section; pass rail_section=")
+    return rs
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -343,8 +380,9 @@ def simulate_modal(
     irregularity: Irregularity,
     geo: RunGeometry,
     *,
-    rail_EI: float,
-    rail_kappa_GA: float,
+    rail_section: RailSection | None = None,
+    rail_EI: float | None = None,
+    rail_kappa_GA: float | None = None,
     rail_y: list[float] | None = None,
     backend: str = "numba",
     progress: Callable[[int], None] | None = None,
@@ -361,7 +399,9 @@ def simulate_modal(
     here False, the retained modes only, for the low-level checks), from ``basis.residual_flexibility`` at
     ``basis.residual_dofs``; ``rails_dofs`` (the ``TrackModel.rails``) maps rail nodes to those DOFs.
 
-    ``rail_EI``, ``rail_kappa_GA`` give Φ of the rail elements for the contact interpolation;
+    ``rail_section`` (EI, κGA) gives Φ of the rail elements for the contact interpolation; None: the
+    section the basis recorded from its model (``basis.meta``, from ``TrackModel.rail_section``).
+    ``rail_EI``, ``rail_kappa_GA`` are deprecated (pass ``rail_section``);
     ``rail_y`` the lateral rail positions (to map left/right wheels; default: one rail per shape set).
     ``backend``: "numba" (compiled) or "numpy" (vectorised fallback).  ``progress(n)`` is called
     after each of ``n_chunks`` chunks."""
@@ -375,7 +415,9 @@ def simulate_modal(
     rails = contact_rails(vehicle, rail_y)
     t, x = contact_positions(vehicle, geo)
     check_on_rail(x, basis.rail_x)
-    nodes, Nw = rail_point_weights(basis.rail_x, x, rail_EI, rail_kappa_GA)
+    recorded = RailSection(basis.meta["rail_EI"], basis.meta["rail_kappa_GA"]) if basis.meta.get("rail_EI") else None
+    rs = resolve_rail_section(rail_section, rail_EI, rail_kappa_GA, recorded)
+    nodes, Nw = rail_point_weights(basis.rail_x, x, rs.EI, rs.kappa_GA)
     enode = np.ascontiguousarray(nodes[..., 0], dtype=np.int64)
     Nw = np.ascontiguousarray(Nw)
     r = irregularity_at(irregularity, rails, x)

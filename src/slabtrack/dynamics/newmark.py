@@ -26,6 +26,7 @@ from slabtrack.dynamics.interaction import (
     contact_rails,
     evaluation_mask,
     irregularity_at,
+    resolve_rail_section,
     static_equilibrium,
     vehicle_newmark_inverse,
 )
@@ -33,7 +34,8 @@ from slabtrack.dynamics.irregularity import Irregularity
 from slabtrack.dynamics.kernels import HAVE_NUMBA, contact_newton, contact_newton_np
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import TrackModel
+from slabtrack.fe.model import RailSection, TrackModel
+from slabtrack.fe.model import rail_section as model_rail_section
 
 
 def _contact_operator(model: TrackModel, rails: np.ndarray, nodes: np.ndarray, Nw: np.ndarray) -> sp.csr_matrix:
@@ -67,14 +69,17 @@ def simulate_newmark(
     irregularity: Irregularity,
     geo: RunGeometry,
     *,
-    rail_EI: float,
-    rail_kappa_GA: float,
+    rail_section: RailSection | None = None,
+    rail_EI: float | None = None,
+    rail_kappa_GA: float | None = None,
     inputs: dict | None = None,
     seed: int | None = None,
 ) -> Passage:
     """Direct Newmark (β = ¼, γ = ½) integration of the full FE track plus vehicle, Newton on Hertz each
     step (the reference of the 2D regression case in docs/verification.md).  The effective track matrix is factorised once; its inverse on the
-    rail DOFs is precomputed, so each step costs one sparse solve."""
+    rail DOFs is precomputed, so each step costs one sparse solve.  The rail section is the model's
+    (``TrackModel.rail_section``) unless ``rail_section`` is given; ``rail_EI``/``rail_kappa_GA`` are
+    deprecated."""
     geo.validate()
     t0 = time.perf_counter()
     h = geo.time_step
@@ -82,7 +87,8 @@ def simulate_newmark(
     rail_x = model.rails[0].x
     t, x = contact_positions(vehicle, geo)
     check_on_rail(x, rail_x)
-    nodes, Nw = rail_point_weights(rail_x, x, rail_EI, rail_kappa_GA)
+    rs = resolve_rail_section(rail_section, rail_EI, rail_kappa_GA, model_rail_section(model))
+    nodes, Nw = rail_point_weights(rail_x, x, rs.EI, rs.kappa_GA)
     r = irregularity_at(irregularity, rails, x)
     K, C, M = (sp.csc_matrix(a) for a in (model.K, model.C, model.M))
     c4, c2 = 4.0 / h**2, 2.0 / h

@@ -197,7 +197,6 @@ def run_passage(
     irr = irregularity_from_config(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
                                    n_rails=len(track.rails), x_range=(float(rail_x[0]), float(rail_x[-1])))
     rs = rail_section(track, config)
-    EI, kGA = rs.EI, rs.kappa_GA
     inputs = {
         "config": config.model_dump(mode="json"),
         "track_class": track_class,
@@ -214,7 +213,7 @@ def run_passage(
         "modal": {"n_modes": basis.n_modes, "cache_key": basis.meta.get("cache_key")},
         "integrator": "exponential (first-order hold) modal + Newmark vehicle + Newton on Hertz",
     }
-    passage = simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
+    passage = simulate_modal(basis, vehicle, irr, geo, rail_section=rs,
                              rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
                              progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
                              static_correction=config.modal.static_correction, rails_dofs=track.rails)

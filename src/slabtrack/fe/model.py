@@ -176,6 +176,15 @@ class Track2DParts:
     full_dof_map: np.ndarray
 
 
+@dataclass(frozen=True)
+class RigidBaseParts:
+    """The rail on pads on a rigid base (``fe.rigid_base``): node positions ``x`` and pad positions
+    ``seat_x`` along the rail, m."""
+
+    x: np.ndarray
+    seat_x: np.ndarray
+
+
 # ----------------------------------------------------------------------------------------------------
 
 @runtime_checkable
@@ -209,7 +218,7 @@ class TrackModel:
     M: sp.csr_matrix
     rails: tuple[RailLine, ...]
     T: sp.csr_matrix | None = None
-    parts: Track3DParts | Track2DParts | None = None
+    parts: Track3DParts | Track2DParts | RigidBaseParts | None = None
     inputs: dict[str, Any] = field(default_factory=dict)
     rail_section: RailSection | None = None
 

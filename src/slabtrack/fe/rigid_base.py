@@ -16,7 +16,7 @@ import numpy as np
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.assembly import assemble, reduce_with_transformation, transformation_matrix
 from slabtrack.fe.elements.beam import rayleigh_timoshenko_matrices
-from slabtrack.fe.model import RailLine, TrackModel
+from slabtrack.fe.model import RailLine, RailSection, RigidBaseParts, TrackModel
 
 RIGID_BASE_VERSION = 1
 
@@ -63,6 +63,7 @@ def build_rigid_base_track(config, n_rails: int = 1) -> TrackModel:
     inputs = {"builder": "rigid_base", "version": RIGID_BASE_VERSION, "n_rails": n_rails,
               "track": {"rail": r.model_dump(), "pad": pad.model_dump(), "layout": lay.model_dump(),
                         "rail_elements_per_bay": epb}}
-    parts = {"kind": "rigid_base", "x": x, "seat_x": x[seat_nodes], "rail": {"EI": r.EI, "kappa_GA": r.kappa_GA}}
     return TrackModel(K=reduce_with_transformation(K_full, T).tocsr(), C=reduce_with_transformation(C_full, T).tocsr(),
-                      M=reduce_with_transformation(M_full, T).tocsr(), rails=rails, T=T, parts=parts, inputs=inputs)
+                      M=reduce_with_transformation(M_full, T).tocsr(), rails=rails, T=T,
+                      parts=RigidBaseParts(x=x, seat_x=x[seat_nodes]), inputs=inputs,
+                      rail_section=RailSection(r.EI, r.kappa_GA))

@@ -1,6 +1,10 @@
 """Writing matplotlib figures — the one figure saver: tight layout, atomic write, figure closed
 afterwards; the format follows the file suffix (PNG by default), PNG files can carry metadata
-(e.g. the provenance JSON)."""
+(e.g. the provenance JSON).
+
+Figures are built with :func:`subplots` (a :class:`matplotlib.figure.Figure`, not pyplot): no plotting
+function switches the backend or touches pyplot's state, so the same functions draw inline in Jupyter
+(pass ``ax=``) and headless in the CLI."""
 
 from __future__ import annotations
 
@@ -8,6 +12,30 @@ import io
 from pathlib import Path
 
 from slabtrack.io.atomic import atomic_path
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] | None = None, **kwargs):
+    """``(figure, axes)`` like ``matplotlib.pyplot.subplots`` but on a standalone
+    :class:`~matplotlib.figure.Figure` (no pyplot figure manager, no backend selection).
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        Grid of axes.
+    figsize : tuple of float, optional
+        Width and height, inches.
+    **kwargs
+        Passed to :meth:`matplotlib.figure.Figure.subplots` (``squeeze``, ``sharex``, …).
+
+    Returns
+    -------
+    tuple
+        The figure and its axes (one ``Axes`` or an array of them, as pyplot's ``subplots``).
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kwargs)
 
 
 def save_png(fig, path: str | Path, dpi: int = 120, *, metadata: dict[str, str] | None = None,

@@ -122,12 +122,9 @@ def write_receptance(
     lines += [",".join(f"{v:.10g}" for v in row) for row in table]
     csv_path = write_text_atomic(out / "receptance.csv", "\n".join(lines) + "\n")
 
-    import matplotlib
+    from slabtrack.io.figures import subplots
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (ax1, ax2) = subplots(2, 1, figsize=(7, 6), sharex=True)
     for name, H in curves.items():
         ax1.loglog(freqs_hz, np.abs(H), label=name)
         ax2.semilogx(freqs_hz, np.degrees(np.angle(H)), label=name)

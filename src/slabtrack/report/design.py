@@ -26,11 +26,6 @@ def _cm(v: float | None) -> Any:
 
 def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110) -> Section:
     """Tables and figures of a :class:`slabtrack.design.DesignResult`."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
     m = result.meta
     sec = Section(key, title, PAPER_REF)
     sec.seeds = list(m.get("seeds", []))
@@ -138,7 +133,6 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
         sec.notes.append(f"Evaluations: {e.get('n_design_points')} design points ({e.get('n_design_points_computed')} "
                          f"computed now), {e.get('n_passages')} passages ({e.get('n_passages_computed')} computed), "
                          f"{e.get('n_batches')} parallel batches, {e.get('evaluation_wall_time_s', 0):.1f} s.")
-    plt.close("all")
     return sec
 
 

@@ -92,9 +92,6 @@ def figure_from_matplotlib(fig: Any, name: str, title: str, caption: str = "", d
 
 def new_figure(ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0) -> tuple[Any, Any]:
     """A matplotlib figure on the non-interactive Agg backend."""
-    import matplotlib
+    from slabtrack.io.figures import subplots
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt.subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False)
+    return subplots(nrows, ncols, figsize=(width * ncols, height * nrows), squeeze=False)

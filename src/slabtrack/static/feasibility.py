@@ -129,12 +129,9 @@ class FeasibilityMap:
 
     def plot(self, path: str | Path) -> Path:
         """Boundaries min SF = 1 per class, shaded fail region, optima and kinks marked (paper Fig. 6)."""
-        import matplotlib
+        from slabtrack.io.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+        fig, ax = subplots(figsize=(6.4, 4.8))
         for c, cls in enumerate(self.classes):
             col = f"C{c}"
             ax.contour(self.t1 * 100, self.t2 * 100, self.min_sf[c].T, levels=[1.0], colors=col)
@@ -244,12 +241,9 @@ class AxleLoadStudy:
         )
 
     def plot(self, path: str | Path) -> Path:
-        import matplotlib
+        from slabtrack.io.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+        fig, (a1, a2) = subplots(1, 2, figsize=(10, 4))
         loads = np.array(self.axle_loads_kg) / 1000
         for k, c in enumerate(self.classes):
             col = f"C{k}"

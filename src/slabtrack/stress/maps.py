@@ -88,7 +88,7 @@ def _outlines(ax, geom: MapGeometry, points: np.ndarray) -> None:
 
 
 def draw_map(ax, fig, geom: MapGeometry, values: np.ndarray, points: np.ndarray, title: str, unit: str,
-             levels: int = 20, cmap: str = "jet") -> None:
+             levels: int = 20, cmap: str = "viridis") -> None:
     """One filled-contour map of ``values`` (at ``points``, display units) with its colour bar."""
     from matplotlib.ticker import MaxNLocator
     from mpl_toolkits.axes_grid1 import make_axes_locatable
@@ -112,17 +112,14 @@ def map_figures(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only:
                 names: Sequence[str] | None = None):
     """One figure per quantity of ``fields`` (SI values per point, keys of :data:`MAP_QUANTITIES`):
     list of (name, matplotlib figure)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from slabtrack.io.figures import subplots
 
     points = np.flatnonzero(geom.point_panel >= 0) if panel_only else np.arange(geom.xy.shape[0])
     span = np.ptp(geom.xy[points], axis=0)
     out = []
     for name in names or list(fields):
         title, unit, scale = MAP_QUANTITIES[name]
-        fig, ax = plt.subplots(figsize=(11, max(2.0, 10 * span[1] / max(span[0], 1e-9) + 1.1)))
+        fig, ax = subplots(figsize=(11, max(2.0, 10 * span[1] / max(span[0], 1e-9) + 1.1)))
         draw_map(ax, fig, geom, np.asarray(fields[name])[points] * scale, points, title, unit)
         out.append((name, fig))
     return out
@@ -131,15 +128,12 @@ def map_figures(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only:
 def stacked_map_figure(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only: bool = True,
                        width: float = 10.0):
     """Figs. 9–11 stacked in one figure (one row and one colour bar per quantity)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from slabtrack.io.figures import subplots
 
     points = np.flatnonzero(geom.point_panel >= 0) if panel_only else np.arange(geom.xy.shape[0])
     span = np.ptp(geom.xy[points], axis=0)
     row = max(1.6, 0.9 * width * span[1] / max(span[0], 1e-9) + 0.9)
-    fig, axes = plt.subplots(len(fields), 1, figsize=(width, row * len(fields)), squeeze=False)
+    fig, axes = subplots(len(fields), 1, figsize=(width, row * len(fields)), squeeze=False)
     for ax, (name, v) in zip(axes[:, 0], fields.items(), strict=True):
         title, unit, scale = MAP_QUANTITIES[name]
         draw_map(ax, fig, geom, np.asarray(v)[points] * scale, points, title, unit)

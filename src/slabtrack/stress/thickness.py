@@ -136,12 +136,9 @@ class ThicknessStudy:
 
     def plot(self, path: str | Path) -> Path:
         """Fig. 12: σ_I against t1 per bed modulus, with f_ctm,fl(t1) (Eq. 24)."""
-        import matplotlib
+        from slabtrack.io.figures import subplots
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6.0, 4.2))
+        fig, ax = subplots(figsize=(6.0, 4.2))
         t_cm = self.thicknesses * 100
         for i, k in enumerate(self.bed_moduli):
             ax.plot(t_cm, self.sigma1[i] / 1e6, "o-", label=f"k$_f$ = {k / 1e6:g} MN/m³")

@@ -1,0 +1,16 @@
+"""Deprecated: moved to :mod:`slabtrack.dynamics.vehicle`.  Importing this module warns and hands out the
+names of the new one (kept for one release so that existing scripts keep running)."""
+
+import warnings
+
+from slabtrack.dynamics import vehicle as _moved
+
+warnings.warn("slabtrack.vehicle is deprecated: use slabtrack.dynamics.vehicle", DeprecationWarning, stacklevel=2)
+
+
+def __getattr__(name: str):
+    return getattr(_moved, name)
+
+
+def __dir__() -> list[str]:
+    return dir(_moved)
