@@ -143,7 +143,7 @@ def simulate_cmd(
             result["truncation"] = truncation_check(cfg, cfg.irregularity.track_class, sim.speed, sim.seed, state,
                                                     sim.model, reference=passage)
     if out is not None:
-        result["netcdf"] = str(passage.save(Path(out) / "passage.nc"))
+        result["netcdf"] = str(passage.save(Path(out) / "passage.nc", cfg.output.save_modal_coordinates))
     if plot is not None:
         passage.plot(plot)
         result["png"] = str(plot)

@@ -43,7 +43,14 @@ def receiver_name(r: ReceiverConfig) -> str:
 
 class OutputConfig(StrictModel):
     """Extra output of a passage: receivers whose time histories are saved in the run's netCDF and
-    plotted by ``slabtrack simulate --plot``."""
+    plotted by ``slabtrack simulate --plot``; whether the passage file keeps the modal coordinates."""
+
+    save_modal_coordinates: bool = Field(
+        default=False, json_schema_extra={"key_neutral": False},
+        description="keep the complex modal coordinates (eta, every simulation.eta_stride steps) and the "
+                    "eigenvalues in the passage's netCDF: what a later stress recovery from the file needs, "
+                    "and most of its size (a 2D passage: ~1 MB without, tens of MB with); off by default",
+    )
 
     receivers: list[ReceiverConfig] = Field(
         default_factory=list, max_length=100,

@@ -40,7 +40,7 @@ from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
 from slabtrack.fe.model import RailLine, RailSection
-from slabtrack.io.results import provenance, write_netcdf
+from slabtrack.io.results import provenance, summary_variables, write_netcdf
 from slabtrack.modal.basis import ModalBasis
 
 #: Newton tolerance on the Hertz deflection, m (δ_0 ≈ 9·10⁻⁵ m).
@@ -106,8 +106,11 @@ class Passage:
             "wall_time_s": float(self.wall_time_s),
         }
 
-    def to_dataset(self) -> xr.Dataset:
-        """xarray Dataset; complex η stored as real and imaginary parts (netCDF has no complex type)."""
+    def to_dataset(self, modal_coordinates: bool = True) -> xr.Dataset:
+        """xarray Dataset with CF attributes (``slabtrack.io.results.describe`` completes them on write);
+        with ``modal_coordinates`` the complex η (as real and imaginary parts: netCDF has no complex
+        type), the eigenvalues and a ``mode_frequency`` coordinate (Hz) — what a stress recovery from the
+        file needs, and most of its size."""
         data = {
             "contact_force": (("time", "contact"), self.contact_force, {"units": "N", "sign": "compression positive"}),
             "contact_x": (("time", "contact"), self.contact_x, {"units": "m"}),
@@ -118,7 +121,8 @@ class Passage:
             "contact_rail": (("contact",), np.asarray(self.contact_rail, dtype=np.int32)),
         }
         coords: dict[str, Any] = {"time": self.t, "contact": list(self.contact_names), "vehicle_dof": list(self.dof_names)}
-        if self.eta is not None:
+        if self.eta is not None and modal_coordinates:
+            coords["mode_frequency"] = (("mode",), self.lam.imag / (2 * np.pi))
             data["eta_real"] = (("time_eta", "mode"), self.eta.real)
             data["eta_imag"] = (("time_eta", "mode"), self.eta.imag)
             data["lam_real"] = (("mode",), self.lam.real)
@@ -130,6 +134,7 @@ class Passage:
             data |= rdata
             coords |= rcoords
             coords.setdefault("time_eta", self.receivers.t)
+        data |= summary_variables(self.summary(), {"max_contact_force_ratio_per_wheel": "contact"})
         irr = {k: self.inputs[k] for k in ("irregularity_scaling", "realised_sd_m", "evaluation")
                if self.inputs.get(k) is not None}
         attrs = provenance(self.inputs, self.seed, static_wheel_load_N=float(self.static_wheel_load), **irr,
@@ -137,9 +142,10 @@ class Passage:
                            modal_equations="deta/dt = lam eta + phi^T f; q = sum weight Re(phi eta)")
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
-    def save(self, path) -> Any:
-        """Write the netCDF file atomically (``slabtrack.io.results.write_netcdf``)."""
-        return write_netcdf(self.to_dataset(), path)
+    def save(self, path, modal_coordinates: bool = False) -> Any:
+        """Write the netCDF file atomically (``slabtrack.io.results.write_netcdf``); the modal
+        coordinates only with ``modal_coordinates`` (``output.save_modal_coordinates``)."""
+        return write_netcdf(self.to_dataset(modal_coordinates), path)
 
     def plot(self, path=None, *, ax=None) -> Any:
         """Contact forces F/P_0 against the contact position (evaluation zone shaded) and, if any, one

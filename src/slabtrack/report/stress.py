@@ -51,14 +51,8 @@ def _stress(config: SlabtrackConfig, seed: int, track_class: str = TRACK_CLASS, 
     """Per-point maxima of one passage (no VTK frames) plus the summary scalars as 0-d variables."""
     f = stress_api.stress_analysis(config, track_class=track_class, speed=speed_kmh / 3.6, seed=int(seed),
                                panel_state=panel_state, frames=0)
-    ds = f.to_dataset()
-    s = f.summary()
-    for k, v in s.items():
-        if isinstance(v, (int, float)) and not isinstance(v, bool):
-            ds[k] = float(v)
-        elif isinstance(v, list) and all(isinstance(x, (int, float)) for x in v):
-            ds[k] = (("xy",), np.asarray(v, dtype=float))
-    ds.attrs["stress_summary_json"] = json.dumps(s, default=str)
+    ds = f.to_dataset()  # the summary scalars are 0-d variables of it (io.results.summary_variables)
+    ds.attrs["stress_summary_json"] = json.dumps(f.summary(), default=str)
     ds.attrs.pop("meta_json", None)
     return ds
 

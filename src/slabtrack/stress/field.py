@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from slabtrack.io.results import provenance, write_netcdf
+from slabtrack.io.results import provenance, summary_variables, write_netcdf
 from slabtrack.stress.maps import MAP_QUANTITIES, MapGeometry, save_map_figures
 from slabtrack.stress.recovery import COMPONENTS, surface_stresses
 from slabtrack.stress.superposition import Maxima
@@ -113,7 +113,10 @@ class StressField:
             data |= rdata
             coords |= rcoords
             coords.setdefault("time_eta", self.receivers.t)
-        attrs = provenance(self.inputs, self.seed, summary=self.summary(), points=self.points_kind,
+        summ = self.summary()
+        xy = {k: "xy" for k, v in summ.items() if isinstance(v, list) and len(v) == 2}  # (dx, dy) distances
+        data |= {k: v for k, v in summary_variables(summ, xy).items() if k not in data}
+        attrs = provenance(self.inputs, self.seed, summary=summ, points=self.points_kind,
                            meta=self.meta)
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
