@@ -9,6 +9,7 @@ checked by hand arithmetic; the report content against docs/verification.md R15/
 from __future__ import annotations
 
 import base64
+import re
 
 import pytest
 
@@ -116,7 +117,73 @@ def test_report_on_small_configuration(tmp_path, monkeypatch):
     assert "| C25/30: EI_II,short / EI_I | % | 33.8" in md and "| C25/30: CO2 | kg/m |" in md
     for f in rc.figures + st.figures:
         assert (tmp_path / "figures" / f"{f.name}.png").read_bytes()[:4] == b"\x89PNG"
+    # the scorecard first, every NO explained where it appears, no Python reprs in the text
+    assert html.index("Scorecard") < html.index("Contents") and "| [Static design check" in md
+    for sec in (st, rc):
+        for t in sec.tables:
+            assert set(t.nos()) == set(t.reasons), t.title
+            for text in [t.notes, *t.reasons.values()]:
+                assert not re.search(r"\[['\d]", text), text
+        for n in sec.notes:
+            assert not re.search(r"\[['\d]", n), n
+    t5_nos = [t5.rows[k][0] for k in t5.nos()]
+    assert all("docs/static_method.md" in t5.reasons[k] for k in t5.nos()), t5_nos
     meta = rep.metadata
     assert meta["mode"] == "quick" and meta["slabtrack_version"] and meta["n_runs"] == 2
     assert set(meta["section_times_s"]) == {"static", "rc", "dynamics"}
     assert "total_wall_time_s" in html and (tmp_path / "runs").is_dir()
+
+
+def test_scorecard_counts_and_every_no_has_a_reason():
+    """The scorecard counts the verdict column of each table (hand count: 2 of 3 within target, 1 of 2
+    statements); every NO, also one a section forgot, gets a one-line reason with its docs page below
+    its table, in HTML and Markdown."""
+    from slabtrack.report.model import COMPARISON_COLUMNS, STATEMENT_COLUMNS, statement_row
+    from slabtrack.report.render import scorecard
+
+    comp = Table("T5", COMPARISON_COLUMNS, [comparison_row("a", 1.0, 1.0, pv.Tol(rel=0.1)),
+                                           comparison_row("b", 2.0, 1.0, pv.Tol(rel=0.1)),
+                                           comparison_row("c", 1.05, 1.0, pv.Tol(rel=0.1)),
+                                           comparison_row("d", None, 1.0, pv.Tol(rel=0.1))],
+                 reasons={1: "b is twice the paper value (docs/x.md)"})
+    stmt = Table("S", STATEMENT_COLUMNS, [statement_row("holds", True), statement_row("fails", False, "3 > 2")])
+    sec = Section("static", "Static", "§5.1", tables=[comp, stmt])
+    sec.explain_nos()
+    assert sec.score("comparison") == (2, 3) and sec.score("statement") == (1, 2)
+    assert comp.reasons == {1: "b is twice the paper value (docs/x.md)"}
+    assert "3 > 2" in stmt.reasons[1] and "docs/static_method.md" in stmt.reasons[1]
+    card = scorecard([sec, Section.unavailable("rc", "RC", "§5.3", "no module")])
+    assert card.rows[0][1:] == ["2 of 3", "1 of 2", "2 (reasons beside them)"]
+    assert card.rows[1][1] == "not available"
+    html = to_html("R", [sec], {})
+    assert html.index("Scorecard") < html.index("Contents") and "<a href='#static'>Static</a>" in html
+    assert "<b>NO</b> — b: b is twice the paper value (docs/x.md)" in html
+    md = to_markdown("R", [sec], {}, "figures")
+    assert "| [Static](#static) | 2 of 3 | 1 of 2 |" in md and '<a id="static"></a>' in md
+    assert "* **NO** — fails: not shown by ours (3 > 2)" in md
+
+
+def test_spread_tables_have_one_criterion():
+    """Tables 6–7 (and 8): one verdict, ours/paper inside the 90 % range of two 5-realisation estimates
+    (the Gumbel pivot's 0.34–2.94 without a large sample, slabtrack.statistics); a cell outside it says
+    why. Paper Table 6, class C uncracked: 0.050."""
+    from slabtrack.report.dynamics import SPREAD_COLUMNS, _spread_rows
+
+    g = {"std_over_mean": 0.05 * 3.2, "std_over_mean_ci90": (0.1, 0.2)}
+    ok = {"std_over_mean": 0.05 * 1.1, "std_over_mean_ci90": (0.04, 0.07)}
+    small = {(250.0, "uncracked", "C"): g, (250.0, "uncracked", "B"): ok}
+    rows, count, reasons = _spread_rows(250.0, ["uncracked"], ["B", "C"], small, {}, pv.TABLE6, "2d", 5)
+    assert [c for c in SPREAD_COLUMNS if "within" in c or "±" in c] == ["within target"]
+    assert [r[-1] for r in rows] == ["yes", "NO"] and count == {"cells": 2, "inside_range": 1}
+    assert list(reasons) == [1] and "3.20" in reasons[1] and "docs/dynamics.md" in reasons[1]
+    assert "factor" not in pv.SPREAD_CRITERION
+
+
+def test_docs_state_the_report_criterion_for_tables_6_to_8():
+    from pathlib import Path
+
+    docs = Path(__file__).resolve().parents[1] / "docs"
+    for name in ("verification.md", "user_guide.md"):
+        text = (docs / name).read_text(encoding="utf-8")
+        assert not re.search(r"(within a|band:) factor[ -]2|factor-2 band", text), name
+        assert "5-realisation estimates" in text, name

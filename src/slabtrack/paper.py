@@ -122,7 +122,10 @@ TABLES_6_7: dict[tuple[int, str], dict[str, float]] = {
     for v, table in SPREAD_TABLES.items()
     for j, state in enumerate(PANEL_STATES)
 }
-SPREAD_TOL = Tol(factor=2.0, label="band: factor 2")
+#: The one criterion of Tables 6–8 (docs/verification.md, Reproduction targets): the paper's spreads are
+#: themselves 5-realisation estimates, so ours/paper is judged against the sampling of such estimates.
+SPREAD_CRITERION = ("ours/paper inside the 90 % range of the ratio of two independent estimates from as many "
+                    "realisations")
 N_REALISATIONS = 5
 #: Fig. 8 statements: F_max/P0 ≤ DAF for classes A and B at 250 km/h; above DAF in some class ≥ C [V15].
 FIG8_DAF_CONSERVATIVE_CLASSES = ("A", "B")
@@ -147,7 +150,6 @@ STRESS_MAXIMA = dict(zip(STRESS_FIELDS.values(), (FIG9_MAX_MOMENT_LONGITUDINAL_N
 TABLE8 = {"moment_lateral": 0.072, "moment_longitudinal": 0.059, "principal_stress": 0.071}
 #: Table 8 under the field names of a stress result.
 TABLE8_BY_FIELD = {STRESS_FIELDS[k]: v for k, v in TABLE8.items()}
-TABLE8_TOL = Tol(factor=2.0, label="band: factor 2")
 
 # ------------------------------------------------------------------------------ §5.2 thickness
 #: Fig. 12: the panel cracks for t1 ≤ 10 cm; smallest crack-free thickness reported as 10 cm (±2 cm) [T7].

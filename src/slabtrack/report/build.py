@@ -142,6 +142,7 @@ def reproduce(
         except Exception as err:  # noqa: BLE001 — reported in the section, never hidden
             sec = Section.unavailable(key, mod.TITLE, mod.PAPER_REF, _reason(err))
         sec.wall_time_s = results.run_time(planned[key]) + (time.perf_counter() - tb)
+        sec.explain_nos()  # every NO says why, where it appears
         built_by_key[key] = sec
     built = [built_by_key[k] for k in keys]
 

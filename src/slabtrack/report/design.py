@@ -34,8 +34,9 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
         f"and bottom, clear spacing) and meets the EC2 minimum steel. static.panel_min_thickness "
         f"{'applies (static constraint chosen)' if m['panel_min_thickness_applies'] else 'does not apply (no static constraint)'}. "
         f"Model: {m['mode']}. Characteristic value = mean + k·std over N = {m['realisations']} realisations, "
-        f"k = {m['fractile_factor_k']:.3g}; track classes {m['track_classes']}, speeds {m['speeds_kmh']} km/h, "
-        f"bed moduli {[k / 1e6 for k in m['bed_moduli_N_per_m3']]} MN/m³; curling stress "
+        f"k = {m['fractile_factor_k']:.3g}; track classes {', '.join(map(str, m['track_classes']))}, speeds "
+        f"{', '.join(f'{v:g}' for v in m['speeds_kmh'])} km/h, "
+        f"bed moduli {', '.join(f'{k / 1e6:g}' for k in m['bed_moduli_N_per_m3'])} MN/m³; curling stress "
         f"{'added' if m['temperature'] else 'not added'}; γ_ct = {m['gamma_ct']:g}. Margins are 1 − demand/capacity "
         f"(≥ 0 where satisfied). CO2 = cement CO2 of panel and roadbed (Eq. 1) + reinforcement steel.")
     rows = []

@@ -111,7 +111,8 @@ def _spread_rows(v: float, states, classes, small: dict, large: dict, paper: dic
     """Per cell: ours (n realisations) with its 90 % interval, the large-sample value, the paper's,
     ratio ours/paper, the 90 % range of the ratio of two independent n-realisation estimates of our own
     process (from the large sample of the cell, else the Gumbel pivot) and whether the ratio is inside."""
-    rows, count = [], {"cells": 0, "inside_range": 0, "within_30pct": 0}
+    rows, count = [], {"cells": 0, "inside_range": 0}
+    reasons: dict[int, str] = {}
     for cls in classes:
         for s in states:
             g = small.get((v, s, cls))
@@ -129,18 +130,19 @@ def _spread_rows(v: float, states, classes, small: dict, large: dict, paper: dic
             ratio = g["std_over_mean"] / ref
             ci = g["std_over_mean_ci90"]
             inside = lo <= ratio <= hi
-            near = abs(ratio - 1.0) <= 0.30
             count["cells"] += 1
             count["inside_range"] += int(inside)
-            count["within_30pct"] += int(near)
+            if not inside:
+                reasons[len(rows)] = (f"ours/paper = {ratio:.2f} lies outside {lo:.2f}–{hi:.2f}, more than the "
+                                      f"sampling of {n_small} realisations explains (docs/dynamics.md, Sampling "
+                                      "intervals; a table is one draw)")
             rows.append([f"class {cls}, {pv.PANEL_STATE_LABELS[s]}", g["std_over_mean"], f"{ci[0]:.4f}–{ci[1]:.4f}",
-                         big_txt, ref, ratio, f"{lo:.2f}–{hi:.2f} ({src})", "yes" if inside else "NO",
-                         "yes" if near else "no"])
-    return rows, count
+                         big_txt, ref, ratio, f"{lo:.2f}–{hi:.2f} ({src})", "yes" if inside else "NO"])
+    return rows, count, reasons
 
 
 SPREAD_COLUMNS = ["case", "ours", "ours 90 % interval", "ours, large sample", "paper", "ours/paper",
-                  "90 % range of the ratio of two 5-estimates", "ratio inside range", "within ±30 %"]
+                  "target: 90 % range of ours/paper", "within target"]
 
 
 def build(ctx: ReportContext, results: RunResults) -> Section:
@@ -157,7 +159,8 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     sec.seeds = sorted({int(r["seed"]) for r in records})
     n_modes = sorted({int(rec.get("n_modes", 0)) for rec in records})
     sec.notes.append(f"Track model: {model.upper()}; {len(runs)} passages; {ctx.plan.n_realisations} realisations "
-                     f"per case (seeds {sec.seeds}); modes below {ctx.config.modal.fmax:g} Hz: {n_modes}.")
+                     f"per case (seeds {', '.join(map(str, sec.seeds))}); modes below {ctx.config.modal.fmax:g} Hz: "
+                     f"{', '.join(map(str, n_modes))}.")
     if model == "2d":
         sec.notes.append("Quick mode: the 2D beam track (the paper's predecessor model) replaces the 3D shell "
                          "model; levels are indicative, the trends are what is compared.")
@@ -226,16 +229,16 @@ def _spread_tables(ctx: ReportContext, sec: Section, states, speeds, mean, large
         paper = pv.SPREAD_TABLES.get(float(round(v)))
         if paper is None:
             continue
-        trows, count = _spread_rows(v, states, ctx.plan.track_classes, mean, large, paper, model,
+        trows, count, reasons = _spread_rows(v, states, ctx.plan.track_classes, mean, large, paper, model,
                                     ctx.plan.n_realisations)
         num = "6" if round(v) == 250 else "7"
         sec.tables.append(Table(
             f"Table {num} — std/mean of the maximum contact force, {v:g} km/h — ours vs paper", SPREAD_COLUMNS, trows,
             notes=f"Sample std (ddof = 1) of the {ctx.plan.n_realisations} maxima over their mean, as the paper. "
-                  "The paper's values are themselves 5-realisation estimates: a cell agrees when ours/paper lies "
-                  "inside the 90 % range of the ratio of two independent 5-realisation estimates of our own "
-                  f"process. {count['inside_range']} of {count['cells']} cells inside that range; "
-                  f"{count['within_30pct']} of {count['cells']} within ±30 %."))
+                  f"Target ({pv.SPREAD_CRITERION}): the paper's values are themselves 5-realisation estimates, so "
+                  "a cell agrees when ours/paper lies inside the 90 % range of the ratio of two independent "
+                  f"5-realisation estimates of our own process. {count['inside_range']} of {count['cells']} "
+                  "cells within target.", reasons=reasons))
         ctx.extra[f"table{num}_cells_inside_range"] = [count["inside_range"], count["cells"]]
         _joint_draw_note(sec, v, num, paper, large, model, ctx.plan.n_realisations)
 

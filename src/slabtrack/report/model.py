@@ -23,10 +23,28 @@ class Table:
     columns: list[str]
     rows: list[list[Any]]
     notes: str = ""
+    #: row index → one-line reason (with the docs page that explains it) for a row whose verdict is NO
+    reasons: dict[int, str] = field(default_factory=dict)
 
     def column(self, name: str) -> list[Any]:
         i = self.columns.index(name)
         return [r[i] for r in self.rows]
+
+    @property
+    def verdict_column(self) -> int | None:
+        """Index of the column that says whether a row agrees with the paper (one criterion per table)."""
+        for name in VERDICT_COLUMNS:
+            if name in self.columns:
+                return self.columns.index(name)
+        return None
+
+    def verdicts(self) -> list[str]:
+        """The verdict of each row ("yes", "NO" or "n/a"); empty if the table has no verdict column."""
+        i = self.verdict_column
+        return [] if i is None else [str(r[i]) for r in self.rows]
+
+    def nos(self) -> list[int]:
+        return [k for k, v in enumerate(self.verdicts()) if v == "NO"]
 
 
 @dataclass
@@ -52,12 +70,49 @@ class Section:
     wall_time_s: float = 0.0
     seeds: list[int] = field(default_factory=list)
 
+    def score(self, kind: str) -> tuple[int, int]:
+        """(rows that agree, rows judged) over the section's tables: ``kind`` "comparison" (the
+        ``within target`` column) or "statement" (``holds in ours``); "n/a" rows are not judged."""
+        col = "within target" if kind == "comparison" else "holds in ours"
+        got = [v for t in self.tables if t.verdict_column is not None and t.columns[t.verdict_column] == col
+               for v in t.verdicts() if v in ("yes", "NO")]
+        return sum(v == "yes" for v in got), len(got)
+
+    def explain_nos(self) -> None:
+        """Give every NO row without a reason the section's default one (:data:`SECTION_NO_REASONS`);
+        a NO statement also names its evidence."""
+        default = SECTION_NO_REASONS.get(self.key, "see the section's notes")
+        for t in self.tables:
+            for k in t.nos():
+                if k in t.reasons:
+                    continue
+                if "evidence" in t.columns and t.columns[t.verdict_column] == "holds in ours":
+                    ev = t.rows[k][t.columns.index("evidence")]
+                    t.reasons[k] = f"not shown by ours{f' ({ev})' if ev else ''}; {default}"
+                else:
+                    t.reasons[k] = default
+
     @classmethod
     def unavailable(cls, key: str, title: str, paper_ref: str, reason: str) -> Section:
         return cls(key=key, title=title, paper_ref=paper_ref, available=False, reason=reason)
 
 
 COMPARISON_COLUMNS = ["quantity", "unit", "ours", "paper", "deviation", "target", "within target"]
+#: The verdict columns: a comparison with the paper's number, or a qualitative statement of the paper.
+VERDICT_COLUMNS = ("within target", "holds in ours")
+
+#: The one-line reason (and the docs page explaining it) of a NO that has no reason of its own.
+SECTION_NO_REASONS = {
+    "static": "the paper does not publish its rule set; the reconstructed one meets t1 but not t2/CO2 "
+              "(docs/static_method.md, §4 Table 5 reproduction and §5 Q1–Q2)",
+    "rc": "see docs/rc_model.md, Results at the defaults",
+    "dynamics": "random irregularities with unpublished phases and seeds "
+                "(docs/dynamics.md, Sampling intervals and Fig. 8 and Tables 6–7)",
+    "stress": "one realisation of random irregularities with unpublished phases and seeds "
+              "(docs/stress.md, Status of the paper targets)",
+    "thickness": "a coarser study model than the paper's (docs/stress.md, Status of the paper targets)",
+    "design": "beyond the paper (docs/design.md)",
+}
 
 
 def comparison_row(

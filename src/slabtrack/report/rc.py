@@ -237,8 +237,10 @@ def _panel_figure(name, title, curves, xlabel, ylabel, xs, ys, dpi, hline=None):
     """One subplot per case, one line per class/spacing."""
     fig, axes = rm.new_figure(len(curves), 1, 4.2, 3.4)
     for ax, (label, lines) in zip(axes[0], curves.items(), strict=True):
-        for lname, (x, y) in lines.items():
-            ax.plot(np.asarray(x) * xs, np.asarray(y) * ys, label=lname)
+        for k, (lname, (x, y)) in enumerate(lines.items()):
+            # curves of the classes often coincide: line style and marker as well as colour tell them apart
+            ax.plot(np.asarray(x) * xs, np.asarray(y) * ys, ls=("-", "--", ":", "-.")[k % 4],
+                    marker="osD^v"[k % 5], ms=4, markevery=max(1, len(x) // 6), label=lname)
         if hline is not None:
             ax.axhline(hline[0], color="k", ls="--", lw=1, label=hline[1])
         ax.set_title(label, fontsize=9)

@@ -32,7 +32,7 @@ h1{font-size:1.6em}h2{border-bottom:2px solid #ccd;padding-bottom:.2em;margin-to
 table{border-collapse:collapse;margin:.6em 0 1.2em;font-size:.9em}
 th,td{border:1px solid #ccd;padding:.25em .6em;text-align:right}th{background:#eef}
 td:first-child,th:first-child{text-align:left}
-td.yes{background:#e6f6e6}td.NO{background:#fde2e2;font-weight:bold}
+td.yes{background:#e6f6e6}ul.why{font-size:.88em;color:#8a1f1f;margin:-.6em 0 1em}td.NO{background:#fde2e2;font-weight:bold}
 .unavailable{background:#fff4d6;border-left:4px solid #e0a800;padding:.5em 1em}
 .note{color:#444;font-size:.92em}figure{margin:1em 0}figcaption{font-size:.88em;color:#444}
 img{max-width:100%}pre{background:#f6f6f8;padding:.6em;overflow-x:auto;font-size:.8em}
@@ -50,12 +50,45 @@ def _html_table(t: Table) -> str:
             cells.append(f"<td{cls}>{html.escape(text)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     notes = f'<p class="note">{html.escape(t.notes)}</p>' if t.notes else ""
-    return f"<h3>{html.escape(t.title)}</h3><table><tr>{head}</tr>{''.join(body)}</table>{notes}"
+    why = "".join(f"<li><b>NO</b> — {html.escape(fmt(t.rows[k][0]))}: {html.escape(r)}</li>"
+                  for k, r in sorted(t.reasons.items()))
+    why = f"<ul class='why'>{why}</ul>" if why else ""
+    return f"<h3>{html.escape(t.title)}</h3><table><tr>{head}</tr>{''.join(body)}</table>{why}{notes}"
+
+
+def scorecard(sections: Sequence[Section]) -> Table:
+    """One row per section: comparisons with the paper's numbers within target (N of M), the paper's
+    statements that hold in ours, and the NOs (each explained where it appears)."""
+    rows = []
+    for s in sections:
+        if not s.available:
+            rows.append([s.title, "not available", "–", s.reason])
+            continue
+        ok, n = s.score("comparison")
+        sok, sn = s.score("statement")
+        nos = sum(len(t.nos()) for t in s.tables)
+        rows.append([s.title, f"{ok} of {n}" if n else "–", f"{sok} of {sn}" if sn else "–",
+                     f"{nos} (reasons beside them)" if nos else "none"])
+    return Table("Scorecard", ["section", "within target", "paper statements holding", "NO"], rows)
+
+
+def _html_scorecard(sections: Sequence[Section]) -> str:
+    t = scorecard(sections)
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in t.columns)
+    body = []
+    for s, row in zip(sections, t.rows, strict=True):
+        link = f"<a href='#{s.key}'>{html.escape(row[0])}</a>"
+        body.append("<tr><td>" + link + "</td>" + "".join(f"<td>{html.escape(fmt(v))}</td>" for v in row[1:]) + "</tr>")
+    return (f"<h2 id='scorecard'>Scorecard</h2><table><tr>{head}</tr>{''.join(body)}</table>"
+            "<p class='note'>Within target: our value against the paper's under the section's documented "
+            "criterion (docs/verification.md, Reproduction targets); every NO carries its reason below "
+            "its table.</p>")
 
 
 def to_html(title: str, sections: Sequence[Section], metadata: dict[str, Any]) -> str:
     parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>",
              f"<style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1>"]
+    parts.append(_html_scorecard(sections))
     parts.append("<h2>Contents</h2><ul>")
     for s in sections:
         state = "" if s.available else " — not available"
@@ -91,15 +124,19 @@ def _md_table(t: Table) -> str:
     lines = [f"### {t.title}", "", "| " + " | ".join(_md_cell(c) for c in t.columns) + " |",
              "|" + "|".join("---" for _ in t.columns) + "|"]
     lines += ["| " + " | ".join(_md_cell(v) for v in row) + " |" for row in t.rows]
+    if t.reasons:
+        lines += [""] + [f"* **NO** — {_md_cell(t.rows[k][0])}: {r}" for k, r in sorted(t.reasons.items())]
     if t.notes:
         lines += ["", f"*{t.notes}*"]
     return "\n".join(lines) + "\n"
 
 
 def to_markdown(title: str, sections: Sequence[Section], metadata: dict[str, Any], figure_dir: str) -> str:
-    out = [f"# {title}", ""]
+    card = scorecard(sections)
+    card.rows = [[f"[{r[0]}](#{s.key})", *r[1:]] for s, r in zip(sections, card.rows, strict=True)]
+    out = [f"# {title}", "", _md_table(card).replace("### Scorecard", "## Scorecard", 1)]
     for s in sections:
-        out += [f"## {s.title}", "", f"Paper: {s.paper_ref}" + (f" · section time {s.wall_time_s:.1f} s"
+        out += [f'<a id="{s.key}"></a>', "", f"## {s.title}", "", f"Paper: {s.paper_ref}" + (f" · section time {s.wall_time_s:.1f} s"
                                                                if s.available else ""), ""]
         if not s.available:
             out += [f"> **not available:** {s.reason}", ""]
@@ -134,6 +171,4 @@ def write_report(
                 write_atomic(fig_dir / f"{f.name}.png", lambda p, data=f.png: p.write_bytes(data))
         files.append(write_text_atomic(out_dir / "report.md", to_markdown(title, sections, metadata, "figures")))
     files.append(write_text_atomic(out_dir / "metadata.json", json.dumps(metadata, indent=1, default=str)))
-    for f in [*files, *(out_dir / "figures").glob("*.png")]:
-        f.chmod(0o644)  # temp files are created private; the report is meant to be shared
-    return files
+    return files  # with the user's umask, as every file of slabtrack.io.atomic

@@ -101,13 +101,21 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     loads = sorted(by_load)
     fig, axes = rm.new_figure(2, 1, 5.0, 3.6)
     trend_rows = []
-    for cls in pv.PANEL_CLASSES:
+    for k, cls in enumerate(pv.PANEL_CLASSES):
         t1 = np.array([float(by_load[a].sel(panel_class=cls).t1_m) for a in loads])
         t2 = np.array([float(by_load[a].sel(panel_class=cls).t2_m) for a in loads])
         co2 = np.array([float(by_load[a].sel(panel_class=cls).co2_kg_per_m) for a in loads])
-        (line,) = axes[0][0].plot(loads, t1 * 100, "o-", label=f"t1 {cls}")
+        # t1 is often the same for every class: nested line widths and own markers keep each visible
+        (line,) = axes[0][0].plot(loads, t1 * 100, "-", marker="o^v"[k % 3], lw=3.2 - 1.1 * (k % 3), ms=7 - 1.5 * (k % 3),
+                                  label=f"t1 {cls}")
         axes[0][0].plot(loads, t2 * 100, "s--", color=line.get_color(), label=f"t2 {cls}")
-        axes[0][1].plot(loads, co2, "o-", label=cls)
+        axes[0][1].plot(loads, co2, "o-", color=line.get_color(), label=cls)
+        # the paper's optimum at 17 t (Table 5), open markers of the same colour
+        ref = pv.TABLE5[cls]
+        axes[0][0].plot([pv.TABLE5_AXLE_LOAD_T] * 2, [ref["t1_m"] * 100, ref["t2_m"] * 100], "D", mfc="none",
+                        mec=line.get_color(), ms=8, mew=1.4)
+        axes[0][1].plot(pv.TABLE5_AXLE_LOAD_T, ref["co2_kg_per_m"], "D", mfc="none", mec=line.get_color(), ms=8,
+                        mew=1.4)
         trend_rows.append([cls, (t1.max() - t1.min()) * 100, bool(np.all(np.diff(t2) >= -1e-9)),
                            t2[0] * 100, t2[-1] * 100])
     axes[0][0].set_xlabel("axle load [t]")
@@ -117,9 +125,13 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     axes[0][1].set_xlabel("axle load [t]")
     axes[0][1].set_ylabel("CO2 [kg/m]")
     axes[0][1].set_title("(b) CO2 per metre of track")
-    axes[0][1].legend(fontsize=8)
+    from matplotlib.lines import Line2D
+
+    paper_marker = Line2D([], [], ls="none", marker="D", mfc="none", mec="k", label="paper, Table 5 (17 t)")
+    axes[0][1].legend(handles=[*axes[0][1].get_legend_handles_labels()[0], paper_marker], fontsize=8)
     sec.figures.append(rm.figure_from_matplotlib(fig, "fig7_axle_load_study", "Fig. 7 — optimum against axle load",
-                                              "Ours; paper: t1 nearly constant, t2 rising, C25/30 lowest CO2.",
+                                              "Lines: ours; open diamonds: the paper's optimum at 17 t (Table 5). "
+                                              "Paper: t1 nearly constant, t2 rising, C25/30 lowest CO2.",
                                               ctx.dpi))
     sec.tables.append(Table("Fig. 7 trends (ours)", ["class", "t1 variation [cm]", "t2 non-decreasing",
                                                      f"t2 at {loads[0]:g} t [cm]", f"t2 at {loads[-1]:g} t [cm]"],
@@ -130,23 +142,30 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         a = float(ds.axle_load_t)
         fig, axes = rm.new_figure(1, 1, 5.6, 4.4)
         ax = axes[0][0]
-        from matplotlib.lines import Line2D
-
         handles = []
+        styles = ("-", "--", ":")  # the boundaries often run together: colour and line style per class
         for k, cls in enumerate(pv.PANEL_CLASSES):
             sf = ds.min_sf.sel(panel_class=cls).values
-            ax.contour(ds.t1.values * 100, ds.t2.values * 100, sf.T, levels=[1.0], colors=f"C{k}")
-            handles.append(Line2D([], [], color=f"C{k}", marker="o", label=f"{cls} (boundary, optimum)"))
+            ls = styles[k % len(styles)]
+            ax.contour(ds.t1.values * 100, ds.t2.values * 100, sf.T, levels=[1.0], colors=f"C{k}",
+                       linestyles=ls, linewidths=1.6)
+            handles.append(Line2D([], [], color=f"C{k}", ls=ls, marker="o", label=f"{cls} (boundary, optimum)"))
             if a in by_load:
                 o = by_load[a].sel(panel_class=cls)
                 ax.plot(float(o.t1_m) * 100, float(o.t2_m) * 100, "o", color=f"C{k}", ms=7)
+            if a == pv.TABLE5_AXLE_LOAD_T:
+                ref = pv.TABLE5[cls]
+                ax.plot(ref["t1_m"] * 100, ref["t2_m"] * 100, "D", mfc="none", mec=f"C{k}", ms=9, mew=1.5)
+        if a == pv.TABLE5_AXLE_LOAD_T:
+            handles.append(Line2D([], [], ls="none", marker="D", mfc="none", mec="k", label="paper optimum (Table 5)"))
         ax.set_xlabel("t1 [cm]")
         ax.set_ylabel("t2 [cm]")
         ax.set_title(f"min SF = 1 boundaries, {a:g} t (pass: upper right)")
         ax.legend(handles=handles, fontsize=8)
         sec.figures.append(rm.figure_from_matplotlib(
             fig, f"fig6_pass_fail_{a:g}t", f"Fig. 6 — pass/fail boundary at {a:g} t",
-            f"{ds.sizes['t1']} × {ds.sizes['t2']} grid; markers: optima (ours).", ctx.dpi))
+            f"{ds.sizes['t1']} × {ds.sizes['t2']} grid; filled markers: optima (ours)"
+            + ("; open diamonds: the paper's optima (Table 5)." if a == pv.TABLE5_AXLE_LOAD_T else "."), ctx.dpi))
 
     # statements
     co2_17 = {cls: float(t5.sel(panel_class=cls).co2_kg_per_m) for cls in pv.PANEL_CLASSES}

@@ -94,25 +94,28 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
     # Table 8, and the mean maxima of Figs 9-11, with their 90 % sampling intervals
     if len(data) >= 2:
         lo_r, hi_r = stats.ratio_of_two_estimates_range(len(data))
-        t8, means = [], []
+        t8, means, why = [], [], {}
         for key, _, title, unit, scale, paper_max, t8key in QUANTITIES:
             v = np.array([float(d[key]) for d in data])
             cv = stats.std_over_mean(v)
             c_lo, c_hi = stats.std_over_mean_interval(v)
             ratio = cv / pv.TABLE8[t8key]
+            if not lo_r <= ratio <= hi_r:
+                why[len(t8)] = (f"ours/paper = {ratio:.2f} lies outside {lo_r:.2f}–{hi_r:.2f}, more than the "
+                                f"sampling of {len(data)} realisations explains (docs/stress.md, Status of the paper "
+                                "targets)")
             t8.append([title.split(" — ")[1], cv, f"{c_lo:.4f}–{c_hi:.4f}", pv.TABLE8[t8key], ratio,
-                       f"{lo_r:.2f}–{hi_r:.2f} (Gumbel pivot)", "yes" if lo_r <= ratio <= hi_r else "NO",
-                       "yes" if abs(ratio - 1) <= 0.30 else "no"])
+                       f"{lo_r:.2f}–{hi_r:.2f} (Gumbel pivot)", "yes" if lo_r <= ratio <= hi_r else "NO"])
             m_lo, m_hi = stats.mean_interval(v)
             means.append([title, unit, float(v.mean()) * scale, f"{m_lo * scale:.3f}–{m_hi * scale:.3f}",
                           paper_max * scale])
         sec.tables.append(Table(
             f"Table 8 — std/mean over {len(data)} realisations, ours vs paper",
             ["quantity", "ours", "ours 90 % interval", "paper", "ours/paper",
-             f"90 % range of the ratio of two {len(data)}-estimates", "ratio inside range", "within ±30 %"], t8,
-            notes="Sample std (ddof = 1) / mean, as Tables 6–7. No large stress sample is run (3D, expensive): "
-                  "the range is the Gumbel pivot's (docs/dynamics.md, 'Sampling intervals'), which the "
-                  "contact-force large samples reproduce."))
+             "target: 90 % range of ours/paper", "within target"], t8,
+            notes=f"Sample std (ddof = 1) / mean, as Tables 6–7; target: {pv.SPREAD_CRITERION}. No large stress "
+                  "sample is run (3D, expensive): the range is the Gumbel pivot's (docs/dynamics.md, 'Sampling "
+                  "intervals'), which the contact-force large samples reproduce.", reasons=why))
         sec.tables.append(Table(f"Figs 9–11 — mean of the maxima over {len(data)} realisations with its 90 % "
                                 "interval (the paper's values are one realisation)",
                                 ["quantity", "unit", "ours, mean", "ours 90 % interval", "paper (one realisation)"],
@@ -131,10 +134,17 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
         rail_y=first["rail_y"].values if "rail_y" in first else None,
     )
     fig = stacked_map_figure(geom, {var: first[var].values for _, var, *_ in QUANTITIES})
+    for ax, (key, _, _, unit, scale, paper, _) in zip(fig.axes, QUANTITIES, strict=False):  # the map axes come first
+        ax.text(0.005, 0.985, f"max: ours {float(first[key]) * scale:.3g}, paper {paper * scale:.3g} {unit}",
+                transform=ax.transAxes, ha="left", va="top", fontsize=8,
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "0.5", "alpha": 0.9})
     sec.figures.append(rm.figure_from_matplotlib(
         fig, "fig9_11_stress_maps", "Figs 9–11 — maxima over the passage",
-        "Filled contours on the panel shells of the shell zone, realisation 1 (ours); black outlines: "
-        "panels (joints between them), dashed: rails, squares: rail seats, star: the maximum.", ctx.dpi))
+        "Filled contours (viridis) on the panel shells of the shell zone, realisation 1 (ours); black outlines: "
+        "panels (joints between them), dashed: rails, squares: rail seats, star: the maximum. Paper maxima "
+        f"(Figs 9–11): M_xx {pv.FIG9_MAX_MOMENT_LONGITUDINAL_NM_PER_M / 1e3:g} kNm/m, M_yy "
+        f"{pv.FIG10_MAX_MOMENT_LATERAL_NM_PER_M / 1e3:g} kNm/m, σ_I {pv.FIG11_MAX_PRINCIPAL_STRESS_PA / 1e6:g} MPa; "
+        "ours beside them in the table above.", ctx.dpi))
 
     # statements
     mxx, myy = float(first["max_moment_longitudinal_Nm_per_m"]), float(first["max_moment_lateral_Nm_per_m"])

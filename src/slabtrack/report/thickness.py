@@ -52,7 +52,7 @@ def build(ctx: ReportContext, results: RunResults) -> Section:
                      f"{cfg.simulation.speed * 3.6:g} km/h, seed {cfg.simulation.seed}, "
                      f"shell size {study.element_size_m or cfg.track.mesh.element_size:g} m, "
                      f"{cfg.track.layout.n_seats} rail seats, modes below {cfg.modal.fmax:g} Hz, "
-                     f"t2 = {cfg.design.t2:g} m; bed moduli {[f'{k / 1e6:g}' for k in sc.bed_moduli]} MN/m³.")
+                     f"t2 = {cfg.design.t2:g} m; bed moduli {', '.join(f'{k / 1e6:g}' for k in sc.bed_moduli)} MN/m³.")
     rows = []
     for j, t in enumerate(study.thicknesses):
         rows.append([t * 100, study.f_ctm_fl[j] / 1e6] + [study.sigma1[i, j] / 1e6 for i in range(study.bed_moduli.size)])
