@@ -155,3 +155,26 @@ def test_rail_section_comes_from_the_model(quick_passage):
     with pytest.warns(DeprecationWarning, match="rail_section"):
         old = simulate_modal(basis, veh, irr, geo, rail_EI=rs.EI, rail_kappa_GA=rs.kappa_GA)
     np.testing.assert_array_equal(new.contact_force, old.contact_force)
+
+
+def test_study_plots_accept_ax_and_return_the_figure(quick_passage, tmp_path):
+    """Figs 6, 7 and 8 (static map, axle-load study, contact-force study): drawn into given axes, the
+    figure returned, written only when a path is given."""
+    from matplotlib.figure import Figure
+
+    from slabtrack.dynamics.contact_study import aggregate_contact_study, contact_study_record
+    from slabtrack.static.feasibility import axle_load_study, feasibility_map
+
+    cfg, *_, p = quick_passage
+    fm = feasibility_map(cfg, 17000.0, n_t1=6, n_t2=6)
+    fig = Figure()
+    ax = fig.subplots()
+    assert fm.plot(ax=ax) is fig and ax.lines
+    st = axle_load_study(cfg, (17000.0, 20000.0), classes=("C40/50",))
+    fig2 = Figure()
+    axes = fig2.subplots(1, 2)
+    assert st.plot(ax=axes) is fig2 and axes[1].lines
+    rec = contact_study_record(p, {"track_class": "C", "speed": 250 / 3.6, "seed": 1, "panel_state": "uncracked",
+                                   "model": "2d", "realisation": 0})
+    cs = aggregate_contact_study([rec])
+    assert isinstance(cs.plot(tmp_path / "fig8.png"), Figure) and (tmp_path / "fig8.png").stat().st_size > 1000

@@ -228,7 +228,8 @@ def contact_study_cmd(
     study = aggregate_contact_study(records)
     out = Path(out)
     runs_csv, summary_csv = study.to_csv(out)
-    png = study.plot(out / "fig8_contact_force.png")
+    png = out / "fig8_contact_force.png"
+    study.plot(png)
     summary = {"runs_csv": str(runs_csv), "summary_csv": str(summary_csv), "png": str(png),
                "n_passages": len(records), "wall_time_s": time.perf_counter() - t0, "groups": study.groups()}
     emit(summary, json_out, f"{len(records)} passages; written {runs_csv}, {summary_csv}, {png}")

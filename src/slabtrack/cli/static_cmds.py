@@ -176,7 +176,8 @@ def feasibility_map_cmd(
     status(f"feasibility-map: {points} × {points} designs per panel class")
     fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
     stem = f"fig6_feasibility_{axle / tonne:g}t"
-    files = [fm.plot(out / f"{stem}.png"), fm.to_csv(out / f"{stem}.csv")]
+    fm.plot(out / f"{stem}.png")
+    files = [out / f"{stem}.png", fm.to_csv(out / f"{stem}.csv")]
     if json_out:
         from slabtrack.io.atomic import write_text_atomic
         from slabtrack.io.results import to_json
@@ -217,7 +218,8 @@ def axle_load_study_cmd(
     out = _out_dir(out)
     status(f"axle-load-study: {len(loads)} axle loads")
     st = axle_load_study(cfg, loads)
-    files = [st.plot(out / "fig7_axle_load_study.png"), st.to_csv(out / "fig7_axle_load_study.csv")]
+    st.plot(out / "fig7_axle_load_study.png")
+    files = [out / "fig7_axle_load_study.png", st.to_csv(out / "fig7_axle_load_study.csv")]
     if json_out:
         from slabtrack.io.atomic import write_text_atomic
         from slabtrack.io.results import to_json

@@ -115,7 +115,8 @@ def thickness_study_cmd(
     result = study.to_dict()
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        files = [str(study.plot(out / "fig12_thickness_study.png")), str(study.to_csv(out / "thickness_study.csv"))]
+        study.plot(out / "fig12_thickness_study.png")
+        files = [str(out / "fig12_thickness_study.png"), str(study.to_csv(out / "thickness_study.csv"))]
         result["files"] = files
         write_text_atomic(out / "thickness_study.json", to_json(result))
     result["wall_time_s"] = time.perf_counter() - t0

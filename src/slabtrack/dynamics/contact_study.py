@@ -99,13 +99,25 @@ class ContactStudy:
         return (_write_rows(folder / "contact_study_runs.csv", self.records),
                 _write_rows(folder / "contact_study_summary.csv", self.groups()))
 
-    def plot(self, path: str | Path) -> Path:
-        """Fig. 8: mean F_max/P_0 per track class, one line per speed and panel state, DAF 1.5 line."""
+    def plot(self, path: str | Path | None = None, *, ax=None):
+        """Fig. 8: mean F_max/P_0 per track class, one line per speed and panel state, DAF 1.5 line.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it.
+        ax : matplotlib.axes.Axes, optional
+            Draw into this axes (e.g. in a notebook) instead of a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (``ax.figure`` when ``ax`` is given); the backend is never switched.
+        """
         from slabtrack.io.figures import subplots
 
-
         g = self.groups()
-        fig, ax = subplots(figsize=(6.5, 4.2))
+        fig, ax = subplots(figsize=(6.5, 4.2)) if ax is None else (ax.figure, ax)
         styles = {"uncracked": "-", "cracked_short": "--", "cracked_long": ":"}
         markers = {250.0: "o", 300.0: "s"}
         colours = {250.0: "C0", 300.0: "C3"}
@@ -128,7 +140,9 @@ class ContactStudy:
         ax.set_title(f"Fig. 8 reproduction ({', '.join(models)} model; bars: 90 % interval of the mean)")
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-        return save_png(fig, path, dpi=130)
+        if path is not None:
+            save_png(fig, path, dpi=130)
+        return fig
 
 
 def _write_rows(path: Path, rows: list[dict[str, Any]]) -> Path:

@@ -127,11 +127,24 @@ class FeasibilityMap:
                       f"provenance: {to_json(provenance(self.inputs))}"],
         )
 
-    def plot(self, path: str | Path) -> Path:
-        """Boundaries min SF = 1 per class, shaded fail region, optima and kinks marked (paper Fig. 6)."""
+    def plot(self, path: str | Path | None = None, *, ax=None):
+        """Boundaries min SF = 1 per class, shaded fail region, optima and kinks marked (paper Fig. 6).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it.
+        ax : matplotlib.axes.Axes, optional
+            Draw into this axes (e.g. in a notebook) instead of a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (``ax.figure`` when ``ax`` is given); the backend is never switched.
+        """
         from slabtrack.io.figures import subplots
 
-        fig, ax = subplots(figsize=(6.4, 4.8))
+        fig, ax = subplots(figsize=(6.4, 4.8)) if ax is None else (ax.figure, ax)
         for c, cls in enumerate(self.classes):
             col = f"C{c}"
             ax.contour(self.t1 * 100, self.t2 * 100, self.min_sf[c].T, levels=[1.0], colors=col)
@@ -146,7 +159,9 @@ class FeasibilityMap:
         ax.set_title(f"Pass (upper right) / fail, axle load {self.axle_load_kg / 1000:g} t; o optimum, x kink")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        return _save(fig, path, self.inputs)  # tight layout, written, closed
+        if path is not None:
+            _save(fig, path, self.inputs)  # tight layout, written
+        return fig
 
 
 def feasibility_map(
@@ -240,10 +255,24 @@ class AxleLoadStudy:
             comments=[f"Fig. 7 axle-load study, method {self.method_name}", f"provenance: {to_json(provenance(self.inputs))}"],
         )
 
-    def plot(self, path: str | Path) -> Path:
+    def plot(self, path: str | Path | None = None, *, ax=None):
+        """Fig. 7: (a) optimal thicknesses and (b) CO2 against the axle load.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it.
+        ax : pair of matplotlib.axes.Axes, optional
+            Draw (a) and (b) into these two axes instead of a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure; the backend is never switched.
+        """
         from slabtrack.io.figures import subplots
 
-        fig, (a1, a2) = subplots(1, 2, figsize=(10, 4))
+        fig, (a1, a2) = subplots(1, 2, figsize=(10, 4)) if ax is None else (ax[0].figure, ax)
         loads = np.array(self.axle_loads_kg) / 1000
         for k, c in enumerate(self.classes):
             col = f"C{k}"
@@ -260,7 +289,9 @@ class AxleLoadStudy:
         a2.legend(fontsize=8)
         for a in (a1, a2):
             a.grid(alpha=0.3)
-        return _save(fig, path, self.inputs)  # tight layout, written, closed
+        if path is not None:
+            _save(fig, path, self.inputs)  # tight layout, written
+        return fig
 
 
 def axle_load_study(

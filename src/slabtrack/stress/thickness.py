@@ -134,11 +134,24 @@ class ThicknessStudy:
         rows = ([*(r[c] for c in cols), fmap.get(r["t1_m"])] for r in self.records)
         return write_csv(path, [*cols, "f_ctm_fl_Pa"], rows)
 
-    def plot(self, path: str | Path) -> Path:
-        """Fig. 12: σ_I against t1 per bed modulus, with f_ctm,fl(t1) (Eq. 24)."""
+    def plot(self, path: str | Path | None = None, *, ax=None):
+        """Fig. 12: σ_I against t1 per bed modulus, with f_ctm,fl(t1) (Eq. 24).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it.
+        ax : matplotlib.axes.Axes, optional
+            Draw into this axes (e.g. in a notebook) instead of a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure (``ax.figure`` when ``ax`` is given); the backend is never switched.
+        """
         from slabtrack.io.figures import subplots
 
-        fig, ax = subplots(figsize=(6.0, 4.2))
+        fig, ax = subplots(figsize=(6.0, 4.2)) if ax is None else (ax.figure, ax)
         t_cm = self.thicknesses * 100
         for i, k in enumerate(self.bed_moduli):
             ax.plot(t_cm, self.sigma1[i] / 1e6, "o-", label=f"k$_f$ = {k / 1e6:g} MN/m³")
@@ -151,7 +164,9 @@ class ThicknessStudy:
         ax.set_title("Fig. 12 reproduction")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        return save_png(fig, path, dpi=130)
+        if path is not None:
+            save_png(fig, path, dpi=130)
+        return fig
 
 
 def assemble_study(config, records: Iterable[dict[str, float]]) -> ThicknessStudy:
