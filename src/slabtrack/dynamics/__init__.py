@@ -9,7 +9,7 @@ import importlib
 #: Public names of the subpackage → the module that defines them; loaded on first use (PEP 562), so
 #: importing one submodule (e.g. the vehicle) does not compile the interaction kernels.
 PUBLIC = {
-    "interaction": ("Passage", "RunGeometry", "simulate_modal", "resolve_rail_section"),
+    "interaction": ("Passage", "RunGeometry", "simulate_modal"),
     "newmark": ("simulate_newmark",),
     "passage": ("run_passage", "build_track", "track_and_basis", "vehicle_for", "truncation_check",
                 "panel_properties"),

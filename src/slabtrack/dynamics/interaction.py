@@ -39,7 +39,7 @@ from slabtrack.dynamics.receivers import Receivers
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import RailLine, RailSection
+from slabtrack.fe.model import RailLine, RailSection, resolve_rail_section
 from slabtrack.io.results import provenance, summary_variables, write_netcdf
 from slabtrack.modal.basis import ModalBasis
 
@@ -194,30 +194,6 @@ class Passage:
         if path is not None:
             save_png(fig, path, dpi=120)
         return fig
-
-
-def resolve_rail_section(rail_section: RailSection | None, rail_EI: float | None, rail_kappa_GA: float | None,
-                         recorded: RailSection | None) -> RailSection:
-    """The rail section an integrator uses: ``rail_section`` if given, else the deprecated pair
-    ``rail_EI``/``rail_kappa_GA`` (with a :class:`DeprecationWarning`), else ``recorded`` (the model's).
-
-    Raises
-    ------
-    SlabtrackInputError
-        If none of them gives a section (a bare matrix model without a rail section).
-    """
-    if rail_EI is not None or rail_kappa_GA is not None:
-        import warnings
-
-        warnings.warn("rail_EI/rail_kappa_GA are deprecated: the rail section comes from the model "
-                      "(TrackModel.rail_section); pass rail_section=RailSection(EI, kappa_GA) to override",
-                      DeprecationWarning, stacklevel=3)
-        if rail_section is None and rail_EI is not None and rail_kappa_GA is not None:
-            rail_section = RailSection(float(rail_EI), float(rail_kappa_GA))
-    rs = rail_section if rail_section is not None else recorded
-    if rs is None:
-        raise SlabtrackInputError("rail_section", "the model records no rail section; pass rail_section=")
-    return rs
 
 
 # ---------------------------------------------------------------------------------------------------

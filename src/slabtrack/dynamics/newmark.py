@@ -26,7 +26,6 @@ from slabtrack.dynamics.interaction import (
     contact_rails,
     evaluation_mask,
     irregularity_at,
-    resolve_rail_section,
     static_equilibrium,
     vehicle_newmark_inverse,
 )
@@ -34,7 +33,7 @@ from slabtrack.dynamics.irregularity import Irregularity
 from slabtrack.dynamics.kernels import HAVE_NUMBA, contact_newton, contact_newton_np
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import RailSection, TrackModel
+from slabtrack.fe.model import RailSection, TrackModel, resolve_rail_section
 from slabtrack.fe.model import rail_section as model_rail_section
 
 

@@ -18,11 +18,14 @@ DOF maps of the 3D builder, all DOF numbers in the *full* numbering unless state
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import scipy.sparse as sp
+
+from slabtrack.errors import SlabtrackInputError
 
 
 @dataclass(frozen=True)
@@ -263,3 +266,25 @@ def rail_section(model: TrackModel, config: Any = None) -> RailSection | None:
     if isinstance(r, dict) and r.get("EI") is not None:
         return RailSection(EI=float(r["EI"]), kappa_GA=float(r["kappa_GA"]))
     return None
+
+
+def resolve_rail_section(rail_section: RailSection | None, rail_EI: float | None, rail_kappa_GA: float | None,
+                         recorded: RailSection | None) -> RailSection:
+    """The rail section an integrator uses: ``rail_section`` if given, else the deprecated pair
+    ``rail_EI``/``rail_kappa_GA`` (with a :class:`DeprecationWarning`), else ``recorded`` (the model's).
+
+    Raises
+    ------
+    SlabtrackInputError
+        If none of them gives a section (a bare matrix model without a rail section).
+    """
+    if rail_EI is not None or rail_kappa_GA is not None:
+        warnings.warn("rail_EI/rail_kappa_GA are deprecated: the rail section comes from the model "
+                      "(TrackModel.rail_section); pass rail_section=RailSection(EI, kappa_GA) to override",
+                      DeprecationWarning, stacklevel=3)
+        if rail_section is None and rail_EI is not None and rail_kappa_GA is not None:
+            rail_section = RailSection(float(rail_EI), float(rail_kappa_GA))
+    rs = rail_section if rail_section is not None else recorded
+    if rs is None:
+        raise SlabtrackInputError("rail_section", "the model records no rail section; pass rail_section=")
+    return rs
