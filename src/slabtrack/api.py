@@ -452,7 +452,7 @@ def run_design(config: SlabtrackConfig, out_dir: str | Path, *, quick: bool = Tr
     -------
     DesignResult
         Per class the optimum (t1, t2 in m; CO2 in kg/m), the governing constraint and every trial;
-        ``save(folder)``, ``plot_region(path)``.
+        ``save(folder)``, ``plot_region(path, ax=...)`` (a matplotlib figure).
 
     Raises
     ------

@@ -191,13 +191,32 @@ class DesignResult:
                          comments=[f"slabtrack design: every evaluated design; constraints {self.meta.get('constraints')}"])
 
     # ------------------------------------------------------------------------------------------ figures
-    def plot_region(self, path: str | Path, dpi: int = 120) -> Path:
+    def plot_region(self, path: str | Path | None = None, dpi: int = 120, *, ax=None):
         """Feasible region in the (t1, t2) plane per class: static boundary (Fig. 6), dynamic boundary,
-        evaluated designs and the optima."""
+        evaluated designs and the optima.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG, ``dpi``); None: only return it.
+        dpi : int
+            Resolution of the written file, dots per inch.
+        ax : sequence of matplotlib.axes.Axes, optional
+            One axes per class to draw into, instead of a new figure.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure; the backend is never switched.
+        """
         from slabtrack.io.figures import subplots
 
         n = len(self.classes)
-        fig, axes = subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False)
+        if ax is None:
+            fig, axes = subplots(1, n, figsize=(4.6 * n, 4.2), squeeze=False)
+        else:
+            axes = [list(np.atleast_1d(ax))]
+            fig = axes[0][0].figure
         for ax, c in zip(axes[0], self.classes, strict=True):
             if c.static_boundary:
                 sb = np.array(c.static_boundary, dtype=float)
@@ -230,11 +249,13 @@ class DesignResult:
             ax.set_title(f"{c.panel_class}: feasible to the right of the boundaries")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7)
-        fig.tight_layout()
-        return save_png(fig, path, dpi=dpi)
+        if path is not None:
+            save_png(fig, path, dpi=dpi)
+        return fig
 
-    def plot_sensitivity(self, path: str | Path, dpi: int = 120) -> Path | None:
-        """Optimum t1 and CO2 at the optimum t2 against bed modulus and against speed."""
+    def plot_sensitivity(self, path: str | Path | None = None, dpi: int = 120):
+        """Optimum t1 and CO2 at the optimum t2 against bed modulus and against speed; the figure (written
+        to ``path`` if given), None when no sensitivity was computed."""
         rows = [(c.panel_class, r) for c in self.classes for r in c.sensitivity if r.get("t1_m") is not None]
         if not rows:
             return None
@@ -258,8 +279,9 @@ class DesignResult:
                 axes[i][j].grid(alpha=0.3)
                 axes[i][j].legend(fontsize=7)
         fig.suptitle("Sensitivity at the optimum roadbed thickness")
-        fig.tight_layout()
-        return save_png(fig, path, dpi=dpi)
+        if path is not None:
+            save_png(fig, path, dpi=dpi)
+        return fig
 
 
 def _all_trials(c: ClassDesign) -> list[PointResult]:

@@ -167,8 +167,8 @@ def _figure(plot, name: str, title: str, caption: str, dpi: int):
     from slabtrack.report.model import Figure
 
     with tempfile.TemporaryDirectory() as tmp:
-        p = plot(Path(tmp) / f"{name}.png", dpi=dpi)
-        data = Path(p).read_bytes() if p is not None else b""
+        p = Path(tmp) / f"{name}.png"
+        data = p.read_bytes() if plot(p, dpi=dpi) is not None else b""
     return Figure(name=name, title=title, png=data, caption=caption)
 
 
