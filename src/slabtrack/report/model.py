@@ -105,7 +105,8 @@ VERDICT_COLUMNS = ("within target", "holds in ours")
 SECTION_NO_REASONS = {
     "static": "the paper does not publish its rule set; the reconstructed one meets t1 but not t2/CO2 "
               "(docs/static_method.md, §4 Table 5 reproduction and §5 Q1–Q2)",
-    "rc": "see docs/rc_model.md, Results at the defaults",
+    "rc": "reconstructed RC inputs the paper does not give (h0, bar layer, creep; docs/rc_model.md, "
+          "Assumptions and their defaults)",
     "dynamics": "random irregularities with unpublished phases and seeds "
                 "(docs/dynamics.md, Sampling intervals and Fig. 8 and Tables 6–7)",
     "stress": "one realisation of random irregularities with unpublished phases and seeds "
