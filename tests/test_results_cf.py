@@ -2,7 +2,8 @@
 coordinate of every file kind the package writes — a passage (with and without modal coordinates and
 receivers), a stress field, the study run files of the built-in tasks and of the report's tasks — has a
 ``long_name`` and, unless it is a string or a flag, ``units``; flags carry ``flag_values`` and
-``flag_meanings``, read back with cf-xarray (an independent CF reader, used only here); the summary
+``flag_meanings``, read back with cf-xarray (an independent CF reader, used only here); every ``units``
+string parses with cf-xarray's UDUNITS registry (pint) and has the dimension of its quantity; the summary
 scalars are variables; files get the user's umask, not the temporary file's 0600.
 """
 
@@ -12,6 +13,7 @@ import os
 import stat
 
 import cf_xarray  # noqa: F401 — registers the .cf accessor
+import cf_xarray.units
 import numpy as np
 import pytest
 
@@ -48,7 +50,17 @@ def _check(path) -> None:
             assert present.all(), (name, "a value outside flag_values")
         if var.dtype.kind in "OUS":
             assert "units" not in var.attrs, name
+        if "units" in var.attrs:
+            unit = cf_xarray.units.units.parse_units(var.attrs["units"])  # raises on a non-UDUNITS string
+            want = DIMENSIONS.get(str(name))
+            assert want is None or unit.dimensionality == cf_xarray.units.units.parse_units(want).dimensionality, name
     assert (os.stat(path).st_mode & 0o777) == FILE_MODE
+
+
+#: The dimension some variables must have (SI base units of the quantity).
+DIMENSIONS = {"time": "s", "contact_force": "N", "contact_x": "m", "max_Mxx": "N", "max_sigma1": "Pa",
+              "mode_frequency": "Hz", "lam_imag": "s-1", "co2_kg_per_m": "kg m-1", "static_wheel_load_N": "N",
+              "t1": "m", "axle_load_t": "kg", "receiver_panel_moment_x": "N", "min_sf": "1"}
 
 
 def test_file_mode_is_the_umask_one():

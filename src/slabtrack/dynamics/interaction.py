@@ -116,7 +116,7 @@ class Passage:
             "contact_x": (("time", "contact"), self.contact_x, {"units": "m"}),
             "rail_displacement": (("time", "contact"), self.rail_displacement, {"units": "m", "sign": "downward positive"}),
             "irregularity": (("time", "contact"), self.irregularity, {"units": "m", "sign": "r > 0 is a dip"}),
-            "vehicle_x": (("time", "vehicle_dof"), self.vehicle_x, {"units": "m or rad"}),
+            "vehicle_x": (("time", "vehicle_dof"), self.vehicle_x, {"units": "m", "note": "rotations in rad"}),
             "eval_mask": (("time", "contact"), self.eval_mask.astype(np.int8)),
             "contact_rail": (("contact",), np.asarray(self.contact_rail, dtype=np.int32)),
         }

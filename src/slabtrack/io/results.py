@@ -147,8 +147,8 @@ VARIABLES: dict[str, tuple[str | None, str]] = {
     "seat_x": ("m", "rail seat position along the track"),
     "rail_y": ("m", "lateral rail position"),
     "frame": ("s", "time of the saved frame"),
-    "component": (None, "stress resultant component"),
-    "frame_resultants": ("1", "stress resultants per frame (forces in N m-1, moments in N m m-1)"),
+    "force_component": (None, "membrane force component"),
+    "moment_component": (None, "moment component"),
     # static design (report tasks, study tasks)
     "panel_class": (None, "concrete class of the panel"),
     "limiting": (None, "limiting check of the optimum"),

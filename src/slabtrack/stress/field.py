@@ -105,9 +105,13 @@ class StressField:
             data["rail_y"] = (("rail",), np.asarray(self.rail_y, dtype=float), {"units": "m"})
         coords: dict[str, Any] = {}
         if self.frames is not None and self.frames.size:
-            data["frame_resultants"] = (("frame", "point", "component"), self.frames,
-                                        {"units": "N/m (N), N m/m (M)"})
-            coords = {"frame": self.frame_times, "component": list(COMPONENTS)}
+            # forces and moments apart: each variable has one unit (CF)
+            data["frame_forces"] = (("frame", "point", "force_component"), self.frames[..., :3],
+                                    {"units": "N m-1", "long_name": "membrane forces per unit width per frame"})
+            data["frame_moments"] = (("frame", "point", "moment_component"), self.frames[..., 3:],
+                                     {"units": "N m m-1", "long_name": "bending and twisting moments per unit width per frame"})
+            coords = {"frame": self.frame_times, "force_component": list(COMPONENTS[:3]),
+                      "moment_component": list(COMPONENTS[3:])}
         if self.receivers is not None:
             rdata, rcoords = self.receivers.dataset_variables()
             data |= rdata
