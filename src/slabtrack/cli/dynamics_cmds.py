@@ -147,9 +147,10 @@ def simulate_cmd(
             result["truncation"] = truncation_check(cfg, cfg.irregularity.track_class, sim.speed, sim.seed, state,
                                                     sim.model, reference=passage)
     if out is not None:
-        result["netcdf"] = str(passage.save(Path(out) / "passage.nc"))
+        result["netcdf"] = str(passage.save(Path(out) / "passage.nc", cfg.output.save_modal_coordinates))
     if plot is not None:
-        result["png"] = str(passage.plot(plot))
+        passage.plot(plot)
+        result["png"] = str(plot)
     if passage.receivers is not None:
         result["receivers"] = passage.receivers.summary()
     if json_out:
@@ -231,7 +232,8 @@ def contact_study_cmd(
     study = aggregate_contact_study(records)
     out = Path(out)
     runs_csv, summary_csv = study.to_csv(out)
-    png = study.plot(out / "fig8_contact_force.png")
+    png = out / "fig8_contact_force.png"
+    study.plot(png)
     summary = {"runs_csv": str(runs_csv), "summary_csv": str(summary_csv), "png": str(png),
                "n_passages": len(records), "wall_time_s": time.perf_counter() - t0, "groups": study.groups()}
     emit(summary, json_out, f"{len(records)} passages; written {runs_csv}, {summary_csv}, {png}")

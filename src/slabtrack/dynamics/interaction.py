@@ -39,8 +39,8 @@ from slabtrack.dynamics.receivers import Receivers
 from slabtrack.dynamics.vehicle import VehicleModel
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
-from slabtrack.fe.model import RailLine
-from slabtrack.io.results import provenance, write_netcdf
+from slabtrack.fe.model import RailLine, RailSection, resolve_rail_section
+from slabtrack.io.results import provenance, summary_variables, write_netcdf
 from slabtrack.modal.basis import ModalBasis
 
 #: Newton tolerance on the Hertz deflection, m (δ_0 ≈ 9·10⁻⁵ m).
@@ -106,19 +106,23 @@ class Passage:
             "wall_time_s": float(self.wall_time_s),
         }
 
-    def to_dataset(self) -> xr.Dataset:
-        """xarray Dataset; complex η stored as real and imaginary parts (netCDF has no complex type)."""
+    def to_dataset(self, modal_coordinates: bool = True) -> xr.Dataset:
+        """xarray Dataset with CF attributes (``slabtrack.io.results.describe`` completes them on write);
+        with ``modal_coordinates`` the complex η (as real and imaginary parts: netCDF has no complex
+        type), the eigenvalues and a ``mode_frequency`` coordinate (Hz) — what a stress recovery from the
+        file needs, and most of its size."""
         data = {
             "contact_force": (("time", "contact"), self.contact_force, {"units": "N", "sign": "compression positive"}),
             "contact_x": (("time", "contact"), self.contact_x, {"units": "m"}),
             "rail_displacement": (("time", "contact"), self.rail_displacement, {"units": "m", "sign": "downward positive"}),
             "irregularity": (("time", "contact"), self.irregularity, {"units": "m", "sign": "r > 0 is a dip"}),
-            "vehicle_x": (("time", "vehicle_dof"), self.vehicle_x, {"units": "m or rad"}),
+            "vehicle_x": (("time", "vehicle_dof"), self.vehicle_x, {"units": "m", "note": "rotations in rad"}),
             "eval_mask": (("time", "contact"), self.eval_mask.astype(np.int8)),
             "contact_rail": (("contact",), np.asarray(self.contact_rail, dtype=np.int32)),
         }
         coords: dict[str, Any] = {"time": self.t, "contact": list(self.contact_names), "vehicle_dof": list(self.dof_names)}
-        if self.eta is not None:
+        if self.eta is not None and modal_coordinates:
+            coords["mode_frequency"] = (("mode",), self.lam.imag / (2 * np.pi))
             data["eta_real"] = (("time_eta", "mode"), self.eta.real)
             data["eta_imag"] = (("time_eta", "mode"), self.eta.imag)
             data["lam_real"] = (("mode",), self.lam.real)
@@ -130,6 +134,7 @@ class Passage:
             data |= rdata
             coords |= rcoords
             coords.setdefault("time_eta", self.receivers.t)
+        data |= summary_variables(self.summary(), {"max_contact_force_ratio_per_wheel": "contact"})
         irr = {k: self.inputs[k] for k in ("irregularity_scaling", "realised_sd_m", "evaluation")
                if self.inputs.get(k) is not None}
         attrs = provenance(self.inputs, self.seed, static_wheel_load_N=float(self.static_wheel_load), **irr,
@@ -137,25 +142,38 @@ class Passage:
                            modal_equations="deta/dt = lam eta + phi^T f; q = sum weight Re(phi eta)")
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
-    def save(self, path) -> Any:
-        """Write the netCDF file atomically (``slabtrack.io.results.write_netcdf``)."""
-        return write_netcdf(self.to_dataset(), path)
+    def save(self, path, modal_coordinates: bool = False) -> Any:
+        """Write the netCDF file atomically (``slabtrack.io.results.write_netcdf``); the modal
+        coordinates only with ``modal_coordinates`` (``output.save_modal_coordinates``)."""
+        return write_netcdf(self.to_dataset(modal_coordinates), path)
 
-    def plot(self, path) -> Any:
+    def plot(self, path=None, *, ax=None) -> Any:
         """Contact forces F/P_0 against the contact position (evaluation zone shaded) and, if any, one
-        panel per receiver quantity against time (``[[output.receivers]]``)."""
-        import matplotlib
+        panel per receiver quantity against time (``[[output.receivers]]``).
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it.
+        ax : matplotlib.axes.Axes, optional
+            Draw the contact forces into this axes (e.g. ``plt.subplots()[1]`` in a notebook); the
+            receiver panels are then left out.
 
-        from slabtrack.io.figures import save_png
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn (``ax.figure`` when ``ax`` is given); the backend is never switched.
+        """
+        from slabtrack.io.figures import save_png, subplots
 
         rc = self.receivers
-        quantities = [] if rc is None else list(rc.values)
+        quantities = [] if rc is None or ax is not None else list(rc.values)
         n = 1 + len(quantities)
-        fig, axes = plt.subplots(n, 1, figsize=(7.0, 2.4 * n), squeeze=False)
-        ax = axes[0, 0]
+        if ax is None:
+            fig, axes = subplots(n, 1, figsize=(7.0, 2.4 * n), squeeze=False)
+            ax = axes[0, 0]
+        else:
+            fig, axes = ax.figure, np.array([[ax]])
         for j, name in enumerate(self.contact_names):
             ax.plot(self.contact_x[:, j], self.contact_force[:, j] / self.static_wheel_load, lw=0.7, label=f"wheel {name}")
         ev = self.contact_x[self.eval_mask]
@@ -173,8 +191,9 @@ class Passage:
             ax.set_ylabel(f"{long} [{unit.replace('m/s2', 'm/s²')}]")
             ax.set_xlabel("time [s]")
             ax.legend(fontsize=7)
-        fig.tight_layout()
-        return save_png(fig, path, dpi=120)
+        if path is not None:
+            save_png(fig, path, dpi=120)
+        return fig
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -343,8 +362,9 @@ def simulate_modal(
     irregularity: Irregularity,
     geo: RunGeometry,
     *,
-    rail_EI: float,
-    rail_kappa_GA: float,
+    rail_section: RailSection | None = None,
+    rail_EI: float | None = None,
+    rail_kappa_GA: float | None = None,
     rail_y: list[float] | None = None,
     backend: str = "numba",
     progress: Callable[[int], None] | None = None,
@@ -361,7 +381,9 @@ def simulate_modal(
     here False, the retained modes only, for the low-level checks), from ``basis.residual_flexibility`` at
     ``basis.residual_dofs``; ``rails_dofs`` (the ``TrackModel.rails``) maps rail nodes to those DOFs.
 
-    ``rail_EI``, ``rail_kappa_GA`` give Φ of the rail elements for the contact interpolation;
+    ``rail_section`` (EI, κGA) gives Φ of the rail elements for the contact interpolation; None: the
+    section the basis recorded from its model (``basis.meta``, from ``TrackModel.rail_section``).
+    ``rail_EI``, ``rail_kappa_GA`` are deprecated (pass ``rail_section``);
     ``rail_y`` the lateral rail positions (to map left/right wheels; default: one rail per shape set).
     ``backend``: "numba" (compiled) or "numpy" (vectorised fallback).  ``progress(n)`` is called
     after each of ``n_chunks`` chunks."""
@@ -375,7 +397,9 @@ def simulate_modal(
     rails = contact_rails(vehicle, rail_y)
     t, x = contact_positions(vehicle, geo)
     check_on_rail(x, basis.rail_x)
-    nodes, Nw = rail_point_weights(basis.rail_x, x, rail_EI, rail_kappa_GA)
+    recorded = RailSection(basis.meta["rail_EI"], basis.meta["rail_kappa_GA"]) if basis.meta.get("rail_EI") else None
+    rs = resolve_rail_section(rail_section, rail_EI, rail_kappa_GA, recorded)
+    nodes, Nw = rail_point_weights(basis.rail_x, x, rs.EI, rs.kappa_GA)
     enode = np.ascontiguousarray(nodes[..., 0], dtype=np.int64)
     Nw = np.ascontiguousarray(Nw)
     r = irregularity_at(irregularity, rails, x)

@@ -26,11 +26,6 @@ def _cm(v: float | None) -> Any:
 
 def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110) -> Section:
     """Tables and figures of a :class:`slabtrack.design.DesignResult`."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
     m = result.meta
     sec = Section(key, title, PAPER_REF)
     sec.seeds = list(m.get("seeds", []))
@@ -39,8 +34,9 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
         f"and bottom, clear spacing) and meets the EC2 minimum steel. static.panel_min_thickness "
         f"{'applies (static constraint chosen)' if m['panel_min_thickness_applies'] else 'does not apply (no static constraint)'}. "
         f"Model: {m['mode']}. Characteristic value = mean + k·std over N = {m['realisations']} realisations, "
-        f"k = {m['fractile_factor_k']:.3g}; track classes {m['track_classes']}, speeds {m['speeds_kmh']} km/h, "
-        f"bed moduli {[k / 1e6 for k in m['bed_moduli_N_per_m3']]} MN/m³; curling stress "
+        f"k = {m['fractile_factor_k']:.3g}; track classes {', '.join(map(str, m['track_classes']))}, speeds "
+        f"{', '.join(f'{v:g}' for v in m['speeds_kmh'])} km/h, "
+        f"bed moduli {', '.join(f'{k / 1e6:g}' for k in m['bed_moduli_N_per_m3'])} MN/m³; curling stress "
         f"{'added' if m['temperature'] else 'not added'}; γ_ct = {m['gamma_ct']:g}. Margins are 1 − demand/capacity "
         f"(≥ 0 where satisfied). CO2 = cement CO2 of panel and roadbed (Eq. 1) + reinforcement steel.")
     rows = []
@@ -138,7 +134,6 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
         sec.notes.append(f"Evaluations: {e.get('n_design_points')} design points ({e.get('n_design_points_computed')} "
                          f"computed now), {e.get('n_passages')} passages ({e.get('n_passages_computed')} computed), "
                          f"{e.get('n_batches')} parallel batches, {e.get('evaluation_wall_time_s', 0):.1f} s.")
-    plt.close("all")
     return sec
 
 
@@ -172,8 +167,8 @@ def _figure(plot, name: str, title: str, caption: str, dpi: int):
     from slabtrack.report.model import Figure
 
     with tempfile.TemporaryDirectory() as tmp:
-        p = plot(Path(tmp) / f"{name}.png", dpi=dpi)
-        data = Path(p).read_bytes() if p is not None else b""
+        p = Path(tmp) / f"{name}.png"
+        data = p.read_bytes() if plot(p, dpi=dpi) is not None else b""
     return Figure(name=name, title=title, png=data, caption=caption)
 
 

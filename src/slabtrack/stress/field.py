@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from slabtrack.io.results import provenance, write_netcdf
+from slabtrack.io.results import provenance, summary_variables, write_netcdf
 from slabtrack.stress.maps import MAP_QUANTITIES, MapGeometry, save_map_figures
 from slabtrack.stress.recovery import COMPONENTS, surface_stresses
 from slabtrack.stress.superposition import Maxima
@@ -105,15 +105,22 @@ class StressField:
             data["rail_y"] = (("rail",), np.asarray(self.rail_y, dtype=float), {"units": "m"})
         coords: dict[str, Any] = {}
         if self.frames is not None and self.frames.size:
-            data["frame_resultants"] = (("frame", "point", "component"), self.frames,
-                                        {"units": "N/m (N), N m/m (M)"})
-            coords = {"frame": self.frame_times, "component": list(COMPONENTS)}
+            # forces and moments apart: each variable has one unit (CF)
+            data["frame_forces"] = (("frame", "point", "force_component"), self.frames[..., :3],
+                                    {"units": "N m-1", "long_name": "membrane forces per unit width per frame"})
+            data["frame_moments"] = (("frame", "point", "moment_component"), self.frames[..., 3:],
+                                     {"units": "N m m-1", "long_name": "bending and twisting moments per unit width per frame"})
+            coords = {"frame": self.frame_times, "force_component": list(COMPONENTS[:3]),
+                      "moment_component": list(COMPONENTS[3:])}
         if self.receivers is not None:
             rdata, rcoords = self.receivers.dataset_variables()
             data |= rdata
             coords |= rcoords
             coords.setdefault("time_eta", self.receivers.t)
-        attrs = provenance(self.inputs, self.seed, summary=self.summary(), points=self.points_kind,
+        summ = self.summary()
+        xy = {k: "xy" for k, v in summ.items() if isinstance(v, list) and len(v) == 2}  # (dx, dy) distances
+        data |= {k: v for k, v in summary_variables(summ, xy).items() if k not in data}
+        attrs = provenance(self.inputs, self.seed, summary=summ, points=self.points_kind,
                            meta=self.meta)
         return xr.Dataset(data, coords=coords, attrs=attrs)
 
