@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from slabtrack.config.base import StrictModel
 
@@ -38,11 +38,81 @@ class SlabMatConfig(StrictModel):
     shear_stiffness_ratio: float = Field(default=1.0, ge=0, description="in-plane / vertical [assumption]")
 
 
+# ------------------------------------------------------------------ non-uniform foundation (docs/fe_model.md,
+# "Non-uniform support"); every field below is key-neutral at its default (a uniform bed)
+
+class _Rectangle(StrictModel):
+    """A rectangle in the model frame (x from the clamped end, y lateral from the centre line), m."""
+
+    x_min: float = Field(description="m, along the track from the clamped end")
+    x_max: float = Field(description="m")
+    y_min: float = Field(description="m, lateral from the track centre line")
+    y_max: float = Field(description="m")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.x_max > self.x_min:
+            raise ValueError(f"x_max ({self.x_max} m) must exceed x_min ({self.x_min} m)")
+        if not self.y_max > self.y_min:
+            raise ValueError(f"y_max ({self.y_max} m) must exceed y_min ({self.y_min} m)")
+        return self
+
+
+class FoundationZoneConfig(_Rectangle):
+    """A rectangle of the roadbed with its own bed modulus (later zones override earlier ones)."""
+
+    stiffness: float = Field(gt=0, le=1e11, description="bed modulus in the zone, N/m³")
+    damping: float | None = Field(
+        default=None, ge=0, le=1e9, description="N·s/m³; None: the ratio c_f/k_f of the uniform bed is kept"
+    )
+
+
+class FoundationVoidConfig(_Rectangle):
+    """A washout: no support (springs and dampers removed) inside the rectangle."""
+
+    gap_depth: float | None = Field(
+        default=None, gt=0, le=1.0,
+        description="m, depth of the gap below the roadbed; the dead-weight output says whether the deflection closes it",
+    )
+
+
+class FoundationFieldConfig(StrictModel):
+    """Lognormal random field of the bed modulus around the deterministic one (gstools, randomisation
+    method).  The correlation lengths are the integral scales (gstools ``len_scale``) of the
+    underlying Gaussian field ln k_f; its scale of fluctuation is twice that (docs/fe_model.md)."""
+
+    cov: float = Field(default=0.3, gt=0, le=2.0, description="coefficient of variation of k_f (0…2) [assumption]")
+    correlation_length_x: float = Field(
+        default=10.0, gt=0, le=1e4, description="m, integral scale of ln k_f along the track [assumption]"
+    )
+    correlation_length_y: float = Field(
+        default=10.0, gt=0, le=1e4, description="m, integral scale of ln k_f across the track [assumption]"
+    )
+    model: Literal["gaussian", "exponential"] = Field(default="exponential", description="correlation model of ln k_f")
+    seed: int = Field(default=0, ge=0, le=2**31 - 1, description="realisation")
+
+
 class FoundationConfig(StrictModel):
-    """Winkler foundation under the roadbed (vertical)."""
+    """Winkler foundation under the roadbed (vertical); uniform unless zones, a map, a random field or
+    voids are given (docs/fe_model.md, Non-uniform support)."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"zones": (), "map": None, "field": None, "voids": ()}
 
     stiffness: float = Field(default=100e6, gt=0, description="bed modulus, N/m³")
     damping: float = Field(default=82e3, ge=0, description="N·s/m³")
+    zones: tuple[FoundationZoneConfig, ...] = Field(default=(), description="rectangles with their own modulus")
+    map: str | None = Field(
+        default=None,
+        description="CSV of the bed modulus on a grid, columns x_m,y_m,stiffness_N_per_m3[,damping] (SI); "
+        "interpolated bilinearly (a single y: constant across the track)",
+    )
+    field: FoundationFieldConfig | None = Field(default=None, description="lognormal random field of k_f")
+    voids: tuple[FoundationVoidConfig, ...] = Field(default=(), description="unsupported rectangles (washouts)")
+
+    @property
+    def uniform(self) -> bool:
+        """True when the bed is the uniform (stiffness, damping) everywhere (today's model)."""
+        return not (self.zones or self.map is not None or self.field is not None or self.voids)
 
 
 class LayoutConfig(StrictModel):

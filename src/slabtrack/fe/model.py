@@ -24,6 +24,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 import scipy.sparse as sp
 
+from slabtrack.fe.foundation import FoundationSupport
+
 
 @dataclass(frozen=True)
 class RailLine:
@@ -145,6 +147,7 @@ class Track3DParts:
     layout: ModelLayout
     dofs: DofMap
     sizes: dict[str, Any]
+    foundation: FoundationSupport | None = None  # the non-uniform bed (None: uniform k_f, c_f)
 
 
 # ----------------------------------------------------------------------------------------------------

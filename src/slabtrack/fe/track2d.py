@@ -22,6 +22,7 @@ rails), so the concrete beams have half the layer widths [assumption, documented
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,11 +31,14 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.assembly import SystemAssembler, transformation_matrix
 from slabtrack.fe.elements.beam import (
     BEAM_ELEMENT_VERSION,
+    GAUSS6_XI,
     coupling_gram,
+    gauss_weighted_gram,
     rayleigh_timoshenko_matrices,
     shear_parameter,
     weighted_shape_gram,
 )
+from slabtrack.fe.foundation import foundation_inputs, foundation_support, section_moments
 from slabtrack.fe.model import BeamLine2D, RailLine, RailSection, Track2DParts, TrackModel
 
 #: Version of this builder; part of the modal-cache key through ``TrackModel.inputs``.
@@ -86,8 +90,12 @@ def build_beam_track(
     clamped: bool = True,
     rail_y: float = 0.75,
     inputs: dict | None = None,
+    foundation_profile: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> TrackModel:
     """Assemble a rail on discrete pads on a stack of beams; ``interfaces[i]`` joins layers i and i+1.
+
+    ``foundation_profile``: a foundation varying along x instead of the uniform ``foundation``, the
+    function (k, c) per metre (N/m², N·s/m²) of x (n_el, 6) at the Gauss points of each element.
 
     Vectorised: each beam's element matrices in one call, one COO assembly per matrix."""
     if n_bays < 1:
@@ -149,10 +157,15 @@ def build_beam_track(
         asm.K.add(G, d, sup.k)
         asm.C.add(G, d, sup.c)
     # Winkler foundation under the last layer.
-    G = weighted_shape_gram(L, Phis[-1], 1.0)
     d = elem_dofs(beam_elem_nodes[-1])
-    asm.K.add(G, d, foundation.k)
-    asm.C.add(G, d, foundation.c)
+    if foundation_profile is None:
+        G = weighted_shape_gram(L, Phis[-1], 1.0)
+        asm.K.add(G, d, foundation.k)
+        asm.C.add(G, d, foundation.c)
+    else:
+        kx, cx = foundation_profile(x[:-1, None] + L[:, None] * GAUSS6_XI[None, :])
+        asm.K.add(gauss_weighted_gram(L, Phis[-1], kx), d)
+        asm.C.add(gauss_weighted_gram(L, Phis[-1], cx), d)
     # Discrete pads between the rail and the first layer at each seat.
     pad = np.broadcast_to(np.array([[1.0, -1.0], [-1.0, 1.0]]), (n_bays, 2, 2))
     d = np.stack([2 * beam_node_at[0][seat_nodes], 2 * beam_node_at[1][seat_nodes]], axis=1)
@@ -235,6 +248,14 @@ def build_track2d(config) -> TrackModel:
         interfaces.append(Support(track.slab_mat.stiffness * mat_width, track.slab_mat.damping * mat_width))
         foundation_width = design.w2 / 2
     foundation = Support(track.foundation.stiffness * foundation_width, track.foundation.damping * foundation_width)
+    width = 2 * foundation_width
+    support = foundation_support(track.foundation, track.layout.n_seats * track.layout.seat_spacing, width)
+    profile = None
+    if support is not None:
+        # the half-track model takes the section average of the bed (docs/fe_model.md, Non-uniform support)
+        def profile(xg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            mk, mc = section_moments(support, xg, width, track.mesh.element_size)
+            return 0.5 * mk[0], 0.5 * mc[0]
     inputs = {
         "builder": "track2d",
         "version": TRACK2D_VERSION,
@@ -245,6 +266,8 @@ def build_track2d(config) -> TrackModel:
         "roadbed": roadbed.model_dump(),
         "track": track.model_dump(),
     }
+    if support is not None:  # absent for the uniform bed: its keys do not move
+        inputs["foundation"] = foundation_inputs(support)
     return build_beam_track(
         n_bays=track.layout.n_seats,
         seat_spacing=track.layout.seat_spacing,
@@ -258,4 +281,5 @@ def build_track2d(config) -> TrackModel:
         clamped=track.layout.end_condition == "clamped",
         rail_y=r.lateral_position,
         inputs=inputs,
+        foundation_profile=profile,
     )

@@ -40,7 +40,8 @@ import numpy as np
 from slabtrack.config import SlabtrackConfig
 from slabtrack.fe.assembly import SystemAssembler, transformation_matrix
 from slabtrack.fe.elements import frame, interface, shell8
-from slabtrack.fe.elements.beam import BEAM_ELEMENT_VERSION, rayleigh_timoshenko_matrices
+from slabtrack.fe.elements.beam import BEAM_ELEMENT_VERSION, GAUSS6_XI, rayleigh_timoshenko_matrices
+from slabtrack.fe.foundation import FoundationSupport, foundation_inputs, foundation_support, section_moments
 from slabtrack.fe.mesh import SlabShellMeshes, slab_shell_meshes
 from slabtrack.fe.model import (
     BeamZone,
@@ -267,8 +268,10 @@ def _add_rails(asm: SystemAssembler, xr: np.ndarray, rail_dofs: np.ndarray, rail
         asm.add(np.concatenate([d[:-1], d[1:]], axis=1), K=Kr, M=Mr)
 
 
-def _add_beams(asm: SystemAssembler, p: TrackProperties, beams: _BeamMesh, trk) -> None:
-    """Panel and roadbed beams, the foundation under the roadbed beams and the slab mat between
+def _add_beams(asm: SystemAssembler, p: TrackProperties, beams: _BeamMesh, trk,
+               support: FoundationSupport | None = None) -> None:
+    """Panel and roadbed beams, the foundation under the roadbed beams (a non-uniform ``support``
+    integrated over the section, docs/fe_model.md "Non-uniform support") and the slab mat between
     each panel-beam element and the roadbed-beam element below it."""
     be, bx = beams.elements, beams.x
     if not be.shape[0]:
@@ -284,9 +287,14 @@ def _add_beams(asm: SystemAssembler, p: TrackProperties, beams: _BeamMesh, trk) 
             asm.add(el_d[mask], K=Kb, M=Mb, damping=beta)
     kf, cf = trk.foundation.stiffness, trk.foundation.damping
     road_el = np.flatnonzero(~beams.is_panel)
-    if road_el.size:
+    if road_el.size and support is None:
         Kf = frame.beam_layer_matrices(Le[road_el], p.w2, (0.0, 0.0, kf), (sec_r, p.t_r))
         asm.add(el_d[road_el], K=Kf, damping=cf / kf)
+    elif road_el.size:
+        xg = bx[be[road_el, 0]][:, None] + Le[road_el][:, None] * GAUSS6_XI[None, :]
+        mk, mc = section_moments(support, xg, p.w2, p.element_size)
+        asm.K.add(frame.beam_foundation_matrices(Le[road_el], sec_r, mk), el_d[road_el])
+        asm.C.add(frame.beam_foundation_matrices(Le[road_el], sec_r, mc), el_d[road_el])
     pan_el = np.flatnonzero(beams.is_panel)
     if pan_el.size:
         x_mid_p = 0.5 * (bx[be[pan_el, 0]] + bx[be[pan_el, 1]])
@@ -298,7 +306,8 @@ def _add_beams(asm: SystemAssembler, p: TrackProperties, beams: _BeamMesh, trk) 
         asm.add(np.concatenate([el_d[pan_el], el_d[below]], axis=1), K=Km, damping=cm / km)
 
 
-def _add_shells(asm: SystemAssembler, p: TrackProperties, sh: _ShellMesh, trk) -> None:
+def _add_shells(asm: SystemAssembler, p: TrackProperties, sh: _ShellMesh, trk,
+                support: FoundationSupport | None = None) -> None:
     """Panel and roadbed shells, the Winkler foundation under the roadbed shell and the slab mat
     between each panel element and its coincident roadbed element (offsets ±t/2)."""
     beta = trk.concrete_damping
@@ -312,8 +321,15 @@ def _add_shells(asm: SystemAssembler, p: TrackProperties, sh: _ShellMesh, trk) -
     gram = sm.mass_gram
     kf, cf = trk.foundation.stiffness, trk.foundation.damping
     r_sel = slice(n_pe, el_dofs.shape[0])
-    loc, Kw = interface.winkler_block(xy_el[r_sel], kf, gram=gram[r_sel])
-    asm.add(el_dofs[r_sel][:, loc], K=Kw, damping=cf / kf)
+    if support is None:
+        loc, Kw = interface.winkler_block(xy_el[r_sel], kf, gram=gram[r_sel])
+        asm.add(el_dofs[r_sel][:, loc], K=Kw, damping=cf / kf)
+    else:  # k_f, c_f at the 3 × 3 Gauss points of each roadbed element
+        pts, N3, wdet = shell8.gauss3_points(xy_el[r_sel])
+        k, c = support.at(pts[..., 0], pts[..., 1])
+        for A, val in ((asm.K, k), (asm.C, c)):
+            loc, Kw = interface.winkler_block_varying(N3, wdet, val)
+            A.add(Kw, el_dofs[r_sel][:, loc])
     km, cm, sr = trk.slab_mat.stiffness, trk.slab_mat.damping, trk.slab_mat.shear_stiffness_ratio
     pair = np.concatenate([el_dofs[:n_pe], el_dofs[n_pe + sh.meshes.panel_to_roadbed]], axis=1)
     for loc, Kb in interface.slab_mat_blocks(xy_el[:n_pe], (sr * km, sr * km, km), p.t_p, p.t_r, gram=gram[:n_pe]):
@@ -371,6 +387,7 @@ def _add_pads(
 def _parts(
     p: TrackProperties, xr: np.ndarray, rail_y: np.ndarray, rail_dofs: np.ndarray, beams: _BeamMesh,
     shells: _ShellMesh | None, pads: Pads, n_full: int, retained: np.ndarray, est: dict,
+    support: FoundationSupport | None = None,
 ) -> Track3DParts:
     lay = p.layout
     full_x = np.empty(n_full)
@@ -411,6 +428,7 @@ def _parts(
         ),
         dofs=DofMap(n_full_dofs=int(n_full), retained=retained, dof_x=full_x[retained]),
         sizes=sizes,
+        foundation=support,
     )
 
 
@@ -424,8 +442,9 @@ def build_track3d(
     equivalent thickness); whether the mass follows the equivalent thickness is
     ``track.cracked_panel_mass``."""
     p = track_properties(config, panel_E, panel_t)
-    est = check_memory(config)
     trk = config.track
+    support = foundation_support(trk.foundation, p.layout.length, p.w2)
+    est = check_memory(config)
 
     # numbering: rails, beams, shells
     xr = rail_grid(p.layout, trk.mesh.rail_elements_per_bay)
@@ -440,9 +459,9 @@ def build_track3d(
     T, retained = transformation_matrix(n_full, slaves, masters, coefs, fixed)
     asm = SystemAssembler(n_full, retained, slaves)
     _add_rails(asm, xr, rail_dofs, trk.rail)
-    _add_beams(asm, p, beams, trk)
+    _add_beams(asm, p, beams, trk, support)
     if shells is not None:
-        _add_shells(asm, p, shells, trk)
+        _add_shells(asm, p, shells, trk, support)
     pads = _add_pads(asm, p, trk, xr, rail_y, rail_dofs, beams, shells)
     K, C, M = asm.matrices(T)
 
@@ -452,7 +471,7 @@ def build_track3d(
                  theta_dofs=red[rail_dofs[r, :, 1]].astype(np.int64))
         for r in range(2)
     )
-    parts = _parts(p, xr, rail_y, rail_dofs, beams, shells, pads, n_full, retained, est)
+    parts = _parts(p, xr, rail_y, rail_dofs, beams, shells, pads, n_full, retained, est, support)
     inputs = {
         "builder": "track3d",
         "versions": {
@@ -466,5 +485,7 @@ def build_track3d(
         "panel": {"E": p.E_p, "t": p.t_p, "nu": p.nu_p, "rho": p.rho_p, "overrides": {"E": panel_E, "t": panel_t}},
         "roadbed": {"E": p.E_r, "t": p.t_r, "nu": p.nu_r, "rho": p.rho_r},
     }
+    if support is not None:  # absent for the uniform bed: its keys do not move
+        inputs["foundation"] = foundation_inputs(support)
     return TrackModel(K=K, C=C, M=M, rails=rails, T=T, parts=parts, inputs=inputs,
                       rail_section=RailSection(EI=float(trk.rail.EI), kappa_GA=float(trk.rail.kappa_GA)))

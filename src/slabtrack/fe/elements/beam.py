@@ -91,6 +91,17 @@ def weighted_shape_gram(L: ArrayLike, Phi: ArrayLike, weight: ArrayLike, rotary:
     return out * L[:, None, None]
 
 
+def gauss_weighted_gram(L: ArrayLike, Phi: ArrayLike, weight: ArrayLike) -> np.ndarray:
+    """∫₀^L k(x) N_wᵀN_w dx by 6-point Gauss with ``weight`` (n_el, 6) the modulus per length at the
+    points ``GAUSS6_XI`` of each element (a foundation varying along the beam), ``(n_el, 4, 4)``; a
+    constant weight gives :func:`weighted_shape_gram` to round-off."""
+    L = np.atleast_1d(np.asarray(L, dtype=float))
+    Phi = np.broadcast_to(np.asarray(Phi, dtype=float), L.shape)
+    Nw = rt_shape_w(GAUSS6_XI[:, None], L[None, :], Phi[None, :])  # (6, n_el, 4)
+    kw = np.asarray(weight, dtype=float).T  # (6, n_el)
+    return np.einsum("g,ge,gei,gej->eij", GAUSS6_W, kw, Nw, Nw) * L[:, None, None]
+
+
 def rayleigh_timoshenko_matrices(
     L: ArrayLike, EI: ArrayLike, kappa_GA: ArrayLike, m: ArrayLike, m_r2: ArrayLike
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -146,6 +146,23 @@ def beam_layer_matrices(
     return out * L[:, None, None]
 
 
+def beam_foundation_matrices(L: ArrayLike, sec: RectSection, moments: tuple[ArrayLike, ArrayLike, ArrayLike]) -> np.ndarray:
+    """Vertical foundation of a varying modulus under a beam on a rigid section (``beam_layer_matrices``
+    without a lower beam, k_x = k_y = 0): ∫∫ k(x, y) (N_w + y N_φ)ᵀ(N_w + y N_φ) dy dx, the point
+    deflection at lateral y being w + y φx.  ``moments`` = (∫k dy, ∫k y dy, ∫k y² dy), each (n_el, 6)
+    at the 6 Gauss points ``GAUSS6_XI`` of each element (N/m², N/m, N).  Uniform k over a width b
+    (b·k, 0, b³k/12) gives ``beam_layer_matrices`` to round-off.  Returns (n_el, 12, 12)."""
+    L = np.atleast_1d(np.asarray(L, dtype=float))
+    N = frame_interpolation(GAUSS6_XI[:, None], L[None, :], sec)  # (6 gp, n_el, 6, 12)
+    nw, nf = N[..., _W, :], N[..., _PX, :]
+    k0, k1, k2 = (np.asarray(m, dtype=float).T for m in moments)  # (6, n_el)
+    out = np.einsum("g,ge,gei,gej->eij", GAUSS6_W, k0, nw, nw, optimize=True)
+    cross = np.einsum("g,ge,gei,gej->eij", GAUSS6_W, k1, nw, nf, optimize=True)
+    out += cross + cross.transpose(0, 2, 1)
+    out += np.einsum("g,ge,gei,gej->eij", GAUSS6_W, k2, nf, nf, optimize=True)
+    return out * L[:, None, None]
+
+
 def rigid_point_rows(dx: ArrayLike, dy: ArrayLike, dz: float = 0.0) -> np.ndarray:
     """Rows (n, 3, 6) giving the displacement (u, v, w) of points rigidly attached to a beam node at
     offsets (dx, dy, dz) from it, in terms of the node's (u, v, w, φx, θy, θz): small rotations,

@@ -90,6 +90,15 @@ def winkler_block(xy: ArrayLike, k: float, gram: np.ndarray | None = None) -> tu
     return _local(_W, 0), float(k) * G
 
 
+def winkler_block_varying(N: np.ndarray, weights: np.ndarray, k: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Winkler foundation with the modulus varying within the element: ∫ k N_wᵀN_w dA by the 3 × 3
+    Gauss rule of ``shell8.gauss3_points`` (``N`` (9, 8), ``weights`` (n_el, 9) m²) with ``k`` (n_el, 9)
+    per area at those points.  Returns ``(local_dofs (8,), matrices (n_el, 8, 8))``; a uniform k gives
+    :func:`winkler_block` (the same rule) to round-off."""
+    wk = np.asarray(weights, dtype=float) * np.asarray(k, dtype=float)
+    return _local(_W, 0), np.einsum("ep,pi,pj->eij", wk, N, N)
+
+
 def expand_blocks(blocks: list[tuple[np.ndarray, np.ndarray]], n_local: int) -> np.ndarray:
     """Sum block matrices into dense (n_el, n_local, n_local) element matrices (tests, small models)."""
     n = blocks[0][1].shape[0]

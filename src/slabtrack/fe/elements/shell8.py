@@ -198,6 +198,15 @@ def shell8_matrices(
     return Shell8Matrices(Km, Kp, gram, rho * t, rho * t**3 / 12.0)
 
 
+def gauss3_points(xy: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 3 × 3 Gauss points of the consistent (mass, layer) integration: positions (n_el, 9, 2) in
+    m, shape functions N (9, 8) and integration weights w·det J (n_el, 9) in m², so that
+    ∫ f NᵀN dA = Σ_p weight f(p) N_pᵀN_p (the interface matrices of a varying modulus)."""
+    (xy,) = stacked_elements(xy)
+    N3, _, det3 = _geometry(xy, GAUSS3_XI)
+    return np.einsum("pi,eia->epa", N3, xy), N3, det3 * GAUSS3_W[None]
+
+
 def shell8_load_gram(xy: ArrayLike) -> np.ndarray:
     """∫ N dA per node (n_el, 8): the consistent nodal weights of a uniform pressure (corner weights
     are negative for the serendipity element — which is why springs must never be lumped with them)."""
