@@ -18,7 +18,8 @@ class StressConfig(StrictModel):
     # moved from the brute force to "refine" (equal maxima to ~1e-7), which changes the stress run keys
     # ``coarse_rank_tol`` likewise: the low-rank coarse pass widens its estimates by its error bound, so the
     # exactly evaluated intervals contain those of the full operator (maxima equal or closer to the brute force)
-    NEUTRAL: ClassVar[dict[str, Any]] = {"coarse_stride": 4, "refine_safety": 2.0, "coarse_rank_tol": 1e-6}
+    NEUTRAL: ClassVar[dict[str, Any]] = {"coarse_stride": 4, "refine_safety": 2.0, "coarse_rank_tol": 1e-6,
+                                         "dead_weight": "auto"}
 
     points: Literal["nodes", "gauss"] = Field(
         default="nodes",
@@ -40,6 +41,12 @@ class StressConfig(StrictModel):
     )
     static_correction_margin: float = Field(
         default=2.0, ge=0, description="m; rail nodes within this distance of the shell zone carry load cases"
+    )
+    dead_weight: Literal["auto"] | bool = Field(
+        default="auto",
+        description="superpose the static dead-weight state (rails, panels, roadbed; g = vehicle.gravity) on "
+        "the dynamic resultants: 'auto' when the support is non-uniform (zones, map, field, voids), true/false "
+        "force it (docs/fe_model.md, Dead weight)",
     )
     chunk_size: int = Field(default=512, ge=1, description="time steps per BLAS block")
     maxima_method: Literal["refine", "brute", "headline"] = Field(

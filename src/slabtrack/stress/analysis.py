@@ -22,6 +22,7 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.stress.field import StressField
 from slabtrack.stress.recovery import ShellRecovery, shell_recovery
+from slabtrack.stress.static_cases import constant_columns, dead_weight_for
 from slabtrack.stress.superposition import (
     passage_samples,
     shell_zone_rail_dofs,
@@ -79,6 +80,9 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         rd = shell_zone_rail_dofs(track, sc.static_correction_margin)
         R_res = static_correction_operator(track, rec, basis, rd)
         correction = (R_res, rail_load_matrix(track, passage, idx, rd, EI, kGA))
+    dead = dead_weight_for(config, track, rec)  # static state on the actual support (None: off)
+    if dead is not None:
+        correction = constant_columns(correction, dead.resultants, idx.size)
     t1 = time.perf_counter()
     mx = superpose_maxima(rec, basis, passage, stride=sc.output_stride, chunk=sc.chunk_size,
                           dtype=np.dtype(sc.precision), window_margin=sc.time_window_margin,
@@ -115,12 +119,14 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         "modal_cache_key": basis.meta.get("cache_key"),
         # provenance of a reused basis (modal.reuse = "auto"): the seed basis and the certificate
         "modal_reuse": basis.meta.get("reuse"),
+        "dead_weight": None if dead is None else dead.summary(),
     }
     return StressField(
         points_kind=rec.points, xyz=rec.xyz, point_panel=rec.point_panel, thickness=rec.thickness,
         cells=rec.cells, maxima=mx, frame_times=frame_t, frames=frame_R,
         seat_x=np.asarray(track.parts3d.pads.seat_x) if track.parts3d is not None else None,
         rail_y=np.asarray([rl.y for rl in track.rails]), inputs=dict(passage.inputs), seed=passage.seed, meta=meta,
+        static_resultants=None if dead is None else dead.resultants,
     )
 
 

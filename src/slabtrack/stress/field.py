@@ -12,7 +12,7 @@ import xarray as xr
 
 from slabtrack.io.results import provenance, write_netcdf
 from slabtrack.stress.maps import MAP_QUANTITIES, MapGeometry, save_map_figures
-from slabtrack.stress.recovery import COMPONENTS, surface_stresses
+from slabtrack.stress.recovery import COMPONENTS, principal_max, surface_stresses
 from slabtrack.stress.superposition import Maxima
 
 MAP_VARIABLES = MAP_QUANTITIES  # the three map quantities (title, unit, scale)
@@ -36,6 +36,8 @@ class StressField:
     seed: int | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     receivers: Any = None  #: the passage's ``[[output.receivers]]`` histories (dynamics.receivers.Receivers)
+    #: (n_pts, 6) static resultants included in the maxima (the dead weight, stress.static_cases); None: none
+    static_resultants: np.ndarray | None = None
 
     @property
     def panel(self) -> np.ndarray:
@@ -72,8 +74,26 @@ class StressField:
             out["roadbed_max_principal_stress_Pa"] = float(np.max(m.max_sigma1[rb]))
             out["roadbed_max_moment_longitudinal_Nm_per_m"] = float(np.max(m.max_Mxx[rb]))
             out["roadbed_max_moment_lateral_Nm_per_m"] = float(np.max(m.max_Myy[rb]))
+        out["dead_weight_share"] = self.dead_weight_share()
         out["n_points"] = int(self.xyz.shape[0])
         out["n_steps_evaluated"] = int(m.n_steps)
+        return out
+
+    def dead_weight_share(self) -> dict[str, float]:
+        """Share of each panel maximum that is the static (dead-weight) part at the same point: M_dw/M_max
+        for the moments, σ_I of the static state alone on the face of the maximum over σ_I,max (0 when off)."""
+        names = ("moment_longitudinal", "moment_lateral", "principal_stress")
+        if self.static_resultants is None:
+            return dict.fromkeys(names, 0.0)
+        m, R = self.maxima, self.static_resultants
+        out = {}
+        for name, arr, comp in (("moment_longitudinal", m.max_Mxx, 3), ("moment_lateral", m.max_Myy, 4)):
+            i = self._argmax(arr)
+            out[name] = float(R[i, comp] / arr[i]) if arr[i] else 0.0
+        i = self._argmax(m.max_sigma1)
+        s = surface_stresses(R[i : i + 1], self.thickness[i : i + 1])[0, int(m.face_sigma1[i])]
+        s1 = float(principal_max(*s))
+        out["principal_stress"] = s1 / float(m.max_sigma1[i]) if m.max_sigma1[i] else 0.0
         return out
 
     # ------------------------------------------------------------------ output

@@ -36,6 +36,7 @@ from slabtrack.modal.stream import take_rows
 from slabtrack.stress.lowrank import MIN_ENTRIES, group_operators
 from slabtrack.stress.recovery import N_COMP, ShellRecovery
 from slabtrack.stress.refinement import Candidates, exact_pass, refine_group, refine_headline
+from slabtrack.stress.static_cases import static_factorisation
 
 EXTRAS_NAME = "stress_resultants"
 #: Points per block when all rows of the (possibly memory-mapped) per-mode resultants are read.
@@ -117,8 +118,7 @@ def static_correction_operator(
     """Residual resultants of unit loads at ``rail_dofs``: (n_pts, 6, n_rd), S_static − S_kept,static."""
     S = basis.extras[EXTRAS_NAME]
     n_pts = S.shape[0]
-    lu = sla.splu(sp.csc_matrix(model.K), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
+    lu = static_factorisation(model)  # shared with the static load cases (stress.static_cases)
     out = np.empty((n_pts, N_COMP, rail_dofs.size))
     n = model.n_dofs
     for s in range(0, rail_dofs.size, block):

@@ -1,0 +1,208 @@
+"""Static load cases on the actual support, superposed on the dynamic stress resultants (docs/fe_model.md,
+Dead weight and Non-uniform support).
+
+Dead weight of the track (rails, panels, roadbed): the consistent body force f = g M u_z, with u_z the
+unit rigid vertical translation (w = 1 on every translational w DOF, rotations 0) and M the assembled
+consistent mass, so f_i = g ∫ ρ N_i dV — for the beams and rails including the consistent nodal moments
+of a uniform load.  z is downward, so f > 0.  The static state K q = f is solved once per model with
+one sparse factorisation of K, which the static correction of the truncated modes
+(:func:`slabtrack.stress.superposition.static_correction_operator`) shares.  On a uniform bed the dead
+weight only settles the track (moments ≪ the dynamic ones); over a void or a soft zone it bends the slab.
+
+A linear Winkler bed cannot follow a gap: a void is modelled as no support at all.  With a
+``gap_depth`` the dead-weight deflection of the roadbed in the void is compared with it: if it is
+larger the roadbed would touch the ground, a contact the linear model does not have, and its answer
+(no support) is then conservative.  Clamped ends: the rigid translation is zero at the fixed DOFs, so
+the weight of the half element next to a clamp goes straight into the support (far from the shell zone).
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
+
+from slabtrack.fe.model import Track2DParts, Track3DParts, TrackModel
+
+
+def vertical_translation(model: TrackModel) -> np.ndarray:
+    """Reduced vector of a unit rigid vertical translation (w = 1, rotations 0) of the whole track.
+
+    3D: the w of the rails, beams and shells (the rigid-section MPC gives w = 1 at its slaves too);
+    2D: the w of every beam node (duplicated joint nodes included)."""
+    u = np.zeros(model.n_dofs)
+    parts = model.parts
+    if isinstance(parts, Track3DParts):
+        q = np.zeros(parts.dofs.n_full_dofs)
+        q[np.asarray(parts.rails.node_dofs)[..., 0]] = 1.0
+        q[np.asarray(parts.beams.node_dofs)[:, 2]] = 1.0
+        if parts.shell is not None:
+            q[np.asarray(parts.shell.node_dofs)[:, 2]] = 1.0
+        return q[np.asarray(parts.dofs.retained)]
+    if isinstance(parts, Track2DParts):
+        for beam in parts.beams.values():
+            d = np.asarray(beam.all_w_dofs)
+            u[d[d >= 0]] = 1.0
+        return u
+    raise ValueError("the dead weight needs a track model built by fe.track3d or fe.track2d")
+
+
+def dead_weight_load(model: TrackModel, gravity: float) -> np.ndarray:
+    """Consistent dead-weight load f = g M u_z (N, reduced DOFs; z downward).
+
+    Parameters
+    ----------
+    model : TrackModel
+        Assembled track (3D or 2D).
+    gravity : float
+        g, m/s².
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_dofs,) nodal forces (N) and moments (N·m)."""
+    return float(gravity) * (model.M @ vertical_translation(model))
+
+
+# one factorisation of K per model, shared by the load cases and the static correction
+_FACTOR: list = []
+
+
+def static_factorisation(model: TrackModel) -> Any:
+    """A sparse LU of ``model.K`` (SuperLU, symmetric mode), kept for the last model only (a weak
+    reference: it goes with the model)."""
+    if _FACTOR and _FACTOR[0]() is model.K:
+        return _FACTOR[1]
+    lu = sla.splu(sp.csc_matrix(model.K), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
+    _FACTOR[:] = [weakref.ref(model.K), lu]
+    return lu
+
+
+@dataclass(frozen=True)
+class VoidGap:
+    """Dead-weight deflection of the roadbed over one void (m) against its ``gap_depth`` (None: not
+    given); ``closes``: the deflection exceeds the gap (the linear, unsupported answer is conservative)."""
+
+    index: int
+    max_deflection_m: float
+    gap_depth_m: float | None
+    closes: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"void": self.index, "max_deflection_m": self.max_deflection_m, "gap_depth_m": self.gap_depth_m,
+                "closes_gap": self.closes}
+
+
+@dataclass(frozen=True)
+class StaticCase:
+    """One static load case: ``q`` (n_dofs,) the reduced displacements (m, rad), ``resultants``
+    (n_pts, 6) at the output points of a recovery (N/m, N·m/m; None without one), the total load (N)
+    and the void checks."""
+
+    name: str
+    q: np.ndarray
+    resultants: np.ndarray | None
+    total_load_N: float
+    voids: tuple[VoidGap, ...] = ()
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-able record (no arrays)."""
+        return {"name": self.name, "total_load_N": self.total_load_N, "voids": [v.to_dict() for v in self.voids],
+                "gap_closed": any(v.closes for v in self.voids)}
+
+
+def void_gaps(model: TrackModel, q: np.ndarray, void_config: tuple = ()) -> tuple[VoidGap, ...]:
+    """Largest roadbed deflection (m, downward) at the nodes over each void of a 3D model (shell zone:
+    roadbed nodes inside the rectangle; beam zones: w + y φx of the roadbed beam nodes at the void's
+    lateral edges), against the void's ``gap_depth`` (``void_config``: ``track.foundation.voids``)."""
+    parts = model.parts3d
+    if parts is None or parts.foundation is None or not parts.foundation.voids:
+        return ()
+    qf = model.T @ q if model.T is not None else q
+    out = []
+    for i, (x0, x1, y0, y1) in enumerate(parts.foundation.voids):
+        w = [np.zeros(0)]
+        sh = parts.shell
+        if sh is not None:
+            nodes = np.asarray(sh.nodes)
+            road = np.unique(np.asarray(sh.elements)[sh.n_panel_elements:])
+            xy = nodes[road]
+            sel = road[(xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0) & (xy[:, 1] <= y1)]
+            w.append(qf[np.asarray(sh.node_dofs)[sel, 2]])
+        bn = np.asarray(parts.beams.nodes)
+        bsel = np.flatnonzero((bn[:, 2] > 0) & (bn[:, 0] >= x0) & (bn[:, 0] <= x1))
+        if bsel.size:
+            d = np.asarray(parts.beams.node_dofs)[bsel]
+            for y in (y0, y1):
+                w.append(qf[d[:, 2]] + y * qf[d[:, 3]])
+        wmax = float(np.max(np.concatenate(w))) if sum(a.size for a in w) else 0.0
+        gap = void_config[i].gap_depth if i < len(void_config) else None
+        out.append(VoidGap(i, wmax, gap, bool(gap is not None and wmax >= gap)))
+    return tuple(out)
+
+
+def dead_weight_case(model: TrackModel, gravity: float, recovery=None, void_config: tuple = ()) -> StaticCase:
+    """The dead-weight state of ``model`` on its support (module doc).
+
+    Parameters
+    ----------
+    model : TrackModel
+        Assembled track.
+    gravity : float
+        g, m/s² (``vehicle.gravity``).
+    recovery : slabtrack.stress.recovery.ShellRecovery, optional
+        Output points at which the resultants are recovered.
+    void_config : tuple, optional
+        ``track.foundation.voids`` (their ``gap_depth``).
+
+    Returns
+    -------
+    StaticCase
+        Displacements, resultants (N/m, N·m/m), total load (N) and the gap checks."""
+    f = dead_weight_load(model, gravity)
+    q = static_factorisation(model).solve(f)
+    R = None if recovery is None else recovery.resultants(q)
+    total = float(vertical_translation(model) @ f)
+    return StaticCase("dead_weight", q, R, total, void_gaps(model, q, void_config))
+
+
+def dead_weight_enabled(config) -> bool:
+    """``stress.dead_weight``: "auto" → on when the support is non-uniform; True/False force it."""
+    setting = config.stress.dead_weight
+    if setting == "auto":
+        return not config.track.foundation.uniform
+    return bool(setting)
+
+
+_CASES: list = []
+
+
+def dead_weight_for(config, model: TrackModel, recovery) -> StaticCase | None:
+    """The dead-weight case of ``model`` if ``stress.dead_weight`` asks for it (None otherwise), solved
+    once per model (memoised for the last model and recovery)."""
+    if not dead_weight_enabled(config):
+        return None
+    g = float(config.vehicle.gravity)
+    if _CASES and _CASES[0]() is model.K and _CASES[1] is recovery and _CASES[2] == g:
+        return _CASES[3]
+    case = dead_weight_case(model, g, recovery, tuple(config.track.foundation.voids))
+    _CASES[:] = [weakref.ref(model.K), recovery, g, case]
+    return case
+
+
+def constant_columns(correction: tuple[np.ndarray, np.ndarray] | None, resultants: np.ndarray,
+                     n_t: int) -> tuple[np.ndarray, np.ndarray]:
+    """Append a static case to the extra columns of the superposition (``correction`` of
+    :func:`slabtrack.stress.superposition.superpose_maxima`): its resultants (n_pts, 6) as one more
+    operator column, with coordinate 1 at every one of the ``n_t`` steps."""
+    R = np.asarray(resultants, dtype=float)[:, :, None]
+    ones = np.ones((1, n_t))
+    if correction is None:
+        return R, ones
+    R0, f0 = correction
+    return np.concatenate([R0, R], axis=2), np.concatenate([f0, ones], axis=0)
