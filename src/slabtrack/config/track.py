@@ -92,11 +92,40 @@ class FoundationFieldConfig(StrictModel):
     seed: int = Field(default=0, ge=0, le=2**31 - 1, description="realisation")
 
 
+#: Largest settlement amplitude accepted, m: beyond 50 mm a slab track is out of service and the small-
+#: displacement, always-in-contact Winkler model says nothing useful (docs/fe_model.md, Settlement).
+SETTLEMENT_LIMIT = 0.05
+
+
+class FoundationSettlementConfig(StrictModel):
+    """Differential settlement u_s(x[, y]) of the ground under the bed (m, downward positive): a sine
+    u₀ sin(2π(x − x0)/λ), a ramp 0 → u₀ over [x0, x0 + ramp_length] (u₀ beyond), or a CSV profile."""
+
+    shape: Literal["sine", "ramp", "file"] = Field(default="sine", description="settlement profile")
+    amplitude: float = Field(
+        default=0.005, ge=-SETTLEMENT_LIMIT, le=SETTLEMENT_LIMIT, description="u₀, m (downward positive; |u₀| ≤ 0.05 m)"
+    )
+    wavelength: float = Field(default=20.0, gt=0, le=1e4, description="λ of the sine, m")
+    x0: float = Field(default=0.0, ge=-1e4, le=1e4, description="m: the sine's zero or the ramp's start")
+    ramp_length: float = Field(default=10.0, gt=0, le=1e4, description="m")
+    file: str | None = Field(
+        default=None, description="shape = 'file': CSV x_m,settlement_m or x_m,y_m,settlement_m (grid), m"
+    )
+    bending: bool = Field(default=True, description="superpose the static state of the settled slab on the stresses")
+    rail_profile: bool = Field(default=True, description="add the settled rail to the irregularity the vehicle sees")
+
+    @model_validator(mode="after")
+    def _file(self):
+        if (self.shape == "file") != (self.file is not None):
+            raise ValueError("a settlement file goes with shape = 'file' (and only with it)")
+        return self
+
+
 class FoundationConfig(StrictModel):
     """Winkler foundation under the roadbed (vertical); uniform unless zones, a map, a random field or
     voids are given (docs/fe_model.md, Non-uniform support)."""
 
-    NEUTRAL: ClassVar[dict[str, Any]] = {"zones": (), "map": None, "field": None, "voids": ()}
+    NEUTRAL: ClassVar[dict[str, Any]] = {"zones": (), "map": None, "field": None, "voids": (), "settlement": None}
 
     stiffness: float = Field(default=100e6, gt=0, description="bed modulus, N/m³")
     damping: float = Field(default=82e3, ge=0, description="N·s/m³")
@@ -108,11 +137,17 @@ class FoundationConfig(StrictModel):
     )
     field: FoundationFieldConfig | None = Field(default=None, description="lognormal random field of k_f")
     voids: tuple[FoundationVoidConfig, ...] = Field(default=(), description="unsupported rectangles (washouts)")
+    settlement: FoundationSettlementConfig | None = Field(default=None, description="differential settlement")
+
+    @property
+    def uniform_bed(self) -> bool:
+        """True when the bed modulus is the uniform (stiffness, damping) everywhere (today's matrices)."""
+        return not (self.zones or self.map is not None or self.field is not None or self.voids)
 
     @property
     def uniform(self) -> bool:
-        """True when the bed is the uniform (stiffness, damping) everywhere (today's model)."""
-        return not (self.zones or self.map is not None or self.field is not None or self.voids)
+        """True for today's support: a uniform bed on level ground (no settlement)."""
+        return self.uniform_bed and self.settlement is None
 
 
 class LayoutConfig(StrictModel):

@@ -26,6 +26,7 @@ import numpy as np
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import irregularity_from_config
 from slabtrack.dynamics.receivers import receiver_dofs, receiver_histories
+from slabtrack.dynamics.settlement import settled_irregularity
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
@@ -196,6 +197,7 @@ def run_passage(
     rail_x = track.rails[0].x
     irr = irregularity_from_config(config.irregularity, seed=int(seed), track_class=track_class, speed=speed,
                                    n_rails=len(track.rails), x_range=(float(rail_x[0]), float(rail_x[-1])))
+    irr = settled_irregularity(irr, track, config)  # + the settled rail (track.foundation.settlement)
     rs = rail_section(track, config)
     EI, kGA = rs.EI, rs.kappa_GA
     inputs = {

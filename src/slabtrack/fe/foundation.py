@@ -183,7 +183,7 @@ def _check_rect(name: str, r, length: float, width: float) -> None:
 def foundation_support(foundation, length: float, width: float) -> FoundationSupport | None:
     """The checked non-uniform bed of ``track.foundation`` under a roadbed of ``length`` × ``width`` m,
     or None for the uniform bed (the builders then keep their uniform assembly unchanged)."""
-    if foundation.uniform:
+    if foundation.uniform_bed:
         return None
     k0, c0 = float(foundation.stiffness), float(foundation.damping)
     zones = []

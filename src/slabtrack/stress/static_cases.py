@@ -19,13 +19,12 @@ the weight of the half element next to a clamp goes straight into the support (f
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as sla
 
+from slabtrack.fe.foundation_loads import foundation_pressure, settlement_load, static_factorisation
 from slabtrack.fe.model import Track2DParts, Track3DParts, TrackModel
 
 
@@ -68,21 +67,6 @@ def dead_weight_load(model: TrackModel, gravity: float) -> np.ndarray:
     return float(gravity) * (model.M @ vertical_translation(model))
 
 
-# one factorisation of K per model, shared by the load cases and the static correction
-_FACTOR: list = []
-
-
-def static_factorisation(model: TrackModel) -> Any:
-    """A sparse LU of ``model.K`` (SuperLU, symmetric mode), kept for the last model only (a weak
-    reference: it goes with the model)."""
-    if _FACTOR and _FACTOR[0]() is model.K:
-        return _FACTOR[1]
-    lu = sla.splu(sp.csc_matrix(model.K), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
-    _FACTOR[:] = [weakref.ref(model.K), lu]
-    return lu
-
-
 @dataclass(frozen=True)
 class VoidGap:
     """Dead-weight deflection of the roadbed over one void (m) against its ``gap_depth`` (None: not
@@ -109,11 +93,13 @@ class StaticCase:
     resultants: np.ndarray | None
     total_load_N: float
     voids: tuple[VoidGap, ...] = ()
+    #: the bed pressure of the state (``fe.foundation_loads.foundation_pressure``), 3D models
+    pressure: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
         """JSON-able record (no arrays)."""
         return {"name": self.name, "total_load_N": self.total_load_N, "voids": [v.to_dict() for v in self.voids],
-                "gap_closed": any(v.closes for v in self.voids)}
+                "gap_closed": any(v.closes for v in self.voids), "foundation_pressure": self.pressure}
 
 
 def void_gaps(model: TrackModel, q: np.ndarray, void_config: tuple = ()) -> tuple[VoidGap, ...]:
@@ -146,7 +132,8 @@ def void_gaps(model: TrackModel, q: np.ndarray, void_config: tuple = ()) -> tupl
     return tuple(out)
 
 
-def dead_weight_case(model: TrackModel, gravity: float, recovery=None, void_config: tuple = ()) -> StaticCase:
+def dead_weight_case(model: TrackModel, gravity: float, recovery=None, void_config: tuple = (),
+                     settlement=None) -> StaticCase:
     """The dead-weight state of ``model`` on its support (module doc).
 
     Parameters
@@ -159,16 +146,27 @@ def dead_weight_case(model: TrackModel, gravity: float, recovery=None, void_conf
         Output points at which the resultants are recovered.
     void_config : tuple, optional
         ``track.foundation.voids`` (their ``gap_depth``).
+    settlement : SlabtrackConfig, optional
+        With ``track.foundation.settlement`` whose ``bending`` is on: the settled ground added to the
+        case (dead weight + settlement, one state), and the bed pressure of that state reported.
 
     Returns
     -------
     StaticCase
         Displacements, resultants (N/m, N·m/m), total load (N) and the gap checks."""
     f = dead_weight_load(model, gravity)
+    total = float(vertical_translation(model) @ f)
+    name = "dead_weight"
+    s = None if settlement is None else settlement.track.foundation.settlement
+    if s is not None and s.bending:
+        f = f + settlement_load(model, settlement)
+        name = "dead_weight+settlement"
     q = static_factorisation(model).solve(f)
     R = None if recovery is None else recovery.resultants(q)
-    total = float(vertical_translation(model) @ f)
-    return StaticCase("dead_weight", q, R, total, void_gaps(model, q, void_config))
+    pressure = {}
+    if settlement is not None and model.parts3d is not None:
+        pressure = foundation_pressure(model, settlement, q, settled=s is not None and s.bending)
+    return StaticCase(name, q, R, total, void_gaps(model, q, void_config), pressure)
 
 
 def dead_weight_enabled(config) -> bool:
@@ -183,15 +181,22 @@ _CASES: list = []
 
 
 def dead_weight_for(config, model: TrackModel, recovery) -> StaticCase | None:
-    """The dead-weight case of ``model`` if ``stress.dead_weight`` asks for it (None otherwise), solved
-    once per model (memoised for the last model and recovery)."""
-    if not dead_weight_enabled(config):
+    """The static case superposed on the stresses of ``model``: the dead weight if ``stress.dead_weight``
+    asks for it, plus the settled ground if ``track.foundation.settlement.bending``; None if neither.
+    Solved once per model (memoised for the last model, recovery and support)."""
+    st = config.track.foundation.settlement
+    bending = st is not None and st.bending
+    on = dead_weight_enabled(config)
+    if not (on or bending):
         return None
-    g = float(config.vehicle.gravity)
-    if _CASES and _CASES[0]() is model.K and _CASES[1] is recovery and _CASES[2] == g:
+    g = float(config.vehicle.gravity) if on else 0.0
+    key = (g, config.track.foundation.model_dump_json())
+    if _CASES and _CASES[0]() is model.K and _CASES[1] is recovery and _CASES[2] == key:
         return _CASES[3]
-    case = dead_weight_case(model, g, recovery, tuple(config.track.foundation.voids))
-    _CASES[:] = [weakref.ref(model.K), recovery, g, case]
+    case = dead_weight_case(model, g, recovery, tuple(config.track.foundation.voids), settlement=config)
+    if not on:
+        case = StaticCase("settlement", case.q, case.resultants, 0.0, case.voids, case.pressure)
+    _CASES[:] = [weakref.ref(model.K), recovery, key, case]
     return case
 
 

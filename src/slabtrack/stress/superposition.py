@@ -30,13 +30,13 @@ import scipy.sparse.linalg as sla
 
 from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import NumericalCheckError
+from slabtrack.fe.foundation_loads import static_factorisation
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.stream import take_rows
 from slabtrack.stress.lowrank import MIN_ENTRIES, group_operators
 from slabtrack.stress.recovery import N_COMP, ShellRecovery
 from slabtrack.stress.refinement import Candidates, exact_pass, refine_group, refine_headline
-from slabtrack.stress.static_cases import static_factorisation
 
 EXTRAS_NAME = "stress_resultants"
 #: Points per block when all rows of the (possibly memory-mapped) per-mode resultants are read.
