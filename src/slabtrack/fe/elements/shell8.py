@@ -136,6 +136,32 @@ def _elastic(t: np.ndarray, E: np.ndarray, nu: np.ndarray, shear_factor: float):
     return Dm, Db, Ds
 
 
+def orthotropic_bending(D11: ArrayLike, D22: ArrayLike, nu: ArrayLike) -> np.ndarray:
+    """Orthotropic plate bending matrix (n, 3, 3) relating (M_xx, M_yy, M_xy) to the curvatures of
+    ``_bending_B`` (κ_xy the engineering twist), from the two principal rigidities (N·m) by Huber's
+    rule for the coupling and twisting terms (Huber 1923; Timoshenko & Woinowsky-Krieger, *Theory of
+    Plates and Shells*, §86, for reinforced-concrete slabs): D12 = ν√(D11 D22),
+    D66 = (1 − ν)/2 · √(D11 D22).  D11 = D22 = D gives the isotropic plate, D·[[1, ν, 0], [ν, 1, 0],
+    [0, 0, (1 − ν)/2]], exactly; a panel cracked in one direction keeps the geometric mean for twist."""
+    D11, D22, nu = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (D11, D22, nu)))
+    g = np.sqrt(D11 * D22)
+    Db = np.zeros(D11.shape + (3, 3))
+    Db[..., 0, 0] = D11
+    Db[..., 1, 1] = D22
+    Db[..., 0, 1] = Db[..., 1, 0] = nu * g
+    Db[..., 2, 2] = 0.5 * (1 - nu) * g
+    return Db
+
+
+def _bending_override(Db: np.ndarray, bending: ArrayLike | None) -> np.ndarray:
+    if bending is None:
+        return Db
+    B = np.asarray(bending, dtype=float)
+    if B.shape[-2:] != (3, 3):
+        raise ValueError(f"bending matrices must be (n_el, 3, 3), got {B.shape}")
+    return np.broadcast_to(B, Db.shape).copy()
+
+
 def stacked_elements(xy: ArrayLike, *props: ArrayLike) -> tuple[np.ndarray, ...]:
     """Node coordinates as (n_el, 8, 2) (one element may be given as (8, 2)) and each per-element
     property broadcast to (n_el,) — the input check shared by the shell and interface elements."""
@@ -177,14 +203,18 @@ class Shell8Matrices:
 
 
 def shell8_matrices(
-    xy: ArrayLike, t: ArrayLike, E: ArrayLike, nu: ArrayLike, rho: ArrayLike, *, shear_factor: float = 5.0 / 6.0
+    xy: ArrayLike, t: ArrayLike, E: ArrayLike, nu: ArrayLike, rho: ArrayLike, *, shear_factor: float = 5.0 / 6.0,
+    bending: ArrayLike | None = None,
 ) -> Shell8Matrices:
     """Stiffness (2 × 2 reduced integration) and consistent mass (3 × 3) of all elements at once.
 
     ``xy`` (n_el, 8, 2) node coordinates in the node order of the module docstring; ``t``, ``E``,
-    ``nu``, ``rho`` scalars or (n_el,).  docs/fe_model.md, Shells, interfaces and joints."""
+    ``nu``, ``rho`` scalars or (n_el,).  ``bending`` (n_el, 3, 3) or (3, 3), N·m: a plate bending
+    matrix replacing the isotropic E t³/(12(1 − ν²))·[…] (an orthotropic plate, :func:`orthotropic_bending`);
+    membrane and transverse shear stay isotropic.  docs/fe_model.md, Shells, interfaces and joints."""
     xy, t, E, nu, rho = stacked_elements(xy, t, E, nu, rho)
     Dm, Db, Ds = _elastic(t, E, nu, shear_factor)
+    Db = _bending_override(Db, bending)
     N2, dNdx2, det2 = _geometry(xy, GAUSS2_XI)
     wdet = det2 * GAUSS2_W[None]
     Bm = _membrane_B(dNdx2)
@@ -231,16 +261,18 @@ EXTRAPOLATION = _extrapolation_matrix()
 
 def resultant_operator(
     xy: ArrayLike, t: ArrayLike, E: ArrayLike, nu: ArrayLike, *, at: str = "nodes",
-    shear_factor: float = 5.0 / 6.0,
+    shear_factor: float = 5.0 / 6.0, bending: ArrayLike | None = None,
 ) -> np.ndarray:
     """Linear map from element displacement vectors to stress resultants, (n_el, n_pts, 8, 40).
 
     Rows are ``RESULTANTS`` = (Nxx, Nyy, Nxy, Mxx, Myy, Mxy, Qx, Qy) per unit width; columns the
     element DOFs in node-major (u, v, w, θx, θy) order.  ``at="gauss"``: the 4 reduced-integration
     points (the superconvergent sampling points of S8R, ordered like the corners); ``at="nodes"``:
-    bilinear extrapolation of the Gauss values to the 8 nodes (mid-side = mean of its corners)."""
+    bilinear extrapolation of the Gauss values to the 8 nodes (mid-side = mean of its corners).
+    ``bending``: the plate bending matrix of :func:`shell8_matrices` (None: isotropic)."""
     xy, t, E, nu = stacked_elements(xy, t, E, nu)
     Dm, Db, Ds = _elastic(t, E, nu, shear_factor)
+    Db = _bending_override(Db, bending)
     N2, dNdx2, _ = _geometry(xy, GAUSS2_XI)
     n = xy.shape[0]
     S = np.zeros((n, 4, 8, 40))
