@@ -212,17 +212,20 @@ def foundation_pressure(model: TrackModel, config, q: np.ndarray, settled: bool 
     model over the supported points (k_f > 0), its location, and whether the bed would be in tension
     (p < 0: the linear model no longer holds there).  ``settled`` False: u_s = 0."""
     q_full = np.asarray(model.T @ q).ravel()
-    best, scale = (np.inf, 0.0, 0.0), 0.0
-    for x, y, _wt, k, u, w, _ in _gauss_fields(model, config, q_full):
+    best, shell_min, scale = (np.inf, 0.0, 0.0), np.inf, 0.0
+    for x, y, _wt, k, u, w, (_, _, kind) in _gauss_fields(model, config, q_full):
         p = k * (w - (u if settled else 0.0))
         scale = max(scale, float(np.max(np.abs(p))), float(np.max(k * np.abs(w))))
         p = np.where(k > 0, p, np.inf)
         i = np.unravel_index(np.argmin(p), p.shape)
         if p[i] < best[0]:
             best = (float(p[i]), float(x[i]), float(y[i]))
-    # tension beyond round-off of the pressures (a rigidly settled track has p = 0 to ~1e-12 relative)
+        if kind == "shell":
+            shell_min = float(p[i])
+    # tension beyond round-off of the pressures (a rigidly settled track has p = 0 to ~1e-12 relative);
+    # the shell zone's minimum apart: a clamped end holds the track against a settlement there
     return {"min_pressure_Pa": best[0], "location_xy_m": [best[1], best[2]],
-            "tension": bool(best[0] < -1e-9 * scale)}
+            "tension": bool(best[0] < -1e-9 * scale), "min_pressure_shell_zone_Pa": shell_min}
 
 
 def rail_deflection(model: TrackModel, q: np.ndarray, rail: int, x: np.ndarray) -> np.ndarray:
