@@ -26,6 +26,7 @@ import numpy as np
 
 from slabtrack.fe.foundation_loads import foundation_pressure, settlement_load, static_factorisation
 from slabtrack.fe.model import Track2DParts, Track3DParts, TrackModel
+from slabtrack.fe.thermal import curling_load, curling_moment_offset
 
 
 def vertical_translation(model: TrackModel) -> np.ndarray:
@@ -167,6 +168,34 @@ def dead_weight_case(model: TrackModel, gravity: float, recovery=None, void_conf
     if settlement is not None and model.parts3d is not None:
         pressure = foundation_pressure(model, settlement, q, settled=s is not None and s.bending)
     return StaticCase(name, q, R, total, void_gaps(model, q, void_config), pressure)
+
+
+def curling_case(model: TrackModel, delta_T: float, alpha: float, recovery=None) -> StaticCase:
+    """Curling of the panels (``fe.thermal``): a linear temperature drop ``delta_T`` = T_top − T_bottom
+    (K) with expansion ``alpha`` (1/K) on the actual support, solved with the shared factorisation.
+    The resultants are M = D_b (κ − κ₀) on the panel points (the stress-free curvature removed).
+
+    Parameters
+    ----------
+    model : TrackModel
+        A ``fe.track3d`` model.
+    delta_T : float
+        K.
+    alpha : float
+        1/K.
+    recovery : slabtrack.stress.recovery.ShellRecovery, optional
+        Output points.
+
+    Returns
+    -------
+    StaticCase
+        Displacements and resultants (N/m, N·m/m); no total load."""
+    q = static_factorisation(model).solve(curling_load(model, delta_T, alpha))
+    R = None
+    if recovery is not None:
+        R = recovery.resultants(q)
+        R[recovery.point_panel >= 0, 3:6] -= curling_moment_offset(model, delta_T, alpha)
+    return StaticCase("curling", q, R, 0.0)
 
 
 def dead_weight_enabled(config) -> bool:

@@ -237,6 +237,32 @@ def gauss3_points(xy: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.einsum("pi,eia->epa", N3, xy), N3, det3 * GAUSS3_W[None]
 
 
+def initial_curvature_load(
+    xy: ArrayLike, t: ArrayLike, E: ArrayLike, nu: ArrayLike, kappa0: ArrayLike, *, bending: ArrayLike | None = None,
+) -> np.ndarray:
+    """Nodal loads (n_el, 24) on ``PLATE_DOFS`` of an imposed (stress-free) curvature κ₀ = (κ_xx, κ_yy,
+    κ_xy) in the convention of the curvatures (κ_xx = θy,x; M = D (κ − κ₀), sagging positive): the
+    initial-strain load ∫ B_bᵀ D_b κ₀ dA with the 2 × 2 rule of the stiffness, so that a free plate
+    takes κ = κ₀ exactly with zero moments.  A linear temperature drop ΔT = T_top − T_bottom over the
+    depth gives κ₀ = −α ΔT/t in x and y (z downward)."""
+    xy, t, E, nu = stacked_elements(xy, t, E, nu)
+    _, Db, _ = _elastic(t, E, nu, 5.0 / 6.0)
+    Db = _bending_override(Db, bending)
+    k0 = np.broadcast_to(np.asarray(kappa0, dtype=float), (xy.shape[0], 3))
+    _, dNdx2, det2 = _geometry(xy, GAUSS2_XI)
+    Bb = _bending_B(dNdx2)
+    return np.einsum("ep,epki,ekl,el->ei", det2 * GAUSS2_W[None], Bb, Db, k0, optimize=True)
+
+
+def initial_curvature_moments(t: ArrayLike, E: ArrayLike, nu: ArrayLike, kappa0: ArrayLike,
+                              *, bending: ArrayLike | None = None) -> np.ndarray:
+    """D_b κ₀ (n, 3), N·m/m: what the resultant operator's D_b κ must be reduced by, M = D_b (κ − κ₀)."""
+    t, E, nu = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (t, E, nu)))
+    _, Db, _ = _elastic(t, E, nu, 5.0 / 6.0)
+    Db = _bending_override(Db, bending)
+    return np.einsum("ekl,el->ek", Db, np.broadcast_to(np.asarray(kappa0, dtype=float), (t.size, 3)))
+
+
 def shell8_load_gram(xy: ArrayLike) -> np.ndarray:
     """∫ N dA per node (n_el, 8): the consistent nodal weights of a uniform pressure (corner weights
     are negative for the serendipity element — which is why springs must never be lumped with them)."""
