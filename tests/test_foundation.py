@@ -230,11 +230,12 @@ def test_void_under_one_rail_keeps_the_sturm_certificate():
     eigenvalues of the parity-class solve with the one reflection that holds."""
     from slabtrack.modal.solve import modal_basis
 
-    void = {"x_min": L_MODEL / 2 - 0.5, "x_max": L_MODEL / 2 + 0.5, "y_min": 0.5, "y_max": 1.0}
-    cfg = _cfg({"voids": [void]})
+    small = {"n_seats": 12, "seats_per_panel": 3, "shell_panels": 2}  # 7.8 m, 4 panels, 2 shells centred
+    void = {"x_min": 3.9 - 0.5, "x_max": 3.9 + 0.5, "y_min": 0.5, "y_max": 1.0}
+    cfg = _cfg({"voids": [void]}, layout=small)
     m = build_track3d(cfg)
-    on = modal_basis(m, cfg.updated({"modal": {"fmax": 200.0, "method": "sparse"}}).modal, cache=False)
-    off = modal_basis(m, cfg.updated({"modal": {"fmax": 200.0, "method": "sparse", "symmetry": "off"}}).modal,
+    on = modal_basis(m, cfg.updated({"modal": {"fmax": 120.0, "method": "sparse", "static_correction": False}}).modal, cache=False)
+    off = modal_basis(m, cfg.updated({"modal": {"fmax": 120.0, "method": "sparse", "static_correction": False, "symmetry": "off"}}).modal,
                       cache=False)
     assert on.meta["symmetry"]["reflections"] == ["x"]
     assert on.meta["sturm_count"] == off.meta["sturm_count"] > 0

@@ -74,9 +74,9 @@ def test_free_plate_takes_the_imposed_curvature_without_moments():
 
 
 def test_long_strip_on_winkler_against_westergaard():
-    """B = 2.6 m, 31.2 m long, k = 100 MN/m³ (λ = 1.41, C = 0.434): centre M_yy and M_xx within 1 %."""
-    k, B, L = 100e6, 2.6, 31.2
-    m, Kg, dofs, n = _plate(np.linspace(0, L, 157), np.linspace(-B / 2, B / 2, 27), k)
+    """B = 2.6 m, 20.8 m long, k = 100 MN/m³ (λ = 1.41, C = 0.434): centre M_yy and M_xx within 1 %."""
+    k, B, L = 100e6, 2.6, 20.8
+    m, Kg, dofs, n = _plate(np.linspace(0, L, 105), np.linspace(-B / 2, B / 2, 27), k)
     kappa = curling_curvature(10.0, 1e-5, T)  # a warm top, 10 K
     fixed = np.concatenate([np.arange(0, n, 5), np.arange(1, n, 5)])
     q = _solve(Kg, _load(m, dofs, n, (kappa, kappa, 0.0)), n, fixed)

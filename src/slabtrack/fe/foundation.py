@@ -199,10 +199,15 @@ def foundation_support(foundation, length: float, width: float) -> FoundationSup
     return FoundationSupport(k0, c0, tuple(zones), tuple(voids), fmap, foundation.field)
 
 
-def section_points(width: float, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lateral points and weights across a section of ``width`` (2-point Gauss on segments ≤ h/2),
+#: Lateral segment of the beam zones' section rule, m (2-point Gauss on each): fine against the roadbed
+#: width and the correlation lengths, and the beam zones are an approximation of the slab anyway.
+SECTION_SEGMENT = 0.2
+
+
+def section_points(width: float, segment: float = SECTION_SEGMENT) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral points and weights across a section of ``width`` (2-point Gauss on segments ≤ ``segment``),
     exact for ∫ (1, y, y²) dy; the rule the beam zones integrate the bed with."""
-    n = max(2, int(np.ceil(width / (0.5 * h))))
+    n = max(2, int(np.ceil(width / segment - 1e-9)))
     edges = np.linspace(-0.5 * width, 0.5 * width, n + 1)
     mid, half = 0.5 * (edges[1:] + edges[:-1]), 0.5 * np.diff(edges)
     a = 1.0 / np.sqrt(3.0)
@@ -211,10 +216,10 @@ def section_points(width: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     return y, w
 
 
-def section_moments(support: FoundationSupport, x: np.ndarray, width: float, h: float):
+def section_moments(support: FoundationSupport, x: np.ndarray, width: float):
     """∫ k_f (1, y, y²) dy and ∫ c_f (1, y, y²) dy over the section at each ``x`` (any shape):
     two tuples of three arrays shaped like ``x`` (N/m², N/m, N and the damping alike)."""
-    y, w = section_points(width, h)
+    y, w = section_points(width)
     X = np.asarray(x, dtype=float)[..., None]
     k, c = support.at(np.broadcast_to(X, X.shape[:-1] + y.shape), np.broadcast_to(y, X.shape[:-1] + y.shape))
     mk = tuple(np.sum(k * w * y**p, axis=-1) for p in range(3))

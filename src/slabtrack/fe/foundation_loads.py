@@ -147,7 +147,7 @@ def _gauss_fields(model: TrackModel, config, q_full: np.ndarray | None = None):
         yield pts[..., 0], pts[..., 1], wdet, k, u_s(pts[..., 0], pts[..., 1]), w, (dofs, N3, "shell")
     dofs, x0, L, sec = _road_beam(model, config)
     if L.size:
-        y, wy = section_points(width, config.track.mesh.element_size)
+        y, wy = section_points(width)
         X = (x0[:, None] + L[:, None] * GAUSS6_XI[None, :])[..., None] + 0 * y  # (e, 6, ny)
         Y = np.broadcast_to(y, X.shape)
         k, _ = sup.at(X, Y)
@@ -196,7 +196,7 @@ def _settlement_load_2d(model: TrackModel, config) -> np.ndarray:
     length = float(np.asarray(model.parts.x)[-1])
     sup = _bed(config, length, width)
     u_s = settlement_function(f.settlement, length, width)
-    y, wy = section_points(width, config.track.mesh.element_size)
+    y, wy = section_points(width)
 
     def ku(x):  # ∫ k u_s dy over the half section (the half-track model, section average)
         X = np.asarray(x)[..., None] + 0 * y

@@ -254,7 +254,7 @@ def build_track2d(config) -> TrackModel:
     if support is not None:
         # the half-track model takes the section average of the bed (docs/fe_model.md, Non-uniform support)
         def profile(xg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            mk, mc = section_moments(support, xg, width, track.mesh.element_size)
+            mk, mc = section_moments(support, xg, width)
             return 0.5 * mk[0], 0.5 * mc[0]
     inputs = {
         "builder": "track2d",

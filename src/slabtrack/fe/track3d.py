@@ -292,7 +292,7 @@ def _add_beams(asm: SystemAssembler, p: TrackProperties, beams: _BeamMesh, trk,
         asm.add(el_d[road_el], K=Kf, damping=cf / kf)
     elif road_el.size:
         xg = bx[be[road_el, 0]][:, None] + Le[road_el][:, None] * GAUSS6_XI[None, :]
-        mk, mc = section_moments(support, xg, p.w2, p.element_size)
+        mk, mc = section_moments(support, xg, p.w2)
         asm.K.add(frame.beam_foundation_matrices(Le[road_el], sec_r, mk), el_d[road_el])
         asm.C.add(frame.beam_foundation_matrices(Le[road_el], sec_r, mc), el_d[road_el])
     pan_el = np.flatnonzero(beams.is_panel)
