@@ -108,7 +108,7 @@ def test_bed_pressure_and_tension_flag():
     case = dead_weight_case(m, 9.81, settlement=cfg)
     assert case.name == "dead_weight+settlement"
     p = case.pressure
-    assert p["min_pressure_Pa"] > 0 and not p["tension"]
+    assert p["min_pressure_Pa"] > 0 and not p["tension"] and p["min_pressure_away_from_clamps_Pa"] > 0
     weight_pressure = 2400 * 9.81 * (cfg.design.t1 + cfg.design.t2)  # panel and roadbed over the panel
     assert p["min_pressure_Pa"] < weight_pressure
     deep = cfg.updated({"track": {"foundation": {"settlement": {"amplitude": 0.02, "wavelength": 4.0}}}})

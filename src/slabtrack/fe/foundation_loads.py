@@ -210,9 +210,15 @@ def _settlement_load_2d(model: TrackModel, config) -> np.ndarray:
 def foundation_pressure(model: TrackModel, config, q: np.ndarray, settled: bool = True) -> dict[str, Any]:
     """Minimum bed pressure p = k_f (w − u_s) (Pa, compression positive) of the state ``q`` of a 3D
     model over the supported points (k_f > 0), its location, and whether the bed would be in tension
-    (p < 0: the linear model no longer holds there).  ``settled`` False: u_s = 0."""
+    (p < 0: the linear model no longer holds there).  ``settled`` False: u_s = 0.
+
+    With clamped ends the clamp, not the bed, carries the track next to it (w → 0 there, so p → 0 and
+    may dip below): ``tension`` looks at the points at least one panel length from a clamped end;
+    ``min_pressure_Pa`` is over all points, ``min_pressure_shell_zone_Pa`` over the shell zone."""
     q_full = np.asarray(model.T @ q).ravel()
-    best, shell_min, scale = (np.inf, 0.0, 0.0), np.inf, 0.0
+    lay = model.parts3d.layout
+    margin = lay.panel_length if config.track.layout.end_condition == "clamped" else -1.0
+    best, shell_min, inner_min, scale = (np.inf, 0.0, 0.0), np.inf, np.inf, 0.0
     for x, y, _wt, k, u, w, (_, _, kind) in _gauss_fields(model, config, q_full):
         p = k * (w - (u if settled else 0.0))
         scale = max(scale, float(np.max(np.abs(p))), float(np.max(k * np.abs(w))))
@@ -222,10 +228,13 @@ def foundation_pressure(model: TrackModel, config, q: np.ndarray, settled: bool 
             best = (float(p[i]), float(x[i]), float(y[i]))
         if kind == "shell":
             shell_min = float(p[i])
-    # tension beyond round-off of the pressures (a rigidly settled track has p = 0 to ~1e-12 relative);
-    # the shell zone's minimum apart: a clamped end holds the track against a settlement there
+        inner = (x >= margin) & (x <= lay.length - margin)
+        if inner.any():
+            inner_min = min(inner_min, float(np.min(p[inner])))
+    # tension beyond round-off of the pressures (a rigidly settled track has p = 0 to ~1e-12 relative)
     return {"min_pressure_Pa": best[0], "location_xy_m": [best[1], best[2]],
-            "tension": bool(best[0] < -1e-9 * scale), "min_pressure_shell_zone_Pa": shell_min}
+            "tension": bool(inner_min < -1e-9 * scale), "min_pressure_shell_zone_Pa": shell_min,
+            "min_pressure_away_from_clamps_Pa": inner_min}
 
 
 def rail_deflection(model: TrackModel, q: np.ndarray, rail: int, x: np.ndarray) -> np.ndarray:
