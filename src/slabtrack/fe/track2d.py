@@ -56,6 +56,9 @@ class BeamLayer:
     m_r2: float
     joint_every: int = 0
     stiffness_damping: float = 0.0  # β of C = β K (concrete material damping), s
+    #: bending stiffness per element (n_el,), N·m², replacing ``EI`` in the element matrices (a partly
+    #: cracked zone); ``EI`` stays the nominal value the model records
+    EI_elements: np.ndarray | None = None
 
     @classmethod
     def rectangle(
@@ -146,9 +149,10 @@ def build_beam_track(
     asm = SystemAssembler(n_full, retained)
     Phis = []
     for beam, en in zip([rail, *layers], beam_elem_nodes, strict=True):
-        Ke, Me = rayleigh_timoshenko_matrices(L, beam.EI, beam.kappa_GA, beam.m, beam.m_r2)
+        EI = beam.EI if beam.EI_elements is None else np.asarray(beam.EI_elements, dtype=float)
+        Ke, Me = rayleigh_timoshenko_matrices(L, EI, beam.kappa_GA, beam.m, beam.m_r2)
         asm.add(elem_dofs(en), K=Ke, M=Me, damping=beam.stiffness_damping)
-        Phis.append(shear_parameter(L, beam.EI, beam.kappa_GA))
+        Phis.append(shear_parameter(L, EI, beam.kappa_GA))
     # Distributed interfaces between consecutive layers (consistent, each beam with its own N_w).
     for i, sup in enumerate(interfaces):
         a, b = i + 1, i + 2
