@@ -26,6 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.fe.foundation import FoundationSupport
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,7 @@ class Track3DParts:
     layout: ModelLayout
     dofs: DofMap
     sizes: dict[str, Any]
+    foundation: FoundationSupport | None = None  # the non-uniform bed (None: uniform k_f, c_f)
 
 
 # ----------------------------------------------------------------------------------------------------

@@ -31,6 +31,7 @@ import scipy.sparse.linalg as sla
 from slabtrack.caches import register
 from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import NumericalCheckError
+from slabtrack.fe.foundation_loads import static_factorisation
 from slabtrack.fe.model import TrackModel
 from slabtrack.modal.basis import ModalBasis
 from slabtrack.modal.stream import take_rows
@@ -119,8 +120,7 @@ def static_correction_operator(
     """Residual resultants of unit loads at ``rail_dofs``: (n_pts, 6, n_rd), S_static − S_kept,static."""
     S = basis.extras[EXTRAS_NAME]
     n_pts = S.shape[0]
-    lu = sla.splu(sp.csc_matrix(model.K), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
+    lu = static_factorisation(model)  # shared with the static load cases (stress.static_cases)
     out = np.empty((n_pts, N_COMP, rail_dofs.size))
     n = model.n_dofs
     for s in range(0, rail_dofs.size, block):
