@@ -2,7 +2,9 @@
 
 The contract (README, docs/user_guide.md "Errors"): bad input gives exactly one line
 ``error: <field>: <message>`` on stderr, exit code 2 (3 for a failed numerical self-check), no
-traceback, and nothing written (the file system is unchanged).  The CLI runs in-process through
+traceback, nothing written (the file system is unchanged), and the error raised before the first
+expensive stage of work (no :func:`slabtrack.errors.enter_stage` mark: no track model built, no
+study folder made).  The CLI runs in-process through
 ``slabtrack.cli.main`` (fast); a few cases run the console script in a subprocess for the traceback
 check of a real process.
 
@@ -24,6 +26,7 @@ from pydantic import BaseModel
 
 from slabtrack.cli import main
 from slabtrack.config import SlabtrackConfig
+from slabtrack.errors import STAGE_LOG_ENV, reset_stages, stages_entered
 
 # ----------------------------------------------------------------------------------- the harness
 
@@ -46,6 +49,7 @@ def sandbox(tmp_path, monkeypatch):
 
 def check_rejected(capsys, work: Path, argv: list[str], field: str | None = None, codes=(2,)) -> str:
     before = _tree(work.parent)
+    reset_stages()
     code = main(argv)
     out, err = capsys.readouterr()
     errors = [ln for ln in err.splitlines() if ln.startswith("error:")]
@@ -54,6 +58,8 @@ def check_rejected(capsys, work: Path, argv: list[str], field: str | None = None
     assert "Traceback" not in err and "Error:" not in err.replace("error:", ""), (argv, err)
     assert out == "", (argv, out)
     assert _tree(work.parent) == before, (argv, _tree(work.parent) - before)
+    if code == 2:  # an input error comes before any work (a numerical check, exit 3, comes after it)
+        assert stages_entered() == [], (argv, stages_entered(), errors[0])
     if field is not None:
         assert errors[0].startswith(f"error: {field}"), (argv, errors[0], field)
     return errors[0]
@@ -211,6 +217,21 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["thickness-study", "--out", "IN/sweep.toml"], "--out"),
     (["simulate", "--model", "2d", "--config", "IN/cache_is_file.toml"], "modal.cache_dir"),
     (["modes", "--regression", "--config", "IN/cache_is_file.toml"], "modal.cache_dir"),
+    # cross-field rules and plan checks, each found before any track model is built or folder made
+    (["check", "--config", "IN/class_sd_z.toml"], "irregularity.class_sd.Z"),
+    (["simulate", "--model", "2d", "--config", "IN/class_sd_z.toml"], "irregularity.class_sd.Z"),
+    (["simulate", "--model", "2d", "--config", "IN/class_sd_no_c.toml"], "irregularity.class_sd"),
+    (["simulate", "--model", "2d", "--config", "IN/class_sd_no_c.toml", "--track-class", "B"], "irregularity.class_sd"),
+    (["simulate", "--model", "2d", "--config", "IN/wavelengths.toml"], "irregularity.wavelength_min"),
+    (["stress", "--config", "IN/wavelengths.toml"], "irregularity.wavelength_min"),
+    (["simulate", "--model", "2d", "--config", "IN/cache_entry_dir.toml"], "modal.cache_dir"),
+    (["modes", "--regression", "--config", "IN/cache_entry_dir.toml"], "modal.cache_dir"),
+    (["study", "--config", "IN/bogus_option.toml", "--out", "OUT"], "study.sweeps.a.options.bogus"),
+    (["study", "--config", "IN/bad_panel_state.toml", "--out", "OUT"], "study.sweeps.a.options.panel_state"),
+    (["study", "--config", "IN/unknown_concrete.toml", "--out", "OUT"], "study.sweeps.a.design.panel_class"),
+    (["study", "--config", "IN/study_class_sd.toml", "--out", "OUT"], "study.sweeps.a.irregularity.class_sd"),
+    (["study", "--config", "IN/study_time_step.toml", "--out", "OUT"], "study.sweeps.a.simulation.time_step"),
+    (["study", "--config", "IN/class_sd_z.toml", "--out", "OUT"], "irregularity.class_sd.Z"),
 ]
 
 CLI_CASES = [(prefix + [flag, v], field) for prefix, flag, values, field in FLOAT_OPTIONS for v in values]
@@ -231,6 +252,22 @@ def _write_inputs(inputs: Path) -> None:
     (inputs / "badvalue.toml").write_text("[[study.sweeps]]\nname = 'b'\ntask = 'co2'\nparameters = { 'design.t1' = [0.18, inf] }\n")
     (inputs / "nanoption.toml").write_text("[[study.sweeps]]\nname = 'n'\ntask = 'co2'\noptions = { x = nan }\n")
     (inputs / "cache_is_file.toml").write_text(f"[modal]\ncache_dir = '{inputs / 'sweep.toml'}'\n")
+    (inputs / "cache" / "modal-0123456789abcdef.npz").mkdir(parents=True, exist_ok=True)
+    (inputs / "cache_entry_dir.toml").write_text(f"[modal]\ncache_dir = '{inputs / 'cache'}'\n")
+    (inputs / "class_sd_z.toml").write_text("[irregularity]\nclass_sd = { Z = 0.001 }\n" + sweep)
+    (inputs / "class_sd_no_c.toml").write_text("[irregularity]\nclass_sd = { A = 0.001 }\n")
+    (inputs / "wavelengths.toml").write_text("[irregularity]\nwavelength_min = 30.0\nwavelength_max = 25.0\n")
+    one = "[[study.sweeps]]\nname = 'a'\ntask = '{task}'\nparameters = {{ {params} }}\n{extra}"
+    (inputs / "bogus_option.toml").write_text(one.format(task="co2", params="'design.t1' = [0.18, 0.19]",
+                                                         extra="options = { bogus = 1 }\n"))
+    (inputs / "bad_panel_state.toml").write_text(one.format(task="simulate", params="'design.t1' = [0.18]",
+                                                            extra="options = { panel_state = 'broken' }\n"))
+    (inputs / "unknown_concrete.toml").write_text(one.format(task="co2", params="'design.panel_class' = ['C25/30', 'C99/99']",
+                                                             extra=""))
+    (inputs / "study_class_sd.toml").write_text("[irregularity]\nclass_sd = { C = 0.001 }\n" + one.format(
+        task="simulate", params="'irregularity.track_class' = ['C', 'D']", extra=""))
+    (inputs / "study_time_step.toml").write_text(one.format(task="simulate", params="'simulation.time_step' = [2e-5, 1e-3]",
+                                                            extra=""))
 
 
 @pytest.mark.parametrize("argv, field", CLI_CASES, ids=[" ".join(a) for a, _ in CLI_CASES])
@@ -454,6 +491,20 @@ def test_corpus_size():
     assert n >= 300, n
 
 
+def test_stage_marks_are_observed(capsys, sandbox):
+    """The marks the corpus relies on are made by real work: a study's runs ("study") and a modal
+    basis ("modal basis"), so an empty list after a rejected input means the error came first."""
+    work, inputs = sandbox
+    _write_inputs(inputs)
+    reset_stages()
+    assert main(["study", "--config", str(inputs / "sweep.toml"), "--out", str(work / "s"), "--serial", "--json"]) == 0
+    assert stages_entered() == ["study"]
+    reset_stages()
+    assert main(["modes", "--regression", "--json"]) == 0
+    assert stages_entered() == ["modal basis"]
+    capsys.readouterr()
+
+
 # ------------------------------------------------------------------------- real processes
 @pytest.mark.parametrize("args", [
     ["check", "--t1", "inf"],
@@ -467,8 +518,9 @@ def test_subprocess_one_line_no_traceback(sandbox, args):
     exe = Path(sys.executable).with_name("slabtrack")
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "slabtrack.cli"]
     before = _tree(work.parent)
+    stages = work.parent / "stages.log"  # a stage entered by the process would show as this new file
     p = subprocess.run(cmd + _sub(args, work, inputs), capture_output=True, text=True, timeout=120,
-                       env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+                       env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), STAGE_LOG_ENV: str(stages)})
     assert p.returncode == 2, p.stderr
     assert [ln for ln in p.stderr.splitlines() if ln.startswith("error:")] == p.stderr.strip().splitlines()
     assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr and p.stdout == ""

@@ -7,6 +7,8 @@ completeness, orthogonality, equilibrium ...) failed; it names the failing quant
 
 from __future__ import annotations
 
+import os
+
 
 class SlabtrackInputError(ValueError):
     """Invalid user input. ``field`` is the dotted name of the offending input (e.g. ``design.t1``)."""
@@ -41,3 +43,36 @@ def require_positive(field: str, value: float) -> float:
     if not v > 0 or v != v or v == float("inf"):
         raise SlabtrackInputError(field, f"must be a finite number > 0, got {value!r}")
     return v
+
+
+# ------------------------------------------------------------------------------- work stages
+#: Environment variable naming a file to which every :func:`enter_stage` appends one line (a subprocess
+#: or a Dask worker reports its stages there too).
+STAGE_LOG_ENV = "SLABTRACK_STAGE_LOG"
+_stages: list[str] = []
+
+
+def enter_stage(name: str) -> None:
+    """Mark the start of an expensive stage of work (building a track model, running a study's runs).
+
+    The input contract is that every input error is raised before the first such stage; the marks make
+    that observable: :func:`stages_entered` in this process, and one line per stage appended to the file
+    named by :data:`STAGE_LOG_ENV` if it is set."""
+    _stages.append(name)
+    log = os.environ.get(STAGE_LOG_ENV)
+    if log:
+        try:
+            with open(log, "a", encoding="utf-8") as fh:
+                fh.write(f"{os.getpid()} {name}\n")
+        except OSError:
+            pass  # an observation aid only: never a reason for the work to fail
+
+
+def stages_entered() -> list[str]:
+    """The stages :func:`enter_stage` marked in this process since the last :func:`reset_stages`."""
+    return list(_stages)
+
+
+def reset_stages() -> None:
+    """Forget the stages marked so far (a test starts each case afresh)."""
+    _stages.clear()

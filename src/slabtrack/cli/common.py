@@ -275,6 +275,12 @@ def check_cache_dir(cfg: SlabtrackConfig) -> None:
     if target.exists() and not target.is_dir():
         raise SlabtrackInputError(field, f"{target} exists and is not a folder")
     _probe_writable_dir(target, field)
+    # an entry the cache would write over (modal-<key>.npz and its side files) that is a folder: the
+    # basis would be computed and then fail to be stored
+    for entry in target.glob("modal-*") if target.is_dir() else ():
+        if entry.is_dir():
+            raise SlabtrackInputError(field, f"{entry} is a folder where the modal cache keeps a file; "
+                                      "remove it or choose another cache folder")
 
 
 # ---------------------------------------------------------------------------------------- progress

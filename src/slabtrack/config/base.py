@@ -74,6 +74,11 @@ class StrictModel(BaseModel):
                         if k in cls.model_fields and cls.model_fields[k].get_default(call_default_factory=True) == v})
         cls._key_neutral = neutral
 
+    def cross_check(self) -> None:
+        """Rules between the fields of this section (e.g. an ordered pair of bounds), checked once the
+        whole config is validated; raise :class:`SlabtrackInputError` naming the field relative to this
+        section (``wavelength_min``), the caller prefixes the section's path.  Default: none."""
+
     @model_serializer(mode="wrap")
     def _drop_key_neutral(self, handler: Any) -> Any:
         data = handler(self)
@@ -153,7 +158,19 @@ def _check_items(path: str, value: Any, extra: dict[str, Any]) -> None:
             raise SlabtrackInputError(f"{path}.{k}", f"must be ≥ {extra['items_ge']:g}, got {v!r}")
 
 
+def _cross_check(model: BaseModel, prefix: str) -> None:
+    """``model.cross_check()`` with the field named by its full dotted path."""
+    check = getattr(model, "cross_check", None)
+    if check is None:
+        return
+    try:
+        check()
+    except SlabtrackInputError as err:
+        raise SlabtrackInputError(f"{prefix}.{err.field}" if prefix else err.field, err.message) from None
+
+
 def _check_typical(model: BaseModel, prefix: str, warn: bool = True) -> None:
+    _cross_check(model, prefix)
     for name, field in type(model).model_fields.items():
         value = getattr(model, name, None)
         path = f"{prefix}.{name}" if prefix else name

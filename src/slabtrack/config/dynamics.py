@@ -7,7 +7,8 @@ from typing import Any, ClassVar, Literal
 from pydantic import Field, field_validator
 
 from slabtrack.config.base import StrictModel
-from slabtrack.types import TrackClass
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.types import TRACK_CLASSES, TrackClass
 
 
 class VehicleConfig(StrictModel):
@@ -105,6 +106,20 @@ class IrregularityConfig(StrictModel):
     )
     sines: list[SineConfig] = Field(default_factory=list, description="deterministic sine components (all rails)")
     dips: list[DipConfig] = Field(default_factory=list, description="local dips or bumps (all rails)")
+
+    def cross_check(self) -> None:
+        """The wavelength band is ordered; ``class_sd`` names track classes only and holds the class used."""
+        if not self.wavelength_min < self.wavelength_max:
+            raise SlabtrackInputError("wavelength_min", f"must be < wavelength_max = {self.wavelength_max:g} m, "
+                                      f"got {self.wavelength_min:g} m")
+        if self.class_sd is not None:
+            for key in self.class_sd:
+                if key not in TRACK_CLASSES:
+                    raise SlabtrackInputError(f"class_sd.{key}", f"unknown track class {key!r} (expected one of "
+                                              f"{', '.join(TRACK_CLASSES)})")
+            if self.track_class not in self.class_sd:
+                raise SlabtrackInputError("class_sd", f"has no value for track_class = {self.track_class!r} "
+                                          f"(given for {', '.join(sorted(self.class_sd))})")
 
 
 class SimulationConfig(StrictModel):

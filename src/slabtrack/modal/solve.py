@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from slabtrack.config.modal import ModalConfig
-from slabtrack.errors import SlabtrackInputError
+from slabtrack.errors import SlabtrackInputError, enter_stage
 from slabtrack.fe.model import TrackModel, rail_section
 from slabtrack.fe.symmetry import SignedPermutation, parity_classes, track3d_reflections
 from slabtrack.modal.basis import ModalBasis
@@ -139,6 +139,7 @@ def modal_basis(
     cfg = config if config is not None else ModalConfig()
     if extras is not None and not extras_key:
         raise ValueError("extras_key is required with an extras hook")
+    enter_stage("modal basis")  # the first expensive stage: every input error comes before it
     keep = rail_dofs(model)
     if keep_dofs is not None:
         keep = np.unique(np.concatenate([keep, np.asarray(keep_dofs, dtype=np.int64).ravel()]))

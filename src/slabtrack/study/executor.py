@@ -32,7 +32,7 @@ import numpy as np
 import xarray as xr
 
 from slabtrack.config import SlabtrackConfig, validate_model
-from slabtrack.errors import SlabtrackInputError
+from slabtrack.errors import SlabtrackInputError, enter_stage
 from slabtrack.io.results import provenance, to_json
 from slabtrack.study.spec import RunSpec, basis_key, check_unique, expand_study
 from slabtrack.study.store import (
@@ -190,6 +190,7 @@ def run_study(
     own = None
     if client is None and scheduler_address is not None:  # before anything is written: a wrong address fails fast
         client = own = connect_scheduler(scheduler_address, scheduler_timeout)
+    enter_stage("study")  # the folder is made and runs start: every input error comes before this
     try:
         with FolderLock(out, wait=wait):
             return _run_locked(runs, out, executor, n_workers, threads_per_worker, client, scheduler_address,

@@ -135,10 +135,17 @@ def make_run(
     except SlabtrackInputError as err:
         field_name = f"{field_prefix}.{err.field}" if field_prefix else err.field
         raise SlabtrackInputError(field_name, err.message) from None
-    resolve_task(task, field=task_field)
+    fn = resolve_task(task, field=task_field)
+    options = dict(options or {})
+    fn.check_options(options, f"{field_prefix}.options" if field_prefix else "options", task)
+    try:
+        fn.check_plan(cfg, options)
+    except SlabtrackInputError as err:
+        field_name = f"{field_prefix}.{err.field}" if field_prefix else err.field
+        raise SlabtrackInputError(field_name, err.message) from None
     dump = cfg.model_dump(mode="json")
     dump.pop("study", None)
-    return RunSpec(sweep=sweep, task=task, params=params, config=dump, options=dict(options or {}))
+    return RunSpec(sweep=sweep, task=task, params=params, config=dump, options=options)
 
 
 def expand_sweep(base: SlabtrackConfig, sweep: SweepConfig, allow_plugin_tasks: bool = False,

@@ -18,6 +18,7 @@ the slabtrack package only :class:`Task` objects are accepted (:func:`check_task
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -25,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.types import PANEL_STATES
 
 if TYPE_CHECKING:
     from slabtrack.config import SlabtrackConfig
@@ -40,7 +42,12 @@ class Task:
     modal cache); ``basis_options`` are the names of the run options that select the basis (e.g. the
     panel state; they enter the basis key); ``basis_sections(options)`` adds config sections the basis
     depends on; ``uses_seed`` records ``simulation.seed`` in the results; ``imports`` are modules a Dask
-    worker imports while the basis is computed elsewhere."""
+    worker imports while the basis is computed elsewhere.
+
+    Checked when the study is planned, before anything runs (:meth:`check_plan`): the options are among
+    the keyword parameters of ``run`` (its signature declares them), an option listed in ``choices`` has
+    one of its values, and ``check(config, **options)`` (the task's own up-front checks of a run's
+    config, e.g. the time-step limit) passes."""
 
     run: Callable[..., Any]
     basis: str | None = None
@@ -48,9 +55,41 @@ class Task:
     basis_sections: Callable[[dict[str, Any]], tuple[str, ...]] | None = None
     uses_seed: bool = False
     imports: tuple[str, ...] = ()
+    choices: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    check: Callable[..., None] | None = None
 
     def __call__(self, config: SlabtrackConfig, **options: Any) -> Any:
         return self.run(config, **options)
+
+    def option_names(self) -> tuple[str, ...] | None:
+        """The options ``run`` accepts after the config; ``None`` if it takes any (``**kwargs``)."""
+        try:
+            params = list(inspect.signature(self.run).parameters.values())[1:]
+        except (TypeError, ValueError):  # a builtin without a signature: not checked
+            return None
+        if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+            return None
+        return tuple(p.name for p in params if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                                                          inspect.Parameter.KEYWORD_ONLY))
+
+    def check_options(self, options: dict[str, Any], field: str, name: str = "") -> None:
+        """Raise :class:`SlabtrackInputError` (``<field>.<option>``) for an option ``run`` does not take
+        or a value outside its ``choices``."""
+        accepted = self.option_names()
+        for key, value in options.items():
+            if accepted is not None and key not in accepted:
+                takes = ", ".join(accepted) if accepted else "no options"
+                raise SlabtrackInputError(f"{field}.{key}", f"task {name or 'this task'!r} takes no option {key!r} "
+                                          f"(it takes: {takes})")
+            allowed = dict(self.choices).get(key)
+            if allowed is not None and value not in allowed:
+                raise SlabtrackInputError(f"{field}.{key}", f"must be one of {', '.join(allowed)}, got {value!r}")
+
+    def check_plan(self, config: SlabtrackConfig, options: dict[str, Any]) -> None:
+        """The task's own up-front checks of one run (see the class docstring); field names are dotted
+        config paths."""
+        if self.check is not None:
+            self.check(config, **options)
 
 
 #: Built-in task names usable in ``[[study.sweeps]]`` (``task = "simulate"``).
@@ -223,14 +262,37 @@ def _stress_basis_sections(options: dict[str, Any]) -> tuple[str, ...]:
     return ("stress",) + cracked_panel_sections(options)
 
 
+def _check_design(config: SlabtrackConfig, **_options: Any) -> None:
+    """Up-front check of every built-in task: the design's concrete class exists."""
+    config.materials.concrete_class(config.design.panel_class, field="design.panel_class")
+
+
+def _check_passage(config: SlabtrackConfig, panel_state: str = "uncracked") -> None:
+    """Up-front checks of a passage (simulate, stress): the design, the time-step limit of the retained
+    modes, a measured profile that can be read, and a panel state the track has."""
+    from slabtrack.dynamics.passage import check_time_step
+
+    _check_design(config)
+    check_time_step(config)
+    if config.irregularity.file is not None:
+        from slabtrack.dynamics.irregularity import check_profile_file
+
+        check_profile_file(config.irregularity.file)
+    if config.track.base == "rigid" and panel_state != "uncracked":
+        raise SlabtrackInputError("track.base", f"the rigid-base track has no panel to be {panel_state}")
+
+
+_PANEL_STATE_CHOICE = (("panel_state", tuple(PANEL_STATES)),)
 _PASSAGE_IMPORTS = ("slabtrack.dynamics.passage",)
 _STRESS_IMPORTS = ("slabtrack.dynamics.passage", "slabtrack.stress.analysis")
 
-co2 = Task(run=_co2)
-static_check = Task(run=_static_check)
-basis_simulate = Task(run=_basis_simulate, imports=_PASSAGE_IMPORTS)
+co2 = Task(run=_co2, check=_check_design)
+static_check = Task(run=_static_check, check=_check_design)
+basis_simulate = Task(run=_basis_simulate, imports=_PASSAGE_IMPORTS, choices=_PANEL_STATE_CHOICE)
 simulate = Task(run=_simulate, basis="slabtrack.study.tasks:basis_simulate", basis_options=("panel_state",),
-                basis_sections=cracked_panel_sections, uses_seed=True, imports=_PASSAGE_IMPORTS)
-basis_stress = Task(run=_basis_stress, imports=_STRESS_IMPORTS)
+                basis_sections=cracked_panel_sections, uses_seed=True, imports=_PASSAGE_IMPORTS,
+                choices=_PANEL_STATE_CHOICE, check=_check_passage)
+basis_stress = Task(run=_basis_stress, imports=_STRESS_IMPORTS, choices=_PANEL_STATE_CHOICE)
 stress = Task(run=_stress, basis="slabtrack.study.tasks:basis_stress", basis_options=("panel_state",),
-              basis_sections=_stress_basis_sections, uses_seed=True, imports=_STRESS_IMPORTS)
+              basis_sections=_stress_basis_sections, uses_seed=True, imports=_STRESS_IMPORTS,
+              choices=_PANEL_STATE_CHOICE, check=_check_passage)
