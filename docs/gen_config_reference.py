@@ -59,8 +59,16 @@ def _default(field: Any, instance: BaseModel | None, name: str) -> str:
     return f"`{text}`".replace("|", "\\|")
 
 
-def _range(field: Any) -> str:
-    """Hard limits (errors) and the typical range (a warning outside it) of a field."""
+def _kind(annotation: Any) -> Any:
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) in (typing.Union, __import__("types").UnionType) and len(args) == 1:
+        return args[0]
+    return annotation
+
+
+def _hard(field: Any) -> str:
+    """The hard limits of a field (outside them: an error): numeric bounds, the choices of a choice
+    field, and what a text or a flag must be."""
     parts = []
     for m in field.metadata:
         for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
@@ -70,11 +78,27 @@ def _range(field: Any) -> str:
     for key, sym in (("items_gt", "entries >"), ("items_ge", "entries ≥")):
         if key in extra:
             parts.append(f"{sym} {extra[key]:g}")
-    text = ", ".join(parts)
+    kind = _kind(field.annotation)
+    if typing.get_origin(kind) is typing.Literal:
+        parts.append("one of " + ", ".join(f"`{c}`" for c in typing.get_args(kind)))
+    elif kind is bool:
+        parts.append("true or false")
+    elif kind is str:
+        parts.append("text, no control characters")
+    elif kind in (int, float) and not parts:
+        parts.append("any finite number" if kind is float else "any integer")
+    elif kind in (int, float):
+        parts.append("finite")
+    return ", ".join(parts)
+
+
+def _typical(field: Any) -> str:
+    """The typical range (outside it: a warning line), or — if the field warns for no value."""
+    extra = field.json_schema_extra if isinstance(field.json_schema_extra, dict) else {}
     if "typical" in extra:
         lo, hi = extra["typical"]
-        text += ("; " if text else "") + f"typical {lo:g}–{hi:g}"
-    return text
+        return f"{lo:g}–{hi:g}"
+    return "—"
 
 
 def section_docs(model: type[BaseModel], path: str, out: list[str], instance: BaseModel | None = None) -> None:
@@ -89,12 +113,13 @@ def section_docs(model: type[BaseModel], path: str, out: list[str], instance: Ba
             continue
         desc = (field.description or "").replace("|", "\\|").replace("\n", " ")
         rows.append(f"| `{name}` | {_type_name(field.annotation)} | {_default(field, instance, name)} | "
-                    f"{_range(field)} | {desc} |")
+                    f"{_hard(field)} | {_typical(field)} | {desc} |")
     out.append(f"\n## `[{path}]`\n")
     if doc:
         out.append(doc + "\n")
     if rows:
-        out += ["| key | type | default | range | description |", "|---|---|---|---|---|", *rows]
+        out += ["| key | type | default | hard limits (error) | typical (warning) | description |",
+                "|---|---|---|---|---|---|", *rows]
     for name, sub in nested:
         section_docs(sub, f"{path}.{name}", out, getattr(instance, name) if instance is not None else None)
 
@@ -109,10 +134,12 @@ def render() -> str:
         "Load a file with `--config FILE`; any key not given keeps its default.",
         "",
         "**Validation.** Every number must be finite (`nan`, `inf` are rejected; a field meaning \"no limit\"",
-        "takes no value instead), a number is never given as a string or `true`/`false`, and the *range* column",
-        "gives the hard limits (outside them: `error: <field>: …`, exit code 2) and the *typical* range",
-        "(outside it: one line `warning: <field>: …` on stderr, silenced by `slabtrack --quiet`). A config file",
-        "may be at most 10 MiB, UTF-8 (a byte-order mark is accepted) and nested at most 32 levels.",
+        "takes no value instead), a number is never given as a string or `true`/`false`, and no text holds a",
+        "control character. Two columns per field: the *hard limits* bound what is physically possible for a",
+        "slab track (outside them: `error: <field>: …`, exit code 2, before any work), the *typical* range the",
+        "usual designs (outside it: one line `warning: <field>: …` on stderr, silenced by `slabtrack --quiet`;",
+        "— : no warning). An unknown key is an error that names the closest known key (`did you mean …?`).",
+        "A config file may be at most 10 MiB, UTF-8 (a byte-order mark is accepted) and nested at most 32 levels.",
         "",
         "**Fields added later** declare the value that reproduces the earlier behaviour",
         "(`json_schema_extra={\"key_neutral\": value}` in the schema): while a field has that value (and it is",

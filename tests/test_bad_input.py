@@ -58,6 +58,8 @@ def check_rejected(capsys, work: Path, argv: list[str], field: str | None = None
     assert "Traceback" not in err and "Error:" not in err.replace("error:", ""), (argv, err)
     assert out == "", (argv, out)
     assert _tree(work.parent) == before, (argv, _tree(work.parent) - before)
+    # the user's terms: never the validator's wording, never a cut-off dump of the input
+    assert not any(w in errors[0] for w in ("Input should", "Value error", "validation error", "...")), errors[0]
     if code == 2:  # an input error comes before any work (a numerical check, exit 3, comes after it)
         assert stages_entered() == [], (argv, stages_entered(), errors[0])
     if field is not None:
@@ -85,17 +87,17 @@ FLOAT_OPTIONS: list[tuple[list[str], str, list[str], str | None]] = [
     (["axle-load-study", "--out", "OUT"], "--min", NONFINITE + ["0", "-5"], "--min"),
     (["axle-load-study", "--out", "OUT"], "--max", NONFINITE + ["0", "1e9"], "--max"),
     (["axle-load-study", "--out", "OUT"], "--step", NONFINITE + ["0", "-1", "1e-9"], "--step"),
-    (["rc", "stiffness"], "--t1", NONFINITE + ["0", "-1"], "design.t1"),
-    (["rc", "stiffness"], "--cover", NONFINITE + ["-0.02", "1"], "design.reinforcement.cover"),
-    (["rc", "stiffness"], "--bar-diameter", NONFINITE + ["0", "1"], "design.reinforcement.bar_diameter"),
-    (["rc", "stiffness"], "--spacing", NONFINITE + ["0", "5"], "design.reinforcement.spacing"),
+    (["rc", "stiffness"], "--t1", NONFINITE + ["0", "-1"], "--t1"),
+    (["rc", "stiffness"], "--cover", NONFINITE + ["-0.02", "1"], "--cover"),
+    (["rc", "stiffness"], "--bar-diameter", NONFINITE + ["0", "1"], "--bar-diameter"),
+    (["rc", "stiffness"], "--spacing", NONFINITE + ["0", "5"], "--spacing"),
     (["rc", "check"], "--moment", NONFINITE + ["1e15", "-1e15"], "--moment"),
     (["rc", "min-steel"], "--moment", NONFINITE + ["1e15"], "--moment"),
     (["rc", "studies", "--out", "OUT"], "--moment", NONFINITE + ["1e15"], "--moment"),
-    (["rc", "equivalent"], "--t1", NONFINITE + ["0"], "design.t1"),
+    (["rc", "equivalent"], "--t1", NONFINITE + ["0"], "--t1"),
     (["modes"], "--fmax", NONFINITE + ["0", "-5"], None),
-    (["modes"], "--element-size", NONFINITE + ["0", "-0.1", "100"], "track.mesh.element_size"),
-    (["modes"], "--t1", NONFINITE + ["0", "1e-300"], "design.t1"),
+    (["modes"], "--element-size", NONFINITE + ["0", "-0.1", "100"], "--element-size"),
+    (["modes"], "--t1", NONFINITE + ["0", "1e-300"], "--t1"),
     (["receptance", "--out", "OUT"], "--f-max", NONFINITE + ["5"], "--f-max"),
     (["receptance", "--out", "OUT"], "--f-min", NONFINITE + ["0", "-1"], "--f-min"),
     (["receptance", "--out", "OUT"], "--fmax", NONFINITE, "--fmax"),
@@ -103,14 +105,14 @@ FLOAT_OPTIONS: list[tuple[list[str], str, list[str], str | None]] = [
     (["receptance", "--out", "OUT"], "--x-force", NONFINITE, "--x-force"),
     (["simulate", "--model", "2d"], "--speed", NONFINITE + ["0", "-10", "2000"], "--speed"),
     (["simulate", "--model", "2d"], "--time-step", NONFINITE + ["0", "-1e-5", "1e-3"], "--time-step"),
-    (["simulate", "--model", "2d"], "--t1", NONFINITE + ["0", "1e-300"], "design.t1"),
-    (["simulate", "--model", "2d"], "--t2", NONFINITE + ["-1"], "design.t2"),
+    (["simulate", "--model", "2d"], "--t1", NONFINITE + ["0", "1e-300"], "--t1"),
+    (["simulate", "--model", "2d"], "--t2", NONFINITE + ["-1"], "--t2"),
     (["stress"], "--speed", NONFINITE + ["0", "-5", "2000"], "--speed"),
-    (["stress"], "--t1", NONFINITE, "design.t1"),
-    (["stress"], "--element-size", NONFINITE + ["0"], "track.mesh.element_size"),
-    (["thickness-study"], "--element-size", NONFINITE + ["-1", "0"], "stress.study_element_size"),
-    (["export-vtk", "--out", "OUT"], "--element-size", NONFINITE + ["0", "-1"], "track.mesh.element_size"),
-    (["export-vtk", "--out", "OUT"], "--t1", NONFINITE + ["0"], "design.t1"),
+    (["stress"], "--t1", NONFINITE, "--t1"),
+    (["stress"], "--element-size", NONFINITE + ["0"], "--element-size"),
+    (["thickness-study"], "--element-size", NONFINITE + ["-1", "0"], "--element-size"),
+    (["export-vtk", "--out", "OUT"], "--element-size", NONFINITE + ["0", "-1"], "--element-size"),
+    (["export-vtk", "--out", "OUT"], "--t1", NONFINITE + ["0"], "--t1"),
 ]
 
 OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
@@ -122,7 +124,7 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["simulate", "--track-class", ""], "--track-class"),
     (["simulate", "--model", "4d"], "--model"),
     (["simulate", "--panel-state", "broken"], "--panel-state"),
-    (["simulate", "--panel-class", "C99/99"], "design.panel_class"),
+    (["simulate", "--panel-class", "C99/99"], "--panel-class"),
     (["contact-study", "--out", "OUT", "--realisations", "1"], "--realisations"),
     (["contact-study", "--out", "OUT", "--realisations", "1000000"], "--realisations"),
     (["contact-study", "--out", "OUT", "--realisations", "x"], "--realisations"),
@@ -142,9 +144,9 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["stress", "--track-class", "Z"], "--track-class"),
     (["stress", "--seed", "-1"], "--seed"),
     (["stress", "--panel-state", "x"], "--panel-state"),
-    (["stress", "--panel-class", "C99/999"], "design.panel_class"),
+    (["stress", "--panel-class", "C99/999"], "--panel-class"),
     (["modes", "--model", "4d"], "--model"),
-    (["modes", "--panel-class", "C99/99"], "design.panel_class"),
+    (["modes", "--panel-class", "C99/99"], "--panel-class"),
     (["modes", "--regression", "--model", "3d"], "--regression"),
     (["modes", "--regression", "--element-size", "0.05"], "--regression"),
     (["modes", "--regression", "--t1", "0.2"], "--regression"),
@@ -157,7 +159,7 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["export-vtk", "--out", "OUT", "--modes", "0"], "--modes"),
     (["export-vtk", "--out", "OUT", "--modes", "a,b"], "--modes"),
     (["export-vtk", "--out", "OUT", "--modes", "1000"], "--modes"),
-    (["export-vtk", "--out", "OUT", "--panel-class", "C1/2"], "design.panel_class"),
+    (["export-vtk", "--out", "OUT", "--panel-class", "C1/2"], "--panel-class"),
     (["export-vtk"], "--out"),
     (["check", "--single-layer", "--t2", "0.2"], "--single-layer"),
     (["check", "--panel-class", "C99/99"], "--panel-class"),
@@ -171,9 +173,9 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["rc", "check", "--restraint", "half"], "--restraint"),
     (["rc", "check", "--term", "medium"], "--term"),
     (["rc", "check", "--state", "III"], "--state"),
-    (["rc", "check", "--panel-class", "C99/1"], "design.panel_class"),
-    (["rc", "check", "--spacing", "0.015"], "design.reinforcement.spacing"),
-    (["rc", "stiffness", "--t1", "0.19", "--cover", "0.1"], "design.reinforcement.cover"),
+    (["rc", "check", "--panel-class", "C99/1"], "--panel-class"),
+    (["rc", "check", "--spacing", "0.015"], "--spacing"),
+    (["rc", "stiffness", "--t1", "0.19", "--cover", "0.1"], "--cover"),
     (["rc", "min-steel", "--restraint", "x"], "--restraint"),
     (["rc", "nosuch"], None),
     (["nosuch"], None),
@@ -436,6 +438,68 @@ def test_unusual_value_warns_once_and_quiet_silences(capsys, sandbox):
     assert "warning" not in capsys.readouterr().err
 
 
+# ------------------------------------------------------------- hard limits, texts, messages
+#: (config text, command, expected start of the error line, a piece the message must hold)
+MESSAGE_CASES = [
+    ("[design]\nt2 = 5.0\n", ["check"], "error: design.t2: must be ≤ 1 m, got 5 m", "≤ 1 m"),
+    ("[design]\nt1 = 1.5\n", ["rc", "stiffness"], "error: design.t1: must be ≤ 1 m", "got 1.5 m"),
+    ("[static.load]\ng = 1e-300\n", ["check"], "error: static.load.g: must be ≥ 9.7", "got 1e-300"),
+    ("[static.load]\ng = 98.1\n", ["optimise"], "error: static.load.g: must be ≤ 10", "got 98.1"),
+    ("[vehicle]\ngravity = 1.0\n", ["simulate", "--model", "2d"], "error: vehicle.gravity: must be ≥ 9.7", "m/s²"),
+    ("[simulation]\nspeed = 0.0\n", ["simulate", "--model", "2d"], "error: simulation.speed: must be > 0", "m/s"),
+    ("[design]\nt11 = 0.2\n", ["check"], "error: design.t11: unknown key", "did you mean 't1'?"),
+    ("[track.pad]\nstifness = 1e6\n", ["modes"], "error: track.pad.stifness: unknown key", "'stiffness'"),
+    ("[desgin]\nt1 = 0.2\n", ["check"], "error: desgin: unknown key", "'design'"),
+    ("[[study.sweeps]]\nname = 'a'\ntask = 'co2'\nparametrs = {}\n", ["study", "--out", "OUT"],
+     "error: study.sweeps.0.parametrs: unknown key", "'parameters'"),
+    ("[simulation]\nmodel = '4d'\n", ["simulate"], "error: simulation.model: must be one of", "got '4d'"),
+    ("[design]\npanel_class = 3\n", ["check"], "error: design.panel_class: must be a string", "got 3"),
+    ("[study]\noutput_dir = \"a\\u0000b\"\n", ["study", "--out", "OUT"], "error: study.output_dir:", "U+0000"),
+    ("[study.report]\ntitle = \"x\\u001b[31m\"\n", ["reproduce", "--out", "OUT"], "error: study.report.title:",
+     "control characters"),
+    ("[[study.sweeps]]\nname = 'a'\ntask = 'co2'\nparameters = { 'design.panel_class' = [\"C25/30\\n\"] }\n",
+     ["study", "--out", "OUT"], "error: study.sweeps.0.parameters.design.panel_class.0:", "U+000A"),
+    ("[[study.sweeps]]\nname = 'a'\ntask = 'co2'\ncombine = 'zip'\nparameters = { 'design.t1' = [0.18, 0.19], "
+     "'design.t2' = [0.2] }\n", ["study", "--out", "OUT"], "error: study.sweeps.0:", "design.t1: 2, design.t2: 1"),
+]
+
+
+@pytest.mark.parametrize("text, cmd, start, piece", MESSAGE_CASES, ids=[c[2][7:50] for c in MESSAGE_CASES])
+def test_message_names_the_field_and_the_limit(capsys, sandbox, text, cmd, start, piece):
+    """Hard limits bound what is physically possible (a roadbed of at most 1 m, g within 9.7–10 m/s²,
+    speeds above 0); an unknown key names the closest known one; a text refuses control characters;
+    the message says what was expected and what was got, with the unit."""
+    work, inputs = sandbox
+    cfg = inputs / "m.toml"
+    cfg.write_text(text, encoding="utf-8")
+    line = check_rejected(capsys, work, _sub(cmd, work, inputs) + ["--config", str(cfg)])
+    assert line.startswith(start) and piece in line, line
+
+
+#: (command line, expected error start): an option is named as typed, whichever check finds it.
+OPTION_NAME_CASES = [
+    (["check", "--t1", "5.5"], "error: --t1: must be ≤ 1 m, got 5.5 m"),
+    (["check", "--t1", "0"], "error: --t1:"),
+    (["thickness-study", "--element-size", "0"], "error: --element-size:"),
+    (["rc", "stiffness", "--cover", "1"], "error: --cover:"),
+    (["simulate", "--model", "2d", "--panel-class", "C99/99"], "error: --panel-class:"),
+]
+
+
+@pytest.mark.parametrize("argv, start", OPTION_NAME_CASES, ids=[" ".join(a) for a, _ in OPTION_NAME_CASES])
+def test_option_named_as_typed(capsys, sandbox, argv, start):
+    work, _ = sandbox
+    assert check_rejected(capsys, work, argv).startswith(start)
+
+
+def test_config_value_named_by_its_path_when_no_option_set_it(capsys, sandbox):
+    """The same field set in a config file is named by its dotted path (the option was not typed)."""
+    work, inputs = sandbox
+    cfg = inputs / "t.toml"
+    cfg.write_text("[design]\nt1 = 5.5\n")
+    assert check_rejected(capsys, work, ["check", "--config", str(cfg)]).startswith("error: design.t1: must be ≤ 1 m")
+
+
 # --------------------------------------------------------------------------------- receivers
 _SMALL_2D = "[track.layout]\nn_seats = 24\nshell_panels = 1\n[simulation]\nmodel = '2d'\n"
 _TINY_3D = ("[track.layout]\nn_seats = 12\nseats_per_panel = 4\nshell_panels = 1\n"
@@ -487,7 +551,8 @@ def test_json_output_is_valid_json_even_for_non_finite_results(capsys):
 
 def test_corpus_size():
     """The corpus covers at least 300 distinct bad inputs (the README's error contract)."""
-    n = len(CLI_CASES) + len(SCHEMA_CASES) + 2 * len(FILE_CASES) + len(RECEIVER_CASES) + 15
+    n = (len(CLI_CASES) + len(SCHEMA_CASES) + 2 * len(FILE_CASES) + len(RECEIVER_CASES) + len(MESSAGE_CASES)
+         + len(OPTION_NAME_CASES) + 15)
     assert n >= 300, n
 
 

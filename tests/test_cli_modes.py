@@ -55,11 +55,11 @@ def test_modes_2d_design_options(capsys, tmp_path):
 @pytest.mark.parametrize(
     "args, field",
     [
-        (["--element-size", "0"], "track.mesh.element_size"),
-        (["--element-size", "-0.1"], "track.mesh.element_size"),
-        (["--fmax", "0"], "modal.fmax"),
-        (["--fmax", "-5"], "modal.fmax"),
-        (["--panel-class", "C99/99"], "panel_class"),
+        (["--element-size", "0"], "--element-size"),
+        (["--element-size", "-0.1"], "--element-size"),
+        (["--fmax", "0"], "--fmax"),
+        (["--fmax", "-5"], "--fmax"),
+        (["--panel-class", "C99/99"], "--panel-class"),
         (["--model", "4d"], "--model"),
     ],
 )
@@ -73,13 +73,13 @@ def test_modes_bad_input(capsys, args, field):
 
 def test_modes_3d_element_larger_than_panel(capsys):
     code, _, err = _run(capsys, ["modes", "--model", "3d", "--element-size", "3.0", "--json"])
-    assert code == 2 and "track.mesh.element_size" in err
+    assert code == 2 and "--element-size" in err
 
 
 def test_modes_3d_memory_estimate(capsys):
     """A mesh whose estimated memory exceeds the limit is refused before it is built."""
     code, _, err = _run(capsys, ["modes", "--model", "3d", "--element-size", "0.01", "--json"])
-    assert code == 2 and "track.mesh.element_size" in err and err.count("\n") == 1
+    assert code == 2 and "--element-size" in err and err.count("\n") == 1
 
 
 def test_receptance_writes_csv_png(capsys, tmp_path):

@@ -97,18 +97,18 @@ def _fake_write(cfg, out, moment, plots=True):
 @pytest.mark.parametrize(
     "args, field",
     [
-        (["rc", "check", "--cover", "0.095"], "design.reinforcement.cover"),  # cover ≥ t1/2
-        (["rc", "stiffness", "--t1", "0.19", "--cover", "0.1"], "design.reinforcement.cover"),
-        (["rc", "stiffness", "--spacing", "0.02"], "design.reinforcement.spacing"),  # spacing ≤ bar diameter
-        (["rc", "check", "--spacing", "0.015"], "design.reinforcement.spacing"),
-        (["rc", "check", "--t1", "-0.19"], "design.t1"),  # negative sizes
-        (["rc", "stiffness", "--cover", "-0.02"], "design.reinforcement.cover"),
-        (["rc", "stiffness", "--bar-diameter", "-0.02"], "design.reinforcement.bar_diameter"),
-        (["rc", "stiffness", "--spacing", "-0.14"], "design.reinforcement.spacing"),
-        (["rc", "min-steel", "--t1", "0"], "design.t1"),
-        (["rc", "check", "--panel-class", "C99/1"], "design.panel_class"),  # unknown class
-        (["rc", "stiffness", "--panel-class", "B500"], "design.panel_class"),
-        (["rc", "min-steel", "--panel-class", "C26/31"], "design.panel_class"),
+        (["rc", "check", "--cover", "0.095"], "--cover"),  # cover ≥ t1/2
+        (["rc", "stiffness", "--t1", "0.19", "--cover", "0.1"], "--cover"),
+        (["rc", "stiffness", "--spacing", "0.02"], "--spacing"),  # spacing ≤ bar diameter
+        (["rc", "check", "--spacing", "0.015"], "--spacing"),
+        (["rc", "check", "--t1", "-0.19"], "--t1"),  # negative sizes
+        (["rc", "stiffness", "--cover", "-0.02"], "--cover"),
+        (["rc", "stiffness", "--bar-diameter", "-0.02"], "--bar-diameter"),
+        (["rc", "stiffness", "--spacing", "-0.14"], "--spacing"),
+        (["rc", "min-steel", "--t1", "0"], "--t1"),
+        (["rc", "check", "--panel-class", "C99/1"], "--panel-class"),  # unknown class
+        (["rc", "stiffness", "--panel-class", "B500"], "--panel-class"),
+        (["rc", "min-steel", "--panel-class", "C26/31"], "--panel-class"),
         (["rc", "check", "--moment", "abc"], "--moment"),  # non-numeric
         (["rc", "check", "--moment", "nan"], "--moment"),  # the option as typed
         (["rc", "check", "--restraint", "half"], "--restraint"),

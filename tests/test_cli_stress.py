@@ -72,11 +72,11 @@ def test_stress_json_and_files(tiny_config, tmp_path, capsys):
         (["stress", "--track-class", "Z"], "track-class"),
         (["stress", "--speed", "-5"], "speed"),
         (["stress", "--speed", "fast"], "--speed"),
-        (["stress", "--t1", "-0.1"], "design.t1"),
-        (["stress", "--panel-class", "C99/999"], "panel_class"),
+        (["stress", "--t1", "-0.1"], "--t1"),
+        (["stress", "--panel-class", "C99/999"], "--panel-class"),
         (["stress", "--panel-state", "broken"], "panel-state"),
-        (["stress", "--element-size", "0"], "track.mesh.element_size"),
-        (["thickness-study", "--element-size", "-1"], "stress.study_element_size"),
+        (["stress", "--element-size", "0"], "--element-size"),
+        (["thickness-study", "--element-size", "-1"], "--element-size"),
     ],
 )
 def test_bad_input_one_line_exit_2(args, field, capsys):

@@ -25,7 +25,7 @@ from slabtrack.cli import (
     study_cmds,
     track_cmds,
 )
-from slabtrack.cli.common import set_cli_quiet
+from slabtrack.cli.common import field_as_typed, option_parse_message, set_cli_quiet
 from slabtrack.config.base import buffer_warnings, flush_warnings
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 
@@ -152,14 +152,14 @@ def _main(argv: list[str] | None) -> int:
             return _fail(f"{twice}: given more than once")
         result = command.main(args=args, prog_name="slabtrack", standalone_mode=False)
     except SlabtrackInputError as err:
-        return _fail(f"{err.field}: {err.message}")
+        return _fail(f"{field_as_typed(err.field, args)}: {err.message}")
     except _exc("NoSuchOption") as err:
         return _fail(err.format_message())
     except _exc("MissingParameter") as err:
         return _fail(_missing_message(err))
     except _exc("BadParameter") as err:
         name = err.param.opts[0] if err.param is not None and err.param.opts else (err.param_hint or "")
-        return _fail(f"{name}: {err.message}" if name else err.format_message())
+        return _fail(f"{name}: {option_parse_message(name, err.message, args)}" if name else err.format_message())
     except _exc("UsageError") as err:
         return _fail(err.format_message())
     except _exc("Abort"):

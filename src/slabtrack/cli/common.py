@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 import time
@@ -174,6 +175,57 @@ def config_from_options(config: Path | None, **overrides: dict[str, Any] | None)
         if given:
             changes[section] = given
     return load_config(config, changes)
+
+
+# ------------------------------------------------------------------------ field names as typed
+#: Config fields set by a CLI option, named by that option in errors (the dotted path is for config
+#: files).  Per command where one flag sets different fields.
+OPTION_FIELDS: dict[str, str] = {
+    "design.t1": "--t1", "design.t2": "--t2", "design.w1": "--w1", "design.w2": "--w2",
+    "design.panel_class": "--panel-class", "design.reinforcement.cover": "--cover",
+    "design.reinforcement.bar_diameter": "--bar-diameter", "design.reinforcement.spacing": "--spacing",
+    "modal.fmax": "--fmax", "simulation.speed": "--speed", "simulation.seed": "--seed",
+    "simulation.model": "--model", "simulation.time_step": "--time-step",
+    "irregularity.track_class": "--track-class", "irregularity.file": "--irregularity",
+}
+COMMAND_OPTION_FIELDS: dict[str, dict[str, str]] = {
+    "thickness-study": {"stress.study_element_size": "--element-size"},
+    **{cmd: {"track.mesh.element_size": "--element-size"}
+       for cmd in ("modes", "receptance", "stress", "export-vtk", "simulate")},
+}
+
+
+def field_as_typed(field: str, args: list[str]) -> str:
+    """The name of ``field`` as the user gave it: the option (``--t1``) if the command line set that
+    config field through it, else the dotted path (the value came from the config file)."""
+    command = next((a for a in args if not a.startswith("-")), "")
+    flag = COMMAND_OPTION_FIELDS.get(command, {}).get(field) or OPTION_FIELDS.get(field)
+    if flag is not None and any(a == flag or a.startswith(flag + "=") for a in args):
+        return flag
+    return field
+
+
+_PARSE_WORDING = (("valid number", "must be a number"), ("valid integer", "must be an integer"),
+                  ("valid boolean", "must be true or false"))
+
+
+def option_parse_message(flag: str, message: str, args: list[str]) -> str:
+    """The message of an option value the parser refused, in the user's terms (``must be a number, got
+    'abc'``) instead of the parser's wording."""
+    message = message.removeprefix("Value error, ").strip()
+    choice = re.match(r"^(.*) is not one of (.*?)\.?$", message)
+    if choice:
+        return f"must be one of {choice.group(2)}, got {choice.group(1)}"
+    for needle, text in _PARSE_WORDING:
+        if needle in message:
+            value = None
+            for i, a in enumerate(args):
+                if a == flag and i + 1 < len(args):
+                    value = args[i + 1]
+                elif a.startswith(flag + "="):
+                    value = a[len(flag) + 1:]
+            return text + (f", got {value!r}" if value is not None else "")
+    return message
 
 
 # ---------------------------------------------------------------------------------- option checks

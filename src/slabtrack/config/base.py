@@ -17,16 +17,17 @@ and nested at most :data:`MAX_CONFIG_DEPTH` levels; every failure is one :class:
 
 from __future__ import annotations
 
-import math
 import sys
 import tomllib
 import types
 import typing
+import unicodedata
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 from pydantic import BaseModel, ConfigDict, ValidationError, model_serializer
 
+from slabtrack.config.messages import describe_input, validation_error_to_input_error
 from slabtrack.errors import SlabtrackInputError
 
 M = TypeVar("M", bound=BaseModel)
@@ -229,9 +230,9 @@ def _prescan(cls: type[BaseModel], data: Any, prefix: str) -> None:
         if kind == "number" and isinstance(value, bool):
             raise SlabtrackInputError(path, f"must be a number, got {str(value).lower()}")
         if kind == "number" and isinstance(value, str):
-            raise SlabtrackInputError(path, f"must be a number, got the string {_describe_input(value)}")
+            raise SlabtrackInputError(path, f"must be a number, got the string {describe_input(value)}")
         if kind == "bool" and value is not None and not isinstance(value, bool):
-            raise SlabtrackInputError(path, f"must be true or false, got {_describe_input(value)}")
+            raise SlabtrackInputError(path, f"must be true or false, got {describe_input(value)}")
         if kind == "model":
             sub = field.annotation
             if typing.get_origin(sub) in (typing.Union, types.UnionType):
@@ -239,42 +240,45 @@ def _prescan(cls: type[BaseModel], data: Any, prefix: str) -> None:
             _prescan(sub, value, path)
 
 
-def _describe_input(value: Any) -> str:
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+def _control_character(text: str) -> str | None:
+    """The first control character of ``text`` (Unicode category Cc: NUL, escape, newline, …) as
+    ``U+XXXX``, else ``None``."""
+    for ch in text:
+        if unicodedata.category(ch) == "Cc":
+            return f"U+{ord(ch):04X}"
+    return None
 
 
-def validation_error_to_input_error(err: ValidationError, prefix: str = "") -> SlabtrackInputError:
-    """Turn the first pydantic error into a :class:`SlabtrackInputError` naming the dotted field."""
-    first = err.errors()[0]
-    loc = ".".join(str(p) for p in first.get("loc", ()) if p != "__root__")
-    field = ".".join(p for p in (prefix, loc) if p) or "config"
-    kind = first.get("type", "")
-    if kind == "extra_forbidden":
-        msg = "unknown key"
-    elif kind == "finite_number":
-        msg = f"must be a finite number, got {_describe_input(first.get('input'))}"
-    elif kind == "missing":
-        msg = "required key is missing"
-    else:
-        msg = first.get("msg", "invalid value")
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
-        if "input" in first:
-            msg = f"{msg} (got {_describe_input(first['input'])})"
-    return SlabtrackInputError(field, msg)
+def check_text(data: Any, prefix: str = "") -> None:
+    """Reject a control character in any text of ``data`` (values and table keys, at any depth): a
+    name, a path or a title never holds one, and it would be echoed into files and the terminal."""
+    stack: list[tuple[str, Any]] = [(prefix, data)]
+    while stack:
+        path, node = stack.pop()
+        if isinstance(node, str):
+            bad = _control_character(node)
+            if bad is not None:
+                raise SlabtrackInputError(path or "config", f"must not contain control characters, got {bad}")
+        elif isinstance(node, dict):
+            for k, v in node.items():
+                sub = f"{path}.{k}" if path else str(k)
+                if isinstance(k, str) and (bad := _control_character(k)) is not None:
+                    raise SlabtrackInputError(path or "config", f"a key contains a control character ({bad})")
+                stack.append((sub, v))
+        elif isinstance(node, (list, tuple)):
+            stack.extend((f"{path}.{i}" if path else str(i), v) for i, v in enumerate(node))
 
 
 def validate_model(cls: type[M], data: dict[str, Any], prefix: str = "", warn: bool = True) -> M:
     """``cls.model_validate(data)`` with errors converted to :class:`SlabtrackInputError`; values
-    outside a field's typical range give one warning line (``warn``)."""
+    outside a field's typical range give one warning line (``warn``); texts holding control characters
+    are refused (:func:`check_text`)."""
+    check_text(data, prefix)
     _prescan(cls, data, prefix)
     try:
         model = cls.model_validate(data)
     except ValidationError as err:
-        raise validation_error_to_input_error(err, prefix) from None
+        raise validation_error_to_input_error(err, prefix, cls) from None
     except RecursionError:
         raise SlabtrackInputError(prefix or "config", "nested too deeply") from None
     _check_typical(model, prefix, warn)
@@ -356,6 +360,6 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 
 __all__ = [
-    "MAX_CONFIG_BYTES", "MAX_CONFIG_DEPTH", "StrictModel", "read_toml", "set_quiet", "validate_model",
+    "MAX_CONFIG_BYTES", "MAX_CONFIG_DEPTH", "StrictModel", "check_text", "read_toml", "set_quiet", "validate_model",
     "validation_error_to_input_error", "warn_if_unusual", "warn_input",
 ]

@@ -20,10 +20,10 @@ class SlabTrackDesign(StrictModel):
     (t2, w2).  Thicknesses and widths in metres.  ``t2 = 0`` is the single-layer variant."""
 
     panel_class: str = "C25/30"
-    t1: float = Field(default=0.19, le=2.0, description="panel thickness, m", ge=0.01, json_schema_extra={"typical": [0.08, 0.5]})
-    w1: float = Field(default=2.6, le=20.0, description="panel width, m", ge=0.1, json_schema_extra={"typical": [1.5, 4.0]})
-    t2: float = Field(default=0.26, ge=0, le=5.0, description="roadbed thickness, m (0: single layer)", json_schema_extra={"typical": [0.0, 1.0]})
-    w2: float = Field(default=3.2, le=20.0, description="roadbed width, m", ge=0.1, json_schema_extra={"typical": [1.5, 6.0]})
+    t1: float = Field(default=0.19, le=1.0, description="panel thickness, m", ge=0.01, json_schema_extra={"typical": [0.08, 0.5]})
+    w1: float = Field(default=2.6, le=8.0, description="panel width, m", ge=0.1, json_schema_extra={"typical": [1.5, 4.0]})
+    t2: float = Field(default=0.26, ge=0, le=1.0, description="roadbed thickness, m (0: single layer)", json_schema_extra={"typical": [0.0, 0.6]})
+    w2: float = Field(default=3.2, le=10.0, description="roadbed width, m", ge=0.1, json_schema_extra={"typical": [1.5, 6.0]})
     reinforcement: Reinforcement = Reinforcement()
 
     @property

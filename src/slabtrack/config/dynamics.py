@@ -41,7 +41,7 @@ class VehicleConfig(StrictModel):
     primary_stiffness: float = Field(default=1.2e6, gt=0, description="k per spring, N/m", le=1e12, json_schema_extra={"typical": [100000.0, 100000000.0]})
     primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m", le=1e9, json_schema_extra={"typical": [0, 100000.0]})
     hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]", le=1e14, json_schema_extra={"typical": [10000000000.0, 1000000000000.0]})
-    gravity: float = Field(default=9.81, gt=0, description="m/s²", le=100, json_schema_extra={"typical": [9.7, 10.0]})
+    gravity: float = Field(default=9.81, ge=9.7, description="m/s²", le=10.0, json_schema_extra={"typical": [9.78, 10.0]})
 
 
 class SineConfig(StrictModel):

@@ -22,7 +22,7 @@ class LoadModel(StrictModel):
     """Vehicle load and its distribution (docs/static_method.md, §1 design wheel load / §2 load)."""
 
     axle_load: float = Field(default=17000.0, le=100000.0, description="axle load, kg [paper]", ge=100, json_schema_extra={"typical": [5000, 40000]})
-    g: float = Field(default=9.81, gt=0, description="gravity, m/s² [assumption]; 10 is the other option", le=100, json_schema_extra={"typical": [9.7, 10.0]})
+    g: float = Field(default=9.81, ge=9.7, description="gravity, m/s² [assumption]; 10 is the other option", le=10.0, json_schema_extra={"typical": [9.78, 10.0]})
     daf: float = Field(default=1.5, ge=1.0, description="dynamic amplification factor [paper]", le=10, json_schema_extra={"typical": [1.0, 3.0]})
     wheels: Literal["wheelset", "bogie"] = Field(
         default="wheelset", description="load group on the rail: one wheelset or a two-axle bogie [assumption]"

@@ -108,7 +108,8 @@ class SweepConfig(StrictModel):
         if self.combine == "zip":
             lengths = {len(vals) for vals in self.parameters.values()}
             if len(lengths) > 1:
-                raise ValueError("combine = 'zip' needs value lists of equal length")
+                got = ", ".join(f"{k}: {len(v)}" for k, v in self.parameters.items())
+                raise ValueError(f"combine = 'zip' needs value lists of equal length, got {got}")
         if self.seeds and "simulation.seed" in self.parameters:
             raise ValueError("give seeds either as 'seeds' or as parameters['simulation.seed'], not both")
         return self
