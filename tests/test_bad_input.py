@@ -234,6 +234,11 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["study", "--config", "IN/study_class_sd.toml", "--out", "OUT"], "study.sweeps.a.irregularity.class_sd"),
     (["study", "--config", "IN/study_time_step.toml", "--out", "OUT"], "study.sweeps.a.simulation.time_step"),
     (["study", "--config", "IN/class_sd_z.toml", "--out", "OUT"], "irregularity.class_sd.Z"),
+    # a folder holding another study's runs: refused before anything is written
+    (["study", "--config", "IN/sweep.toml", "--out", "IN/done_study"], "--out"),
+    (["reproduce", "--out", "IN/done_study", "--quick", "--overwrite", "--append"], "--overwrite"),
+    (["simulate", "--model", "2d", "--out", "IN/done_study"], "--out"),
+    (["receptance", "--out", "IN/done_study", "--regression"], "--out"),
 ]
 
 CLI_CASES = [(prefix + [flag, v], field) for prefix, flag, values, field in FLOAT_OPTIONS for v in values]
@@ -255,6 +260,9 @@ def _write_inputs(inputs: Path) -> None:
     (inputs / "nanoption.toml").write_text("[[study.sweeps]]\nname = 'n'\ntask = 'co2'\noptions = { x = nan }\n")
     (inputs / "cache_is_file.toml").write_text(f"[modal]\ncache_dir = '{inputs / 'sweep.toml'}'\n")
     (inputs / "cache" / "modal-0123456789abcdef.npz").mkdir(parents=True, exist_ok=True)
+    (inputs / "done_study").mkdir(exist_ok=True)
+    (inputs / "done_study" / "study.json").write_text(
+        '{"status": "complete", "plans": ["0000000000000000"], "runs": [{"name": "x__0123456789"}]}')
     (inputs / "cache_entry_dir.toml").write_text(f"[modal]\ncache_dir = '{inputs / 'cache'}'\n")
     (inputs / "class_sd_z.toml").write_text("[irregularity]\nclass_sd = { Z = 0.001 }\n" + sweep)
     (inputs / "class_sd_no_c.toml").write_text("[irregularity]\nclass_sd = { A = 0.001 }\n")

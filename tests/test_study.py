@@ -260,7 +260,7 @@ def test_dask_client_kept_by_the_caller(tmp_path):
         workers = set(client.scheduler_info()["workers"])
         for t2 in (0.15, 0.20):
             run = make_run(base, "c", "co2", {"design.panel_class": "C40/50", "design.t1": 0.18, "design.t2": t2})
-            res = run_study([run], tmp_path / "out", executor="dask", client=client)
+            res = run_study([run], tmp_path / "out", executor="dask", client=client, existing="append")
             assert res.ok and res.executor == "dask (the caller's client)"
             serial = run_study([run], tmp_path / f"serial-{t2}", executor="serial")
             assert float(read_netcdf(res.path(run))["co2_kg_per_m"]) == float(read_netcdf(serial.path(run))["co2_kg_per_m"])

@@ -246,3 +246,78 @@ def test_second_study_on_the_same_folder_refuses_and_the_first_completes(tmp_pat
         if proc.poll() is None:
             proc.kill()
     assert second["n_skipped"] == N_RUNS and second["n_computed"] == 0
+
+
+# ------------------------------------------------------------------ a folder belongs to one study
+def _study_args(cfg: Path, out: Path, *extra: str) -> list[str]:
+    return ["study", "--config", str(cfg), "--out", str(out), "--serial", "--json", "--allow-plugin-tasks", *extra]
+
+
+def _other_config(tmp_path: Path) -> Path:
+    """Study B: the same sweep over other thicknesses (a different plan)."""
+    p = tmp_path / "other.toml"
+    p.write_text("[[study.sweeps]]\nname = 'g'\ntask = 'test_study_faults:slow_task'\n"
+                 "parameters = { 'design.t1' = [0.30, 0.31] }\n")
+    return p
+
+
+def _manifest(out: Path) -> dict:
+    return json.loads((out / MANIFEST).read_text())
+
+
+def test_second_study_into_a_finished_folder_is_refused_append_and_overwrite(tmp_path, capsys):
+    """Study A finishes in a folder; study B (another plan) is refused with one line and A's runs and
+    manifest are untouched; --append keeps both (manifests merged, both resumable); --overwrite moves
+    the folder aside in one rename (its runs and manifest intact there) and starts afresh.
+    Reference: the file system (inodes, mtimes, the bytes of study.json), not our own bookkeeping."""
+    cfg_a, cfg_b, out = _config(tmp_path, 0.0), _other_config(tmp_path), tmp_path / "out"
+    assert main(_study_args(cfg_a, out)) == 0
+    capsys.readouterr()
+    files_a, manifest_a = _files(out), (out / MANIFEST).read_bytes()
+    # refused: one error line, exit 2, nothing changed (A's files and manifest byte for byte)
+    assert main(_study_args(cfg_b, out)) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: --out:") and "--append" in err[0] and "--overwrite" in err[0]
+    assert _files(out) == files_a and (out / MANIFEST).read_bytes() == manifest_a
+    # --append: both kept, manifests merged; each study resumes from the merged folder
+    assert main(_study_args(cfg_b, out, "--append")) == 0
+    assert json.loads(capsys.readouterr().out)["n_computed"] == 2
+    doc = _manifest(out)
+    assert len(doc["plans"]) == 2 and len(doc["runs"]) == N_RUNS + 2 and all(r["sha256"] for r in doc["runs"])
+    assert {k: v for k, v in _files(out).items() if k in files_a} == files_a and len(_files(out)) == N_RUNS + 2
+    for cfg, n in ((cfg_a, N_RUNS), (cfg_b, 2)):
+        assert main(_study_args(cfg, out)) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["n_skipped"] == n and summary["n_computed"] == 0
+        assert len(_manifest(out)["runs"]) == N_RUNS + 2  # 0 manifests lost
+    merged = (out / MANIFEST).read_bytes()
+    before = _files(out)
+    # --overwrite: the folder moved aside whole, a fresh one for the new plan
+    cfg_c = tmp_path / "c.toml"
+    cfg_c.write_text(cfg_b.read_text().replace("[0.30, 0.31]", "[0.40]"))
+    assert main(_study_args(cfg_c, out, "--overwrite")) == 0
+    cap = capsys.readouterr()
+    aside = [p for p in tmp_path.iterdir() if p.name.startswith("out.replaced-")]
+    assert len(aside) == 1 and "moved to" in cap.err
+    assert _files(aside[0]) == before and (aside[0] / MANIFEST).read_bytes() == merged
+    assert len(_files(out)) == 1 and len(_manifest(out)["runs"]) == 1
+    # another command's output is not written into a study's folder
+    assert main(["export-vtk", "--out", str(out), "--element-size", "0.5"]) == 2
+    assert "holds the 1 runs of a study" in capsys.readouterr().err
+    assert main(_study_args(cfg_a, out, "--overwrite", "--append")) == 2
+    assert capsys.readouterr().err.startswith("error: --overwrite:")
+
+
+def test_library_refuses_another_plan(tmp_path):
+    """run_study itself (not only the CLI) refuses a folder holding another plan's runs."""
+    from slabtrack.config import load_config
+    from slabtrack.errors import SlabtrackInputError
+    from slabtrack.study import expand_study, run_study
+
+    a = expand_study(load_config(_config(tmp_path, 0.0)), allow_plugin_tasks=True)
+    b = expand_study(load_config(_other_config(tmp_path)), allow_plugin_tasks=True)
+    assert run_study(a, tmp_path / "o", executor="serial").ok
+    with pytest.raises(SlabtrackInputError, match="another study"):
+        run_study(b, tmp_path / "o", executor="serial")
+    assert run_study(b, tmp_path / "o", executor="serial", existing="append").ok
+    assert len(_manifest(tmp_path / "o")["runs"]) == N_RUNS + 2

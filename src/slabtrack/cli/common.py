@@ -290,7 +290,15 @@ def _probe_writable_dir(path: Path, flag: str) -> None:
 
 def check_output_dir(path: Path | str | None, flag: str = "--out") -> Path | None:
     """An output folder that exists as a folder or can be created, and is writable; checked up front
-    (nothing is left behind by the check)."""
+    (nothing is left behind by the check).  A folder holding a study's runs belongs to that study
+    (:func:`claim_output_dir`): another command's output is not written into it."""
+    p = _writable_output_dir(path, flag)
+    if p is not None:
+        claim_output_dir(p, flag, plan=None, replaceable=False)
+    return p
+
+
+def _writable_output_dir(path: Path | str | None, flag: str) -> Path | None:
     if path is None:
         return None
     p = Path(path)
@@ -300,6 +308,34 @@ def check_output_dir(path: Path | str | None, flag: str = "--out") -> Path | Non
         raise SlabtrackInputError(flag, f"{p} exists and is not a folder")
     _probe_writable_dir(p, flag)
     return p
+
+
+def claim_output_dir(path: Path | str, flag: str = "--out", *, plan: str | None, overwrite: bool = False,
+                     append: bool = False, replaceable: bool = True, known_plan: bool = True) -> str:
+    """The rule of every command's ``--out``: a folder holding the runs of a study (``study.json``)
+    belongs to that study.  A run of another plan (``plan``, :func:`slabtrack.study.spec.plan_fingerprint`;
+    ``None``: a command that is no study) into it is refused with one line, unless ``--append`` (a
+    declared extension: both kept, manifests merged) or ``--overwrite`` (the old folder moved aside in one
+    atomic rename, never deleted).  Returns the mode for :func:`slabtrack.study.run_study` (``refuse``,
+    ``append``, ``overwrite``).  ``known_plan=False``: the plan is made later (``reproduce``); the
+    library applies the same rule then.  ``replaceable``: the command has ``--overwrite``/``--append``."""
+    if overwrite and append:
+        raise conflict("--overwrite", "--append", "one moves the folder's study aside, the other adds to it")
+    mode = "overwrite" if overwrite else ("append" if append else "refuse")
+    p = _writable_output_dir(path, flag)
+    if p is None or not known_plan or mode != "refuse":
+        return mode
+    from slabtrack.study.store import other_study
+
+    doc = other_study(p, plan)
+    if doc is not None:
+        n = len(doc.get("runs") or [])
+        if replaceable:
+            raise SlabtrackInputError(flag, f"{p} holds the {n} runs of another study (a different plan); pass "
+                                      "--append to add this study's runs to it, --overwrite to move it aside "
+                                      "first, or choose another folder")
+        raise SlabtrackInputError(flag, f"{p} holds the {n} runs of a study (study.json); choose another folder")
+    return mode
 
 
 def check_output_file(path: Path | str | None, flag: str) -> Path | None:

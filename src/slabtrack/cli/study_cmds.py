@@ -11,8 +11,8 @@ import typer
 from slabtrack.cli.common import (
     JsonSummaryOption,
     check_cache_dir,
-    check_output_dir,
     check_output_file,
+    claim_output_dir,
     conflict,
     console,
     emit_json,
@@ -75,6 +75,10 @@ def _executor(serial: bool, scheduler: str | None) -> str | None:
 SchedulerOption = Annotated[str | None, typer.Option("--scheduler", help="Address of an existing Dask scheduler.")]
 SerialOption = Annotated[bool, typer.Option("--serial", help="Run in this process instead of on Dask.")]
 WaitOption = Annotated[bool, typer.Option("--wait", help="If another process writes to --out, wait for it instead of failing.")]
+OverwriteOption = Annotated[bool, typer.Option(
+    "--overwrite", help="--out holds another study: move that folder aside (renamed, never deleted) and start afresh.")]
+AppendOption = Annotated[bool, typer.Option(
+    "--append", help="--out holds another study: add this study's runs to it (both kept, manifests merged).")]
 
 
 def study_cmd(
@@ -86,15 +90,19 @@ def study_cmd(
         "--allow-plugin-tasks", help="Allow sweep tasks named 'package.module:function' (runs that code).")] = False,
     yes: Annotated[bool, typer.Option("--yes", help="Run a study larger than study.max_runs.")] = False,
     wait: WaitOption = False,
+    overwrite: OverwriteOption = False,
+    append: AppendOption = False,
     json_out: JsonSummaryOption = False,
 ) -> int:
     """Run the parameter sweeps of a config; completed runs are verified and skipped (resumable)."""
     from slabtrack.study import expand_study, run_config_study
+    from slabtrack.study.spec import plan_fingerprint
 
     executor = _executor(serial, scheduler)
     cfg = load_config(config)
     runs = expand_study(cfg, allow_plugin_tasks=allow_plugin_tasks, confirm_large=yes)
-    target = check_output_dir(out if out is not None else Path(cfg.study.output_dir), "--out")
+    target = Path(out) if out is not None else Path(cfg.study.output_dir)
+    existing = claim_output_dir(target, "--out", plan=plan_fingerprint(runs), overwrite=overwrite, append=append)
     if cfg.study.scheduler_address is not None and scheduler is None:
         from slabtrack.study.executor import check_scheduler_address
 
@@ -108,7 +116,7 @@ def study_cmd(
         res = run_config_study(
             cfg, target, scheduler_address=scheduler, executor=executor,
             progress=bar.advance, on_start=bar.start, allow_plugin_tasks=allow_plugin_tasks,
-            confirm_large=yes, wait=wait,
+            confirm_large=yes, wait=wait, existing=existing,
         )
     finally:
         bar.close()
@@ -185,6 +193,8 @@ def reproduce_cmd(
     scheduler: SchedulerOption = None,
     serial: SerialOption = False,
     wait: WaitOption = False,
+    overwrite: OverwriteOption = False,
+    append: AppendOption = False,
     json_out: JsonSummaryOption = False,
 ) -> int:
     """Run the paper's whole chain and write the reproduction report (HTML + Markdown)."""
@@ -193,7 +203,7 @@ def reproduce_cmd(
 
     executor = _executor(serial, scheduler)
     cfg = load_config(config)
-    check_output_dir(out, "--out")
+    existing = claim_output_dir(out, "--out", plan=None, overwrite=overwrite, append=append, known_plan=False)
     check_cache_dir(cfg)
     _check_free(out, wait)
     status(f"reproduce{' --quick' if quick else ''}: writing to {out}")
@@ -202,7 +212,7 @@ def reproduce_cmd(
         try:
             rep = reproduce(
                 cfg, out, quick=quick, scheduler_address=scheduler, executor=executor,
-                progress=bar.advance, on_start=bar.start, config_path=config,
+                progress=bar.advance, on_start=bar.start, config_path=config, existing=existing,
             )
         finally:
             bar.close()

@@ -202,7 +202,8 @@ class StudyEvaluator:
             res = run_study(runs, self.out_dir, executor=self.executor, n_workers=st.n_workers,
                             threads_per_worker=st.threads_per_worker, scheduler_address=st.scheduler_address,
                             progress=self.progress, max_parallel_bases=st.max_parallel_bases,
-                            manifest={"kind": "design", "quick": self.quick}, client=self._dask_client())
+                            manifest={"kind": "design", "quick": self.quick}, client=self._dask_client(),
+                            existing="append")  # each batch extends the one design study of the folder
             if res.failed:
                 name, why = next(iter(res.failed.items()))
                 raise RuntimeError(f"design evaluation {name} failed: {why}")

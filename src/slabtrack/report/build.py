@@ -85,6 +85,7 @@ def reproduce(
     on_start: Callable[[int], None] | None = None,
     config_path: str | Path | None = None,
     sections: list[str] | None = None,
+    existing: str = "refuse",
 ) -> Reproduction:
     """Run the paper's chain and write ``report.html``, ``report.md``, ``figures/``, ``metadata.json``."""
     t0 = time.perf_counter()
@@ -121,7 +122,7 @@ def reproduce(
             all_runs, out, executor=executor or st.executor, n_workers=st.n_workers,
             threads_per_worker=st.threads_per_worker, scheduler_address=scheduler_address or st.scheduler_address,
             progress=progress, on_start=on_start, max_parallel_bases=st.max_parallel_bases,
-            manifest={"kind": "reproduce", "quick": quick},
+            manifest={"kind": "reproduce", "quick": quick}, existing=existing,
         )
     elif on_start is not None:
         on_start(0)

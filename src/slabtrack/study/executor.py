@@ -17,14 +17,10 @@
 
 from __future__ import annotations
 
-import contextlib
 import importlib
-import logging
-import os
-import re
 import time
 import uuid
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,12 +30,23 @@ import xarray as xr
 from slabtrack.config import SlabtrackConfig, validate_model
 from slabtrack.errors import SlabtrackInputError, enter_stage
 from slabtrack.io.results import provenance, to_json
-from slabtrack.study.spec import RunSpec, basis_key, check_unique, expand_study
+from slabtrack.study.cluster import (  # noqa: F401  (re-exported: the executor's public API)
+    QUIET_CLUSTER_CONFIG,
+    check_scheduler_address,
+    connect_scheduler,
+    kernel_threads,
+    local_cluster,
+)
+from slabtrack.study.spec import RunSpec, basis_key, check_unique, expand_study, plan_fingerprint
 from slabtrack.study.store import (
     RUNS_FOLDER,
     FolderLock,
     StudyResult,
+    manifest_plans,
+    move_aside,
+    other_study,
     previous_checksums,
+    read_manifest,
     remove_stale_temporaries,
     run_path,
     store_run,
@@ -167,6 +174,7 @@ def run_study(
     wait: bool = False,
     scheduler_timeout: float = 10.0,
     client: Any | None = None,
+    existing: str = "refuse",
 ) -> StudyResult:
     """Execute ``runs`` into ``out_dir/runs/``, skipping completed ones; see the module docstring.
 
@@ -182,26 +190,60 @@ def run_study(
     recomputed if corrupt; ``scheduler_timeout`` bounds the connection attempt to ``scheduler_address``.
     ``client``: a Dask client the caller keeps across several studies (e.g. the batches of a design
     search, :class:`slabtrack.design.evaluate.StudyEvaluator`), used instead of a new LocalCluster and
-    left open."""
+    left open.
+
+    A folder belongs to one study (``study.json`` records the fingerprints of the plans it holds,
+    :func:`~slabtrack.study.spec.plan_fingerprint`).  A folder holding another plan's runs is refused
+    (``existing = "refuse"``, :class:`SlabtrackInputError` naming ``--out``), extended (``"append"``:
+    both kept, the manifests merged) or moved aside first (``"overwrite"``:
+    :func:`~slabtrack.study.store.move_aside`, one atomic rename, never a deletion)."""
     out = Path(out_dir)
     check_unique(runs)
     if executor not in ("dask", "serial"):
         raise SlabtrackInputError("study.executor", f"unknown executor {executor!r}; use dask or serial")
+    if existing not in ("refuse", "append", "overwrite"):
+        raise ValueError(f"existing must be refuse, append or overwrite, got {existing!r}")
+    plan = plan_fingerprint(runs)
+    other = other_study(out, plan)
+    if other is not None and existing == "refuse":
+        raise SlabtrackInputError("--out", other_study_message(out, other))
     own = None
     if client is None and scheduler_address is not None:  # before anything is written: a wrong address fails fast
         client = own = connect_scheduler(scheduler_address, scheduler_timeout)
     enter_stage("study")  # the folder is made and runs start: every input error comes before this
     try:
+        if other is not None and existing == "overwrite":
+            with FolderLock(out, wait=wait):
+                aside = move_aside(out)
+            from slabtrack.config.base import warn_input
+
+            warn_input("--out", f"the earlier study in {out} was moved to {aside}")
         with FolderLock(out, wait=wait):
             return _run_locked(runs, out, executor, n_workers, threads_per_worker, client, scheduler_address,
-                               progress, on_start, manifest, max_parallel_bases)
+                               progress, on_start, manifest, max_parallel_bases, plan)
     finally:
         if own is not None:
             own.close()
 
 
+def other_study_message(out: Path, doc: dict[str, Any]) -> str:
+    """The one-line refusal of a folder that holds another study's runs."""
+    n = len(doc.get("runs") or [])
+    return (f"{out} holds the {n} runs of another study (a different plan); pass --append to add this "
+            "study's runs to it, --overwrite to move it aside first, or choose another --out")
+
+
+def _plans_and_kept(out: Path, runs: Sequence[RunSpec], plan: str) -> tuple[list[str], list[dict[str, Any]]]:
+    """The plans the folder will hold and the earlier plans' run entries to keep in the manifest."""
+    doc = read_manifest(out)
+    plans = [p for p in manifest_plans(doc) if p != plan] + [plan]
+    names = {r.name for r in runs}
+    kept = [r for r in (doc or {}).get("runs", []) if isinstance(r, dict) and r.get("name") not in names]
+    return plans, kept
+
+
 def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client, scheduler_address,
-                progress, on_start, manifest, max_parallel_bases) -> StudyResult:
+                progress, on_start, manifest, max_parallel_bases, plan: str) -> StudyResult:
     from slabtrack.config.base import warn_input
 
     (out / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
@@ -225,7 +267,12 @@ def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client
     groups = _basis_groups(pending)
     if on_start is not None:
         on_start(len(pending) + len(groups))  # progress counts the basis tasks too
-    write_manifest(out, result, manifest, status="running")
+    plans, kept = _plans_and_kept(out, runs, plan)
+
+    def record(status: str) -> None:
+        write_manifest(out, result, manifest, status=status, plans=plans, kept=kept)
+
+    record("running")
     try:
         if pending:
             if executor == "serial" and client is None:
@@ -236,61 +283,11 @@ def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client
                           scheduler_address, max_parallel_bases)
     except BaseException:
         result.wall_time_s = time.perf_counter() - t0
-        write_manifest(out, result, manifest, status="interrupted")
+        record("interrupted")
         raise
     result.wall_time_s = time.perf_counter() - t0
-    write_manifest(out, result, manifest, status="complete" if result.ok else "failed")
+    record("complete" if result.ok else "failed")
     return result
-
-
-@contextlib.contextmanager
-def kernel_threads(n: int) -> Iterator[None]:
-    """The numerical kernels' thread settings of a Dask worker of :func:`local_cluster` (``n`` BLAS and
-    numba threads), for a serial run in this process: a run's numbers then do not depend on the
-    executor (threaded BLAS reductions sum in another order, ≈1e-11 relative)."""
-    from slabtrack.modal.blas import blas_threads
-
-    numba_old = None
-    try:
-        import numba
-
-        numba_old = numba.get_num_threads()
-        numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
-    except Exception:  # noqa: BLE001 — numba absent or its threading layer unavailable
-        numba_old = None
-    try:
-        with blas_threads(n):
-            yield
-    finally:
-        if numba_old is not None:
-            import numba
-
-            numba.set_num_threads(numba_old)
-
-
-_SCHEDULER = re.compile(r"^(?:(tcp|tls|ucx|ws|wss|inproc)://)?(\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
-
-
-def check_scheduler_address(address: str, field: str = "--scheduler") -> str:
-    """``address`` if it looks like ``[protocol://]host:port`` (protocol tcp, tls, ucx, ws, wss,
-    inproc), else :class:`SlabtrackInputError` before any connection is attempted."""
-    m = _SCHEDULER.match(address.strip()) if isinstance(address, str) else None
-    if m is None or not 0 < int(m.group(3)) < 65536:
-        raise SlabtrackInputError(field, f"not a scheduler address: {address!r} (expected e.g. tcp://10.0.0.5:8786)")
-    return address.strip()
-
-
-def connect_scheduler(address: str, timeout_s: float = 10.0, field: str = "--scheduler") -> Any:
-    """A ``distributed.Client`` of the scheduler at ``address``; a bad address or no answer within
-    ``timeout_s`` is one :class:`SlabtrackInputError`."""
-    check_scheduler_address(address, field)
-    from distributed import Client
-
-    try:
-        return Client(address, timeout=f"{float(timeout_s)}s", set_as_default=False)
-    except Exception as err:  # noqa: BLE001 — OSError, TimeoutError, ValueError from comm parsing
-        msg = " ".join(str(err).split())[:200] or type(err).__name__
-        raise SlabtrackInputError(field, f"cannot connect to the scheduler at {address} within {timeout_s:g} s: {msg}") from None
 
 
 def _basis_groups(pending: Sequence[RunSpec]) -> dict[str, tuple[str, dict[str, Any], dict[str, Any]]]:
@@ -346,53 +343,6 @@ def _store_or_record_failure(result: StudyResult, run: RunSpec,
         raise
     except Exception as err:  # noqa: BLE001 — one run's failure is reported, the others still run
         result.failed[run.name] = _describe(err)
-
-
-#: Dask settings of :func:`local_cluster`.  The defaults poll several times a second in every process
-#: (worker profiler every 10 ms, event-loop tick every 20 ms, system and memory monitors): measured
-#: ≈0.12 CPU-s per second of wall time for a 2-worker cluster sitting idle, ≈0.015 with these — on 2
-#: cores that was ≈6 % of the machine taken from the runs.  Work stealing stays on.
-QUIET_CLUSTER_CONFIG: dict[str, Any] = {
-    "distributed.worker.profile.enabled": False,
-    "distributed.admin.tick.interval": "1s",
-    "distributed.admin.tick.limit": "30s",
-    "distributed.admin.system-monitor.interval": "5s",
-    "distributed.admin.system-monitor.disk": False,
-    "distributed.worker.memory.monitor-interval": "1s",
-}
-
-
-def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any) -> Any:
-    """The ``distributed.LocalCluster`` :func:`run_study` starts: ``n_workers`` processes ×
-    ``threads_per_worker`` threads, single-threaded BLAS/OpenMP/numba in every worker (no
-    oversubscription of the cores by the workers' own thread pools), no dashboard, quiet monitoring
-    (:data:`QUIET_CLUSTER_CONFIG`), no per-worker memory limit.  ``kwargs`` go to ``LocalCluster``."""
-    import dask
-    from distributed import LocalCluster
-
-    # BLAS/OpenMP must be limited before numpy loads (distributed's default pre-spawn-environ already
-    # does, and sets them in this process too); numba only reads NUMBA_NUM_THREADS when imported, which
-    # a worker does after its environment is set, so it need not leak into this process.  A variable
-    # already set in the environment wins (distributed's rule).
-    pre_spawn = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        pre_spawn.setdefault(var, 1)
-    # distributed sets MALLOC_TRIM_THRESHOLD_ = 64 KiB in every worker (to hand freed memory back to the OS).
-    # Setting it switches off glibc's dynamic mmap threshold, so every array above 128 KiB is mapped and
-    # unmapped afresh and its pages faulted in and zeroed again: measured on the quick design model, 24 %
-    # of the workers' CPU in the kernel and a 3-design batch 29.6 s → 22.4 s without it.  The workers keep
-    # glibc's default; a value the user sets in the environment still wins.
-    if "MALLOC_TRIM_THRESHOLD_" not in os.environ:
-        pre_spawn.pop("MALLOC_TRIM_THRESHOLD_", None)
-    environ = {"NUMBA_NUM_THREADS": 1, **(dask.config.get("distributed.nanny.environ", default={}) or {})}
-    # No per-worker memory limit: the default (machine memory / n_workers, terminate at 95 %) killed
-    # the worker computing a 0.11 m cracked-panel basis (≈ 10 GiB) and the retry started it afresh.
-    options: dict[str, Any] = {"n_workers": n_workers, "threads_per_worker": threads_per_worker,
-                               "processes": True, "dashboard_address": None, "silence_logs": logging.ERROR,
-                               "memory_limit": 0}
-    with dask.config.set({**QUIET_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ": pre_spawn,
-                          "distributed.nanny.environ": environ}):
-        return LocalCluster(**{**options, **kwargs})
 
 
 def _submit_warm_up(client: Any, pending: Sequence[RunSpec]) -> list[Any]:
@@ -475,6 +425,7 @@ def run_config_study(
     allow_plugin_tasks: bool = False,
     confirm_large: bool = False,
     wait: bool = False,
+    existing: str = "refuse",
 ) -> StudyResult:
     """Expand and run the ``[[study.sweeps]]`` of ``config`` with its ``[study]`` executor settings
     (plugin tasks and the run limit: :func:`~slabtrack.study.spec.expand_study`)."""
@@ -493,6 +444,7 @@ def run_config_study(
         max_parallel_bases=st.max_parallel_bases,
         wait=wait,
         scheduler_timeout=st.scheduler_timeout_s,
+        existing=existing,
     )
 
 

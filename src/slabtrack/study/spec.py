@@ -207,6 +207,12 @@ def expand_study(config: SlabtrackConfig, sweeps: Sequence[str] | None = None, *
     return runs
 
 
+def plan_fingerprint(runs: Sequence[RunSpec]) -> str:
+    """The fingerprint of a study's plan: a hash of its run names (each ends with the hash of the run's
+    task, options and whole config), independent of the order of the runs."""
+    return content_hash(sorted({r.name for r in runs}), 16)
+
+
 def check_unique(runs: Sequence[RunSpec]) -> None:
     seen: dict[str, RunSpec] = {}
     for r in runs:

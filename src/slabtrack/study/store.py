@@ -144,10 +144,60 @@ def verify_run(path: Path, recorded: str | None) -> tuple[str | None, str | None
     return verify_netcdf(path), digest
 
 
-def write_manifest(out: Path, result: StudyResult, extra: dict[str, Any] | None, status: str) -> None:
+def read_manifest(out: str | Path) -> dict[str, Any] | None:
+    """The ``study.json`` of ``out`` as a dict, ``None`` if there is none (or it is unreadable)."""
+    try:
+        doc = json.loads((Path(out) / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
+def manifest_plans(doc: dict[str, Any] | None) -> list[str]:
+    """The plan fingerprints a manifest declares (a study and the extensions appended to it); a manifest
+    written before plans were recorded is fingerprinted from its run names."""
+    if not doc or not doc.get("runs"):
+        return []
+    plans = doc.get("plans")
+    if isinstance(plans, list) and plans:
+        return [str(p) for p in plans]
+    from slabtrack.study.spec import content_hash
+
+    return [content_hash(sorted({r["name"] for r in doc["runs"] if isinstance(r, dict) and "name" in r}), 16)]
+
+
+def other_study(out: str | Path, plan: str | None) -> dict[str, Any] | None:
+    """The manifest of ``out`` if the folder holds the runs of a study whose plans do not include
+    ``plan`` (``None``: any study counts), else ``None``."""
+    doc = read_manifest(out)
+    plans = manifest_plans(doc)
+    if not plans or (plan is not None and plan in plans):
+        return None
+    return doc
+
+
+def move_aside(folder: str | Path) -> Path:
+    """Rename ``folder`` to ``<name>.replaced-<time>`` beside it (one atomic rename: never deleted,
+    never half moved); returns the new path."""
+    folder = Path(folder)
+    stamp = time.strftime("%Y%m%dT%H%M%S")
+    for i in range(1000):
+        target = folder.with_name(f"{folder.name}.replaced-{stamp}" + (f"-{i}" if i else ""))
+        if not target.exists():
+            os.rename(folder, target)
+            return target
+    raise FileExistsError(f"no free name beside {folder}")
+
+
+def write_manifest(out: Path, result: StudyResult, extra: dict[str, Any] | None, status: str,
+                   plans: list[str] | None = None, kept: list[dict[str, Any]] | None = None) -> None:
+    """Write ``study.json`` atomically (the previous one stays whole until the new one replaces it):
+    ``plans`` are the fingerprints of the plans the folder holds, ``kept`` the run entries of earlier
+    plans (``--append``), listed after this study's runs."""
     done = set(result.computed) | set(result.skipped)
     doc = {
         "status": status,
+        "plans": list(plans or []),
         "executor": result.executor,
         "wall_time_s": round(result.wall_time_s, 3),
         "n_runs": len(result.runs),
@@ -169,7 +219,7 @@ def write_manifest(out: Path, result: StudyResult, extra: dict[str, Any] | None,
                 "sha256": result.checksums.get(r.name),
             }
             for r in result.runs
-        ],
+        ] + list(kept or []),
         **(extra or {}),
     }
     write_text_atomic(out / MANIFEST, json.dumps(doc, indent=1, sort_keys=False, default=str))
