@@ -321,3 +321,136 @@ def test_library_refuses_another_plan(tmp_path):
         run_study(b, tmp_path / "o", executor="serial")
     assert run_study(b, tmp_path / "o", executor="serial", existing="append").ok
     assert len(_manifest(tmp_path / "o")["runs"]) == N_RUNS + 2
+
+
+# ------------------------------------------------------------------------------- full disk
+def big_task(config, n: int = 40000):
+    """A run of ``n`` float64 values (320 kB by default), each t1 + t2 (a closed form of the input)."""
+    import numpy as np
+
+    return {"value": np.full(n, config.design.t1 + config.design.t2)}
+
+
+def _full_disk_on(monkeypatch, nth: int) -> dict:
+    """From the ``nth`` netCDF write on, the writer puts half its bytes in the temporary and fails as a
+    full disk does (ENOSPC): the injected failure of a size-limited file system."""
+    import errno
+
+    import xarray as xr
+
+    original = xr.Dataset.to_netcdf
+    state = {"n": 0, "full": True}
+
+    def to_netcdf(self, path=None, *args, **kwargs):
+        state["n"] += 1
+        if state["full"] and state["n"] >= nth:
+            original(self, path, *args, **kwargs)
+            Path(path).write_bytes(Path(path).read_bytes()[: Path(path).stat().st_size // 2])
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return original(self, path, *args, **kwargs)
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", to_netcdf)
+    return state
+
+
+def _check_full_disk_stop(code: int, err: str, out: Path, n_done: int) -> None:
+    lines = err.strip().splitlines()
+    errors = [ln for ln in lines if ln.startswith("error:")]
+    assert code == 2 and len(errors) == 1 and "Traceback" not in err
+    assert str(out / RUNS_FOLDER) in errors[0] and ".tmp" not in errors[0]          # names the run file
+    assert "No space left on device" in errors[0] and "free space" in errors[0]
+    assert len(_files(out)) == n_done                                                # the finished ones kept
+    assert not list((out / RUNS_FOLDER).glob(".*.tmp"))                               # no partial file
+    assert all(verify_netcdf(p) is None for p in (out / RUNS_FOLDER).glob("*.nc"))   # 0 corrupt accepted
+    assert manifest_status(out) == "interrupted"
+
+
+def test_full_disk_while_writing_a_run_stops_and_resumes(tmp_path, capsys, monkeypatch):
+    """ENOSPC on the third run file: one line naming it, the two finished runs kept, no partial file;
+    once space is free the resume computes the other three and leaves the two untouched."""
+    cfg, out = _config(tmp_path, 0.0), tmp_path / "out"
+    state = _full_disk_on(monkeypatch, 3)
+    code = main(_study_args(cfg, out))
+    cap = capsys.readouterr()
+    _check_full_disk_stop(code, cap.err, out, 2)
+    before = _files(out)
+    state["full"] = False  # space freed
+    _resume_and_check(cfg, out, before, capsys)
+
+
+def test_full_disk_while_writing_a_cache_entry(tmp_path, capsys, monkeypatch):
+    """ENOSPC while the modal basis is stored in the cache: one line naming the cache file (not a
+    temporary), no entry left that a later run would load, and the rerun computes and stores it."""
+    import errno
+
+    import numpy as np
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("SLABTRACK_CACHE_DIR", str(cache))
+    original = np.savez
+
+    def savez(fh, **arrays):
+        original(fh, **arrays)
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(np, "savez", savez)
+    assert main(["--quiet", "modes", "--regression", "--json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {cache}/modal-") and ".npz: No space left" in err[0]
+    assert not list(cache.glob("modal-*.npz")) and not list(cache.glob(".*.tmp"))
+    monkeypatch.setattr(np, "savez", original)
+    assert main(["modes", "--regression", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["cache_hit"] is False and len(list(cache.glob("modal-*.npz"))) == 1
+    assert main(["modes", "--regression", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["cache_hit"] is True
+
+
+def test_full_disk_error_names_the_target():
+    """The atomic writer reports a full disk against the file the user asked for, whatever the writing
+    library raised (errno ENOSPC here)."""
+    import errno
+
+    from slabtrack.io.atomic import is_disk_full, write_atomic
+
+    def writer(p):
+        p.write_text("half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    target = Path("/tmp") / f"slabtrack-full-{os.getpid()}" / "report.md"
+    with pytest.raises(OSError) as info:
+        write_atomic(target, writer)
+    assert is_disk_full(info.value) and info.value.filename == str(target)
+    assert not target.exists() and not list(target.parent.glob(".*.tmp"))
+    target.parent.rmdir()
+
+
+@pytest.fixture
+def small_fs(tmp_path):
+    """A 1 MiB tmpfs where the test may mount one (root in a container that allows it), else skip."""
+    mnt = tmp_path / "small"
+    mnt.mkdir()
+    if os.geteuid() != 0 or subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mnt)],
+                                           capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a size-limited file system here (the injected failure tests the same path)")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
+
+
+def test_full_disk_on_a_real_small_file_system(tmp_path, small_fs, capsys):
+    """A real ENOSPC (netCDF reports it as 'NetCDF: HDF error'): one line naming the run file, no
+    partial file; after the file system is grown the resume completes with every run verified."""
+    cfg = tmp_path / "big.toml"
+    t1 = ", ".join(f"{0.10 + 0.01 * i:.2f}" for i in range(N_RUNS))
+    cfg.write_text("[[study.sweeps]]\nname = 'b'\ntask = 'test_study_faults:big_task'\n"
+                   f"parameters = {{ 'design.t1' = [{t1}] }}\n")
+    out = small_fs / "out"
+    code = main(_study_args(cfg, out))
+    cap = capsys.readouterr()
+    n_done = len(_files(out))
+    assert 0 < n_done < N_RUNS
+    _check_full_disk_stop(code, cap.err, out, n_done)
+    before = _files(out)
+    assert subprocess.run(["mount", "-o", "remount,size=16m", str(small_fs)]).returncode == 0  # space freed
+    _resume_and_check(cfg, out, before, capsys)

@@ -28,6 +28,7 @@ from slabtrack.cli import (
 from slabtrack.cli.common import field_as_typed, option_parse_message, set_cli_quiet
 from slabtrack.config.base import buffer_warnings, flush_warnings
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
+from slabtrack.io.atomic import is_disk_full
 
 try:  # typer >= 0.2x vendors its own click: catch its exception classes as well as click's.
     from typer._click import exceptions as _tclick
@@ -174,7 +175,8 @@ def _main(argv: list[str] | None) -> int:
         if os.environ.get("SLABTRACK_DEBUG"):
             raise
         where = err.filename or "output"
-        return _fail(f"{where}: {err.strerror or err}")
+        hint = "; free space and run the command again (finished results are kept)" if is_disk_full(err) else ""
+        return _fail(f"{where}: {err.strerror or err}{hint}")
     except Exception as err:  # noqa: BLE001 — a bug: one line, the traceback on request
         if os.environ.get("SLABTRACK_DEBUG"):
             raise

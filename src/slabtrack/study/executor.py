@@ -29,6 +29,7 @@ import xarray as xr
 
 from slabtrack.config import SlabtrackConfig, validate_model
 from slabtrack.errors import SlabtrackInputError, enter_stage
+from slabtrack.io.atomic import is_disk_full
 from slabtrack.io.results import provenance, to_json
 from slabtrack.study.cluster import (  # noqa: F401  (re-exported: the executor's public API)
     QUIET_CLUSTER_CONFIG,
@@ -124,6 +125,8 @@ def execute_basis(task: str, config: dict[str, Any], options: dict[str, Any] | N
         cfg = validate_model(SlabtrackConfig, config)
         token = fn(cfg, **(options or {}))
     except Exception as err:  # noqa: BLE001 — reported by every run of the group, not by later bases
+        if is_disk_full(err):  # the cache entry cannot be stored: the study stops (space must be freed)
+            raise
         return {"error": _describe(err), "wall_time_s": time.perf_counter() - t0}
     return {"token": token if isinstance(token, (str, int, float, type(None))) else str(type(token)),
             "wall_time_s": time.perf_counter() - t0}
@@ -283,7 +286,10 @@ def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client
                           scheduler_address, max_parallel_bases)
     except BaseException:
         result.wall_time_s = time.perf_counter() - t0
-        record("interrupted")
+        try:
+            record("interrupted")
+        except OSError:  # e.g. the disk is full: the previous manifest stays whole (atomic writes)
+            pass
         raise
     result.wall_time_s = time.perf_counter() - t0
     record("complete" if result.ok else "failed")
@@ -341,6 +347,10 @@ def _store_or_record_failure(result: StudyResult, run: RunSpec,
         store_run(result, run, _to_dataset(out, attrs), wall, cpu)
     except SlabtrackInputError:
         raise
+    except OSError as err:
+        if is_disk_full(err):  # every later write would fail too: stop, the finished runs are kept
+            raise
+        result.failed[run.name] = _describe(err)
     except Exception as err:  # noqa: BLE001 — one run's failure is reported, the others still run
         result.failed[run.name] = _describe(err)
 
