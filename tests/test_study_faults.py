@@ -454,3 +454,85 @@ def test_full_disk_on_a_real_small_file_system(tmp_path, small_fs, capsys):
     before = _files(out)
     assert subprocess.run(["mount", "-o", "remount,size=16m", str(small_fs)]).returncode == 0  # space freed
     _resume_and_check(cfg, out, before, capsys)
+
+
+# --------------------------------------------------------------------------- a lost Dask worker
+def dying_task(config, log: str = "", victim: float = -1.0, poison: float = -1.0):
+    """Kills its own Dask worker process (SIGKILL, as the OOM killer would): the ``victim`` run on its
+    first attempt only, the ``poison`` run on every attempt; ``log`` records each death (one PID a line).
+    Otherwise its value is the closed form t1 + t2."""
+    t1 = round(config.design.t1, 6)
+    log_path = Path(log)
+    deaths = log_path.read_text().split() if log_path.exists() else []
+    if t1 == poison or (t1 == victim and not any(d.startswith(f"{t1}:") for d in deaths)):
+        with open(log_path, "a") as fh:
+            fh.write(f"{t1}:{os.getpid()}\n")
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"value": config.design.t1 + config.design.t2}
+
+
+def _dying_config(tmp_path: Path, losses: int) -> Path:
+    p = tmp_path / "dying.toml"
+    t1 = ", ".join(f"{0.10 + 0.01 * i:.2f}" for i in range(N_RUNS))
+    p.write_text(f"[study]\nn_workers = 2\nmax_worker_losses = {losses}\n[[study.sweeps]]\nname = 'd'\n"
+                 f"task = 'test_study_faults:dying_task'\nparameters = {{ 'design.t1' = [{t1}] }}\n"
+                 f"options = {{ log = '{tmp_path / 'deaths.log'}', victim = 0.11, poison = 0.13 }}\n")
+    return p
+
+
+def _check_store(out: Path, n_done: int) -> dict:
+    """Every run stored once, every file whole, the manifest consistent with the folder."""
+    doc = _manifest(out)
+    names = [r["name"] for r in doc["runs"]]
+    files = _files(out)
+    assert len(names) == len(set(names)) == N_RUNS
+    done = {r["name"] for r in doc["runs"] if r["status"] == "done"}
+    assert len(done) == n_done and {f"{n}.nc" for n in done} == set(files)          # each key stored once
+    assert all(verify_netcdf(out / RUNS_FOLDER / n) is None for n in files)          # 0 corrupt
+    assert all(r["sha256"] for r in doc["runs"] if r["status"] == "done")
+    return doc
+
+
+@pytest.mark.slow  # ≈ 20 s: a cluster start and up to four worker restarts
+def test_lost_worker_is_retried_and_a_poison_run_reported(tmp_path, capsys):
+    """On a 2-worker LocalCluster the victim run kills its worker once (retried on a worker, stored
+    once), the poison run kills it on every attempt (at most 1 + max_worker_losses deaths — the scheduler
+    also counts a death of a worker the run was only assigned to — then reported failed with the reason);
+    the other runs finish on the remaining workers: 0 runs lost."""
+    cfg, out = _dying_config(tmp_path, 2), tmp_path / "out"
+    code = main(["study", "--config", str(cfg), "--out", str(out), "--json", "--allow-plugin-tasks"])
+    summary = json.loads(capsys.readouterr().out)
+    deaths = (tmp_path / "deaths.log").read_text().split()
+    assert code == 1 and summary["n_computed"] == N_RUNS - 1 and summary["n_failed"] == 1
+    assert [d.split(":")[0] for d in deaths].count("0.11") == 1                        # killed once, retried
+    assert 1 <= [d.split(":")[0] for d in deaths].count("0.13") <= 3                   # ≤ 1 + max_worker_losses
+    (reason,) = summary["failed"].values()
+    assert "lost" in reason and "KilledWorker" in reason
+    doc = _check_store(out, N_RUNS - 1)
+    assert doc["status"] == "failed" and [r["error"] for r in doc["runs"] if r["status"] == "failed"] == [reason]
+
+
+def test_lost_worker_in_batches_on_a_kept_client(tmp_path):
+    """The design's batches (one client kept for all, each batch appended to the folder): a worker
+    lost in the first batch is replaced, the second batch runs on the cluster, nothing is stored twice."""
+    from distributed import Client
+
+    from slabtrack.config import load_config
+    from slabtrack.study import expand_study, run_study
+    from slabtrack.study.cluster import local_cluster
+
+    runs = expand_study(load_config(_dying_config(tmp_path, 1)), allow_plugin_tasks=True)
+    good = [r for r in runs if round(r.config["design"]["t1"], 6) != 0.13]
+    cluster = local_cluster(2, 1, max_worker_losses=1)
+    client = Client(cluster, set_as_default=False)
+    try:
+        first = run_study(good[:2], tmp_path / "out", executor="dask", client=client, existing="append")
+        second = run_study(good[2:], tmp_path / "out", executor="dask", client=client, existing="append")
+    finally:
+        client.close()
+        cluster.close()
+    assert first.ok and second.ok and len(first.computed) == 2 and len(second.computed) == len(good) - 2
+    assert (tmp_path / "deaths.log").read_text().split()[0].startswith("0.11:")
+    files = _files(tmp_path / "out")
+    assert len(files) == len(good) and all(verify_netcdf(tmp_path / "out" / RUNS_FOLDER / n) is None for n in files)
+    assert len(_manifest(tmp_path / "out")["runs"]) == len(good)

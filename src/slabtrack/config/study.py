@@ -241,6 +241,11 @@ class StudyConfig(StrictModel):
     max_parallel_bases: int | None = Field(
         default=None, ge=1, description="at most this many modal bases computed at once (memory); None: no limit"
     )
+    max_worker_losses: int = Field(
+        default=2, ge=0, le=10, json_schema_extra={"key_neutral": 2},
+        description="a run whose Dask worker process dies is retried on another worker this many times, then "
+                    "reported failed (LocalCluster; an external scheduler applies its own allowed-failures)",
+    )
     reproduce: ReproduceConfig = ReproduceConfig()
     quick: ReproduceConfig = Field(default_factory=_quick_plan)
     report: ReportConfig = ReportConfig()

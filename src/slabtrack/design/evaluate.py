@@ -171,7 +171,7 @@ class StudyEvaluator:
 
             from slabtrack.study.executor import local_cluster
 
-            self._cluster = local_cluster(st.n_workers, st.threads_per_worker)
+            self._cluster = local_cluster(st.n_workers, st.threads_per_worker, max_worker_losses=st.max_worker_losses)
             self._client = Client(self._cluster, set_as_default=False)
         return self._client
 

@@ -11,6 +11,7 @@ import re
 from collections.abc import Iterator
 from typing import Any
 
+from slabtrack.config.study import StudyConfig
 from slabtrack.errors import SlabtrackInputError
 
 
@@ -78,11 +79,19 @@ QUIET_CLUSTER_CONFIG: dict[str, Any] = {
 }
 
 
-def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any) -> Any:
+#: Retries of a run whose worker died, unless the caller says otherwise (``study.max_worker_losses``).
+DEFAULT_WORKER_LOSSES: int = StudyConfig.model_fields["max_worker_losses"].default
+
+
+def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, *,
+                  max_worker_losses: int = DEFAULT_WORKER_LOSSES, **kwargs: Any) -> Any:
     """The ``distributed.LocalCluster`` :func:`run_study` starts: ``n_workers`` processes ×
     ``threads_per_worker`` threads, single-threaded BLAS/OpenMP/numba in every worker (no
     oversubscription of the cores by the workers' own thread pools), no dashboard, quiet monitoring
-    (:data:`QUIET_CLUSTER_CONFIG`), no per-worker memory limit.  ``kwargs`` go to ``LocalCluster``."""
+    (:data:`QUIET_CLUSTER_CONFIG`), no per-worker memory limit.  A task whose worker process dies is
+    rescheduled on another worker (the nanny restarts the dead one) at most ``max_worker_losses`` times,
+    then it errs with ``KilledWorker`` (the scheduler's ``allowed-failures``; the scheduler runs in this
+    process).  ``kwargs`` go to ``LocalCluster``."""
     import dask
     from distributed import LocalCluster
 
@@ -107,5 +116,9 @@ def local_cluster(n_workers: int = 2, threads_per_worker: int = 1, **kwargs: Any
                                "processes": True, "dashboard_address": None, "silence_logs": logging.ERROR,
                                "memory_limit": 0}
     with dask.config.set({**QUIET_CLUSTER_CONFIG, "distributed.nanny.pre-spawn-environ": pre_spawn,
-                          "distributed.nanny.environ": environ}):
+                          "distributed.nanny.environ": environ,
+                          "distributed.scheduler.allowed-failures": int(max_worker_losses),
+                          # one task per worker thread at a time: a worker that dies takes only the run it
+                          # was computing with it (a task queued on it would count a death it did not cause)
+                          "distributed.scheduler.worker-saturation": 1.0}):
         return LocalCluster(**{**options, **kwargs})

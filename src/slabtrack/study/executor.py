@@ -32,6 +32,7 @@ from slabtrack.errors import SlabtrackInputError, enter_stage
 from slabtrack.io.atomic import is_disk_full
 from slabtrack.io.results import provenance, to_json
 from slabtrack.study.cluster import (  # noqa: F401  (re-exported: the executor's public API)
+    DEFAULT_WORKER_LOSSES,
     QUIET_CLUSTER_CONFIG,
     check_scheduler_address,
     connect_scheduler,
@@ -178,6 +179,7 @@ def run_study(
     scheduler_timeout: float = 10.0,
     client: Any | None = None,
     existing: str = "refuse",
+    max_worker_losses: int = DEFAULT_WORKER_LOSSES,
 ) -> StudyResult:
     """Execute ``runs`` into ``out_dir/runs/``, skipping completed ones; see the module docstring.
 
@@ -223,7 +225,7 @@ def run_study(
             warn_input("--out", f"the earlier study in {out} was moved to {aside}")
         with FolderLock(out, wait=wait):
             return _run_locked(runs, out, executor, n_workers, threads_per_worker, client, scheduler_address,
-                               progress, on_start, manifest, max_parallel_bases, plan)
+                               progress, on_start, manifest, max_parallel_bases, plan, max_worker_losses)
     finally:
         if own is not None:
             own.close()
@@ -246,7 +248,7 @@ def _plans_and_kept(out: Path, runs: Sequence[RunSpec], plan: str) -> tuple[list
 
 
 def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client, scheduler_address,
-                progress, on_start, manifest, max_parallel_bases, plan: str) -> StudyResult:
+                progress, on_start, manifest, max_parallel_bases, plan: str, max_worker_losses: int) -> StudyResult:
     from slabtrack.config.base import warn_input
 
     (out / RUNS_FOLDER).mkdir(parents=True, exist_ok=True)
@@ -283,7 +285,7 @@ def _run_locked(runs, out: Path, executor, n_workers, threads_per_worker, client
                 _run_serial(pending, groups, result, progress, threads_per_worker)
             else:
                 _run_dask(pending, groups, result, progress, n_workers, threads_per_worker, client,
-                          scheduler_address, max_parallel_bases)
+                          scheduler_address, max_parallel_bases, max_worker_losses)
     except BaseException:
         result.wall_time_s = time.perf_counter() - t0
         try:
@@ -352,7 +354,11 @@ def _store_or_record_failure(result: StudyResult, run: RunSpec,
             raise
         result.failed[run.name] = _describe(err)
     except Exception as err:  # noqa: BLE001 — one run's failure is reported, the others still run
-        result.failed[run.name] = _describe(err)
+        if type(err).__name__ == "KilledWorker":  # Dask gave up after the bounded retries
+            result.failed[run.name] = ("lost: its Dask worker process died on every attempt (retried up to "
+                                       f"study.max_worker_losses times): {_describe(err)}")
+        else:
+            result.failed[run.name] = _describe(err)
 
 
 def _submit_warm_up(client: Any, pending: Sequence[RunSpec]) -> list[Any]:
@@ -371,7 +377,7 @@ def _submit_warm_up(client: Any, pending: Sequence[RunSpec]) -> list[Any]:
 
 
 def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads_per_worker, client, address,
-              max_parallel_bases: int | None = None) -> None:
+              max_parallel_bases: int | None = None, max_worker_losses: int = DEFAULT_WORKER_LOSSES) -> None:
     from distributed import Client, as_completed
 
     cluster = None
@@ -379,7 +385,7 @@ def _run_dask(pending, groups, result: StudyResult, progress, n_workers, threads
     # set_as_default=False: do not hijack the caller's default client (nor make xarray use
     # distributed locks for our writes, see local_write_locks)
     if client is None:
-        cluster = local_cluster(n_workers, threads_per_worker)
+        cluster = local_cluster(n_workers, threads_per_worker, max_worker_losses=max_worker_losses)
         client = Client(cluster, set_as_default=False)
         result.executor = f"dask LocalCluster ({n_workers} workers × {threads_per_worker} thread)"
     else:
@@ -455,6 +461,7 @@ def run_config_study(
         wait=wait,
         scheduler_timeout=st.scheduler_timeout_s,
         existing=existing,
+        max_worker_losses=st.max_worker_losses,
     )
 
 

@@ -88,6 +88,11 @@ def local_write_locks() -> Iterator[None]:
 
 
 def store_run(result: StudyResult, run: RunSpec, ds: xr.Dataset, wall: float, cpu: float | None = None) -> None:
+    """Write one run's file (atomically) and record it; a run already stored in this study is not
+    written again (Dask runs a task at least once: a run retried after a lost worker arrives once, but
+    the store does not rely on it)."""
+    if run.name in result.checksums and run.name in result.computed:
+        return
     path = run_path(result.out_dir, run)
     with local_write_locks():
         write_netcdf(ds, path, checksum=True)
