@@ -32,12 +32,12 @@ class VehicleConfig(StrictModel):
         default=None, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it",
         ge=100, le=1e6, json_schema_extra={"typical": [5000, 40000]},
     )
-    bogie_roll_inertia: float = Field(default=1700.0, gt=0, description="J_br, kg·m²")
-    bogie_pitch_inertia: float = Field(default=1500.0, gt=0, description="J_bp, kg·m²")
-    wheelset_roll_inertia: float = Field(default=1100.0, gt=0, description="J_wr, kg·m²")
+    bogie_roll_inertia: float = Field(default=1700.0, gt=0, le=1e6, description="J_br, kg·m²")
+    bogie_pitch_inertia: float = Field(default=1500.0, gt=0, le=1e6, description="J_bp, kg·m²")
+    wheelset_roll_inertia: float = Field(default=1100.0, gt=0, le=1e6, description="J_wr, kg·m²")
     half_gauge: float = Field(default=0.75, gt=0, description="L, track centre to running circle, m", le=5, json_schema_extra={"typical": [0.5, 1.0]})
     half_wheelbase: float = Field(default=1.28, gt=0, description="d, m", le=20, json_schema_extra={"typical": [0.8, 2.0]})
-    suspension_half_span: float = Field(default=1.00, gt=0, description="Δ, lateral, m")
+    suspension_half_span: float = Field(default=1.00, gt=0, le=5.0, description="Δ, lateral, m")
     primary_stiffness: float = Field(default=1.2e6, gt=0, description="k per spring, N/m", le=1e12, json_schema_extra={"typical": [100000.0, 100000000.0]})
     primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m", le=1e9, json_schema_extra={"typical": [0, 100000.0]})
     hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]", le=1e14, json_schema_extra={"typical": [10000000000.0, 1000000000000.0]})

@@ -144,13 +144,13 @@ class Steel(StrictModel):
     f_yk: float = Field(default=500.0 * MPa, gt=0, le=1e10, json_schema_extra={"typical": [200000000.0, 800000000.0]})
     f_u: float = Field(default=540.0 * MPa, gt=0, le=1e10)
     density: float = Field(default=7800.0, gt=0, le=20000, json_schema_extra={"typical": [1500, 8000]})
-    alpha_s: float = Field(default=0.548, ge=0, description="kg CO2 per kg steel")
+    alpha_s: float = Field(default=0.548, ge=0, le=10.0, json_schema_extra={"typical": [0.3, 3.0]}, description="kg CO2 per kg steel")
 
 
 class MaterialsConfig(StrictModel):
     """The ``[materials]`` section: overrides of the built-in material data."""
 
-    alpha_c: float = Field(default=0.678, ge=0, description="kg CO2 per kg cement (paper Eq. 1)")
+    alpha_c: float = Field(default=0.678, ge=0, le=10.0, json_schema_extra={"typical": [0.5, 1.0]}, description="kg CO2 per kg cement (paper Eq. 1)")
     concrete: dict[str, ConcreteOverride] = Field(default_factory=dict)
     roadbed: RoadbedMaterial = RoadbedMaterial()
     steel: Steel = Steel()

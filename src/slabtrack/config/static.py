@@ -39,7 +39,7 @@ class LoadModel(StrictModel):
 class RailModel(StrictModel):
     """Rail beam on smeared elastic supports (Zimmermann; docs/static_method.md, §1 rail seat loads)."""
 
-    EI: float = Field(default=6.4e6, gt=0, description="rail bending stiffness, N·m² [paper]", json_schema_extra={"typical": [1000000.0, 20000000.0]})
+    EI: float = Field(default=6.4e6, gt=0, le=1e9, description="rail bending stiffness, N·m² [paper]", json_schema_extra={"typical": [1000000.0, 20000000.0]})
     seat_spacing: float = Field(default=0.65, gt=0, description="rail seat spacing a, m [paper]", le=5, json_schema_extra={"typical": [0.5, 0.8]})
     pad_stiffness: float = Field(default=34e6, gt=0, description="rail pad stiffness k_p, N/m [paper]", le=1e12, json_schema_extra={"typical": [5000000.0, 1000000000.0]})
     support_stiffness: float | None = Field(
@@ -60,8 +60,8 @@ class SlabModel(StrictModel):
     support_factor: float = Field(
         default=1.0, gt=0, description="panel plate: support modulus under the panel = factor × bed modulus"
     )
-    pad_length: float = Field(default=0.15, gt=0, description="loaded pad area length, m [assumption]")
-    pad_width: float = Field(default=0.15, gt=0, description="loaded pad area width, m [assumption]")
+    pad_length: float = Field(default=0.15, gt=0, le=2.0, json_schema_extra={"typical": [0.1, 0.4]}, description="loaded pad area length, m [assumption]")
+    pad_width: float = Field(default=0.15, gt=0, le=2.0, json_schema_extra={"typical": [0.1, 0.4]}, description="loaded pad area width, m [assumption]")
 
 
 class LateralModel(StrictModel):
@@ -72,7 +72,7 @@ class LateralModel(StrictModel):
         default="beam_length",
         description="b_eff: seat spacing a, the longitudinal characteristic length L_s, or 'fixed' [assumption]",
     )
-    fixed_width: float = Field(default=1.0, gt=0, description="b_eff when effective_width='fixed', m")
+    fixed_width: float = Field(default=1.0, gt=0, le=20.0, description="b_eff when effective_width='fixed', m")
 
 
 class TemperatureModel(StrictModel):

@@ -12,17 +12,17 @@ from slabtrack.config.base import StrictModel
 class RailConfig(StrictModel):
     """One rail as a Rayleigh–Timoshenko beam (paper Section 3)."""
 
-    EI: float = Field(default=6.4e6, gt=0, description="bending stiffness, N·m²", json_schema_extra={"typical": [1000000.0, 20000000.0]})
-    kappa_GA: float = Field(default=250e6, gt=0, description="shear stiffness κGA, N", json_schema_extra={"typical": [10000000.0, 10000000000.0]})
+    EI: float = Field(default=6.4e6, gt=0, le=1e9, description="bending stiffness, N·m²", json_schema_extra={"typical": [1000000.0, 20000000.0]})
+    kappa_GA: float = Field(default=250e6, gt=0, le=1e12, description="shear stiffness κGA, N", json_schema_extra={"typical": [10000000.0, 10000000000.0]})
     mass_per_length: float = Field(default=60.0, gt=0, description="kg/m", le=1e4, json_schema_extra={"typical": [30, 100]})
-    rotary_inertia: float = Field(default=0.24, ge=0, description="m r², kg·m")
+    rotary_inertia: float = Field(default=0.24, ge=0, le=100.0, description="m r², kg·m")
     lateral_position: float = Field(default=0.75, gt=0, description="|y| of each rail axis, m", le=5, json_schema_extra={"typical": [0.5, 1.0]})
 
 
 class RailPadConfig(StrictModel):
     """Rail pad per seat; distributed over its footprint as n_x × n_y parallel spring–dampers."""
 
-    stiffness: float = Field(default=34e6, gt=0, description="N/m per seat")
+    stiffness: float = Field(default=34e6, gt=0, le=1e12, json_schema_extra={"typical": [5e6, 1e9]}, description="N/m per seat")
     damping: float = Field(default=5.8e3, ge=0, description="N·s/m per seat", le=1e8, json_schema_extra={"typical": [100, 1e5]})
     footprint_x: float = Field(default=0.15, gt=0, description="m [assumption]", le=5)
     footprint_y: float = Field(default=0.15, gt=0, description="m [assumption]", le=5)
@@ -33,9 +33,9 @@ class RailPadConfig(StrictModel):
 class SlabMatConfig(StrictModel):
     """3 mm rubber slab mat between panel and roadbed, springs in x, y and z (per area)."""
 
-    stiffness: float = Field(default=1.0e9, gt=0, description="N/m³, vertical")
-    damping: float = Field(default=250e3, ge=0, description="N·s/m³, vertical")
-    shear_stiffness_ratio: float = Field(default=1.0, ge=0, description="in-plane / vertical [assumption]")
+    stiffness: float = Field(default=1.0e9, gt=0, le=1e13, description="N/m³, vertical")
+    damping: float = Field(default=250e3, ge=0, le=1e10, description="N·s/m³, vertical")
+    shear_stiffness_ratio: float = Field(default=1.0, ge=0, le=100.0, description="in-plane / vertical [assumption]")
 
 
 class FoundationConfig(StrictModel):
