@@ -234,6 +234,7 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["study", "--config", "IN/study_class_sd.toml", "--out", "OUT"], "study.sweeps.a.irregularity.class_sd"),
     (["study", "--config", "IN/study_time_step.toml", "--out", "OUT"], "study.sweeps.a.simulation.time_step"),
     (["study", "--config", "IN/class_sd_z.toml", "--out", "OUT"], "irregularity.class_sd.Z"),
+    (["study", "--config", "IN/study_receiver.toml", "--out", "OUT"], "study.sweeps.a.output.receivers.0.x"),
     # a folder holding another study's runs: refused before anything is written
     (["study", "--config", "IN/sweep.toml", "--out", "IN/done_study"], "--out"),
     (["reproduce", "--out", "IN/done_study", "--quick", "--overwrite", "--append"], "--overwrite"),
@@ -276,6 +277,8 @@ def _write_inputs(inputs: Path) -> None:
                                                              extra=""))
     (inputs / "study_class_sd.toml").write_text("[irregularity]\nclass_sd = { C = 0.001 }\n" + one.format(
         task="simulate", params="'irregularity.track_class' = ['C', 'D']", extra=""))
+    (inputs / "study_receiver.toml").write_text(_SMALL_2D + "[[output.receivers]]\nx = 500.0\n" + one.format(
+        task="simulate", params="'simulation.seed' = [1, 2]", extra=""))
     (inputs / "study_time_step.toml").write_text(one.format(task="simulate", params="'simulation.time_step' = [2e-5, 1e-3]",
                                                             extra=""))
 

@@ -280,6 +280,27 @@ def _check_passage(config: SlabtrackConfig, panel_state: str = "uncracked") -> N
         check_profile_file(config.irregularity.file)
     if config.track.base == "rigid" and panel_state != "uncracked":
         raise SlabtrackInputError("track.base", f"the rigid-base track has no panel to be {panel_state}")
+    if config.output.receivers:
+        _check_receivers(config, panel_state)
+
+
+_RECEIVERS_CHECKED: set[str] = set()
+
+
+def _check_receivers(config: SlabtrackConfig, panel_state: str) -> None:
+    """Receivers on the run's track model (built, not solved: the basis is the expensive stage), once per
+    distinct track and receiver set of the plan."""
+    import json
+
+    from slabtrack.dynamics.passage import build_track
+    from slabtrack.dynamics.receivers import receiver_functionals
+
+    key = json.dumps([config.model_dump(mode="json", include={"design", "materials", "track", "rc", "output"}),
+                      panel_state, config.simulation.model], sort_keys=True, default=str)
+    if key in _RECEIVERS_CHECKED:
+        return
+    receiver_functionals(build_track(config, panel_state, config.simulation.model), config)
+    _RECEIVERS_CHECKED.add(key)
 
 
 _PANEL_STATE_CHOICE = (("panel_state", tuple(PANEL_STATES)),)
