@@ -235,6 +235,8 @@ OTHER_OPTIONS: list[tuple[list[str], str | None]] = [
     (["study", "--config", "IN/study_time_step.toml", "--out", "OUT"], "study.sweeps.a.simulation.time_step"),
     (["study", "--config", "IN/class_sd_z.toml", "--out", "OUT"], "irregularity.class_sd.Z"),
     (["study", "--config", "IN/study_receiver.toml", "--out", "OUT"], "study.sweeps.a.output.receivers.0.x"),
+    (["contact-study", "--out", "OUT", "--model", "2d", "--config", "IN/class_sd_c.toml", "--classes", "A,C"], "--classes"),
+    (["reproduce", "--out", "OUT", "--quick", "--config", "IN/class_sd_c.toml"], "study.quick.track_classes"),
     # a folder holding another study's runs: refused before anything is written
     (["study", "--config", "IN/sweep.toml", "--out", "IN/done_study"], "--out"),
     (["reproduce", "--out", "IN/done_study", "--quick", "--overwrite", "--append"], "--overwrite"),
@@ -266,6 +268,7 @@ def _write_inputs(inputs: Path) -> None:
         '{"status": "complete", "plans": ["0000000000000000"], "runs": [{"name": "x__0123456789"}]}')
     (inputs / "cache_entry_dir.toml").write_text(f"[modal]\ncache_dir = '{inputs / 'cache'}'\n")
     (inputs / "class_sd_z.toml").write_text("[irregularity]\nclass_sd = { Z = 0.001 }\n" + sweep)
+    (inputs / "class_sd_c.toml").write_text("[irregularity]\nclass_sd = { C = 0.001 }\n")
     (inputs / "class_sd_no_c.toml").write_text("[irregularity]\nclass_sd = { A = 0.001 }\n")
     (inputs / "wavelengths.toml").write_text("[irregularity]\nwavelength_min = 30.0\nwavelength_max = 25.0\n")
     one = "[[study.sweeps]]\nname = 'a'\ntask = '{task}'\nparameters = {{ {params} }}\n{extra}"

@@ -93,6 +93,16 @@ def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = Tr
         check_cache_dir(cfg)
 
 
+def check_classes_configured(cfg: SlabtrackConfig, classes: list[str], flag: str) -> None:
+    """Every track class a command runs has an SD in ``irregularity.class_sd`` (when the config gives
+    that table): checked before any work, not when the class's first passage starts."""
+    table = cfg.irregularity.class_sd
+    missing = [c for c in classes if table is not None and c not in table]
+    if missing:
+        raise SlabtrackInputError(flag, f"class {missing[0]} has no value in irregularity.class_sd (given for "
+                                  f"{', '.join(sorted(table or {}))})")
+
+
 def check_speed_kmh(v: float, flag: str = "--speed") -> float:
     """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s."""
     if not (math.isfinite(v) and v > 0):

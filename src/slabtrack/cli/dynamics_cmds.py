@@ -20,6 +20,7 @@ from slabtrack.cli.common import (
     T1Option,
     T2Option,
     TrackClassOption,
+    check_classes_configured,
     check_model,
     check_panel_state,
     check_run_inputs,
@@ -214,6 +215,7 @@ def contact_study_cmd(
     cfg = config_from_options(config)
     check_time_step(cfg)
     check_run_inputs(cfg, out)
+    check_classes_configured(cfg, cls_list, "--classes")
     tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,
                                 realisations=realisations, base_seed=base_seed, model=mdl)
     records = []

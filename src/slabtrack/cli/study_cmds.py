@@ -11,6 +11,7 @@ import typer
 from slabtrack.cli.common import (
     JsonSummaryOption,
     check_cache_dir,
+    check_classes_configured,
     check_output_file,
     claim_output_dir,
     conflict,
@@ -204,6 +205,8 @@ def reproduce_cmd(
     executor = _executor(serial, scheduler)
     cfg = load_config(config)
     existing = claim_output_dir(out, "--out", plan=None, overwrite=overwrite, append=append, known_plan=False)
+    plan_name = "quick" if quick else "reproduce"
+    check_classes_configured(cfg, list(getattr(cfg.study, plan_name).track_classes), f"study.{plan_name}.track_classes")
     check_cache_dir(cfg)
     _check_free(out, wait)
     status(f"reproduce{' --quick' if quick else ''}: writing to {out}")
