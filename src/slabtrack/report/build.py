@@ -21,6 +21,7 @@ from typing import Any
 from slabtrack import __version__
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.io.atomic import is_disk_full
 from slabtrack.report import design, dynamics, rc, static, stress, thickness
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import Section, SectionUnavailable
@@ -141,6 +142,8 @@ def reproduce(
         except SlabtrackInputError:
             raise
         except Exception as err:  # noqa: BLE001 — reported in the section, never hidden
+            if is_disk_full(err):  # not the section's fault: the command stops, naming the file
+                raise
             sec = Section.unavailable(key, mod.TITLE, mod.PAPER_REF, _reason(err))
         sec.wall_time_s = results.run_time(planned[key]) + (time.perf_counter() - tb)
         built_by_key[key] = sec
