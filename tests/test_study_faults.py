@@ -421,6 +421,11 @@ def test_full_disk_error_names_the_target():
         write_atomic(target, writer)
     assert is_disk_full(info.value) and info.value.filename == str(target)
     assert not target.exists() and not list(target.parent.glob(".*.tmp"))
+    target.mkdir()  # a folder where the file should go: the error names the file, not the temporary
+    with pytest.raises(OSError) as info:
+        write_atomic(target, lambda p: p.write_text("x"))
+    assert info.value.filename == str(target) and not list(target.parent.glob(".*.tmp"))
+    target.rmdir()
     target.parent.rmdir()
 
 

@@ -87,6 +87,9 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
         full = _as_disk_full(err, target)
         if full is not None:
             raise full from err
+        if isinstance(err, OSError) and err.filename in (str(tmp_path), tmp_path):
+            # e.g. the target is a folder: name the file the caller asked for, not our temporary
+            raise OSError(err.errno, err.strerror or str(err), str(target)) from err
         raise
     finally:
         if tmp_path.exists():
