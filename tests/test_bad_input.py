@@ -467,6 +467,9 @@ MESSAGE_CASES = [
     ("[[study.sweeps]]\nname = 'a'\ntask = 'co2'\nparametrs = {}\n", ["study", "--out", "OUT"],
      "error: study.sweeps.0.parametrs: unknown key", "'parameters'"),
     ("[simulation]\nmodel = '4d'\n", ["simulate"], "error: simulation.model: must be one of", "got '4d'"),
+    # --model of contact-study is not simulation.model: the file's value keeps its dotted name
+    ("[simulation]\nmodel = '4d'\n", ["contact-study", "--out", "OUT", "--model", "2d"], "error: simulation.model:",
+     "got '4d'"),
     ("[design]\npanel_class = 3\n", ["check"], "error: design.panel_class: must be a string", "got 3"),
     ("[study]\noutput_dir = \"a\\u0000b\"\n", ["study", "--out", "OUT"], "error: study.output_dir:", "U+0000"),
     ("[study.report]\ntitle = \"x\\u001b[31m\"\n", ["reproduce", "--out", "OUT"], "error: study.report.title:",

@@ -194,14 +194,16 @@ OPTION_FIELDS: dict[str, str] = {
     "design.t1": "--t1", "design.t2": "--t2", "design.w1": "--w1", "design.w2": "--w2",
     "design.panel_class": "--panel-class", "design.reinforcement.cover": "--cover",
     "design.reinforcement.bar_diameter": "--bar-diameter", "design.reinforcement.spacing": "--spacing",
-    "modal.fmax": "--fmax", "simulation.speed": "--speed", "simulation.seed": "--seed",
-    "simulation.model": "--model", "simulation.time_step": "--time-step",
-    "irregularity.track_class": "--track-class", "irregularity.file": "--irregularity",
+    "modal.fmax": "--fmax",
 }
+_PASSAGE_FIELDS = {"simulation.speed": "--speed", "simulation.seed": "--seed",
+                   "irregularity.track_class": "--track-class"}
 COMMAND_OPTION_FIELDS: dict[str, dict[str, str]] = {
     "thickness-study": {"stress.study_element_size": "--element-size"},
-    **{cmd: {"track.mesh.element_size": "--element-size"}
-       for cmd in ("modes", "receptance", "stress", "export-vtk", "simulate")},
+    "simulate": {**_PASSAGE_FIELDS, "simulation.model": "--model", "simulation.time_step": "--time-step",
+                 "irregularity.file": "--irregularity"},
+    "stress": {**_PASSAGE_FIELDS, "track.mesh.element_size": "--element-size"},
+    **{cmd: {"track.mesh.element_size": "--element-size"} for cmd in ("modes", "receptance", "export-vtk")},
 }
 
 
