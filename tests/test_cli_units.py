@@ -156,15 +156,15 @@ def test_config_speed_in_km_h_says_m_s_and_did_you_mean(capsys, tmp_path):
     cfg.write_text("[simulation]\nspeed = 250\n")
     code, _, err = run(capsys, "simulate", "--config", str(cfg))
     assert code == 2 and err.count("\n") == 1
-    assert err.strip() == "error: simulation.speed: must be ≤ 200 m/s, got 250; did you mean 69.4444 m/s (250 km/h)?"
+    assert err.strip() == "error: simulation.speed: must be ≤ 200 m/s, got 250 m/s; did you mean 69.4444 m/s (250 km/h)?"
 
 
 # ----------------------------------------------------------------------------- lengths and axle loads
 def test_thickness_in_cm_gets_did_you_mean_m(capsys):
     code, _, err = run(capsys, "check", "--t1", "19", "--t2", "0.26")
-    assert code == 2 and err.strip() == "error: design.t1: must be ≤ 2 m, got 19; did you mean 0.19 m (19 cm)?"
+    assert code == 2 and err.strip() == "error: --t1: must be ≤ 1 m, got 19 m; did you mean 0.19 m (19 cm)?"
     code, _, err = run(capsys, "check", "--t1", "0.19", "--t2", "260")
-    assert code == 2 and "m, got 260; did you mean 0.26 m (260 mm)?" in err
+    assert code == 2 and "m, got 260 m; did you mean 0.26 m (260 mm)?" in err
 
 
 def test_sweep_parameter_is_explained_by_its_end():
@@ -180,7 +180,7 @@ def test_config_range_errors_name_the_unit(capsys, tmp_path):
     cfg = tmp_path / "t.toml"
     cfg.write_text("[simulation]\ntime_step = 1.0\n")
     code, _, err = run(capsys, "simulate", "--config", str(cfg))
-    assert code == 2 and err.strip() == "error: simulation.time_step: must be ≤ 0.01 s, got 1"
+    assert code == 2 and err.strip() == "error: simulation.time_step: must be ≤ 0.01 s, got 1 s"
 
 
 @pytest.mark.parametrize(("given", "meant"), [("17000", "--axle-load 17 (17000 kg)"),

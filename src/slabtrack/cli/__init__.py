@@ -27,12 +27,13 @@ from slabtrack.cli import (
     study_cmds,
     track_cmds,
 )
-from slabtrack.cli.common import note_args, set_cli_quiet
+from slabtrack.cli.common import field_as_typed, note_args, option_parse_message, set_cli_quiet
 from slabtrack.cli.examples import polish
 from slabtrack.cli.exit_codes import EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_NUMERICAL
 from slabtrack.cli.unit_hints import explain as explain_units
 from slabtrack.config.base import buffer_warnings, flush_warnings
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
+from slabtrack.io.atomic import is_disk_full
 
 try:  # typer >= 0.2x vendors its own click: catch its exception classes as well as click's.
     from typer._click import exceptions as _tclick
@@ -164,14 +165,14 @@ def _main(argv: list[str] | None) -> int:
         result = command.main(args=args, prog_name="slabtrack", standalone_mode=False)
     except SlabtrackInputError as err:
         err = explain_units(err)
-        return _fail(f"{err.field}: {err.message}")
+        return _fail(f"{field_as_typed(err.field, args)}: {err.message}")
     except _exc("NoSuchOption") as err:
         return _fail(err.format_message())
     except _exc("MissingParameter") as err:
         return _fail(_missing_message(err))
     except _exc("BadParameter") as err:
         name = err.param.opts[0] if err.param is not None and err.param.opts else (err.param_hint or "")
-        return _fail(f"{name}: {err.message}" if name else err.format_message())
+        return _fail(f"{name}: {option_parse_message(name, err.message, args)}" if name else err.format_message())
     except _exc("UsageError") as err:
         return _fail(err.format_message())
     except _exc("Abort"):
@@ -186,7 +187,8 @@ def _main(argv: list[str] | None) -> int:
         if debug:
             traceback.print_exc()
         where = err.filename or "output"
-        return _fail(f"{where}: {err.strerror or err}")
+        hint = "; free space and run the command again (finished results are kept)" if is_disk_full(err) else ""
+        return _fail(f"{where}: {err.strerror or err}{hint}")
     except Exception as err:  # noqa: BLE001 — a bug: one line, the traceback on request
         if debug:
             traceback.print_exc()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -126,6 +127,16 @@ def check_run_inputs(cfg: SlabtrackConfig, out: Path | None, *, cache: bool = Tr
         check_cache_dir(cfg)
 
 
+def check_classes_configured(cfg: SlabtrackConfig, classes: list[str], flag: str) -> None:
+    """Every track class a command runs has an SD in ``irregularity.class_sd`` (when the config gives
+    that table): checked before any work, not when the class's first passage starts."""
+    table = cfg.irregularity.class_sd
+    missing = [c for c in classes if table is not None and c not in table]
+    if missing:
+        raise SlabtrackInputError(flag, f"class {missing[0]} has no value in irregularity.class_sd (given for "
+                                  f"{', '.join(sorted(table or {}))})")
+
+
 def check_speed_kmh(v: float, flag: str | None = None) -> float:
     """A speed option in km/h: finite, > 0 and ≤ ``MAX_SPEED_KMH``; returned in m/s.  Below
     ``LOW_SPEED_KMH`` a held-back warning asks whether m/s was meant, and so it does for the alias
@@ -219,6 +230,59 @@ def config_from_options(config: Path | None, **overrides: dict[str, Any] | None)
     return load_config(config, changes)
 
 
+# ------------------------------------------------------------------------ field names as typed
+#: Config fields set by a CLI option, named by that option in errors (the dotted path is for config
+#: files).  Per command where one flag sets different fields.
+OPTION_FIELDS: dict[str, str] = {
+    "design.t1": "--t1", "design.t2": "--t2", "design.w1": "--w1", "design.w2": "--w2",
+    "design.panel_class": "--panel-class", "design.reinforcement.cover": "--cover",
+    "design.reinforcement.bar_diameter": "--bar-diameter", "design.reinforcement.spacing": "--spacing",
+    "modal.fmax": "--fmax",
+}
+_PASSAGE_FIELDS = {"simulation.speed": "--speed", "simulation.seed": "--seed",
+                   "irregularity.track_class": "--track-class"}
+COMMAND_OPTION_FIELDS: dict[str, dict[str, str]] = {
+    "thickness-study": {"stress.study_element_size": "--element-size"},
+    "simulate": {**_PASSAGE_FIELDS, "simulation.model": "--model", "simulation.time_step": "--time-step",
+                 "irregularity.file": "--irregularity"},
+    "stress": {**_PASSAGE_FIELDS, "track.mesh.element_size": "--element-size"},
+    **{cmd: {"track.mesh.element_size": "--element-size"} for cmd in ("modes", "receptance", "export-vtk")},
+}
+
+
+def field_as_typed(field: str, args: list[str]) -> str:
+    """The name of ``field`` as the user gave it: the option (``--t1``) if the command line set that
+    config field through it, else the dotted path (the value came from the config file)."""
+    command = next((a for a in args if not a.startswith("-")), "")
+    flag = COMMAND_OPTION_FIELDS.get(command, {}).get(field) or OPTION_FIELDS.get(field)
+    if flag is not None and any(a == flag or a.startswith(flag + "=") for a in args):
+        return flag
+    return field
+
+
+_PARSE_WORDING = (("valid number", "must be a number"), ("valid integer", "must be an integer"),
+                  ("valid boolean", "must be true or false"))
+
+
+def option_parse_message(flag: str, message: str, args: list[str]) -> str:
+    """The message of an option value the parser refused, in the user's terms (``must be a number, got
+    'abc'``) instead of the parser's wording."""
+    message = message.removeprefix("Value error, ").strip()
+    choice = re.match(r"^(.*) is not one of (.*?)\.?$", message)
+    if choice:
+        return f"must be one of {choice.group(2)}, got {choice.group(1)}"
+    for needle, text in _PARSE_WORDING:
+        if needle in message:
+            value = None
+            for i, a in enumerate(args):
+                if a == flag and i + 1 < len(args):
+                    value = args[i + 1]
+                elif a.startswith(flag + "="):
+                    value = a[len(flag) + 1:]
+            return text + (f", got {value!r}" if value is not None else "")
+    return message
+
+
 # ---------------------------------------------------------------------------------- option checks
 def conflict(first: str, second: str, why: str = "") -> SlabtrackInputError:
     """The error of two options that cannot be combined (names both)."""
@@ -281,7 +345,15 @@ def _probe_writable_dir(path: Path, flag: str) -> None:
 
 def check_output_dir(path: Path | str | None, flag: str = "--out") -> Path | None:
     """An output folder that exists as a folder or can be created, and is writable; checked up front
-    (nothing is left behind by the check)."""
+    (nothing is left behind by the check).  A folder holding a study's runs belongs to that study
+    (:func:`claim_output_dir`): another command's output is not written into it."""
+    p = _writable_output_dir(path, flag)
+    if p is not None:
+        claim_output_dir(p, flag, plan=None, replaceable=False)
+    return p
+
+
+def _writable_output_dir(path: Path | str | None, flag: str) -> Path | None:
     if path is None:
         return None
     p = Path(path)
@@ -291,6 +363,34 @@ def check_output_dir(path: Path | str | None, flag: str = "--out") -> Path | Non
         raise SlabtrackInputError(flag, f"{p} exists and is not a folder")
     _probe_writable_dir(p, flag)
     return p
+
+
+def claim_output_dir(path: Path | str, flag: str = "--out", *, plan: str | tuple[str, ...] | None, overwrite: bool = False,
+                     append: bool = False, replaceable: bool = True, known_plan: bool = True) -> str:
+    """The rule of every command's ``--out``: a folder holding the runs of a study (``study.json``)
+    belongs to that study.  A run of another plan (``plan``, :func:`slabtrack.study.spec.plan_fingerprint`;
+    ``None``: a command that is no study) into it is refused with one line, unless ``--append`` (a
+    declared extension: both kept, manifests merged) or ``--overwrite`` (the old folder moved aside in one
+    atomic rename, never deleted).  Returns the mode for :func:`slabtrack.study.run_study` (``refuse``,
+    ``append``, ``overwrite``).  ``known_plan=False``: the plan is made later (``reproduce``); the
+    library applies the same rule then.  ``replaceable``: the command has ``--overwrite``/``--append``."""
+    if overwrite and append:
+        raise conflict("--overwrite", "--append", "one moves the folder's study aside, the other adds to it")
+    mode = "overwrite" if overwrite else ("append" if append else "refuse")
+    p = _writable_output_dir(path, flag)
+    if p is None or not known_plan or mode != "refuse":
+        return mode
+    from slabtrack.study.store import other_study
+
+    doc = other_study(p, plan)
+    if doc is not None:
+        n = len(doc.get("runs") or [])
+        if replaceable:
+            raise SlabtrackInputError(flag, f"{p} holds the {n} runs of another study (a different plan); pass "
+                                      "--append to add this study's runs to it, --overwrite to move it aside "
+                                      "first, or choose another folder")
+        raise SlabtrackInputError(flag, f"{p} holds the {n} runs of a study (study.json); choose another folder")
+    return mode
 
 
 def check_output_file(path: Path | str | None, flag: str) -> Path | None:
@@ -318,6 +418,12 @@ def check_cache_dir(cfg: SlabtrackConfig) -> None:
     if target.exists() and not target.is_dir():
         raise SlabtrackInputError(field, f"{target} exists and is not a folder")
     _probe_writable_dir(target, field)
+    # an entry the cache would write over (modal-<key>.npz and its side files) that is a folder: the
+    # basis would be computed and then fail to be stored
+    for entry in target.glob("modal-*") if target.is_dir() else ():
+        if entry.is_dir():
+            raise SlabtrackInputError(field, f"{entry} is a folder where the modal cache keeps a file; "
+                                      "remove it or choose another cache folder")
     _state["cache_dir"] = target  # named once the work starts, if it holds no basis yet
 
 

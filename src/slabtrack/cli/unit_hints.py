@@ -37,6 +37,8 @@ DESCRIPTION_UNITS = frozenset({
 })
 
 _BOUND = re.compile(r"^Input should be (greater|less) than( or equal to)? (\S+) \(got (.+)\)$")
+#: A range error as the schema words it (slabtrack.config.messages): unit already named, hint missing.
+_SCHEMA_BOUND = re.compile(r"^must be [≥>≤<] \S+(?: [^,]+)?, got (\S+)(?: [^;]+)?$")
 
 
 def _field(path: str) -> Any:
@@ -115,6 +117,17 @@ def config_value_hint(path: str, value: float, unit: str, neighbours: dict[str, 
 def explain(err: SlabtrackInputError) -> SlabtrackInputError:
     """A config range error with the field's unit and, where it helps, "did you mean …?"; any other
     error unchanged."""
+    schema = _SCHEMA_BOUND.match(err.message)
+    if schema is not None:  # worded by the schema: only the neighbouring unit is added
+        known = field_unit(err.field)
+        try:
+            value = float(schema.group(1))
+        except ValueError:
+            return err
+        if known is None:
+            return err
+        path, unit, neighbours = known
+        return SlabtrackInputError(err.field, err.message + config_value_hint(path, value, unit, neighbours))
     match = _BOUND.match(err.message)
     if match is None:
         return err

@@ -7,7 +7,8 @@ from typing import Any, ClassVar, Literal
 from pydantic import Field, field_validator
 
 from slabtrack.config.base import StrictModel
-from slabtrack.types import TrackClass
+from slabtrack.errors import SlabtrackInputError
+from slabtrack.types import TRACK_CLASSES, TrackClass
 
 
 class VehicleConfig(StrictModel):
@@ -31,16 +32,16 @@ class VehicleConfig(StrictModel):
         default=None, description="kg; if given, M_0 is set so that (M_0 + M_b + 2 M_w)/2 equals it",
         ge=100, le=1e6, json_schema_extra={"typical": [5000, 40000]},
     )
-    bogie_roll_inertia: float = Field(default=1700.0, gt=0, description="J_br, kg·m²")
-    bogie_pitch_inertia: float = Field(default=1500.0, gt=0, description="J_bp, kg·m²")
-    wheelset_roll_inertia: float = Field(default=1100.0, gt=0, description="J_wr, kg·m²")
+    bogie_roll_inertia: float = Field(default=1700.0, gt=0, le=1e6, description="J_br, kg·m²")
+    bogie_pitch_inertia: float = Field(default=1500.0, gt=0, le=1e6, description="J_bp, kg·m²")
+    wheelset_roll_inertia: float = Field(default=1100.0, gt=0, le=1e6, description="J_wr, kg·m²")
     half_gauge: float = Field(default=0.75, gt=0, description="L, track centre to running circle, m", le=5, json_schema_extra={"typical": [0.5, 1.0]})
     half_wheelbase: float = Field(default=1.28, gt=0, description="d, m", le=20, json_schema_extra={"typical": [0.8, 2.0]})
-    suspension_half_span: float = Field(default=1.00, gt=0, description="Δ, lateral, m")
+    suspension_half_span: float = Field(default=1.00, gt=0, le=5.0, description="Δ, lateral, m")
     primary_stiffness: float = Field(default=1.2e6, gt=0, description="k per spring, N/m", le=1e12, json_schema_extra={"typical": [100000.0, 100000000.0]})
     primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m", le=1e9, json_schema_extra={"typical": [0, 100000.0]})
     hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]", le=1e14, json_schema_extra={"typical": [10000000000.0, 1000000000000.0]})
-    gravity: float = Field(default=9.81, gt=0, description="m/s²", le=100, json_schema_extra={"typical": [9.7, 10.0]})
+    gravity: float = Field(default=9.81, ge=9.7, description="m/s²", le=10.0, json_schema_extra={"typical": [9.78, 10.0]})
 
 
 class SineConfig(StrictModel):
@@ -105,6 +106,20 @@ class IrregularityConfig(StrictModel):
     )
     sines: list[SineConfig] = Field(default_factory=list, description="deterministic sine components (all rails)")
     dips: list[DipConfig] = Field(default_factory=list, description="local dips or bumps (all rails)")
+
+    def cross_check(self) -> None:
+        """The wavelength band is ordered; ``class_sd`` names track classes only and holds the class used."""
+        if not self.wavelength_min < self.wavelength_max:
+            raise SlabtrackInputError("wavelength_min", f"must be < wavelength_max = {self.wavelength_max:g} m, "
+                                      f"got {self.wavelength_min:g} m")
+        if self.class_sd is not None:
+            for key in self.class_sd:
+                if key not in TRACK_CLASSES:
+                    raise SlabtrackInputError(f"class_sd.{key}", f"unknown track class {key!r} (expected one of "
+                                              f"{', '.join(TRACK_CLASSES)})")
+            if self.track_class not in self.class_sd:
+                raise SlabtrackInputError("class_sd", f"has no value for track_class = {self.track_class!r} "
+                                          f"(given for {', '.join(sorted(self.class_sd))})")
 
 
 class SimulationConfig(StrictModel):

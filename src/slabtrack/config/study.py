@@ -108,7 +108,8 @@ class SweepConfig(StrictModel):
         if self.combine == "zip":
             lengths = {len(vals) for vals in self.parameters.values()}
             if len(lengths) > 1:
-                raise ValueError("combine = 'zip' needs value lists of equal length")
+                got = ", ".join(f"{k}: {len(v)}" for k, v in self.parameters.items())
+                raise ValueError(f"combine = 'zip' needs value lists of equal length, got {got}")
         if self.seeds and "simulation.seed" in self.parameters:
             raise ValueError("give seeds either as 'seeds' or as parameters['simulation.seed'], not both")
         return self
@@ -239,6 +240,11 @@ class StudyConfig(StrictModel):
     )
     max_parallel_bases: int | None = Field(
         default=None, ge=1, description="at most this many modal bases computed at once (memory); None: no limit"
+    )
+    max_worker_losses: int = Field(
+        default=2, ge=0, le=10, json_schema_extra={"key_neutral": 2},
+        description="a run whose Dask worker process dies is retried on another worker this many times, then "
+                    "reported failed (LocalCluster; an external scheduler applies its own allowed-failures)",
     )
     reproduce: ReproduceConfig = ReproduceConfig()
     quick: ReproduceConfig = Field(default_factory=_quick_plan)

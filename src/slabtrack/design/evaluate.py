@@ -172,7 +172,7 @@ class StudyEvaluator:
 
             from slabtrack.study.executor import local_cluster
 
-            self._cluster = local_cluster(st.n_workers, st.threads_per_worker)
+            self._cluster = local_cluster(st.n_workers, st.threads_per_worker, max_worker_losses=st.max_worker_losses)
             self._client = Client(self._cluster, set_as_default=False)
         return self._client
 
@@ -203,7 +203,8 @@ class StudyEvaluator:
             res = run_study(runs, self.out_dir, executor=self.executor, n_workers=st.n_workers,
                             threads_per_worker=st.threads_per_worker, scheduler_address=st.scheduler_address,
                             progress=self.progress, max_parallel_bases=st.max_parallel_bases,
-                            manifest={"kind": "design", "quick": self.quick}, client=self._dask_client())
+                            manifest={"kind": "design", "quick": self.quick}, client=self._dask_client(),
+                            existing="append")  # each batch extends the one design study of the folder
             if res.failed:
                 name, why = next(iter(res.failed.items()))
                 raise RuntimeError(f"design evaluation {name} failed: {why}")

@@ -21,6 +21,7 @@ from typing import Any
 from slabtrack import __version__
 from slabtrack.config import SlabtrackConfig
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.io.atomic import is_disk_full
 from slabtrack.report import design, dynamics, rc, static, stress, thickness
 from slabtrack.report.context import ReportContext, RunResults
 from slabtrack.report.model import Section, SectionUnavailable
@@ -85,6 +86,7 @@ def reproduce(
     on_start: Callable[[int], None] | None = None,
     config_path: str | Path | None = None,
     sections: list[str] | None = None,
+    existing: str = "refuse",
 ) -> Reproduction:
     """Run the paper's chain and write ``report.html``, ``report.md``, ``figures/``, ``metadata.json``."""
     t0 = time.perf_counter()
@@ -121,7 +123,7 @@ def reproduce(
             all_runs, out, executor=executor or st.executor, n_workers=st.n_workers,
             threads_per_worker=st.threads_per_worker, scheduler_address=scheduler_address or st.scheduler_address,
             progress=progress, on_start=on_start, max_parallel_bases=st.max_parallel_bases,
-            manifest={"kind": "reproduce", "quick": quick},
+            manifest={"kind": "reproduce", "quick": quick}, existing=existing,
         )
     elif on_start is not None:
         on_start(0)
@@ -140,6 +142,8 @@ def reproduce(
         except SlabtrackInputError:
             raise
         except Exception as err:  # noqa: BLE001 — reported in the section, never hidden
+            if is_disk_full(err):  # not the section's fault: the command stops, naming the file
+                raise
             sec = Section.unavailable(key, mod.TITLE, mod.PAPER_REF, _reason(err))
         sec.wall_time_s = results.run_time(planned[key]) + (time.perf_counter() - tb)
         sec.explain_nos()  # every NO says why, where it appears

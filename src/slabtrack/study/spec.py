@@ -160,10 +160,17 @@ def make_run(
     except SlabtrackInputError as err:
         field_name = f"{field_prefix}.{err.field}" if field_prefix else err.field
         raise SlabtrackInputError(field_name, err.message) from None
-    resolve_task(task, field=task_field)
+    fn = resolve_task(task, field=task_field)
+    options = dict(options or {})
+    fn.check_options(options, f"{field_prefix}.options" if field_prefix else "options", task)
+    try:
+        fn.check_plan(cfg, options)
+    except SlabtrackInputError as err:
+        field_name = f"{field_prefix}.{err.field}" if field_prefix else err.field
+        raise SlabtrackInputError(field_name, err.message) from None
     dump = cfg.model_dump(mode="json")
     dump.pop("study", None)
-    return RunSpec(sweep=sweep, task=task, params=params, config=dump, options=dict(options or {}))
+    return RunSpec(sweep=sweep, task=task, params=params, config=dump, options=options)
 
 
 def expand_sweep(base: SlabtrackConfig, sweep: SweepConfig, allow_plugin_tasks: bool = False,
@@ -223,6 +230,21 @@ def expand_study(config: SlabtrackConfig, sweeps: Sequence[str] | None = None, *
     runs = [r for s in chosen for r in expand_sweep(config, s, allow_plugin_tasks, limit)]
     check_unique(runs)
     return runs
+
+
+def plan_fingerprint(runs: Sequence[RunSpec]) -> str:
+    """The fingerprint of a study's plan: a hash of its run names (each ends with the hash of the run's
+    task, options and whole config), independent of the order of the runs."""
+    return content_hash(sorted({r.name for r in runs}), 16)
+
+
+def plan_fingerprints(runs: Sequence[RunSpec]) -> tuple[str, ...]:
+    """The fingerprints under which a folder may hold this plan: :func:`plan_fingerprint`, and the one of
+    its earlier run names (:attr:`RunSpec.legacy_name`, speeds in m/s) where they differ, so that a store
+    written by the previous release is recognised as the same study and resumes."""
+    legacy = content_hash(sorted({r.legacy_name for r in runs}), 16)
+    current = plan_fingerprint(runs)
+    return (current,) if legacy == current else (current, legacy)
 
 
 def check_unique(runs: Sequence[RunSpec]) -> None:
