@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Any, ClassVar, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from slabtrack.config.base import StrictModel
+from slabtrack.config.wheel_defects import WheelDefectConfig, check_wheel_defects
 from slabtrack.types import TrackClass
 
 
@@ -16,7 +17,7 @@ class VehicleConfig(StrictModel):
     ``type = "moving_load"`` replaces the bogie by one constant vertical force per rail (no mass, no
     Hertz spring) moving at the speed of the run, for checks against closed forms."""
 
-    NEUTRAL: ClassVar[dict[str, Any]] = {"type": "bogie", "moving_load": None}
+    NEUTRAL: ClassVar[dict[str, Any]] = {"type": "bogie", "moving_load": None, "wheel_defects": []}
 
     type: Literal["bogie", "moving_load"] = Field(default="bogie", description="vehicle model")
     moving_load: float | None = Field(
@@ -41,6 +42,23 @@ class VehicleConfig(StrictModel):
     primary_damping: float = Field(default=4.0e3, ge=0, description="c per spring, N·s/m", le=1e9, json_schema_extra={"typical": [0, 100000.0]})
     hertz_constant: float = Field(default=93.7e9, gt=0, description="C_H, N/m^1.5 [assumption]", le=1e14, json_schema_extra={"typical": [10000000000.0, 1000000000000.0]})
     gravity: float = Field(default=9.81, gt=0, description="m/s²", le=100, json_schema_extra={"typical": [9.7, 10.0]})
+
+    # wheel tread defects (docs/dynamics.md, "Wheel defects"); key-neutral at their defaults
+    wheel_radius: float = Field(
+        default=0.46, gt=0.1, le=1.5, json_schema_extra={"typical": [0.3, 0.6], "key_neutral": 0.46},
+        description="nominal rolling radius R of every wheel, m (D = 2R; the circumference πD is the defect period)")
+    wheel_defects: list[WheelDefectConfig] = Field(
+        default_factory=list,
+        description="wheel flats, polygons or measured wheel roughness ([[vehicle.wheel_defects]])")
+    defect_phases: int = Field(
+        default=4, ge=1, le=64, json_schema_extra={"key_neutral": 4},
+        description="positions of the defects over one seat spacing swept by contact-study and design (worst per realisation)")
+
+    @model_validator(mode="after")
+    def _wheel_defects_fit(self) -> VehicleConfig:
+        if self.wheel_defects:
+            check_wheel_defects(self.wheel_defects, self.wheel_radius, 1 if self.type == "moving_load" else 2)
+        return self
 
 
 class SineConfig(StrictModel):
