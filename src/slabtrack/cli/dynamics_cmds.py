@@ -148,6 +148,10 @@ def simulate_cmd(
         result["png"] = str(passage.plot(plot))
     if passage.receivers is not None:
         result["receivers"] = passage.receivers.summary()
+    if passage.defects is not None:
+        from slabtrack.dynamics.impacts import impact_summary
+
+        result |= impact_summary(passage)
     if json_out:
         emit_json(result)
     else:
@@ -198,7 +202,7 @@ def contact_study_cmd(
         contact_study_record,
         contact_study_tasks,
     )
-    from slabtrack.dynamics.passage import check_time_step, run_passage, track_and_basis
+    from slabtrack.dynamics.passage import check_time_step, run_passage_worst_phase, track_and_basis
 
     t0 = time.perf_counter()
     mdl = check_model(model)
@@ -221,7 +225,7 @@ def contact_study_cmd(
         for task in tasks:
             tb = track_and_basis(cfg, task["panel_state"], mdl)
             kw = {k: v for k, v in task.items() if k != "realisation"}
-            p = run_passage(cfg, **kw, track_basis=tb, n_chunks=1)
+            p = run_passage_worst_phase(cfg, **kw, track_basis=tb, n_chunks=1)
             records.append(contact_study_record(p, task))
             advance(1)
     study = aggregate_contact_study(records)

@@ -22,7 +22,7 @@ import numpy as np
 from slabtrack import paper
 from slabtrack import statistics as st
 from slabtrack.dynamics.interaction import Passage
-from slabtrack.dynamics.passage import run_passage
+from slabtrack.dynamics.passage import run_passage_worst_phase
 from slabtrack.io.figures import save_png
 from slabtrack.io.tables import write_csv
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -62,7 +62,19 @@ def contact_study_record(passage: Passage, task: dict[str, Any]) -> dict[str, An
         "max_ratio": s["max_contact_force_ratio"], "min_ratio": s["min_contact_force_ratio"],
         "std_ratio": s["std_contact_force_ratio"], "static_wheel_load_N": s["static_wheel_load_N"],
         "n_modes": s["n_modes"], "wall_time_s": s["wall_time_s"],
-    }
+    } | _impact_columns(passage)
+
+
+def _impact_columns(passage: Passage) -> dict[str, Any]:
+    """P1, P2 (N) and the worst defect shift (m) of a passage over wheel defects; nothing without defects."""
+    if passage.defects is None:
+        return {}
+    from slabtrack.dynamics.impacts import impact_summary
+
+    imp = impact_summary(passage)
+    nan = float("nan")
+    return {"p1_N": nan if imp["p1_N"] is None else imp["p1_N"], "p2_N": nan if imp["p2_N"] is None else imp["p2_N"],
+            "defect_shift_m": passage.inputs.get("wheel_defects", {}).get("shift_m", 0.0)}
 
 
 @dataclass
@@ -89,6 +101,13 @@ class ContactStudy:
                         "n": int(m.size), "mean_max_ratio": float(m.mean()), "mean_max_ratio_ci90": mean_ci,
                         "max_max_ratio": float(m.max()), "std_over_mean": sd / float(m.mean()),
                         "std_over_mean_ci90": cv_ci, "paper_std_over_mean": published})
+            rows = [r for r in self.records if "p1_N" in r
+                    and (r["model"], r["panel_state"], r["speed_kmh"], r["track_class"]) == (model, state, v, cls)]
+            if rows:  # wheel defects: the worst phase's P1, P2 per realisation, mean and maximum
+                for k in ("p1_N", "p2_N"):
+                    vals = np.array([r[k] for r in rows], dtype=float)
+                    out[-1] |= {f"mean_{k}": float(np.mean(vals)), f"max_{k}": float(np.max(vals)),
+                                f"mean_{k}_ci90": list(st.mean_interval(vals)) if vals.size > 1 else nan2}
         return out
 
     def to_csv(self, folder: str | Path) -> tuple[Path, Path]:
@@ -173,7 +192,7 @@ def run_contact_study(
     for task in contact_study_tasks(speeds_kmh=speeds_kmh, classes=classes, panel_states=panel_states,
                                     realisations=realisations, base_seed=base_seed, model=model):
         kwargs = {k: v for k, v in task.items() if k != "realisation"}
-        p = run_passage(config, **kwargs, n_chunks=1)
+        p = run_passage_worst_phase(config, **kwargs, n_chunks=1)
         records.append(contact_study_record(p, task))
         if progress is not None:
             progress(1)

@@ -37,6 +37,7 @@ from slabtrack.dynamics.kernels import (
 from slabtrack.dynamics.receivers import UNITS as RECEIVER_UNITS
 from slabtrack.dynamics.receivers import Receivers
 from slabtrack.dynamics.vehicle import VehicleModel
+from slabtrack.dynamics.wheel_defects import WheelDefects
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
 from slabtrack.fe.model import RailLine
@@ -78,6 +79,8 @@ class Passage:
     inputs: dict[str, Any] = field(default_factory=dict)
     seed: int | None = None
     receivers: Receivers | None = None
+    wheel_path: np.ndarray | None = None  # (n_t, n_c) drop of the wheel centres over their defects, m
+    defects: WheelDefects | None = None
 
     @property
     def n_modes(self) -> int:
@@ -117,6 +120,9 @@ class Passage:
             "eval_mask": (("time", "contact"), self.eval_mask.astype(np.int8)),
             "contact_rail": (("contact",), np.asarray(self.contact_rail, dtype=np.int32)),
         }
+        if self.wheel_path is not None:
+            data["wheel_path"] = (("time", "contact"), self.wheel_path,
+                                  {"units": "m", "sign": "drop of the wheel centre over its tread defects"})
         coords: dict[str, Any] = {"time": self.t, "contact": list(self.contact_names), "vehicle_dof": list(self.dof_names)}
         if self.eta is not None:
             data["eta_real"] = (("time_eta", "mode"), self.eta.real)
@@ -353,8 +359,12 @@ def simulate_modal(
     seed: int | None = None,
     static_correction: bool = False,
     rails_dofs: tuple[RailLine, ...] | None = None,
+    defects: WheelDefects | None = None,
 ) -> Passage:
     """Vehicle passage over the modal track (docs/dynamics.md, Model), see the module docstring.
+
+    ``defects``: wheel tread defects; the contact then sees r − p, p the wheel-centre path
+    (:mod:`slabtrack.dynamics.wheel_defects`, docs/dynamics.md "Wheel defects").
 
     ``static_correction``: add the quasi-static flexibility of the truncated modes at the contacts
     (``run_passage`` passes ``modal.static_correction``, on by default, docs/dynamics.md, Modal truncation;
@@ -379,6 +389,8 @@ def simulate_modal(
     enode = np.ascontiguousarray(nodes[..., 0], dtype=np.int64)
     Nw = np.ascontiguousarray(Nw)
     r = irregularity_at(irregularity, rails, x)
+    path = None if defects is None else defects.path(x)
+    rc = r if path is None else r - path
 
     lam = np.asarray(basis.lam, dtype=np.complex128)
     wgt = np.asarray(basis.weight, dtype=float)
@@ -389,7 +401,7 @@ def simulate_modal(
     if static_correction:
         Rres = _residual_at_contacts(basis, rails_dofs, rails, enode, Nw)
     flex = ((G0 * (wgt / -lam)) @ G0.T).real + Rres[0]
-    x0, F0, _ = static_equilibrium(vehicle, flex, r[0])
+    x0, F0, _ = static_equilibrium(vehicle, flex, rc[0])
     eta0 = -(F0 @ G0) / lam
     Keff_inv = vehicle_newmark_inverse(vehicle, h)
     loop = passage_loop_numba if (backend == "numba" and HAVE_NUMBA) else passage_loop_numpy
@@ -408,7 +420,7 @@ def simulate_modal(
     while start < ns:
         stop = min(ns, start + per)
         sl = slice(start, stop + 1)
-        out = loop(E, a1, a2, wgt, shapes, enode[sl], Nw[sl], rails, np.ascontiguousarray(r[sl]),
+        out = loop(E, a1, a2, wgt, shapes, enode[sl], Nw[sl], rails, np.ascontiguousarray(rc[sl]),
                    np.ascontiguousarray(Rres[sl]), Keff_inv,
                    vehicle.M, vehicle.C, vehicle.f_ext, vehicle.H, float(vehicle.hertz_constant), h,
                    eta, xv, v, acc, stride, NEWTON_TOL, NEWTON_MAXIT)
@@ -431,7 +443,7 @@ def simulate_modal(
         vehicle_x=np.concatenate(xv_all), eval_mask=evaluation_mask(t, x, geo),
         static_wheel_load=vehicle.static_wheel_load, contact_names=vehicle.contact_names,
         dof_names=vehicle.dof_names, contact_rail=rails, eta=eta_hist, t_eta=t_eta, lam=lam, weight=wgt,
-        n_newton_failures=n_fail, inputs=dict(inputs or {}), seed=seed,
+        n_newton_failures=n_fail, inputs=dict(inputs or {}), seed=seed, wheel_path=path, defects=defects,
     )
     passage.wall_time_s = time.perf_counter() - t0
     return passage

@@ -32,6 +32,7 @@ from slabtrack.dynamics.interaction import (
 from slabtrack.dynamics.irregularity import Irregularity
 from slabtrack.dynamics.kernels import HAVE_NUMBA, contact_newton, contact_newton_np
 from slabtrack.dynamics.vehicle import VehicleModel
+from slabtrack.dynamics.wheel_defects import WheelDefects
 from slabtrack.fe.elements.beam import rail_point_weights
 from slabtrack.fe.model import TrackModel
 
@@ -71,6 +72,7 @@ def simulate_newmark(
     rail_kappa_GA: float,
     inputs: dict | None = None,
     seed: int | None = None,
+    defects: WheelDefects | None = None,
 ) -> Passage:
     """Direct Newmark (β = ¼, γ = ½) integration of the full FE track plus vehicle, Newton on Hertz each
     step (the reference of the 2D regression case in docs/verification.md).  The effective track matrix is factorised once; its inverse on the
@@ -84,6 +86,8 @@ def simulate_newmark(
     check_on_rail(x, rail_x)
     nodes, Nw = rail_point_weights(rail_x, x, rail_EI, rail_kappa_GA)
     r = irregularity_at(irregularity, rails, x)
+    path = None if defects is None else defects.path(x)  # wheel-centre path over tread defects
+    rc = r if path is None else r - path
     K, C, M = (sp.csc_matrix(a) for a in (model.K, model.C, model.M))
     c4, c2 = 4.0 / h**2, 2.0 / h
     lu = sla.splu((K + c2 * C + c4 * M).tocsc())
@@ -97,7 +101,7 @@ def simulate_newmark(
 
     B0 = _contact_operator(model, rails, nodes[0], Nw[0])
     flex = (B0 @ lu_static.solve(B0.T.toarray()))
-    xv, F, delta = static_equilibrium(vehicle, flex, r[0])
+    xv, F, delta = static_equilibrium(vehicle, flex, rc[0])
     q = lu_static.solve(B0.T @ F)
     vq = np.zeros_like(q)
     aq = np.zeros_like(q)
@@ -134,7 +138,7 @@ def simulate_newmark(
         qs = predictor(q, vq, aq)
         At = B @ Zc
         xs = Keff_inv @ (vehicle.f_ext + vehicle.M @ (c4 * xv + 2 * c2 * vv + av) + vehicle.C @ (c2 * xv + vv))
-        d = vehicle.H @ xs - B @ qs - r[n + 1]
+        d = vehicle.H @ xs - B @ qs - rc[n + 1]
         delta, F, its = newton(d, Av + At, ch, delta, NEWTON_TOL, NEWTON_MAXIT)
         n_fail += its > NEWTON_MAXIT
         qn = qs + Zc @ F
@@ -150,7 +154,7 @@ def simulate_newmark(
         t=t, contact_force=F_out, contact_x=x, rail_displacement=w_out, irregularity=r, vehicle_x=x_out,
         eval_mask=evaluation_mask(t, x, geo), static_wheel_load=vehicle.static_wheel_load,
         contact_names=vehicle.contact_names, dof_names=vehicle.dof_names, contact_rail=rails,
-        n_newton_failures=int(n_fail), inputs=dict(inputs or {}), seed=seed,
+        n_newton_failures=int(n_fail), inputs=dict(inputs or {}), seed=seed, wheel_path=path, defects=defects,
     )
     passage.wall_time_s = time.perf_counter() - t0
     return passage

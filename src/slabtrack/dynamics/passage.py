@@ -27,6 +27,7 @@ from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import irregularity_from_config
 from slabtrack.dynamics.receivers import receiver_dofs, receiver_histories
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
+from slabtrack.dynamics.wheel_defects import wheel_defects_for
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -166,6 +167,24 @@ def statistics_zone(track, config) -> tuple[float, float] | None:
     return evaluation_zone(track, config)
 
 
+def defect_default_position(track, config) -> float:
+    """Where a wheel defect without ``position`` first touches the rail: the middle of the evaluation
+    window (:func:`statistics_zone`; the shell zone for ``evaluation = "whole"``), m."""
+    zone = statistics_zone(track, config) or evaluation_zone(track, config)
+    return 0.5 * (zone[0] + zone[1])
+
+
+def defect_phase_shifts(config) -> list[float]:
+    """Shifts (m) of the wheel defects over one seat spacing, ``vehicle.defect_phases`` of them
+    (0, s/n, …): the impact's place relative to the rail seats changes its peak (docs/dynamics.md,
+    "Wheel defects"); [0.0] without defects."""
+    if not config.vehicle.wheel_defects:
+        return [0.0]
+    n = int(config.vehicle.defect_phases)
+    s = float(config.track.layout.seat_spacing)
+    return [k * s / n for k in range(n)]
+
+
 def run_passage(
     config,
     track_class: str,
@@ -177,10 +196,12 @@ def run_passage(
     track_basis: tuple[Any, Any] | None = None,
     progress: Callable[[int], None] | None = None,
     n_chunks: int = 20,
+    defect_shift: float = 0.0,
 ) -> Passage:
     """One passage (speed in m/s) of the bogie over the track of ``config`` with a random
     irregularity of ``track_class`` from ``seed``; returns the :class:`Passage` (modal coordinates
-    included for stress recovery).  ``track_basis`` reuses a prebuilt (TrackModel, ModalBasis)."""
+    included for stress recovery).  ``track_basis`` reuses a prebuilt (TrackModel, ModalBasis).
+    ``defect_shift`` (m) moves every wheel defect along the track (:func:`defect_phase_shifts`)."""
     if track_class not in TRACK_CLASSES:
         raise SlabtrackInputError("track_class", f"unknown track class {track_class!r} (expected A–E)")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
@@ -214,13 +235,32 @@ def run_passage(
         "modal": {"n_modes": basis.n_modes, "cache_key": basis.meta.get("cache_key")},
         "integrator": "exponential (first-order hold) modal + Newmark vehicle + Newton on Hertz",
     }
+    defects = wheel_defects_for(config.vehicle, vehicle.contact_offset, vehicle.contact_rail_side,
+                                defect_default_position(track, config), defect_shift)
+    if defects is not None:
+        inputs["wheel_defects"] = {"shift_m": defect_shift, "sites": [vars(s) for s in defects.sites]}
     passage = simulate_modal(basis, vehicle, irr, geo, rail_EI=EI, rail_kappa_GA=kGA,
                              rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
                              progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
-                             static_correction=config.modal.static_correction, rails_dofs=track.rails)
+                             static_correction=config.modal.static_correction, rails_dofs=track.rails,
+                             defects=defects)
     if config.output.receivers:
         passage.receivers = receiver_histories(track, config, basis, passage)
     return passage
+
+
+def run_passage_worst_phase(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+                           model: str = "2d", **kwargs: Any) -> Passage:
+    """:func:`run_passage` at every defect shift of :func:`defect_phase_shifts` (one run without defects),
+    returning the passage with the largest F_max/P_0 over the evaluation window (the worst phase of this
+    realisation); ``inputs["defect_phase_sweep"]`` records the shifts (m) and their F_max/P_0."""
+    shifts = defect_phase_shifts(config)
+    runs = [run_passage(config, track_class, speed, seed, panel_state, model, defect_shift=s, **kwargs) for s in shifts]
+    ratios = [p.summary()["max_contact_force_ratio"] for p in runs]
+    worst = runs[int(np.argmax(ratios))]
+    if len(runs) > 1:
+        worst.inputs["defect_phase_sweep"] = {"shifts_m": shifts, "max_contact_force_ratio": ratios}
+    return worst
 
 
 #: Statistic changes above this (relative) count as "the truncation matters" (docs/dynamics.md).

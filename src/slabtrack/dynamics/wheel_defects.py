@@ -35,6 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from slabtrack.config.dynamics import VehicleConfig
+from slabtrack.config.wheel_defects import WheelDefectConfig, read_wheel_profile
+
 #: Spacing of the tread points over which the wheel-centre envelope is maximised, m.
 GRID_SPACING = 5e-5
 #: Evaluation points per vectorised block of the envelope (bounds the memory to ~block × window).
@@ -104,7 +107,7 @@ class Polygon:
     amplitudes: np.ndarray
     phases: np.ndarray
     radius: float
-    half_extent: float | None = None  # not compact: the whole tread
+    half_extent: float | None = None  # rough all round (no impact site)
 
     def breakpoints(self) -> np.ndarray:
         return np.zeros(0)
@@ -246,12 +249,76 @@ class WheelRoughness:
         return p
 
 
-def path_at_contacts(wheels: dict[int, WheelRoughness], x: np.ndarray) -> np.ndarray | None:
-    """The wheel-centre path p (n_t, n_c), m, of the contacts that carry a defect (``wheels``: contact index
-    → :class:`WheelRoughness`), zero elsewhere; None without any defect (the run is then unchanged)."""
-    if not wheels:
+@dataclass(frozen=True)
+class DefectSite:
+    """Where a defect with a centre (a flat) meets the rail: contact index, track x of its first impact (m),
+    and the arc half-extent (m) over which the wheel leaves its round path."""
+
+    contact: int
+    position: float
+    half_extent: float
+    label: str
+
+
+@dataclass(frozen=True)
+class WheelDefects:
+    """The defective wheels of a run: contact index → :class:`WheelRoughness`, and the impact sites."""
+
+    wheels: dict[int, WheelRoughness]
+    sites: tuple[DefectSite, ...] = ()
+
+    @property
+    def circumference(self) -> float:
+        return next(iter(self.wheels.values())).circumference
+
+    def path(self, x: np.ndarray) -> np.ndarray:
+        """The wheel-centre path p (n_t, n_c), m, at the contact positions ``x`` (n_t, n_c); zero on round wheels."""
+        p = np.zeros(x.shape)
+        for j, wheel in self.wheels.items():
+            p[:, j] = wheel.centre_path(x[:, j])
+        return p
+
+
+def defect_shape(d: WheelDefectConfig, radius: float):
+    """The tread shape of one ``[[vehicle.wheel_defects]]`` entry (validated by the config)."""
+    if d.type == "flat":
+        if d.shape in (None, "new"):
+            return NewFlat(float(d.length), radius)
+        if d.depth is not None:
+            return RoundedFlat(float(d.length), float(d.depth))
+        return RoundedFlat(*rounded_flat_depth(float(d.length), radius, d.depth_convention or "same_length"))
+    if d.type == "polygon":
+        ph = d.phases if d.phases is not None else [0.0] * len(d.orders)
+        return Polygon(np.asarray(d.orders, float), np.asarray(d.amplitudes, float), np.asarray(ph, float), radius)
+    theta, r = read_wheel_profile(d.file, radius)
+    return MeasuredProfile(theta, r, radius)
+
+
+def contact_wheelsets(offsets: np.ndarray) -> np.ndarray:
+    """1-based wheelset of each contact from its offset along the vehicle (1 = leading, the largest x)."""
+    levels = np.unique(np.round(np.asarray(offsets, float), 9))[::-1]
+    return np.searchsorted(-levels, -np.round(np.asarray(offsets, float), 9)) + 1
+
+
+def wheel_defects_for(cfg: VehicleConfig, contact_offset: np.ndarray, contact_side: np.ndarray,
+                      default_position: float, shift: float = 0.0) -> WheelDefects | None:
+    """The :class:`WheelDefects` of ``cfg.wheel_defects`` on a vehicle with contacts at ``contact_offset`` (m)
+    on sides ``contact_side`` (+1 left, −1 right, 0 one rail: every side matches); a defect without a
+    position gets ``default_position`` (m); every position moves by ``shift`` (m, the phase sweep).
+    None without defects."""
+    if not cfg.wheel_defects:
         return None
-    p = np.zeros(x.shape)
-    for j, wheel in wheels.items():
-        p[:, j] = wheel.centre_path(x[:, j])
-    return p
+    R = float(cfg.wheel_radius)
+    ws = contact_wheelsets(contact_offset)
+    parts: dict[int, list] = {}
+    sites = []
+    for i, d in enumerate(cfg.wheel_defects):
+        shape = defect_shape(d, R)
+        pos = (default_position if d.position is None else float(d.position)) + shift
+        want = {"left": (1.0, 0.0), "right": (-1.0, 0.0), "both": (1.0, -1.0, 0.0)}[d.side]
+        for j in np.flatnonzero((ws == d.wheelset) & np.isin(contact_side, want)):
+            parts.setdefault(int(j), []).append((shape, pos))
+            if shape.half_extent is not None:
+                sites.append(DefectSite(int(j), pos, float(shape.half_extent), f"defect {i + 1}"))
+    wheels = {j: WheelRoughness(R, tuple(p)) for j, p in parts.items()}
+    return WheelDefects(wheels, tuple(sites)) if wheels else None

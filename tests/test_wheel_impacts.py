@@ -1,0 +1,163 @@
+"""Wheel defects in the coupled vehicle–track simulation (docs/dynamics.md, "Wheel defects"): the linear
+regime against the frequency-domain solution, modal against full-FE Newmark over a rounded flat, the
+2D ↔ 3D symmetry, and that a run without defects is unchanged."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slabtrack.config.dynamics import VehicleConfig
+from slabtrack.config.modal import ModalConfig
+from slabtrack.dynamics.impacts import P2_CUTOFF_HZ, lowpass, wheel_impacts
+from slabtrack.dynamics.interaction import RunGeometry, simulate_modal
+from slabtrack.dynamics.irregularity import Irregularity, RailProfile
+from slabtrack.dynamics.newmark import simulate_newmark
+from slabtrack.dynamics.vehicle import build_bogie, build_half_bogie_2d, hertz_stiffness
+from slabtrack.dynamics.wheel_defects import wheel_defects_for
+from slabtrack.fe.track2d import build_regression_track2d
+from slabtrack.modal.basis import ModalBasis
+from slabtrack.modal.receptance import receptance_direct
+from slabtrack.modal.solve import modal_basis
+
+RAIL = {"rail_EI": 6.4e6, "rail_kappa_GA": 250e6}
+V250 = 250 / 3.6
+SMOOTH = Irregularity((RailProfile(np.zeros(1), np.zeros(1), np.zeros(1)),))
+FLAT50 = {"type": "flat", "length": 0.05, "shape": "rounded", "wheelset": 1}
+
+
+@pytest.fixture(scope="module")
+def track():
+    return build_regression_track2d()
+
+
+@pytest.fixture(scope="module")
+def basis_3000(track, tmp_path_factory):
+    """Modes below 3000 Hz with the static correction: the automatic cut-off of a flat (docs/dynamics.md)."""
+    return modal_basis(track, ModalConfig(fmax=3000.0, static_correction=True,
+                                          cache_dir=str(tmp_path_factory.mktemp("modal"))))
+
+
+def _defects(vc: VehicleConfig, veh, position: float):
+    return wheel_defects_for(vc, veh.contact_offset, veh.contact_rail_side, position)
+
+
+def _modal(basis, track, veh, geo, defects=None, irr=SMOOTH, **kw):
+    return simulate_modal(basis, veh, irr, geo, static_correction=True, rails_dofs=track.rails, defects=defects,
+                          **RAIL, **kw)
+
+
+def test_defect_outside_the_run_leaves_every_number_unchanged(track, basis_3000):
+    """A defect that never reaches the rail gives the run without defects bit for bit (r − 0 = r)."""
+    vc = VehicleConfig(wheel_defects=[FLAT50])
+    veh = build_half_bogie_2d(vc)
+    geo = RunGeometry(speed=V250, x_start=8.0, duration=0.01, time_step=2e-5)
+    irr = Irregularity((RailProfile.from_sines([1e-3, 0.3e-3], [10.0, 3.0], [0.3, 1.1]),))
+    a = _modal(basis_3000, track, veh, geo, irr=irr)
+    b = _modal(basis_3000, track, veh, geo, _defects(vc, veh, 15.0), irr=irr)
+    assert np.array_equal(a.contact_force, b.contact_force) and np.array_equal(a.eta, b.eta)
+    assert a.wheel_path is None and np.all(b.wheel_path == 0.0)
+
+
+def test_rounded_flat_modal_equals_full_fe_newmark(track, basis_3000):
+    """50 mm rounded flat at 250 km/h on the 2D regression track: P1 and P2 of the modal integrator (modes
+    < 3000 Hz + static correction) against the full-FE Newmark reference (every DOF), within 2 %; the
+    impact unloads the wheel (contact loss) and P1 is several times P_0."""
+    vc = VehicleConfig(wheel_defects=[FLAT50])
+    veh = build_half_bogie_2d(vc)
+    d = _defects(vc, veh, 11.0)
+    geo = RunGeometry(speed=V250, x_start=8.0, duration=0.045, time_step=2e-5)
+    pm = _modal(basis_3000, track, veh, geo, d)
+    pn = simulate_newmark(track, veh, SMOOTH, geo, defects=d, **RAIL)
+    im, inn = wheel_impacts(pm), wheel_impacts(pn)
+    assert len(im) == len(inn) == 1 and im[0].wheel == "1" and im[0].position == pytest.approx(11.0)
+    assert im[0].p1_N == pytest.approx(inn[0].p1_N, rel=0.02)
+    assert im[0].p2_N == pytest.approx(inn[0].p2_N, rel=0.02)
+    assert im[0].p1_N > 3 * veh.static_wheel_load and im[0].p1_N > im[0].p2_N
+    assert pm.contact_force[:, 0].min() == 0.0 and pm.n_newton_failures == 0
+
+
+def test_p2_filter_is_a_zero_phase_lowpass():
+    """The P2 filter passes a 20 Hz sine unchanged in phase and amplitude (< 0.1 %) and removes a 1 kHz one
+    (Butterworth |H|² at 10 f_c is 10⁻¹⁶)."""
+    h = 2e-5
+    t = np.arange(0, 0.4, h)
+    low, high = np.sin(2 * np.pi * 20 * t), np.sin(2 * np.pi * 1000 * t)
+    out = lowpass(low + high, h)
+    mid = slice(t.size // 4, 3 * t.size // 4)
+    assert np.abs(out[mid] - low[mid]).max() < 1e-3
+    assert P2_CUTOFF_HZ == 100.0
+
+
+def test_3d_bogie_flat_on_both_wheels_equals_half_bogie(track, basis_3000):
+    """Symmetry: the 11-DOF bogie on two copies of the 2D track with a flat on both wheels of wheelset 1
+    reproduces the half bogie with the flat (no roll); a flat on the left wheel only rolls the wheelset."""
+    b = basis_3000
+    nm = b.n_modes
+    shapes = np.zeros((2, b.rail_x.size, 2, 2 * nm), complex)
+    shapes[0, :, :, :nm] = b.rail_shapes[0]
+    shapes[1, :, :, nm:] = b.rail_shapes[0]
+    two = ModalBasis(lam=np.concatenate([b.lam, b.lam]), weight=np.concatenate([b.weight, b.weight]),
+                     rail_x=b.rail_x, rail_shapes=shapes, real_frequencies_hz=b.real_frequencies_hz)
+    geo = RunGeometry(speed=V250, x_start=8.0, duration=0.03, time_step=2e-5)
+    vc = VehicleConfig(wheel_defects=[FLAT50])
+    v3, v2 = build_bogie(vc), build_half_bogie_2d(vc)
+    p3 = simulate_modal(two, v3, Irregularity((SMOOTH.rails[0],) * 2), geo, rail_y=[0.75, -0.75],
+                        defects=_defects(vc, v3, 10.5), **RAIL)
+    p2 = simulate_modal(b, v2, SMOOTH, geo, defects=_defects(vc, v2, 10.5), **RAIL)
+    assert p3.contact_force[:, [0, 2]] == pytest.approx(p2.contact_force, rel=1e-7, abs=1e-6)
+    assert np.abs(p3.vehicle_x[:, [1, 3, 5]]).max() < 1e-12
+    left = VehicleConfig(wheel_defects=[FLAT50 | {"side": "left"}])
+    pl = simulate_modal(two, v3, Irregularity((SMOOTH.rails[0],) * 2), geo, rail_y=[0.75, -0.75],
+                        defects=_defects(left, v3, 10.5), **RAIL)
+    assert pl.contact_force[:, 0].max() > 2 * pl.contact_force[:, 1].max()
+    assert np.abs(pl.vehicle_x[:, 1]).max() > 1e-6
+
+
+def _fit_amplitude(t: np.ndarray, y: np.ndarray, f: float) -> float:
+    A = np.column_stack([np.cos(2 * np.pi * f * t), np.sin(2 * np.pi * f * t), np.ones_like(t)])
+    c = np.linalg.lstsq(A, y, rcond=None)[0]
+    return float(np.hypot(c[0], c[1]))
+
+
+@pytest.mark.slow
+def test_small_polygon_force_equals_frequency_domain_solution(track, basis_3000):
+    """Linear regime: a 20th-order polygon of 5 µm at 100 km/h (f = nV/(πD) = 192 Hz, well below the rail's
+    pinned–pinned frequency ≈ 1 kHz) keeps contact; the steady contact-force amplitude (defect run minus
+    plain run, least-squares fit at f) agrees within 5 % with the frequency-domain solution
+    (α_wheel + α_contact + α_rail) F = r — per wheel F = r/(α_w + α_c + α_r), here as the 2 × 2 system of the
+    two wheels, which the slab couples —, with α_wheel = H(K − ω²M + iωC)⁻¹Hᵀ of the half bogie, α_contact = 1/k_H (tangent Hertz
+    stiffness at P_0) and α_rail the direct-solve FE receptance (``receptance_direct``, independent of the
+    modal time integration) averaged over the contact positions within one seat spacing."""
+    V = 100 / 3.6
+    n, a = 20, 5e-6
+    vc = VehicleConfig(wheel_defects=[{"type": "polygon", "orders": [n], "amplitudes": [a], "wheelset": 1}])
+    veh = build_half_bogie_2d(vc)
+    geo = RunGeometry(speed=V, x_start=3.0, duration=0.36, time_step=2e-5)
+    plain = _modal(basis_3000, track, veh, geo)
+    poly = _modal(basis_3000, track, veh, geo, _defects(vc, veh, 10.0))
+    assert poly.contact_force.min() > 0.8 * veh.static_wheel_load  # contact kept, small perturbation
+    f = n * V / (np.pi * 2 * vc.wheel_radius)
+    keep = poly.t > 0.12  # start transient decayed
+    dF = poly.contact_force[keep] - plain.contact_force[keep]
+    amp = [_fit_amplitude(poly.t[keep], dF[:, j], f) for j in range(2)]
+    # frequency-domain reference
+    w = 2 * np.pi * f
+    Aw = veh.H @ np.linalg.solve(veh.K - w**2 * veh.M + 1j * w * veh.C, veh.H.T)
+    kh = hertz_stiffness(veh.static_wheel_load, veh.hertz_constant)[1]
+    x1 = poly.contact_x[keep, 0]
+    Ar = np.zeros((2, 2), complex)
+    seats = np.linspace(0, 0.65, 8, endpoint=False)
+    for s in seats:
+        xa, xb = float(x1.min()) + s, float(x1.min()) + s - 2 * vc.half_wheelbase
+        Ar[0, 0] += receptance_direct(track, xa, xa, [f])[0] / seats.size
+        Ar[1, 1] += receptance_direct(track, xb, xb, [f])[0] / seats.size
+        Ar[0, 1] += receptance_direct(track, xa, xb, [f])[0] / seats.size
+    Ar[1, 0] = Ar[0, 1]
+    F_ref = np.linalg.solve(Aw + Ar + np.eye(2) / kh, np.array([a, 0.0]))
+    assert amp[0] == pytest.approx(abs(F_ref[0]), rel=0.05)
+    # the trailing wheel is driven through the track (cross receptance at 2d = 2.56 m): 218 N against 233 N;
+    # its weaker force averages the seat positions less well, so it is held to 10 %
+    assert amp[1] == pytest.approx(abs(F_ref[1]), rel=0.10)
+    # the coupling matters: the one-wheel formula F = r/(α_w + α_c + α_r) alone would give 304 N for wheel 1
+    assert abs(a / (Aw + Ar + np.eye(2) / kh)[0, 0]) < 0.8 * amp[0]
