@@ -161,3 +161,31 @@ def test_small_polygon_force_equals_frequency_domain_solution(track, basis_3000)
     assert amp[1] == pytest.approx(abs(F_ref[1]), rel=0.10)
     # the coupling matters: the one-wheel formula F = r/(α_w + α_c + α_r) alone would give 304 N for wheel 1
     assert abs(a / (Aw + Ar + np.eye(2) / kh)[0, 0]) < 0.8 * amp[0]
+
+
+@pytest.mark.slow
+def test_automatic_settings_are_converged(tmp_path):
+    """At the automatic settings of a run with a flat (docs/dynamics.md, Wheel defects: modes below 3000 Hz,
+    the configured 2e-5 s step) P1, P2 and the panel's peak bending moment over the impact (the 2D model's
+    stress resultant, σ = 6M/t²) change by < 2 % with 1.5 × fmax and with Δt/2 (2D model, 40 seats, class C,
+    50 mm rounded flat at 250 km/h).  Self-convergence of the discretisation, the criterion of the rule."""
+    from slabtrack.config import load_config
+    from slabtrack.dynamics.impacts import impact_summary
+    from slabtrack.dynamics.passage import defect_default_position, defect_settings, run_passage, track_and_basis
+
+    base = {"track": {"layout": {"n_seats": 40, "shell_panels": 1}}, "simulation": {"model": "2d", "run_in": 2.0},
+            "modal": {"cache_dir": str(tmp_path)}, "vehicle": {"wheel_defects": [FLAT50]}}
+    cfg = load_config(overrides=base)
+    x0 = defect_default_position(track_and_basis(cfg, "uncracked", "2d")[0], cfg)
+    cfg = cfg.updated({"output": {"receivers": [{"x": x0, "quantities": ["panel_moment_x"]}]}})
+    auto = defect_settings(cfg, V250)
+    assert auto.modal.fmax == 3000.0 and auto.simulation.time_step == 2e-5
+    out = {}
+    for name, c in [("auto", cfg), ("fmax", auto.updated({"modal": {"fmax": 1.5 * auto.modal.fmax}})),
+                    ("dt", auto.updated({"simulation": {"time_step": 0.5 * auto.simulation.time_step}}))]:
+        p = run_passage(c, "C", V250, 1, "uncracked", "2d")
+        imp = impact_summary(p)
+        out[name] = np.array([imp["p1_N"], imp["p2_N"], np.nanmax(np.abs(p.receivers.values["panel_moment_x"]))])
+    assert out["auto"][0] > 3 * 83.876e3  # a real impact
+    for name in ("fmax", "dt"):
+        assert np.all(np.abs(out[name] / out["auto"] - 1) < 0.02), (name, out[name] / out["auto"] - 1)

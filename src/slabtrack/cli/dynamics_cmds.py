@@ -77,8 +77,14 @@ def _print_simulate(result: dict[str, Any], check_truncation: bool) -> None:
         f"(P0 = {result['static_wheel_load_N'] / 1e3:.3f} kN, {result['n_modes']} modes, "
         f"{result['wall_time_s']:.1f} s)"
     )
+    if result.get("p1_N") is not None:
+        console.print(f"wheel impacts: {len(result['wheel_impacts'])}, P1 = {result['p1_N'] / 1e3:.1f} kN, "
+                      f"P2 = {result['p2_N'] / 1e3:.1f} kN (low-pass {result['p2_cutoff_hz']:g} Hz)")
     if check_truncation:
         tr = result["truncation"]
+        if "automatic_settings" in tr:
+            a = tr["automatic_settings"]
+            console.print(f"wheel defects: automatic fmax {a['fmax_hz']:g} Hz, time step {a['time_step_s']:g} s")
         for name, var in tr["variants"].items():
             ch = var["relative_change"]
             console.print(

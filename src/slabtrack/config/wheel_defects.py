@@ -65,7 +65,7 @@ def check_wheel_defects(defects: list[WheelDefectConfig], radius: float, n_wheel
     D = 2.0 * radius
     for i, d in enumerate(defects):
         loc = ("wheel_defects", i)
-        given = d.model_fields_set - _COMMON
+        given = {n for n in d.model_fields_set - _COMMON if getattr(d, n) is not None}  # a dump writes None back
         for name in sorted(given - _FIELDS_OF[d.type]):
             _fail(loc + (name,), f"not a field of a {d.type} defect", getattr(d, name))
         if d.wheelset > n_wheelsets:

@@ -84,6 +84,7 @@ def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", p
     add the DOFs they read to the basis (``keep_dofs``: another cache entry, the same modes)."""
     from slabtrack.modal.solve import modal_basis
 
+    config = defect_settings(config)
     key = json.dumps([config.model_dump(mode="json", exclude={"simulation", "irregularity", "vehicle", "study"}),
                       panel_state, model], sort_keys=True, default=str)
     if key not in _TRACK_CACHE:
@@ -210,6 +211,7 @@ def run_passage(
         raise SlabtrackInputError("speed", f"must be > 0, got {speed}")
     _check_state(panel_state)
     _check_model(model)
+    config = defect_settings(config, speed)
     check_time_step(config)
     track, basis = track_basis if track_basis is not None else track_and_basis(config, panel_state, model)
     vehicle = vehicle_for(config, model)
@@ -249,6 +251,37 @@ def run_passage(
     return passage
 
 
+#: Modal cut-off of a run with wheel defects, Hz (docs/dynamics.md, "Wheel defects": on the 2D track the
+#: P1 of a 50 mm rounded flat at 250 km/h changes by −3.2 % from 2000 to 3000 Hz and −0.4 % from 3000 to
+#: 4500 Hz, and lies 0.5 % from the full-FE value at 3000 Hz).
+DEFECT_FMAX_HZ = 3000.0
+#: Time steps over the passage of the shortest flat (its length over the speed) at least.
+DEFECT_STEPS_PER_FLAT = 20
+
+
+def defect_settings(config, speed: float | None = None) -> Any:
+    """The config of a run with wheel defects (``config`` itself without): modal cut-off
+    max(``modal.fmax``, :data:`DEFECT_FMAX_HZ`) and time step min(``simulation.time_step``,
+    ``max_time_step_fraction``/fmax, L_min/(:data:`DEFECT_STEPS_PER_FLAT` V)) with L_min the shortest flat and
+    V = ``speed`` (m/s; not applied when None).  Applied by :func:`track_and_basis` and :func:`run_passage`
+    (so also over ``dynamic_design.quick_overrides``); idempotent.  The static correction stays as configured."""
+    vc = config.vehicle
+    if not vc.wheel_defects:
+        return config
+    fmax = max(float(config.modal.fmax), DEFECT_FMAX_HZ)
+    h = min(float(config.simulation.time_step), config.simulation.max_time_step_fraction / fmax)
+    flats = [float(d.length) for d in vc.wheel_defects if d.type == "flat"]
+    if flats and speed is not None:
+        h = min(h, min(flats) / (DEFECT_STEPS_PER_FLAT * speed))
+    changes: dict[str, Any] = {}
+    if fmax != config.modal.fmax:
+        changes["modal"] = {"fmax": fmax}
+    if h < config.simulation.time_step:
+        unit = 10.0 ** (np.floor(np.log10(h)) - 1)  # rounded down to two significant digits
+        changes["simulation"] = {"time_step": float(np.floor(h / unit * (1 + 1e-12)) * unit)}
+    return config.updated(changes) if changes else config
+
+
 def run_passage_worst_phase(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
                            model: str = "2d", **kwargs: Any) -> Passage:
     """:func:`run_passage` at every defect shift of :func:`defect_phase_shifts` (one run without defects),
@@ -278,6 +311,10 @@ def truncation_check(config, track_class: str, speed: float, seed: int, panel_st
     :data:`TRUNCATION_TOLERANCE`."""
     if not fmax_factor > 1:
         raise SlabtrackInputError("fmax_factor", f"must be > 1, got {fmax_factor}")
+    auto = defect_settings(config, speed)  # with wheel defects the variants start from the automatic settings
+    automatic = None if auto is config else {"fmax_hz": auto.modal.fmax, "time_step_s": auto.simulation.time_step,
+                                             "rule": "wheel defects (docs/dynamics.md, Wheel defects)"}
+    config = auto
     ref = reference or run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
     keys = ("max_contact_force_ratio", "min_contact_force_ratio", "std_contact_force_ratio")
     base = ref.summary()
@@ -287,11 +324,24 @@ def truncation_check(config, track_class: str, speed: float, seed: int, panel_st
     variants[f"fmax_x{fmax_factor:g}"] = config.updated({"modal": {"fmax": fmax_factor * config.modal.fmax}})
     out: dict[str, Any] = {"reference": {k: base[k] for k in keys}, "tolerance": TRUNCATION_TOLERANCE,
                            "fmax_hz": config.modal.fmax, "static_correction": sc, "variants": {}}
+    if automatic is not None:
+        out["automatic_settings"] = automatic
+        variants["time_step_half"] = config.updated({"simulation": {"time_step": 0.5 * config.simulation.time_step}})
+        keys += ("p1_N", "p2_N")
+        base |= _impact_maxima(ref)
+        out["reference"] = {k: base[k] for k in keys}
     for name, cfg in variants.items():
         p = run_passage(cfg, track_class, speed, seed, panel_state, model, n_chunks=1)
-        s = p.summary()
+        s = p.summary() | (_impact_maxima(p) if automatic is not None else {})
         change = {k: (s[k] / base[k] - 1.0) if base[k] else float("nan") for k in keys}
         out["variants"][name] = {"n_modes": p.n_modes, **{k: s[k] for k in keys}, "relative_change": change,
                                  "static_correction": bool(cfg.modal.static_correction),
                                  "exceeds_tolerance": bool(any(abs(c) > TRUNCATION_TOLERANCE for c in change.values()))}
     return out
+
+
+def _impact_maxima(passage: Passage) -> dict[str, float]:
+    from slabtrack.dynamics.impacts import impact_summary
+
+    imp = impact_summary(passage)
+    return {k: float("nan") if imp[k] is None else float(imp[k]) for k in ("p1_N", "p2_N")}

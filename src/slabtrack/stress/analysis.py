@@ -47,10 +47,11 @@ def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int
     basis is cached on disk by :func:`slabtrack.modal.modal_basis` (key includes the hook).  Panel and
     roadbed receivers (``[[output.receivers]]``) add the DOFs they read, as in
     :func:`slabtrack.dynamics.passage.track_and_basis`."""
-    from slabtrack.dynamics.passage import build_track
+    from slabtrack.dynamics.passage import build_track, defect_settings
     from slabtrack.dynamics.receivers import receiver_dofs
     from slabtrack.modal import modal_basis
 
+    config = defect_settings(config)  # wheel defects: the automatic modal cut-off (docs/dynamics.md)
     key = _setup_key(config, panel_state)
     if key not in _SETUP:
         track = build_track(config, panel_state, "3d")

@@ -195,6 +195,10 @@ def _simulate(config: SlabtrackConfig, panel_state: str = "uncracked") -> dict[s
     s = p.summary()
     out: dict[str, Any] = {k: v for k, v in s.items() if isinstance(v, (int, float))}
     out["max_contact_force_ratio_per_wheel"] = np.asarray(s["max_contact_force_ratio_per_wheel"], dtype=float)
+    if p.defects is not None:  # wheel defects: P1, P2 (docs/dynamics.md, Wheel defects)
+        from slabtrack.dynamics.impacts import impact_summary
+
+        out |= {k: float("nan") if v is None else v for k, v in impact_summary(p).items() if k in ("p1_N", "p2_N")}
     return out
 
 
