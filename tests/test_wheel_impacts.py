@@ -171,7 +171,12 @@ def test_automatic_settings_are_converged(tmp_path):
     50 mm rounded flat at 250 km/h).  Self-convergence of the discretisation, the criterion of the rule."""
     from slabtrack.config import load_config
     from slabtrack.dynamics.impacts import impact_summary
-    from slabtrack.dynamics.passage import defect_default_position, defect_settings, run_passage, track_and_basis
+    from slabtrack.dynamics.passage import (
+        defect_default_position,
+        defect_settings,
+        run_passage,
+        track_and_basis,
+    )
 
     base = {"track": {"layout": {"n_seats": 40, "shell_panels": 1}}, "simulation": {"model": "2d", "run_in": 2.0},
             "modal": {"cache_dir": str(tmp_path)}, "vehicle": {"wheel_defects": [FLAT50]}}
