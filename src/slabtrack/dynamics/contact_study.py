@@ -21,6 +21,7 @@ import numpy as np
 
 from slabtrack import paper
 from slabtrack import statistics as st
+from slabtrack.config import SlabtrackConfig
 from slabtrack.dynamics.interaction import Passage
 from slabtrack.dynamics.passage import run_passage_worst_phase
 from slabtrack.io.figures import save_png
@@ -176,7 +177,7 @@ def aggregate_contact_study(records: Iterable[dict[str, Any]]) -> ContactStudy:
 
 
 def run_contact_study(
-    config,
+    config: SlabtrackConfig,
     *,
     model: str = "2d",
     realisations: int = 5,

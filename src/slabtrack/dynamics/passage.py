@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from slabtrack.config import SlabtrackConfig
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import irregularity_from_config
 from slabtrack.dynamics.receivers import receiver_dofs, receiver_histories
@@ -45,7 +46,7 @@ def _check_model(model: str) -> None:
         raise SlabtrackInputError("model", f"must be 2d or 3d, got {model!r}")
 
 
-def panel_properties(config, panel_state: str) -> tuple[float | None, float | None, float | None]:
+def panel_properties(config: SlabtrackConfig, panel_state: str) -> tuple[float | None, float | None, float | None]:
     """(E, t, density) of the equivalent panel (None, None, None for the uncracked design)."""
     _check_state(panel_state)
     if panel_state == "uncracked":
@@ -56,7 +57,7 @@ def panel_properties(config, panel_state: str) -> tuple[float | None, float | No
     return p.E, p.t, p.density
 
 
-def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
+def build_track(config: SlabtrackConfig, panel_state: str = "uncracked", model: str = "2d"):
     """The track model of ``config`` with the panel in ``panel_state`` (2D beams or 3D shells)."""
     _check_model(model)
     if config.track.base == "rigid":
@@ -78,7 +79,7 @@ def build_track(config, panel_state: str = "uncracked", model: str = "2d"):
     return build_track2d(config)
 
 
-def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", progress=None):
+def track_and_basis(config: SlabtrackConfig, panel_state: str = "uncracked", model: str = "2d", progress=None):
     """(TrackModel, ModalBasis), memoised in this process (the basis is also cached on disk by
     :func:`slabtrack.modal.solve.modal_basis`).  Panel and roadbed receivers (``[[output.receivers]]``)
     add the DOFs they read to the basis (``keep_dofs``: another cache entry, the same modes)."""
@@ -96,7 +97,7 @@ def track_and_basis(config, panel_state: str = "uncracked", model: str = "2d", p
     return _TRACK_CACHE[key]
 
 
-def vehicle_for(config, model: str) -> VehicleModel:
+def vehicle_for(config: SlabtrackConfig, model: str) -> VehicleModel:
     """The 11-DOF bogie on the 3D track, the one-rail half bogie on the 2D (half-track) model; with
     ``vehicle.type = "moving_load"`` a constant load per rail (:func:`~slabtrack.dynamics.vehicle.build_moving_load`)."""
     _check_model(model)
@@ -105,7 +106,7 @@ def vehicle_for(config, model: str) -> VehicleModel:
     return build_bogie(config.vehicle) if model == "3d" else build_half_bogie_2d(config.vehicle)
 
 
-def evaluation_zone(track, config) -> tuple[float, float]:
+def evaluation_zone(track, config: SlabtrackConfig) -> tuple[float, float]:
     """The shell zone of a 3D model (``track.layout.shell_x``); otherwise the middle
     ``shell_panels`` panels of the layout (the zone that would be shells) [assumption]."""
     lay = track.layout
@@ -120,13 +121,13 @@ def evaluation_zone(track, config) -> tuple[float, float]:
     return float(mid - zone / 2), float(mid + zone / 2)
 
 
-def max_time_step(config) -> float:
+def max_time_step(config: SlabtrackConfig) -> float:
     """Largest accepted step: ``max_time_step_fraction`` / modal.fmax (one tenth of the period of the
     highest retained mode by default)."""
     return config.simulation.max_time_step_fraction / config.modal.fmax
 
 
-def check_time_step(config) -> None:
+def check_time_step(config: SlabtrackConfig) -> None:
     h, hmax = config.simulation.time_step, max_time_step(config)
     if h > hmax * (1 + 1e-12):
         raise SlabtrackInputError(
@@ -136,7 +137,7 @@ def check_time_step(config) -> None:
         )
 
 
-def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunGeometry:
+def passage_geometry(config: SlabtrackConfig, track, vehicle: VehicleModel, speed: float) -> RunGeometry:
     """Run-in over the beam zone, evaluation over :func:`statistics_zone` (the shell zone by default)."""
     if not speed > 0:
         raise SlabtrackInputError("speed", f"must be > 0, got {speed}")
@@ -154,7 +155,7 @@ def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunG
                        eta_stride=sim.eta_stride)
 
 
-def statistics_zone(track, config) -> tuple[float, float] | None:
+def statistics_zone(track, config: SlabtrackConfig) -> tuple[float, float] | None:
     """The x-range of the contacts whose samples enter the statistics (``simulation.evaluation``):
     ``shell_zone`` — :func:`evaluation_zone` (default); ``middle`` — the middle third of the model;
     ``whole`` — None, every sample of the simulated history (docs/dynamics.md, "Evaluation window")."""
@@ -168,14 +169,14 @@ def statistics_zone(track, config) -> tuple[float, float] | None:
     return evaluation_zone(track, config)
 
 
-def defect_default_position(track, config) -> float:
+def defect_default_position(track, config: SlabtrackConfig) -> float:
     """Where a wheel defect without ``position`` first touches the rail: the middle of the evaluation
     window (:func:`statistics_zone`; the shell zone for ``evaluation = "whole"``), m."""
     zone = statistics_zone(track, config) or evaluation_zone(track, config)
     return 0.5 * (zone[0] + zone[1])
 
 
-def defect_phase_shifts(config) -> list[float]:
+def defect_phase_shifts(config: SlabtrackConfig) -> list[float]:
     """Shifts (m) of the wheel defects over one seat spacing, ``vehicle.defect_phases`` of them
     (0, s/n, …): the impact's place relative to the rail seats changes its peak (docs/dynamics.md,
     "Wheel defects"); [0.0] without defects."""
@@ -187,7 +188,7 @@ def defect_phase_shifts(config) -> list[float]:
 
 
 def run_passage(
-    config,
+    config: SlabtrackConfig,
     track_class: str,
     speed: float,
     seed: int,
@@ -259,7 +260,7 @@ DEFECT_FMAX_HZ = 3000.0
 DEFECT_STEPS_PER_FLAT = 20
 
 
-def defect_settings(config, speed: float | None = None) -> Any:
+def defect_settings(config: SlabtrackConfig, speed: float | None = None) -> SlabtrackConfig:
     """The config of a run with wheel defects (``config`` itself without): modal cut-off
     max(``modal.fmax``, :data:`DEFECT_FMAX_HZ`) and time step min(``simulation.time_step``,
     ``max_time_step_fraction``/fmax, L_min/(:data:`DEFECT_STEPS_PER_FLAT` V)) with L_min the shortest flat and
@@ -282,7 +283,7 @@ def defect_settings(config, speed: float | None = None) -> Any:
     return config.updated(changes) if changes else config
 
 
-def run_passage_worst_phase(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+def run_passage_worst_phase(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
                            model: str = "2d", **kwargs: Any) -> Passage:
     """:func:`run_passage` at every defect shift of :func:`defect_phase_shifts` (one run without defects),
     returning the passage with the largest F_max/P_0 over the evaluation window (the worst phase of this
@@ -300,7 +301,7 @@ def run_passage_worst_phase(config, track_class: str, speed: float, seed: int, p
 TRUNCATION_TOLERANCE = 0.005
 
 
-def truncation_check(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+def truncation_check(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
                      model: str = "2d", *, reference: Passage | None = None,
                      fmax_factor: float = 1.5) -> dict[str, Any]:
     """Modal truncation made visible: the passage rerun (same irregularity) with the static correction

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from slabtrack.config import SlabtrackConfig
 from slabtrack.config.output import RECEIVER_QUANTITIES, receiver_name
 from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import SlabtrackInputError
@@ -134,7 +135,7 @@ def _rail_functional(track, i: int, x: float, rail: int, EI: float, kGA: float) 
     return np.array([rl.w_dofs[a], rl.theta_dofs[a], rl.w_dofs[b], rl.theta_dofs[b]]), N[0]
 
 
-def _beam_functional(track, config, i: int, x: float, layer: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
+def _beam_functional(track, config: SlabtrackConfig, i: int, x: float, layer: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """2D: deflection (N_w) or moment per unit width (EI/b · dψ/dx) of beam ``layer`` at ``x``."""
     parts = track.parts
     beam = parts.beams.get(layer) if parts is not None and hasattr(parts, "beams") else None
@@ -196,7 +197,7 @@ def _shell_functional(track, i: int, x: float, y: float, layer: str, kind: str) 
     return row.indices.astype(np.int64), row.data
 
 
-def receiver_functionals(track, config) -> list[Functional]:
+def receiver_functionals(track, config: SlabtrackConfig) -> list[Functional]:
     """The functionals of ``config.output.receivers`` on ``track`` (bad positions raise
     :class:`SlabtrackInputError` naming the receiver)."""
     rs = rail_section(track, config)
@@ -229,7 +230,7 @@ def receiver_functionals(track, config) -> list[Functional]:
     return out
 
 
-def receiver_dofs(track, config) -> np.ndarray:
+def receiver_dofs(track, config: SlabtrackConfig) -> np.ndarray:
     """Reduced DOFs the receivers read (to keep in the modal basis, ``modal_basis(keep_dofs=…)``)."""
     fs = receiver_functionals(track, config)
     if not fs:
@@ -237,7 +238,7 @@ def receiver_dofs(track, config) -> np.ndarray:
     return np.unique(np.concatenate([f.dofs for f in fs]))
 
 
-def receiver_histories(track, config, basis: ModalBasis, passage, *, static_correction: bool | None = None) -> Receivers:
+def receiver_histories(track, config: SlabtrackConfig, basis: ModalBasis, passage, *, static_correction: bool | None = None) -> Receivers:
     """The receiver histories of ``config.output.receivers`` from the stored modal coordinates of
     ``passage`` (module docstring); ``static_correction`` defaults to ``config.modal.static_correction``."""
     from slabtrack.modal.solve import rail_dofs as all_rail_dofs
