@@ -322,6 +322,8 @@ def test_bad_config_value(capsys, sandbox, i):
     cfg = inputs / "bad.toml"
     cfg.write_text(f"[{section}]\n{key} = {value}\n", encoding="utf-8")
     cmd = CONFIG_COMMANDS[i % len(CONFIG_COMMANDS)]
+    if key == "model":  # the command's own --model would replace the bad value
+        cmd = [c for c in cmd if c not in ("--model", "2d")]
     check_rejected(capsys, work, _sub(cmd, work, inputs) + ["--config", str(cfg)], f"{section}.{key}")
 
 

@@ -6,7 +6,7 @@ constraints it must satisfy and how the characteristic dynamic response is forme
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import Field, field_validator, model_validator
 
@@ -30,8 +30,37 @@ def _distinct_within(v, lo: float, hi: float, message: str, what: str):
     return _distinct(v, what)
 
 
+#: Sections a design load case may override (the design itself and its optimiser are not load).
+LOAD_CASE_SECTIONS = tuple(s for s in SWEEPABLE_SECTIONS if s != "design")
+
+
+class LoadCaseConfig(StrictModel):
+    """A named design load case: a partial config ``overrides`` (e.g. ``vehicle.wheel_defects``,
+    ``irregularity.track_class``, ``simulation.speed`` in m/s) merged onto the design's config, with its own
+    ``realisations`` (default ``dynamic_design.realisations``).  Run beside the plain cases, not multiplied
+    by them (docs/design.md, "Load cases")."""
+
+    name: str = Field(min_length=1, max_length=80, description="name of the case (reports, JSON)")
+    overrides: dict[str, Any] = Field(default_factory=dict, description="partial config merged onto the design's")
+    realisations: int | None = Field(default=None, ge=1, le=100, description="irregularity realisations of the case")
+
+    @field_validator("overrides")
+    @classmethod
+    def _sections(cls, v):
+        for key in v:
+            if key in ("design", "dynamic_design"):
+                raise ValueError(f"a load case may not override {key}.* (the design and its optimiser are not load)")
+            if key not in LOAD_CASE_SECTIONS:
+                raise ValueError(f"unknown config section {key!r} (one of {', '.join(LOAD_CASE_SECTIONS)})")
+            if not isinstance(v[key], dict):
+                raise ValueError(f"{key} must be a table of that section's keys")
+        return v
+
+
 class DynamicDesignConfig(StrictModel):
     """Options of the dynamic CO2 optimiser; SI units (bed moduli N/m³, lengths m, stresses Pa)."""
+
+    NEUTRAL: ClassVar[dict[str, Any]] = {"load_cases": []}
 
     constraints: tuple[ConstraintName, ...] = Field(
         default=("static", "dynamic_uncracked", "roadbed"), min_length=1,
@@ -93,6 +122,9 @@ class DynamicDesignConfig(StrictModel):
     rc_max_iterations: int = Field(
         default=4, ge=1, le=20, description="dynamic_rc: iterations of the cracked-stiffness fixed point"
     )
+    # named load cases (docs/design.md, "Load cases"); key-neutral at the default
+    load_cases: list[LoadCaseConfig] = Field(
+        default_factory=list, description="named load cases added to the plain track_classes × speeds_kmh × bed_moduli ones")
     monotonicity_check_steps: int = Field(
         default=2, ge=0, le=20,
         description="one extra trial this many t1 steps above a dynamic boundary to check that the margin "
@@ -165,6 +197,13 @@ class DynamicDesignConfig(StrictModel):
         k = self.fractile_factor
         if self.realisations < 2 and (k is None or k > 0):
             raise ValueError("realisations N < 2 has no standard deviation: give N ≥ 2 or fractile_factor = 0")
+        names = [c.name for c in self.load_cases]
+        if len(set(names)) != len(names):
+            raise ValueError("load_cases: every name must be distinct")
+        if k is None or k > 0:
+            for c in self.load_cases:
+                if c.realisations is not None and c.realisations < 2:
+                    raise ValueError(f"load case {c.name!r}: realisations N < 2 has no standard deviation")
         return self
 
     def k(self) -> float:

@@ -41,6 +41,7 @@ class PassageRequest:
     panel_state: str = "uncracked"
     bar_diameter: float | None = None  #: reinforcement of a cracked panel (its EI_II)
     spacing: float | None = None
+    load_case: str | None = None  #: a named ``[[dynamic_design.load_cases]]`` entry (None: a plain case)
 
     @property
     def point(self) -> tuple:
@@ -61,6 +62,8 @@ def request_config(config, req: PassageRequest, quick: bool):
     design: dict[str, Any] = {"panel_class": req.panel_class, "t2": float(req.t2), "w1": req.w1, "w2": req.w2}
     if req.bar_diameter is not None:
         design["reinforcement"] = {"bar_diameter": req.bar_diameter, "spacing": req.spacing}
+    if req.load_case is not None:  # the named case's partial config, merged onto the design's
+        config = config.updated(load_case_overrides(config, req.load_case))
     base = config.updated({"design": design})
     if base.stress.maxima_method == "refine":
         # a design passage reads only the panel's and the roadbed's maxima: "headline" gives the same ones
@@ -72,6 +75,14 @@ def request_config(config, req: PassageRequest, quick: bool):
     return quick_model(study_config(base, req.t1, req.bed_modulus))
 
 
+def load_case_overrides(config, name: str) -> dict[str, Any]:
+    """The ``overrides`` of the named load case ``name`` of ``config.dynamic_design.load_cases``."""
+    for case in config.dynamic_design.load_cases:
+        if case.name == name:
+            return case.overrides
+    raise KeyError(name)
+
+
 def quick_model(study_cfg):
     """The quick design model: a thickness-study config (``stress.thickness.study_config``) with
     ``dynamic_design.quick_overrides`` applied."""
@@ -80,15 +91,21 @@ def quick_model(study_cfg):
 
 
 def _passage(config, track_class: str, speed_kmh: float, seed: int, panel_state: str = "uncracked") -> dict[str, float]:
-    """Panel and roadbed maxima of one passage (``stress.analysis.stress_analysis``)."""
+    """Panel and roadbed maxima of one passage (``stress.analysis.stress_analysis``); with wheel defects the
+    worst over the defect phases (``dynamics.passage.defect_phase_shifts``), per quantity."""
+    from slabtrack.dynamics.passage import defect_phase_shifts
     from slabtrack.stress.analysis import stress_analysis
 
-    f = stress_analysis(config, track_class=track_class, speed=float(speed_kmh) / 3.6, seed=int(seed),
-                        panel_state=panel_state, frames=0)
-    s = f.summary()
-    out = {k: float(s.get(k, float("nan"))) for k in QUANTITIES}
-    out["wall_time_s"] = float(f.meta.get("wall_time_s", float("nan")))
-    out["modal_cache_hit"] = float(bool(f.meta.get("modal_cache_hit", False)))
+    out: dict[str, float] = {}
+    for shift in defect_phase_shifts(config):
+        f = stress_analysis(config, track_class=track_class, speed=float(speed_kmh) / 3.6, seed=int(seed),
+                            panel_state=panel_state, frames=0, defect_shift=shift)
+        s = f.summary()
+        for k in QUANTITIES:
+            v = float(s.get(k, float("nan")))
+            out[k] = v if k not in out or not v <= out[k] else out[k]
+        out["wall_time_s"] = out.get("wall_time_s", 0.0) + float(f.meta.get("wall_time_s", float("nan")))
+        out["modal_cache_hit"] = float(bool(f.meta.get("modal_cache_hit", False)))
     return out
 
 

@@ -41,6 +41,11 @@ def validate_request(config) -> None:
             config.updated(dd.quick_overrides)
         except SlabtrackInputError as err:
             raise SlabtrackInputError(f"dynamic_design.quick_overrides.{err.field}", err.message) from None
+    for i, case in enumerate(dd.load_cases):  # each named case's effective config, checked before any work
+        try:
+            config.updated(case.overrides)
+        except SlabtrackInputError as err:
+            raise SlabtrackInputError(f"dynamic_design.load_cases.{i}.overrides.{err.field}", err.message) from None
 
 
 def static_optimum(config, cls: str, prob: Problem) -> StaticOptimum:
@@ -81,9 +86,9 @@ def _sensitivity(prob: Problem, cls: str, best, extra_k, extra_v):
     ks = sorted(set(prob.bed_moduli) | set(extra_k))
     vs = sorted(set(prob.speeds_kmh) | set(extra_v))
     if len(ks) > 1:
-        jobs += [("bed_modulus", k, prob.with_(bed_moduli=(k,))) for k in ks]
+        jobs += [("bed_modulus", k, prob.with_(bed_moduli=(k,), load_cases=())) for k in ks]
     if len(vs) > 1:
-        jobs += [("speed", v, prob.with_(speeds_kmh=(v,))) for v in vs]
+        jobs += [("speed", v, prob.with_(speeds_kmh=(v,), load_cases=())) for v in vs]
     found = yield from gather([boundary_search(p, cls, best.t2, best.t1, confirm=False)
                                for _, _, p in jobs])
     rows = []

@@ -22,6 +22,29 @@ DYNAMIC = ("dynamic_uncracked", "dynamic_rc", "roadbed")
 
 Search = Generator[list[PassageRequest], list[dict[str, float]], Any]
 
+#: The label of the plain track_classes × speeds_kmh × bed_moduli cases in the per-case results.
+PLAIN = "plain"
+
+
+@dataclass(frozen=True)
+class LoadCase:
+    """A named design load case (``[[dynamic_design.load_cases]]``) resolved on the design's config: its
+    track class, speed (km/h) and seeds from the merged config, on the first bed modulus of the design."""
+
+    name: str
+    track_class: str
+    speed_kmh: float
+    bed_modulus: float
+    seeds: tuple[int, ...]
+
+    @classmethod
+    def resolve(cls, config, case) -> LoadCase:
+        merged = config.updated(case.overrides)
+        n = case.realisations or config.dynamic_design.realisations
+        s0 = int(merged.simulation.seed)
+        return cls(case.name, merged.irregularity.track_class, float(merged.simulation.speed) * 3.6,
+                   float(config.dynamic_design.bed_moduli[0]), tuple(range(s0, s0 + n)))
+
 
 @dataclass(frozen=True)
 class Problem:
@@ -44,6 +67,7 @@ class Problem:
     t2_step: float
     rc_max_iterations: int
     confirm_step: int = 2
+    load_cases: tuple[LoadCase, ...] = ()
     w1: float = 2.6
     w2: float = 3.2
     #: memo of the closed-form constraints (shared by copies from :meth:`with_`; keyed by the constraints)
@@ -64,7 +88,8 @@ class Problem:
             continuous=dd.spacing == "continuous", temperature=dd.temperature, gamma_ct=dd.gamma_ct,
             roadbed_limit=float(dd.roadbed_stress_limit or config.materials.roadbed.f_flex), t1_grid=grid,
             t2_values=tuple(dd.t2_values), t2_step=dd.t2_step, rc_max_iterations=dd.rc_max_iterations,
-            confirm_step=dd.monotonicity_check_steps, w1=W_LOWER[0], w2=W_LOWER[1])
+            confirm_step=dd.monotonicity_check_steps, w1=W_LOWER[0], w2=W_LOWER[1],
+            load_cases=tuple(LoadCase.resolve(config, c) for c in dd.load_cases))
 
     def with_(self, **changes) -> Problem:
         return replace(self, **changes)
@@ -77,7 +102,7 @@ class Problem:
     def load_key(self) -> tuple:
         """What the dynamic demands of a design depend on besides (class, t1, t2): the load cases and the
         characteristic value's definition (so demands of the sensitivity's load sets are kept apart)."""
-        return (self.bed_moduli, self.track_classes, self.speeds_kmh, self.seeds, self.k)
+        return (self.bed_moduli, self.track_classes, self.speeds_kmh, self.seeds, self.k, self.load_cases)
 
     def demands(self) -> dict[tuple[str, float, float], dict[str, float]]:
         """Dynamic demands of every design evaluated so far under this load set: (class, t1, t2) →
@@ -88,8 +113,12 @@ class Problem:
                  reinf: cons.Reinforcement | None = None) -> list[PassageRequest]:
         bar = None if state == "uncracked" or reinf is None else reinf.bar_diameter_m
         sp = None if state == "uncracked" or reinf is None else reinf.spacing_m
-        return [PassageRequest(cls, float(t1), float(t2), self.w1, self.w2, float(k), tc, float(v), int(s), state, bar, sp)
-                for k in self.bed_moduli for tc in self.track_classes for v in self.speeds_kmh for s in self.seeds]
+        plain = [PassageRequest(cls, float(t1), float(t2), self.w1, self.w2, float(k), tc, float(v), int(s), state, bar, sp)
+                 for k in self.bed_moduli for tc in self.track_classes for v in self.speeds_kmh for s in self.seeds]
+        # named load cases are added to the plain ones, not multiplied by them
+        return plain + [PassageRequest(cls, float(t1), float(t2), self.w1, self.w2, c.bed_modulus, c.track_class,
+                                       c.speed_kmh, int(s), state, bar, sp, c.name)
+                        for c in self.load_cases for s in c.seeds]
 
 
 @dataclass
@@ -140,23 +169,42 @@ class PointResult:
 
 
 def _aggregate(prob: Problem, reqs: list[PassageRequest], res: list[dict[str, float]]):
-    """Per load case (bed modulus, track class, speed): the characteristic of each maximum over the
-    seeds; and the demand = the largest characteristic over the load cases."""
+    """Per load case (named case or plain bed modulus, track class, speed): the characteristic of each maximum
+    over the seeds; the demand = the largest characteristic over the load cases, and the case that gives it
+    (``governing``, quantity → case label)."""
     groups: dict[tuple, list[dict[str, float]]] = {}
     for r, out in zip(reqs, res, strict=True):
-        groups.setdefault((r.bed_modulus, r.track_class, r.speed_kmh), []).append(out)
-    stats, demand = [], {}
-    for (k, tc, v), outs in groups.items():
-        row: dict[str, Any] = {"bed_modulus_N_per_m3": k, "track_class": tc, "speed_kmh": v}
+        groups.setdefault((r.load_case or PLAIN, r.bed_modulus, r.track_class, r.speed_kmh), []).append(out)
+    stats, demand, governing = [], {}, {}
+    for (case, k, tc, v), outs in groups.items():
+        row: dict[str, Any] = {"load_case": case, "bed_modulus_N_per_m3": k, "track_class": tc, "speed_kmh": v}
         mom = [max(o["max_moment_longitudinal_Nm_per_m"], o["max_moment_lateral_Nm_per_m"]) for o in outs]
         series = {"panel_sigma1_Pa": [o["max_principal_stress_Pa"] for o in outs], "panel_moment_Nm_per_m": mom,
                   "roadbed_sigma1_Pa": [o.get("roadbed_max_principal_stress_Pa", float("nan")) for o in outs]}
         for q, vals in series.items():
             c = cons.characteristic(vals, prob.k)
             row[q] = c.to_dict()
-            demand[q] = max(demand.get(q, -math.inf), c.value)
+            if c.value > demand.get(q, -math.inf):
+                demand[q], governing[q] = c.value, _label(case, k, tc, v)
         stats.append(row)
-    return stats, demand
+    return stats, demand, governing
+
+
+def _label(case: str, k: float, tc: str, v: float) -> str:
+    return case if case != PLAIN else f"{PLAIN} class {tc}, {v:g} km/h, {k:g} N/m3"
+
+
+def _case_margins(prob: Problem, stats: list[dict[str, Any]], info: dict[str, Any]) -> None:
+    """Margin of each dynamic stress constraint per load case, in place (the design JSON's per-case rows)."""
+    sig_t = info["curling_stress_Pa"] if prob.temperature else 0.0
+    for row in stats:
+        m: dict[str, float] = {}
+        if "dynamic_uncracked" in prob.dynamic:
+            m["dynamic_uncracked"] = cons.margin(row["panel_sigma1_Pa"]["value"] + sig_t,
+                                                 info["f_ctm_fl_Pa"] / prob.gamma_ct)
+        if "roadbed" in prob.dynamic:
+            m["roadbed"] = cons.margin(row["roadbed_sigma1_Pa"]["value"], prob.roadbed_limit)
+        row["margins"] = m
 
 
 def cheap_point(prob: Problem, cls: str, t1: float, t2: float) -> PointResult:
@@ -204,7 +252,7 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
         for it in range(prob.rc_max_iterations):
             reqs = prob.requests(cls, t1, t2, "cracked_long", current)
             res = yield reqs
-            stats, demand = _aggregate(prob, reqs, res)
+            stats, demand, governing = _aggregate(prob, reqs, res)
             new, rcm = cons.rc_reinforcement(cfg, cls, t1, prob.w1, demand["panel_moment_Nm_per_m"],
                                              prob.bar_diameters, prob.continuous)
             history.append({"iteration": it + 1, "bar_diameter_m": current.bar_diameter_m,
@@ -225,7 +273,7 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
     else:
         reqs = prob.requests(cls, t1, t2)
         res = yield reqs
-        stats, demand = _aggregate(prob, reqs, res)
+        stats, demand, governing = _aggregate(prob, reqs, res)
         if "dynamic_uncracked" in dyn:
             sig_t = info["curling_stress_Pa"] if prob.temperature else 0.0
             s = demand["panel_sigma1_Pa"] + sig_t
@@ -245,6 +293,10 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
         info["roadbed_stress_Pa"] = demand["roadbed_sigma1_Pa"]
     info["demand"] = demand
     info["dynamic_parts"] = parts
+    _case_margins(prob, stats, info)
+    quantity = {"dynamic_uncracked": "panel_sigma1_Pa", "dynamic_rc": "panel_moment_Nm_per_m",
+                "roadbed": "roadbed_sigma1_Pa"}
+    info["governing_load_case"] = {c: governing.get(quantity[c]) for c in dyn}
     if parts and "dynamic_rc" not in dyn:
         prob.demands()[(cls, round(float(t1), 9), round(float(t2), 9))] = dict(parts)
     p.reinforcement = reinf

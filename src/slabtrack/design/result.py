@@ -82,7 +82,7 @@ class ClassDesign:
             out.update(t1_m=b.t1, t2_m=b.t2, w1_m=b.w1, w2_m=b.w2, bar_diameter_m=b.reinforcement.bar_diameter_m,
                        bar_spacing_m=b.reinforcement.spacing_m, co2_concrete_kg_per_m=b.co2_concrete,
                        co2_steel_kg_per_m=b.co2_steel, co2_total_kg_per_m=b.co2_total, governing=b.governing,
-                       margins=dict(b.margins))
+                       margins=dict(b.margins), governing_load_case=b.info.get("governing_load_case"))
         else:
             lv = self.search.least_violated()
             out.update(t1_m=None, t2_m=None, w1_m=None, w2_m=None, bar_diameter_m=None, bar_spacing_m=None,

@@ -134,9 +134,11 @@ def stress_analysis(
     panel_state: str = "uncracked",
     frames: int | None = None,
     progress: Callable[[int], None] | None = None,
+    defect_shift: float = 0.0,
 ) -> StressField:
     """Stress maxima of one passage (paper Figs. 9–11).  Defaults: ``config.irregularity.track_class``,
-    ``config.simulation.speed`` (m/s), ``config.simulation.seed``."""
+    ``config.simulation.speed`` (m/s), ``config.simulation.seed``; ``defect_shift`` (m) moves the wheel
+    defects (``dynamics.passage.run_passage``)."""
     from slabtrack.dynamics.passage import run_passage
 
     t0 = time.perf_counter()
@@ -153,7 +155,7 @@ def stress_analysis(
         raise SlabtrackInputError("panel_state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
     track, rec, basis = stress_setup(config, panel_state)
     t_basis = time.perf_counter() - t0
-    passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis))
+    passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis), defect_shift=defect_shift)
     f = field_from_passage(config, track, rec, basis, passage, frames=frames, progress=progress)
     f.receivers = passage.receivers
     f.meta |= {"time_setup_s": t_basis, "wall_time_s": time.perf_counter() - t0,
