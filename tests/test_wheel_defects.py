@@ -160,3 +160,17 @@ def test_measured_profile_reads_and_is_checked(tmp_path):
     short = "\n".join(rows[:-3])
     with pytest.raises(SlabtrackInputError, match="one revolution"):
         _cfg({"type": "profile", "file": _write(tmp_path, short)})
+
+
+def test_measured_profile_equals_the_polygon_it_samples():
+    """Cross-check of two representations: a measured revolution sampled from a polygon (720 points, periodic
+    cubic spline) gives the polygon's roughness and wheel-centre path (spline error ~ a (nΔθ)⁴/384 < 1e-10 m)."""
+    from slabtrack.dynamics.wheel_defects import MeasuredProfile
+
+    poly = Polygon(np.array([3, 7]), np.array([3e-5, 1e-5]), np.array([0.2, 1.3]), R)
+    th = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    meas = MeasuredProfile(th, poly(th * R), R)
+    x = np.linspace(0, 2 * np.pi * R, 997)
+    a, b = WheelRoughness(R, ((poly, 0.5),)), WheelRoughness(R, ((meas, 0.5),))
+    assert np.max(np.abs(a.roughness(x) - b.roughness(x))) < 1e-10
+    assert np.max(np.abs(a.centre_path(x) - b.centre_path(x))) < 1e-10

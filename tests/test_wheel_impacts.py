@@ -194,3 +194,62 @@ def test_automatic_settings_are_converged(tmp_path):
     assert out["auto"][0] > 3 * 83.876e3  # a real impact
     for name in ("fmax", "dt"):
         assert np.all(np.abs(out[name] / out["auto"] - 1) < 0.02), (name, out[name] / out["auto"] - 1)
+
+
+@pytest.fixture(scope="module")
+def flat_config(tmp_path_factory):
+    """The 24-seat 2D track of tests/test_cli_simulate.py with a rounded 50 mm flat."""
+    d = tmp_path_factory.mktemp("cli_flat")
+    p = d / "flat.toml"
+    p.write_text(
+        "[track.layout]\nn_seats = 24\nshell_panels = 1\n"
+        f"[modal]\ncache_dir = \"{d / 'cache'}\"\n"
+        "[simulation]\nmodel = \"2d\"\nrun_in = 3.0\n"
+        "[[vehicle.wheel_defects]]\ntype = \"flat\"\nlength = 0.05\nshape = \"rounded\"\n"
+    )
+    return p
+
+
+def _json(capsys):
+    import json
+
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_simulate_json_reports_wheel_impacts(flat_config, capsys):
+    """``simulate --json`` carries wheel_impacts (wheel, position, P1, P2) and the maxima p1_N, p2_N; the
+    default position is the middle of the evaluation window; --check-truncation reports the automatic settings."""
+    from slabtrack.cli import main
+
+    assert main(["simulate", "--config", str(flat_config), "--json", "--check-truncation"]) == 0
+    res = _json(capsys)
+    imp = res["wheel_impacts"]
+    assert imp and {"wheel", "position", "p1_N", "p2_N"} <= set(imp[0])
+    assert res["p1_N"] == max(i["p1_N"] for i in imp) and res["p2_N"] == max(i["p2_N"] for i in imp)
+    assert res["p1_N"] > 2 * res["static_wheel_load_N"] and res["p2_cutoff_hz"] == P2_CUTOFF_HZ
+    tr = res["truncation"]
+    assert tr["automatic_settings"]["fmax_hz"] == 3000.0 and "time_step_half" in tr["variants"]
+    assert "p1_N" in tr["variants"]["fmax_x1.5"]["relative_change"]
+
+
+def test_contact_study_takes_the_worst_phase(flat_config, capsys, tmp_path):
+    """contact-study runs each realisation at vehicle.defect_phases positions of the flat over one seat spacing
+    and keeps the one with the largest F_max/P_0: the row's maximum equals the maximum over the four runs."""
+    from slabtrack.cli import main
+    from slabtrack.config import load_config
+    from slabtrack.dynamics.passage import defect_phase_shifts, run_passage
+
+    cfg = load_config(flat_config)
+    shifts = defect_phase_shifts(cfg)
+    assert shifts == pytest.approx([0.0, 0.1625, 0.325, 0.4875])
+    assert main(["contact-study", "--config", str(flat_config), "--out", str(tmp_path), "--realisations", "2",
+                 "--speeds", "250", "--classes", "C", "--panel-states", "uncracked", "--json"]) == 0
+    g = _json(capsys)["groups"][0]
+    runs = [run_passage(cfg, "C", V250, 1, "uncracked", "2d", defect_shift=s, n_chunks=1) for s in shifts]
+    worst = max(p.summary()["max_contact_force_ratio"] for p in runs)
+    rows = (tmp_path / "contact_study_runs.csv").read_text().splitlines()
+    head = rows[0].split(",")
+    first = dict(zip(head, rows[1].split(","), strict=True))
+    assert float(first["max_ratio"]) == pytest.approx(worst, rel=1e-9)  # the CSV keeps 10 digits
+    assert min(abs(float(first["defect_shift_m"]) - s) for s in shifts) < 1e-9
+    assert g["max_p1_N"] >= g["mean_p1_N"] > 2 * 83.876e3
