@@ -217,17 +217,24 @@ def _json(capsys):
 
 
 def test_simulate_json_reports_wheel_impacts(flat_config, capsys):
-    """``simulate --json`` carries wheel_impacts (wheel, position, P1, P2) and the maxima p1_N, p2_N; the
-    default position is the middle of the evaluation window; --check-truncation reports the automatic settings."""
+    """``simulate --json`` carries wheel_impacts (wheel, position, P1, P2) and the maxima p1_N, p2_N."""
     from slabtrack.cli import main
 
-    assert main(["simulate", "--config", str(flat_config), "--json", "--check-truncation"]) == 0
+    assert main(["simulate", "--config", str(flat_config), "--json"]) == 0
     res = _json(capsys)
     imp = res["wheel_impacts"]
     assert imp and {"wheel", "position", "p1_N", "p2_N"} <= set(imp[0])
     assert res["p1_N"] == max(i["p1_N"] for i in imp) and res["p2_N"] == max(i["p2_N"] for i in imp)
     assert res["p1_N"] > 2 * res["static_wheel_load_N"] and res["p2_cutoff_hz"] == P2_CUTOFF_HZ
-    tr = res["truncation"]
+
+
+@pytest.mark.slow
+def test_check_truncation_reports_the_automatic_settings(flat_config, capsys):
+    """--check-truncation of a run with a flat reports the automatic settings, the Δt/2 variant and P1/P2 changes."""
+    from slabtrack.cli import main
+
+    assert main(["simulate", "--config", str(flat_config), "--json", "--check-truncation"]) == 0
+    tr = _json(capsys)["truncation"]
     assert tr["automatic_settings"]["fmax_hz"] == 3000.0 and "time_step_half" in tr["variants"]
     assert "p1_N" in tr["variants"]["fmax_x1.5"]["relative_change"]
 
