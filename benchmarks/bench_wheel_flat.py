@@ -6,10 +6,10 @@ children included: the modal workers) belong to it alone:
 
 * ``plain`` — the default config, 3D model, class C, 250 km/h, seed 1;
 * ``flat`` — the same with a rounded 50 mm flat on both wheels of the leading wheelset
-  (``[[vehicle.wheel_defects]]``): modal cut-off and time step chosen automatically (3000 Hz).
+  (``[[vehicle.wheel_defects]]``): modal cut-off and time step chosen automatically (5000 Hz).
 
 Both the cold cost (the modal basis computed; a fresh cache folder per case) and the passage alone (the basis
-cached) are reported, with P1/P2 of the flat run and the machine's float32 GEMM rate.  Heavy (the 3000 Hz
+cached) are reported, with P1/P2 of the flat run and the machine's float32 GEMM rate.  Heavy (the 5000 Hz
 reference-mesh basis): run under the shared lock,
 ``flock /tmp/slabtrack-heavy.lock python benchmarks/bench_wheel_flat.py [--cache DIR] [--speed-kmh 250]``;
 results go to benchmarks/RESULTS.md by hand.

@@ -101,12 +101,12 @@ def test_example_config_loads():
 
 def test_quick_model_of_a_flat_case_gets_the_automatic_settings():
     """``--quick`` lowers the cut-off to 400 Hz (quick_overrides); a case with a flat runs at the automatic
-    3000 Hz all the same (what stress_setup and run_passage apply), a plain case keeps the quick 400 Hz."""
+    5000 Hz all the same (what stress_setup and run_passage apply), a plain case keeps the quick 400 Hz."""
     from slabtrack.dynamics.passage import defect_settings
 
     cfg = config(load_cases=[flat_case()])
     reqs = Problem.from_config(cfg).requests("C25/30", 0.10, 0.26)
     named = next(r for r in reqs if r.load_case == "flat")
     quick_flat = request_config(cfg, named, quick=True)
-    assert quick_flat.modal.fmax == 400.0 and defect_settings(quick_flat).modal.fmax == 3000.0
+    assert quick_flat.modal.fmax == 400.0 and defect_settings(quick_flat).modal.fmax == 5000.0
     assert defect_settings(request_config(cfg, reqs[0], quick=True)).modal.fmax == 400.0

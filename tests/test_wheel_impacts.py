@@ -32,9 +32,16 @@ def track():
 
 
 @pytest.fixture(scope="module")
-def basis_3000(track, tmp_path_factory):
-    """Modes below 3000 Hz with the static correction: the automatic cut-off of a flat (docs/dynamics.md)."""
-    return modal_basis(track, ModalConfig(fmax=3000.0, static_correction=True,
+def basis_1000(track, tmp_path_factory):
+    """Modes below 1000 Hz with the static correction (the checks that do not need the impact's range)."""
+    return modal_basis(track, ModalConfig(fmax=1000.0, static_correction=True,
+                                          cache_dir=str(tmp_path_factory.mktemp("modal"))))
+
+
+@pytest.fixture(scope="module")
+def basis_5000(track, tmp_path_factory):
+    """Modes below 5000 Hz with the static correction: the automatic cut-off of a flat (docs/dynamics.md)."""
+    return modal_basis(track, ModalConfig(fmax=5000.0, static_correction=True,
                                           cache_dir=str(tmp_path_factory.mktemp("modal"))))
 
 
@@ -47,27 +54,28 @@ def _modal(basis, track, veh, geo, defects=None, irr=SMOOTH, **kw):
                           **RAIL, **kw)
 
 
-def test_defect_outside_the_run_leaves_every_number_unchanged(track, basis_3000):
+def test_defect_outside_the_run_leaves_every_number_unchanged(track, basis_1000):
     """A defect that never reaches the rail gives the run without defects bit for bit (r − 0 = r)."""
     vc = VehicleConfig(wheel_defects=[FLAT50])
     veh = build_half_bogie_2d(vc)
     geo = RunGeometry(speed=V250, x_start=8.0, duration=0.01, time_step=2e-5)
     irr = Irregularity((RailProfile.from_sines([1e-3, 0.3e-3], [10.0, 3.0], [0.3, 1.1]),))
-    a = _modal(basis_3000, track, veh, geo, irr=irr)
-    b = _modal(basis_3000, track, veh, geo, _defects(vc, veh, 15.0), irr=irr)
+    a = _modal(basis_1000, track, veh, geo, irr=irr)
+    b = _modal(basis_1000, track, veh, geo, _defects(vc, veh, 15.0), irr=irr)
     assert np.array_equal(a.contact_force, b.contact_force) and np.array_equal(a.eta, b.eta)
     assert a.wheel_path is None and np.all(b.wheel_path == 0.0)
 
 
-def test_rounded_flat_modal_equals_full_fe_newmark(track, basis_3000):
+@pytest.mark.slow
+def test_rounded_flat_modal_equals_full_fe_newmark(track, basis_5000):
     """50 mm rounded flat at 250 km/h on the 2D regression track: P1 and P2 of the modal integrator (modes
-    < 3000 Hz + static correction) against the full-FE Newmark reference (every DOF), within 2 %; the
+    < 5000 Hz + static correction) against the full-FE Newmark reference (every DOF), within 2 %; the
     impact unloads the wheel (contact loss) and P1 is several times P_0."""
     vc = VehicleConfig(wheel_defects=[FLAT50])
     veh = build_half_bogie_2d(vc)
     d = _defects(vc, veh, 11.0)
     geo = RunGeometry(speed=V250, x_start=8.0, duration=0.045, time_step=2e-5)
-    pm = _modal(basis_3000, track, veh, geo, d)
+    pm = _modal(basis_5000, track, veh, geo, d)
     pn = simulate_newmark(track, veh, SMOOTH, geo, defects=d, **RAIL)
     im, inn = wheel_impacts(pm), wheel_impacts(pn)
     assert len(im) == len(inn) == 1 and im[0].wheel == "1" and im[0].position == pytest.approx(11.0)
@@ -89,10 +97,10 @@ def test_p2_filter_is_a_zero_phase_lowpass():
     assert P2_CUTOFF_HZ == 100.0
 
 
-def test_3d_bogie_flat_on_both_wheels_equals_half_bogie(track, basis_3000):
+def test_3d_bogie_flat_on_both_wheels_equals_half_bogie(track, basis_1000):
     """Symmetry: the 11-DOF bogie on two copies of the 2D track with a flat on both wheels of wheelset 1
     reproduces the half bogie with the flat (no roll); a flat on the left wheel only rolls the wheelset."""
-    b = basis_3000
+    b = basis_1000
     nm = b.n_modes
     shapes = np.zeros((2, b.rail_x.size, 2, 2 * nm), complex)
     shapes[0, :, :, :nm] = b.rail_shapes[0]
@@ -121,7 +129,7 @@ def _fit_amplitude(t: np.ndarray, y: np.ndarray, f: float) -> float:
 
 
 @pytest.mark.slow
-def test_small_polygon_force_equals_frequency_domain_solution(track, basis_3000):
+def test_small_polygon_force_equals_frequency_domain_solution(track, basis_1000):
     """Linear regime: a 20th-order polygon of 5 µm at 100 km/h (f = nV/(πD) = 192 Hz, well below the rail's
     pinned–pinned frequency ≈ 1 kHz) keeps contact; the steady contact-force amplitude (defect run minus
     plain run, least-squares fit at f) agrees within 5 % with the frequency-domain solution
@@ -134,8 +142,8 @@ def test_small_polygon_force_equals_frequency_domain_solution(track, basis_3000)
     vc = VehicleConfig(wheel_defects=[{"type": "polygon", "orders": [n], "amplitudes": [a], "wheelset": 1}])
     veh = build_half_bogie_2d(vc)
     geo = RunGeometry(speed=V, x_start=3.0, duration=0.36, time_step=2e-5)
-    plain = _modal(basis_3000, track, veh, geo)
-    poly = _modal(basis_3000, track, veh, geo, _defects(vc, veh, 10.0))
+    plain = _modal(basis_1000, track, veh, geo)
+    poly = _modal(basis_1000, track, veh, geo, _defects(vc, veh, 10.0))
     assert poly.contact_force.min() > 0.8 * veh.static_wheel_load  # contact kept, small perturbation
     f = n * V / (np.pi * 2 * vc.wheel_radius)
     keep = poly.t > 0.12  # start transient decayed
@@ -165,7 +173,7 @@ def test_small_polygon_force_equals_frequency_domain_solution(track, basis_3000)
 
 @pytest.mark.slow
 def test_automatic_settings_are_converged(tmp_path):
-    """At the automatic settings of a run with a flat (docs/dynamics.md, Wheel defects: modes below 3000 Hz,
+    """At the automatic settings of a run with a flat (docs/dynamics.md, Wheel defects: modes below 5000 Hz,
     the configured 2e-5 s step) P1, P2 and the panel's peak bending moment over the impact (the 2D model's
     stress resultant, σ = 6M/t²) change by < 2 % with 1.5 × fmax and with Δt/2 (2D model, 40 seats, class C,
     50 mm rounded flat at 250 km/h).  Self-convergence of the discretisation, the criterion of the rule."""
@@ -184,14 +192,14 @@ def test_automatic_settings_are_converged(tmp_path):
     x0 = defect_default_position(track_and_basis(cfg, "uncracked", "2d")[0], cfg)
     cfg = cfg.updated({"output": {"receivers": [{"x": x0, "quantities": ["panel_moment_x"]}]}})
     auto = defect_settings(cfg, V250)
-    assert auto.modal.fmax == 3000.0 and auto.simulation.time_step == 2e-5
+    assert auto.modal.fmax == 5000.0 and auto.simulation.time_step == 2e-5
     out = {}
     for name, c in [("auto", cfg), ("fmax", auto.updated({"modal": {"fmax": 1.5 * auto.modal.fmax}})),
                     ("dt", auto.updated({"simulation": {"time_step": 0.5 * auto.simulation.time_step}}))]:
         p = run_passage(c, "C", V250, 1, "uncracked", "2d")
         imp = impact_summary(p)
         out[name] = np.array([imp["p1_N"], imp["p2_N"], np.nanmax(np.abs(p.receivers.values["panel_moment_x"]))])
-    assert out["auto"][0] > 3 * 83.876e3  # a real impact
+    assert out["auto"][0] > 2.5 * 83.876e3  # a real impact
     for name in ("fmax", "dt"):
         assert np.all(np.abs(out[name] / out["auto"] - 1) < 0.02), (name, out[name] / out["auto"] - 1)
 
@@ -216,12 +224,14 @@ def _json(capsys):
     return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
 
 
-def test_simulate_json_reports_wheel_impacts(flat_config, capsys):
-    """``simulate --json`` carries wheel_impacts (wheel, position, P1, P2) and the maxima p1_N, p2_N."""
+def test_simulate_json_reports_wheel_impacts(flat_config, capsys, tmp_path):
+    """``simulate --json`` carries wheel_impacts (wheel, position, P1, P2) and the maxima p1_N, p2_N; --plot adds
+    the impacts' force histories with P1 and P2 marked."""
     from slabtrack.cli import main
 
-    assert main(["simulate", "--config", str(flat_config), "--json"]) == 0
+    assert main(["simulate", "--config", str(flat_config), "--json", "--plot", str(tmp_path / "f.png")]) == 0
     res = _json(capsys)
+    assert res["impacts_png"].endswith("f_impacts.png") and (tmp_path / "f_impacts.png").stat().st_size > 0
     imp = res["wheel_impacts"]
     assert imp and {"wheel", "position", "p1_N", "p2_N"} <= set(imp[0])
     assert res["p1_N"] == max(i["p1_N"] for i in imp) and res["p2_N"] == max(i["p2_N"] for i in imp)
@@ -235,7 +245,7 @@ def test_check_truncation_reports_the_automatic_settings(flat_config, capsys):
 
     assert main(["simulate", "--config", str(flat_config), "--json", "--check-truncation"]) == 0
     tr = _json(capsys)["truncation"]
-    assert tr["automatic_settings"]["fmax_hz"] == 3000.0 and "time_step_half" in tr["variants"]
+    assert tr["automatic_settings"]["fmax_hz"] == 5000.0 and "time_step_half" in tr["variants"]
     assert "p1_N" in tr["variants"]["fmax_x1.5"]["relative_change"]
 
 

@@ -155,9 +155,11 @@ def simulate_cmd(
     if passage.receivers is not None:
         result["receivers"] = passage.receivers.summary()
     if passage.defects is not None:
-        from slabtrack.dynamics.impacts import impact_summary
+        from slabtrack.dynamics.impacts import impact_summary, plot_impacts
 
         result |= impact_summary(passage)
+        if plot is not None and result["wheel_impacts"]:
+            result["impacts_png"] = str(plot_impacts(passage, Path(plot).with_name(Path(plot).stem + "_impacts.png")))
     if json_out:
         emit_json(result)
     else:

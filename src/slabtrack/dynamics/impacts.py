@@ -95,3 +95,37 @@ def impact_summary(passage: Passage) -> dict[str, Any]:
             "p1_N": max((i.p1_N for i in imp), default=None),
             "p2_N": max((i.p2_N for i in imp), default=None),
             "p2_cutoff_hz": P2_CUTOFF_HZ, "impact_window_s": IMPACT_WINDOW_S}
+
+
+def plot_impacts(passage: Passage, path) -> Any:
+    """PNG of the contact force around each impact (unfiltered and low-pass filtered at
+    :data:`P2_CUTOFF_HZ`) with P1 and P2 marked, one panel per impact (at most 6), force in kN against the
+    time from the impact (ms)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from slabtrack.io.figures import save_png
+
+    imp = wheel_impacts(passage)[:6]
+    n = max(1, len(imp))
+    fig, axes = plt.subplots(n, 1, figsize=(6.5, 2.3 * n), squeeze=False)
+    t, h = passage.t, float(passage.t[1] - passage.t[0])
+    speed = float((passage.contact_x[-1, 0] - passage.contact_x[0, 0]) / (t[-1] - t[0]))
+    for ax, i in zip(axes[:, 0], imp, strict=False):
+        j = passage.contact_names.index(i.wheel)
+        t0 = float(np.interp(i.position, passage.contact_x[:, j], t))
+        win = (t >= t0 - 0.004) & (t <= t0 + IMPACT_WINDOW_S + 0.004)
+        F, Ff = passage.contact_force[:, j], lowpass(passage.contact_force[:, j], h)
+        ax.plot((t[win] - t0) * 1e3, F[win] / 1e3, lw=0.7, label="contact force")
+        ax.plot((t[win] - t0) * 1e3, Ff[win] / 1e3, lw=1.0, label=f"low-pass {P2_CUTOFF_HZ:g} Hz")
+        ax.axhline(i.p2_N / 1e3, color="C1", ls=":", lw=0.8)
+        ax.plot([(i.t_p1_s - t0) * 1e3], [i.p1_N / 1e3], "v", color="C3", label=f"P1 {i.p1_N / 1e3:.0f} kN")
+        ax.text(0.99, 0.05, f"P2 {i.p2_N / 1e3:.0f} kN", transform=ax.transAxes, ha="right", fontsize=7)
+        ax.set_title(f"wheel {i.wheel}, impact at x = {i.position:.2f} m ({speed * 3.6:.0f} km/h)", fontsize=8)
+        ax.set_ylabel("F [kN]")
+        ax.legend(fontsize=6, loc="upper right")
+    axes[-1, 0].set_xlabel("time from the impact [ms]")
+    fig.tight_layout()
+    return save_png(fig, path, dpi=120)

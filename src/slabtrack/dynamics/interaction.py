@@ -363,7 +363,7 @@ def simulate_modal(
 ) -> Passage:
     """Vehicle passage over the modal track (docs/dynamics.md, Model), see the module docstring.
 
-    ``defects``: wheel tread defects; the contact then sees r − p, p the wheel-centre path
+    ``defects``: wheel tread defects; the contact then sees r + p, p the drop of the wheel centre
     (:mod:`slabtrack.dynamics.wheel_defects`, docs/dynamics.md "Wheel defects").
 
     ``static_correction``: add the quasi-static flexibility of the truncated modes at the contacts
@@ -390,7 +390,7 @@ def simulate_modal(
     Nw = np.ascontiguousarray(Nw)
     r = irregularity_at(irregularity, rails, x)
     path = None if defects is None else defects.path(x)
-    rc = r if path is None else r - path
+    rc = r if path is None else r + path  # the drop of the centre acts like a dip of the rail
 
     lam = np.asarray(basis.lam, dtype=np.complex128)
     wgt = np.asarray(basis.weight, dtype=float)

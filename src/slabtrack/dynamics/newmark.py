@@ -87,7 +87,7 @@ def simulate_newmark(
     nodes, Nw = rail_point_weights(rail_x, x, rail_EI, rail_kappa_GA)
     r = irregularity_at(irregularity, rails, x)
     path = None if defects is None else defects.path(x)  # wheel-centre path over tread defects
-    rc = r if path is None else r - path
+    rc = r if path is None else r + path  # the drop of the centre acts like a dip of the rail
     K, C, M = (sp.csc_matrix(a) for a in (model.K, model.C, model.M))
     c4, c2 = 4.0 / h**2, 2.0 / h
     lu = sla.splu((K + c2 * C + c4 * M).tocsc())

@@ -253,9 +253,9 @@ def run_passage(
 
 
 #: Modal cut-off of a run with wheel defects, Hz (docs/dynamics.md, "Wheel defects": on the 2D track the
-#: P1 of a 50 mm rounded flat at 250 km/h changes by −3.2 % from 2000 to 3000 Hz and −0.4 % from 3000 to
-#: 4500 Hz, and lies 0.5 % from the full-FE value at 3000 Hz).
-DEFECT_FMAX_HZ = 3000.0
+#: P1 of a 50 mm rounded flat at 250 km/h changes by −3.0 % from 3000 to 4500 Hz and −0.5 % from 5000 to
+#: 7500 Hz, and lies 0.55 % from the full-FE value at 5000 Hz).
+DEFECT_FMAX_HZ = 5000.0
 #: Time steps over the passage of the shortest flat (its length over the speed) at least.
 DEFECT_STEPS_PER_FLAT = 20
 

@@ -21,8 +21,9 @@ rests on the tread point that reaches lowest, so the height of the centre above 
 wheel at x is h(x) = max_u ρ(x + u) cos(u/R) (u the arc distance of a tread point from the nominal
 contact, u/R its angle from the downward vertical).  Where the tread is concave the maximum jumps
 over it (the wheel bridges the hollow and rests on its edges).  The path that enters the contact is
-the drop of the centre p(x) = R − h(x) (m, downward positive), so in the Hertz law
-δ = w_wheel − w_rail − (r_rail − p) (docs/dynamics.md, Model).  The contact point is taken at the
+the drop of the centre p(x) = R − h(x) (m, downward positive): the tread point under the centre is p
+closer to it, so the compression falls by p as over a rail dip of depth p, and in the Hertz law
+δ = w_wheel − w_rail − (r_rail + p) (docs/dynamics.md, Model; r_rail > 0 a dip).  The contact point is taken at the
 wheel centre's x (its shift along the track, at most R·α ≈ 25 mm for a 50 mm flat, is neglected).
 The maximum is taken over a uniform grid of tread points (:data:`GRID_SPACING`), every breakpoint of
 the shapes (the chord's edges) and the nominal point u = 0 — exact for a new flat, and within
