@@ -276,11 +276,14 @@ def defect_settings(config: SlabtrackConfig, speed: float | None = None) -> Slab
         h = min(h, min(flats) / (DEFECT_STEPS_PER_FLAT * speed))
     changes: dict[str, Any] = {}
     if fmax != config.modal.fmax:
-        changes["modal"] = {"fmax": fmax}
+        changes["modal"] = config.modal.model_copy(update={"fmax": fmax})
     if h < config.simulation.time_step:
         unit = 10.0 ** (np.floor(np.log10(h)) - 1)  # rounded down to two significant digits
-        changes["simulation"] = {"time_step": float(np.floor(h / unit * (1 + 1e-12)) * unit)}
-    return config.updated(changes) if changes else config
+        step = float(np.floor(h / unit * (1 + 1e-12)) * unit)
+        changes["simulation"] = config.simulation.model_copy(update={"time_step": step})
+    # a copy, not a re-validation: the values are within the fields' limits by construction, and the user
+    # should not see the "unusual value" warning of a cut-off the rule chose
+    return config.model_copy(update=changes) if changes else config
 
 
 def run_passage_worst_phase(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
