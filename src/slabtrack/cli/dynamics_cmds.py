@@ -80,8 +80,14 @@ def _print_simulate(result: dict[str, Any], check_truncation: bool) -> None:
         f"(P0 = {result['static_wheel_load_N'] / 1e3:.3f} kN, {result['n_modes']} modes, "
         f"{result['wall_time_s']:.1f} s)"
     )
+    if result.get("p1_N") is not None:
+        console.print(f"wheel impacts: {len(result['wheel_impacts'])}, P1 = {result['p1_N'] / 1e3:.1f} kN, "
+                      f"P2 = {result['p2_N'] / 1e3:.1f} kN (low-pass {result['p2_cutoff_hz']:g} Hz)")
     if check_truncation:
         tr = result["truncation"]
+        if "automatic_settings" in tr:
+            a = tr["automatic_settings"]
+            console.print(f"wheel defects: automatic fmax {a['fmax_hz']:g} Hz, time step {a['time_step_s']:g} s")
         for name, var in tr["variants"].items():
             ch = var["relative_change"]
             console.print(
@@ -154,6 +160,12 @@ def simulate_cmd(
         result["png"] = str(plot)
     if passage.receivers is not None:
         result["receivers"] = passage.receivers.summary()
+    if passage.defects is not None:
+        from slabtrack.dynamics.impacts import impact_summary, plot_impacts
+
+        result |= impact_summary(passage)
+        if plot is not None and result["wheel_impacts"]:
+            result["impacts_png"] = str(plot_impacts(passage, Path(plot).with_name(Path(plot).stem + "_impacts.png")))
     if json_out:
         emit_json(result)
     else:
@@ -203,7 +215,7 @@ def contact_study_cmd(
         contact_study_record,
         contact_study_tasks,
     )
-    from slabtrack.dynamics.passage import check_time_step, run_passage, track_and_basis
+    from slabtrack.dynamics.passage import check_time_step, run_passage_worst_phase, track_and_basis
 
     t0 = time.perf_counter()
     mdl = check_model(model)
@@ -228,7 +240,7 @@ def contact_study_cmd(
         for task in tasks:
             tb = track_and_basis(cfg, task["panel_state"], mdl)
             kw = {k: v for k, v in task.items() if k != "realisation"}
-            p = run_passage(cfg, **kw, track_basis=tb, n_chunks=1)
+            p = run_passage_worst_phase(cfg, **kw, track_basis=tb, n_chunks=1)
             records.append(contact_study_record(p, task))
             advance(1)
     study = aggregate_contact_study(records)

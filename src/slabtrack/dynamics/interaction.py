@@ -37,6 +37,7 @@ from slabtrack.dynamics.kernels import (
 from slabtrack.dynamics.receivers import UNITS as RECEIVER_UNITS
 from slabtrack.dynamics.receivers import Receivers
 from slabtrack.dynamics.vehicle import VehicleModel
+from slabtrack.dynamics.wheel_defects import WheelDefects
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
 from slabtrack.fe.elements.beam import rail_point_weights
 from slabtrack.fe.model import RailLine, RailSection, resolve_rail_section
@@ -78,6 +79,8 @@ class Passage:
     inputs: dict[str, Any] = field(default_factory=dict)
     seed: int | None = None
     receivers: Receivers | None = None
+    wheel_path: np.ndarray | None = None  # (n_t, n_c) drop of the wheel centres over their defects, m
+    defects: WheelDefects | None = None
 
     @property
     def n_modes(self) -> int:
@@ -120,6 +123,9 @@ class Passage:
             "eval_mask": (("time", "contact"), self.eval_mask.astype(np.int8)),
             "contact_rail": (("contact",), np.asarray(self.contact_rail, dtype=np.int32)),
         }
+        if self.wheel_path is not None:
+            data["wheel_path"] = (("time", "contact"), self.wheel_path,
+                                  {"units": "m", "sign": "drop of the wheel centre over its tread defects"})
         coords: dict[str, Any] = {"time": self.t, "contact": list(self.contact_names), "vehicle_dof": list(self.dof_names)}
         if self.eta is not None and modal_coordinates:
             coords["mode_frequency"] = (("mode",), self.lam.imag / (2 * np.pi))
@@ -373,8 +379,12 @@ def simulate_modal(
     seed: int | None = None,
     static_correction: bool = False,
     rails_dofs: tuple[RailLine, ...] | None = None,
+    defects: WheelDefects | None = None,
 ) -> Passage:
     """Vehicle passage over the modal track (docs/dynamics.md, Model), see the module docstring.
+
+    ``defects``: wheel tread defects; the contact then sees r + p, p the drop of the wheel centre
+    (:mod:`slabtrack.dynamics.wheel_defects`, docs/dynamics.md "Wheel defects").
 
     ``static_correction``: add the quasi-static flexibility of the truncated modes at the contacts
     (``run_passage`` passes ``modal.static_correction``, on by default, docs/dynamics.md, Modal truncation;
@@ -403,6 +413,8 @@ def simulate_modal(
     enode = np.ascontiguousarray(nodes[..., 0], dtype=np.int64)
     Nw = np.ascontiguousarray(Nw)
     r = irregularity_at(irregularity, rails, x)
+    path = None if defects is None else defects.path(x)
+    rc = r if path is None else r + path  # the drop of the centre acts like a dip of the rail
 
     lam = np.asarray(basis.lam, dtype=np.complex128)
     wgt = np.asarray(basis.weight, dtype=float)
@@ -413,7 +425,7 @@ def simulate_modal(
     if static_correction:
         Rres = _residual_at_contacts(basis, rails_dofs, rails, enode, Nw)
     flex = ((G0 * (wgt / -lam)) @ G0.T).real + Rres[0]
-    x0, F0, _ = static_equilibrium(vehicle, flex, r[0])
+    x0, F0, _ = static_equilibrium(vehicle, flex, rc[0])
     eta0 = -(F0 @ G0) / lam
     Keff_inv = vehicle_newmark_inverse(vehicle, h)
     loop = passage_loop_numba if (backend == "numba" and HAVE_NUMBA) else passage_loop_numpy
@@ -432,7 +444,7 @@ def simulate_modal(
     while start < ns:
         stop = min(ns, start + per)
         sl = slice(start, stop + 1)
-        out = loop(E, a1, a2, wgt, shapes, enode[sl], Nw[sl], rails, np.ascontiguousarray(r[sl]),
+        out = loop(E, a1, a2, wgt, shapes, enode[sl], Nw[sl], rails, np.ascontiguousarray(rc[sl]),
                    np.ascontiguousarray(Rres[sl]), Keff_inv,
                    vehicle.M, vehicle.C, vehicle.f_ext, vehicle.H, float(vehicle.hertz_constant), h,
                    eta, xv, v, acc, stride, NEWTON_TOL, NEWTON_MAXIT)
@@ -455,7 +467,7 @@ def simulate_modal(
         vehicle_x=np.concatenate(xv_all), eval_mask=evaluation_mask(t, x, geo),
         static_wheel_load=vehicle.static_wheel_load, contact_names=vehicle.contact_names,
         dof_names=vehicle.dof_names, contact_rail=rails, eta=eta_hist, t_eta=t_eta, lam=lam, weight=wgt,
-        n_newton_failures=n_fail, inputs=dict(inputs or {}), seed=seed,
+        n_newton_failures=n_fail, inputs=dict(inputs or {}), seed=seed, wheel_path=path, defects=defects,
     )
     passage.wall_time_s = time.perf_counter() - t0
     return passage

@@ -24,11 +24,13 @@ from typing import Any
 import numpy as np
 
 from slabtrack.caches import ProcessCache
+from slabtrack.config import SlabtrackConfig
 from slabtrack.dynamics.interaction import Passage, RunGeometry, simulate_modal
 from slabtrack.dynamics.irregularity import irregularity_from_config
 from slabtrack.dynamics.receivers import receiver_dofs, receiver_histories
 from slabtrack.dynamics.settlement import settled_irregularity
 from slabtrack.dynamics.vehicle import VehicleModel, build_bogie, build_half_bogie_2d, build_moving_load
+from slabtrack.dynamics.wheel_defects import wheel_defects_for
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -47,7 +49,7 @@ def _check_model(model: str) -> None:
         raise SlabtrackInputError("model", f"must be 2d or 3d, got {model!r}")
 
 
-def panel_properties(config, panel_state: str) -> tuple[float | None, float | None, float | None]:
+def panel_properties(config: SlabtrackConfig, panel_state: str) -> tuple[float | None, float | None, float | None]:
     """(E, t, density) of the equivalent panel (None, None, None for the uncracked design)."""
     _check_state(panel_state)
     if panel_state == "uncracked":
@@ -58,7 +60,7 @@ def panel_properties(config, panel_state: str) -> tuple[float | None, float | No
     return p.E, p.t, p.density
 
 
-def build_track(config, panel_state: str = "uncracked", model: str | None = None):
+def build_track(config: SlabtrackConfig, panel_state: str = "uncracked", model: str | None = None):
     """The track model of ``config`` with the panel in ``panel_state`` (2D beams or 3D shells; ``model``
     None: ``config.simulation.model``, the one default of the API and the CLI, 3D)."""
     model = config.simulation.model if model is None else model
@@ -82,13 +84,14 @@ def build_track(config, panel_state: str = "uncracked", model: str | None = None
     return build_track2d(config)
 
 
-def track_and_basis(config, panel_state: str = "uncracked", model: str | None = None, progress=None):
+def track_and_basis(config: SlabtrackConfig, panel_state: str = "uncracked", model: str | None = None, progress=None):
     """(TrackModel, ModalBasis), memoised in this process (the basis is also cached on disk by
     :func:`slabtrack.modal.solve.modal_basis`).  Panel and roadbed receivers (``[[output.receivers]]``)
     add the DOFs they read to the basis (``keep_dofs``: another cache entry, the same modes)."""
     from slabtrack.modal.solve import modal_basis
 
     model = config.simulation.model if model is None else model  # the one default (3D)
+    config = defect_settings(config)
     key = json.dumps([config.model_dump(mode="json", exclude={"simulation", "irregularity", "vehicle", "study"}),
                       panel_state, model], sort_keys=True, default=str)
     if key not in _TRACK_CACHE:
@@ -100,7 +103,7 @@ def track_and_basis(config, panel_state: str = "uncracked", model: str | None = 
     return _TRACK_CACHE[key]
 
 
-def vehicle_for(config, model: str) -> VehicleModel:
+def vehicle_for(config: SlabtrackConfig, model: str) -> VehicleModel:
     """The 11-DOF bogie on the 3D track, the one-rail half bogie on the 2D (half-track) model; with
     ``vehicle.type = "moving_load"`` a constant load per rail (:func:`~slabtrack.dynamics.vehicle.build_moving_load`)."""
     _check_model(model)
@@ -109,7 +112,7 @@ def vehicle_for(config, model: str) -> VehicleModel:
     return build_bogie(config.vehicle) if model == "3d" else build_half_bogie_2d(config.vehicle)
 
 
-def evaluation_zone(track, config) -> tuple[float, float]:
+def evaluation_zone(track, config: SlabtrackConfig) -> tuple[float, float]:
     """The shell zone of a 3D model (``track.layout.shell_x``); otherwise the middle
     ``shell_panels`` panels of the layout (the zone that would be shells) [assumption]."""
     lay = track.layout
@@ -124,13 +127,13 @@ def evaluation_zone(track, config) -> tuple[float, float]:
     return float(mid - zone / 2), float(mid + zone / 2)
 
 
-def max_time_step(config) -> float:
+def max_time_step(config: SlabtrackConfig) -> float:
     """Largest accepted step: ``max_time_step_fraction`` / modal.fmax (one tenth of the period of the
     highest retained mode by default)."""
     return config.simulation.max_time_step_fraction / config.modal.fmax
 
 
-def check_time_step(config) -> None:
+def check_time_step(config: SlabtrackConfig) -> None:
     h, hmax = config.simulation.time_step, max_time_step(config)
     if h > hmax * (1 + 1e-12):
         raise SlabtrackInputError(
@@ -140,7 +143,7 @@ def check_time_step(config) -> None:
         )
 
 
-def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunGeometry:
+def passage_geometry(config: SlabtrackConfig, track, vehicle: VehicleModel, speed: float) -> RunGeometry:
     """Run-in over the beam zone, evaluation over :func:`statistics_zone` (the shell zone by default)."""
     if not speed > 0:
         raise SlabtrackInputError("speed", f"must be > 0, got {speed}")
@@ -158,7 +161,7 @@ def passage_geometry(config, track, vehicle: VehicleModel, speed: float) -> RunG
                        eta_stride=sim.eta_stride)
 
 
-def statistics_zone(track, config) -> tuple[float, float] | None:
+def statistics_zone(track, config: SlabtrackConfig) -> tuple[float, float] | None:
     """The x-range of the contacts whose samples enter the statistics (``simulation.evaluation``):
     ``shell_zone`` — :func:`evaluation_zone` (default); ``middle`` — the middle third of the model;
     ``whole`` — None, every sample of the simulated history (docs/dynamics.md, "Evaluation window")."""
@@ -172,8 +175,26 @@ def statistics_zone(track, config) -> tuple[float, float] | None:
     return evaluation_zone(track, config)
 
 
+def defect_default_position(track, config: SlabtrackConfig) -> float:
+    """Where a wheel defect without ``position`` first touches the rail: the middle of the evaluation
+    window (:func:`statistics_zone`; the shell zone for ``evaluation = "whole"``), m."""
+    zone = statistics_zone(track, config) or evaluation_zone(track, config)
+    return 0.5 * (zone[0] + zone[1])
+
+
+def defect_phase_shifts(config: SlabtrackConfig) -> list[float]:
+    """Shifts (m) of the wheel defects over one seat spacing, ``vehicle.defect_phases`` of them
+    (0, s/n, …): the impact's place relative to the rail seats changes its peak (docs/dynamics.md,
+    "Wheel defects"); [0.0] without defects."""
+    if not config.vehicle.wheel_defects:
+        return [0.0]
+    n = int(config.vehicle.defect_phases)
+    s = float(config.track.layout.seat_spacing)
+    return [k * s / n for k in range(n)]
+
+
 def run_passage(
-    config,
+    config: SlabtrackConfig,
     track_class: str,
     speed: float,
     seed: int,
@@ -183,11 +204,13 @@ def run_passage(
     track_basis: tuple[Any, Any] | None = None,
     progress: Callable[[int], None] | None = None,
     n_chunks: int = 20,
+    defect_shift: float = 0.0,
 ) -> Passage:
     """One passage (speed in m/s) of the bogie over the track of ``config`` with a random
     irregularity of ``track_class`` from ``seed``; returns the :class:`Passage` (modal coordinates
     included for stress recovery).  ``track_basis`` reuses a prebuilt (TrackModel, ModalBasis);
-    ``model`` None is ``config.simulation.model`` (3D unless the config says 2d)."""
+    ``model`` None is ``config.simulation.model`` (3D unless the config says 2d).
+    ``defect_shift`` (m) moves every wheel defect along the track (:func:`defect_phase_shifts`)."""
     if track_class not in TRACK_CLASSES:
         raise SlabtrackInputError("track_class", f"unknown track class {track_class!r} (expected A–E)")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
@@ -197,6 +220,7 @@ def run_passage(
     _check_state(panel_state)
     model = config.simulation.model if model is None else model  # the one default (3D)
     _check_model(model)
+    config = defect_settings(config, speed)
     check_time_step(config)
     track, basis = track_basis if track_basis is not None else track_and_basis(config, panel_state, model)
     vehicle = vehicle_for(config, model)
@@ -222,20 +246,73 @@ def run_passage(
         "modal": {"n_modes": basis.n_modes, "cache_key": basis.meta.get("cache_key")},
         "integrator": "exponential (first-order hold) modal + Newmark vehicle + Newton on Hertz",
     }
+    defects = wheel_defects_for(config.vehicle, vehicle.contact_offset, vehicle.contact_rail_side,
+                                defect_default_position(track, config), defect_shift)
+    if defects is not None:
+        inputs["wheel_defects"] = {"shift_m": defect_shift, "sites": [vars(s) for s in defects.sites]}
     passage = simulate_modal(basis, vehicle, irr, geo, rail_section=rs,
                              rail_y=[rl.y for rl in track.rails], backend=config.simulation.backend,
                              progress=progress, n_chunks=n_chunks, inputs=inputs, seed=int(seed),
-                             static_correction=config.modal.static_correction, rails_dofs=track.rails)
+                             static_correction=config.modal.static_correction, rails_dofs=track.rails,
+                             defects=defects)
     if config.output.receivers:
         passage.receivers = receiver_histories(track, config, basis, passage)
     return passage
+
+
+#: Modal cut-off of a run with wheel defects, Hz (docs/dynamics.md, "Wheel defects": on the 2D track the
+#: P1 of a 50 mm rounded flat at 250 km/h changes by −3.0 % from 3000 to 4500 Hz and −0.5 % from 5000 to
+#: 7500 Hz, and lies 0.55 % from the full-FE value at 5000 Hz).
+DEFECT_FMAX_HZ = 5000.0
+#: Time steps over the passage of the shortest flat (its length over the speed) at least.
+DEFECT_STEPS_PER_FLAT = 20
+
+
+def defect_settings(config: SlabtrackConfig, speed: float | None = None) -> SlabtrackConfig:
+    """The config of a run with wheel defects (``config`` itself without): modal cut-off
+    max(``modal.fmax``, :data:`DEFECT_FMAX_HZ`) and time step min(``simulation.time_step``,
+    ``max_time_step_fraction``/fmax, L_min/(:data:`DEFECT_STEPS_PER_FLAT` V)) with L_min the shortest flat and
+    V = ``speed`` (m/s; not applied when None).  Applied by :func:`track_and_basis` and :func:`run_passage`
+    (so also over ``dynamic_design.quick_overrides``); idempotent.  The static correction stays as configured."""
+    vc = config.vehicle
+    if not vc.wheel_defects:
+        return config
+    fmax = max(float(config.modal.fmax), DEFECT_FMAX_HZ)
+    h = min(float(config.simulation.time_step), config.simulation.max_time_step_fraction / fmax)
+    flats = [float(d.length) for d in vc.wheel_defects if d.type == "flat"]
+    if flats and speed is not None:
+        h = min(h, min(flats) / (DEFECT_STEPS_PER_FLAT * speed))
+    changes: dict[str, Any] = {}
+    if fmax != config.modal.fmax:
+        changes["modal"] = config.modal.model_copy(update={"fmax": fmax})
+    if h < config.simulation.time_step:
+        unit = 10.0 ** (np.floor(np.log10(h)) - 1)  # rounded down to two significant digits
+        step = float(np.floor(h / unit * (1 + 1e-12)) * unit)
+        changes["simulation"] = config.simulation.model_copy(update={"time_step": step})
+    # a copy, not a re-validation: the values are within the fields' limits by construction, and the user
+    # should not see the "unusual value" warning of a cut-off the rule chose
+    return config.model_copy(update=changes) if changes else config
+
+
+def run_passage_worst_phase(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+                           model: str = "2d", **kwargs: Any) -> Passage:
+    """:func:`run_passage` at every defect shift of :func:`defect_phase_shifts` (one run without defects),
+    returning the passage with the largest F_max/P_0 over the evaluation window (the worst phase of this
+    realisation); ``inputs["defect_phase_sweep"]`` records the shifts (m) and their F_max/P_0."""
+    shifts = defect_phase_shifts(config)
+    runs = [run_passage(config, track_class, speed, seed, panel_state, model, defect_shift=s, **kwargs) for s in shifts]
+    ratios = [p.summary()["max_contact_force_ratio"] for p in runs]
+    worst = runs[int(np.argmax(ratios))]
+    if len(runs) > 1:
+        worst.inputs["defect_phase_sweep"] = {"shifts_m": shifts, "max_contact_force_ratio": ratios}
+    return worst
 
 
 #: Statistic changes above this (relative) count as "the truncation matters" (docs/dynamics.md).
 TRUNCATION_TOLERANCE = 0.005
 
 
-def truncation_check(config, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
+def truncation_check(config: SlabtrackConfig, track_class: str, speed: float, seed: int, panel_state: str = "uncracked",
                      model: str | None = None, *, reference: Passage | None = None,
                      fmax_factor: float = 1.5) -> dict[str, Any]:
     """Modal truncation made visible: the passage rerun (same irregularity) with the static correction
@@ -246,6 +323,10 @@ def truncation_check(config, track_class: str, speed: float, seed: int, panel_st
     :data:`TRUNCATION_TOLERANCE`."""
     if not fmax_factor > 1:
         raise SlabtrackInputError("fmax_factor", f"must be > 1, got {fmax_factor}")
+    auto = defect_settings(config, speed)  # with wheel defects the variants start from the automatic settings
+    automatic = None if auto is config else {"fmax_hz": auto.modal.fmax, "time_step_s": auto.simulation.time_step,
+                                             "rule": "wheel defects (docs/dynamics.md, Wheel defects)"}
+    config = auto
     ref = reference or run_passage(config, track_class, speed, seed, panel_state, model, n_chunks=1)
     keys = ("max_contact_force_ratio", "min_contact_force_ratio", "std_contact_force_ratio")
     base = ref.summary()
@@ -255,11 +336,24 @@ def truncation_check(config, track_class: str, speed: float, seed: int, panel_st
     variants[f"fmax_x{fmax_factor:g}"] = config.updated({"modal": {"fmax": fmax_factor * config.modal.fmax}})
     out: dict[str, Any] = {"reference": {k: base[k] for k in keys}, "tolerance": TRUNCATION_TOLERANCE,
                            "fmax_hz": config.modal.fmax, "static_correction": sc, "variants": {}}
+    if automatic is not None:
+        out["automatic_settings"] = automatic
+        variants["time_step_half"] = config.updated({"simulation": {"time_step": 0.5 * config.simulation.time_step}})
+        keys += ("p1_N", "p2_N")
+        base |= _impact_maxima(ref)
+        out["reference"] = {k: base[k] for k in keys}
     for name, cfg in variants.items():
         p = run_passage(cfg, track_class, speed, seed, panel_state, model, n_chunks=1)
-        s = p.summary()
+        s = p.summary() | (_impact_maxima(p) if automatic is not None else {})
         change = {k: (s[k] / base[k] - 1.0) if base[k] else float("nan") for k in keys}
         out["variants"][name] = {"n_modes": p.n_modes, **{k: s[k] for k in keys}, "relative_change": change,
                                  "static_correction": bool(cfg.modal.static_correction),
                                  "exceeds_tolerance": bool(any(abs(c) > TRUNCATION_TOLERANCE for c in change.values()))}
     return out
+
+
+def _impact_maxima(passage: Passage) -> dict[str, float]:
+    from slabtrack.dynamics.impacts import impact_summary
+
+    imp = impact_summary(passage)
+    return {k: float("nan") if imp[k] is None else float(imp[k]) for k in ("p1_N", "p2_N")}

@@ -49,10 +49,11 @@ def stress_setup(config, panel_state: str = "uncracked", progress: Callable[[int
     basis is cached on disk by :func:`slabtrack.modal.modal_basis` (key includes the hook).  Panel and
     roadbed receivers (``[[output.receivers]]``) add the DOFs they read, as in
     :func:`slabtrack.dynamics.passage.track_and_basis`."""
-    from slabtrack.dynamics.passage import build_track
+    from slabtrack.dynamics.passage import build_track, defect_settings
     from slabtrack.dynamics.receivers import receiver_dofs
     from slabtrack.modal import modal_basis
 
+    config = defect_settings(config)  # wheel defects: the automatic modal cut-off (docs/dynamics.md)
     key = _setup_key(config, panel_state)
     if key not in _SETUP:
         track = build_track(config, panel_state, "3d")
@@ -140,9 +141,11 @@ def stress_analysis(
     panel_state: str = "uncracked",
     frames: int | None = None,
     progress: Callable[[int], None] | None = None,
+    defect_shift: float = 0.0,
 ) -> StressField:
     """Stress maxima of one passage (paper Figs. 9–11).  Defaults: ``config.irregularity.track_class``,
-    ``config.simulation.speed`` (m/s), ``config.simulation.seed``."""
+    ``config.simulation.speed`` (m/s), ``config.simulation.seed``; ``defect_shift`` (m) moves the wheel
+    defects (``dynamics.passage.run_passage``)."""
     from slabtrack.dynamics.passage import run_passage
 
     t0 = time.perf_counter()
@@ -159,7 +162,7 @@ def stress_analysis(
         raise SlabtrackInputError("panel_state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
     track, rec, basis = stress_setup(config, panel_state)
     t_basis = time.perf_counter() - t0
-    passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis))
+    passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis), defect_shift=defect_shift)
     f = field_from_passage(config, track, rec, basis, passage, frames=frames, progress=progress)
     f.receivers = passage.receivers
     f.meta |= {"time_setup_s": t_basis, "wall_time_s": time.perf_counter() - t0,
