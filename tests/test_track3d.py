@@ -227,11 +227,11 @@ def test_bad_input_names_field(changes, field):
 
 def test_element_size_zero_rejected_by_config_and_cli(capsys):
     """Reference: the CLI contract — element size ≤ 0 or larger than the panel: one line naming the
-    field, exit code 2."""
+    option as typed (docs/user_guide.md, "Errors and warnings"), with its unit, exit code 2."""
     with pytest.raises(SlabtrackInputError):
         load_config(None, {"track": {"mesh": {"element_size": 0.0}}})
     assert main(["export-vtk", "--out", "/tmp/never", "--element-size", "0"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: track.mesh.element_size") and err.count("\n") == 1
+    assert err.startswith("error: --element-size: must be > 0 m") and err.count("\n") == 1
     assert main(["export-vtk", "--out", "/tmp/never", "--element-size", "9"]) == 2
-    assert "track.mesh.element_size" in capsys.readouterr().err
+    assert "error: --element-size:" in capsys.readouterr().err

@@ -69,7 +69,7 @@ def export_vtk_cmd(
     t0 = time.perf_counter()
     wanted = _parse_modes(modes)
     if element_size is not None and not element_size > 0:
-        raise SlabtrackInputError("track.mesh.element_size", f"must be > 0, got {element_size}")
+        raise SlabtrackInputError("track.mesh.element_size", f"must be > 0 m, got {element_size:g} m")
     cfg = config_from_options(config, **design_overrides(panel_class, t1, t2, element_size))
     check_run_inputs(cfg, out, cache=False)
     with progress_bar("export-vtk: building the 3D track model", None):
