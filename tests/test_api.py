@@ -178,3 +178,53 @@ def test_study_plots_accept_ax_and_return_the_figure(quick_passage, tmp_path):
                                    "model": "2d", "realisation": 0})
     cs = aggregate_contact_study([rec])
     assert isinstance(cs.plot(tmp_path / "fig8.png"), Figure) and (tmp_path / "fig8.png").stat().st_size > 1000
+
+
+def test_receptance_plot_draws_the_closed_form_into_given_axes(tmp_path, monkeypatch):
+    """The Bode plot of a one-degree-of-freedom receptance H = 1 / (k − mω² + icω) (closed form):
+    drawn into two given axes, the lines carry |H| and its phase, nothing written without a path."""
+    from matplotlib.figure import Figure
+
+    from slabtrack.modal.receptance import plot_receptance
+
+    monkeypatch.chdir(tmp_path)
+    k, m, c = 1e8, 100.0, 2e3
+    f = np.geomspace(10.0, 1000.0, 50)
+    w = 2 * np.pi * f
+    H = 1.0 / (k - m * w ** 2 + 1j * c * w)
+    fig = Figure()
+    axes = fig.subplots(2, 1, sharex=True)
+    assert plot_receptance(f, {"sdof": H}, axes=axes) is fig
+    np.testing.assert_allclose(axes[0].lines[0].get_ydata(), np.abs(H))
+    np.testing.assert_allclose(axes[1].lines[0].get_ydata(), np.degrees(np.angle(H)))
+    assert not list(tmp_path.iterdir())
+    own = plot_receptance(f, {"sdof": H}, path=tmp_path / "r.png")
+    assert isinstance(own, Figure) and (tmp_path / "r.png").stat().st_size > 1000
+
+
+def test_rc_and_design_plots_draw_into_given_axes():
+    """Figs 15–17 (RC panel, paper §5.3) and the design sensitivity: drawn into given axes and their
+    figure returned. The Fig. 17 line is the reference reinforcement φ20/140 of the paper (§5.3)."""
+    from matplotlib.figure import Figure
+
+    from slabtrack.design.result import ClassDesign, DesignResult
+    from slabtrack.rc.parametric import min_steel_study, plot_fig15, plot_fig17, ratio_study
+
+    cfg = api.load_config()
+    fig = Figure()
+    axes = fig.subplots(1, 2)
+    assert plot_fig15(ratio_study(cfg), cfg, axes=axes) is fig and axes[0].lines and axes[1].lines
+    with pytest.raises(ValueError, match="axes: 2 axes needed"):
+        plot_fig15(ratio_study(cfg), cfg, axes=axes[:1])
+    fig17 = Figure()
+    axes17 = fig17.subplots(1, 2)
+    assert plot_fig17(min_steel_study(cfg), cfg, axes=axes17) is fig17
+    assert any("φ20/140" in ln.get_label() for ln in axes17[0].lines)
+    rows = [{"kind": "bed_modulus", "bed_modulus_N_per_m3": kf, "t1_m": 0.2, "co2_total_kg_per_m": 300.0}
+            for kf in (5e7, 1e8)] + [{"kind": "speed", "speed_kmh": v, "t1_m": 0.19, "co2_total_kg_per_m": 290.0}
+                                      for v in (250.0, 300.0)]
+    res = DesignResult([ClassDesign("C25/30", None, None, sensitivity=rows)], {})
+    figd = Figure()
+    axd = figd.subplots(2, 2)
+    assert res.plot_sensitivity(axes=axd) is figd
+    np.testing.assert_allclose(axd[0][0].lines[0].get_ydata(), [20.0, 20.0])  # t1 in cm

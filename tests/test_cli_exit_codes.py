@@ -21,6 +21,7 @@ from slabtrack.cli.exit_codes import (
     EXIT_INTERNAL,
     EXIT_NUMERICAL,
     EXIT_OK,
+    EXIT_RUNS_FAILED,
 )
 from slabtrack.errors import NumericalCheckError
 
@@ -34,6 +35,7 @@ def run(capsys, *args):
 def test_documented_values():
     assert (EXIT_OK, EXIT_CHECK_FAILED, EXIT_BAD_INPUT, EXIT_NUMERICAL, EXIT_INFEASIBLE_DESIGN, EXIT_INTERNAL) == (
         0, 1, 2, 3, 4, 70)
+    assert EXIT_RUNS_FAILED == 1
 
 
 def test_check_passed_0_failed_1_with_the_verdict_in_json(capsys):
@@ -113,3 +115,57 @@ def test_warnings_of_a_failed_check_are_kept(capsys):
 def test_studies_exit_0_whatever_the_verdicts(capsys, tmp_path, args):
     code, _, _ = run(capsys, *[str(tmp_path / "o") if a == "OUT" else a for a in args], "--json")
     assert code == EXIT_OK
+
+
+# --------------------------------------------------------------------------- results, not verdicts
+QUICK_2D = "[track.layout]\nn_seats = 24\nshell_panels = 1\n[simulation]\nmodel = \"2d\"\nrun_in = 3.0\n"
+
+
+def test_simulate_exits_0_whatever_its_truncation_verdict(capsys, tmp_path, monkeypatch):
+    """``simulate --check-truncation`` with every change "above tolerance" (a zero tolerance) still
+    exits 0: the verdict is in the JSON (``exceeds_tolerance``), not in the exit code."""
+    import slabtrack.dynamics.passage as passage
+
+    cfg = tmp_path / "quick.toml"
+    cfg.write_text(QUICK_2D + f"[modal]\ncache_dir = \"{(tmp_path / 'cache').as_posix()}\"\n")
+    monkeypatch.setattr(passage, "TRUNCATION_TOLERANCE", 0.0)
+    code, out, _ = run(capsys, "simulate", "--config", str(cfg), "--model", "2d", "--speed-kmh", "250",
+                       "--seed", "1", "--check-truncation", "--json")
+    res = json.loads(out.strip().splitlines()[-1])
+    assert code == EXIT_OK and 1.0 < res["max_contact_force_ratio"] < 2.0
+    assert all(v["exceeds_tolerance"] for v in res["truncation"]["variants"].values())
+
+
+def test_stress_exits_0_when_the_concrete_cracks(capsys, tmp_path):
+    """``stress`` on a tiny 3D track with a concrete of f_ctm = 0.01 MPa (its flexural strength, EN
+    1992-1-1 Eq. 3.23, far below any passage's principal stress): ``crack_initiation`` is true and the
+    command still exits 0 (a result, not a check)."""
+    from test_cli_stress import TINY_TOML
+
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY_TOML.format(cache=(tmp_path / "cache").as_posix())
+                   + '[materials.concrete."C25/30"]\nf_ctm = 1e4\n')
+    code, out, _ = run(capsys, "stress", "--config", str(cfg), "--speed-kmh", "250", "--seed", "1", "--json")
+    res = json.loads(out)
+    assert code == EXIT_OK and res["crack_initiation"] is True
+    assert res["max_principal_stress_Pa"] >= res["f_ctm_fl_Pa"]
+
+
+def failing_task(config):
+    """A study task whose value is the closed form t1 + t2, and that raises for t1 = 0.12 m."""
+    if abs(config.design.t1 - 0.12) < 1e-12:
+        raise RuntimeError("this run fails on purpose")
+    return {"value": config.design.t1 + config.design.t2}
+
+
+def test_study_with_failed_runs_exits_1_and_lists_them(capsys, tmp_path):
+    """A run that raised is a missing result, not a verdict: ``study`` exits 1 with the failure in
+    ``--json``; the other runs are stored with their values."""
+    cfg = tmp_path / "study.toml"
+    cfg.write_text("[[study.sweeps]]\nname = 'f'\ntask = 'test_cli_exit_codes:failing_task'\n"
+                   "parameters = { 'design.t1' = [0.10, 0.12] }\n")
+    code, out, _ = run(capsys, "study", "--config", str(cfg), "--out", str(tmp_path / "s"), "--serial", "--json",
+                       "--allow-plugin-tasks")
+    res = json.loads(out)
+    assert code == EXIT_RUNS_FAILED and res["n_failed"] == 1 and res["n_computed"] == 1
+    assert "fails on purpose" in next(iter(res["failed"].values()))

@@ -345,7 +345,7 @@ def stress_field(
     -------
     StressField
         Per point of the panel and roadbed shells the maxima over time of M_xx, M_yy (N·m/m) and the
-        principal stress (Pa); ``summary()``, ``to_dataset()``, ``plot_maps(folder)``.
+        principal stress (Pa); ``summary()``, ``to_dataset()``, ``plot_maps(axes=...)`` (a matplotlib figure), ``save_maps(folder)``.
 
     Raises
     ------

@@ -16,6 +16,8 @@ from slabtrack.design.result import EXIT_INFEASIBLE
 EXIT_OK = 0
 #: ``check`` or ``rc check`` ran and the design failed (its verdict is printed as usual).
 EXIT_CHECK_FAILED = 1
+#: ``study`` ran to its end but some runs failed (listed; a re-run retries them).
+EXIT_RUNS_FAILED = 1
 #: Bad input: one line ``error: <field>: <message>``, before any work.
 EXIT_BAD_INPUT = 2
 #: A numerical self-check failed (the result would not be trustworthy).
@@ -28,4 +30,4 @@ EXIT_INTERNAL = 70
 EXIT_INTERRUPTED = 130
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_CHECK_FAILED", "EXIT_INFEASIBLE_DESIGN", "EXIT_INTERNAL", "EXIT_INTERRUPTED",
-           "EXIT_NUMERICAL", "EXIT_OK"]
+           "EXIT_NUMERICAL", "EXIT_OK", "EXIT_RUNS_FAILED"]

@@ -81,7 +81,7 @@ def stress_cmd(
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         files = [str(field.to_netcdf(out / "stress_field.nc"))]
-        files += [str(p) for p in field.plot_maps(out)]
+        files += [str(p) for p in field.save_maps(out)]
         files += [str(p) for p in field.write_vtk(out / "vtk")]
         result["files"] = files
     result["wall_time_s"] = time.perf_counter() - t0

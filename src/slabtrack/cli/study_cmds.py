@@ -20,6 +20,7 @@ from slabtrack.cli.common import (
     progress_bar,
     status,
 )
+from slabtrack.cli.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
 from slabtrack.config import load_config
 from slabtrack.config.base import warn_input
 from slabtrack.errors import SlabtrackInputError
@@ -133,7 +134,7 @@ def study_cmd(
         )
         for name, msg in res.failed.items():
             err_console.print(f"failed: {name}: {msg}")
-    return 0 if res.ok else 1
+    return EXIT_OK if res.ok else EXIT_RUNS_FAILED
 
 def results_cmd(
     directory: Annotated[Path, typer.Argument(help="A study (or reproduce) output folder.", metavar="DIR")],

@@ -253,15 +253,20 @@ class DesignResult:
             save_png(fig, path, dpi=dpi)
         return fig
 
-    def plot_sensitivity(self, path: str | Path | None = None, dpi: int = 120):
+    def plot_sensitivity(self, path: str | Path | None = None, dpi: int = 120, *, axes=None):
         """Optimum t1 and CO2 at the optimum t2 against bed modulus and against speed; the figure (written
-        to ``path`` if given), None when no sensitivity was computed."""
+        to ``path`` if given; drawn into ``axes``, a 2 × 2 grid, if given), None when no sensitivity was
+        computed. The backend is never switched."""
         rows = [(c.panel_class, r) for c in self.classes for r in c.sensitivity if r.get("t1_m") is not None]
         if not rows:
             return None
         from slabtrack.io.figures import subplots
 
-        fig, axes = subplots(2, 2, figsize=(9.0, 6.4), squeeze=False)
+        if axes is None:
+            fig, axes = subplots(2, 2, figsize=(9.0, 6.4), squeeze=False)
+        else:
+            axes = np.asarray(axes, dtype=object).reshape(2, 2)
+            fig = axes[0][0].figure
         for j, (kind, xkey, xlab, scale) in enumerate((("bed_modulus", "bed_modulus_N_per_m3", "bed modulus k$_f$, MN/m³", 1e-6),
                                                       ("speed", "speed_kmh", "speed, km/h", 1.0))):
             for cls in dict.fromkeys(c for c, _ in rows):

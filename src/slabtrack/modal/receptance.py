@@ -104,6 +104,51 @@ def receptance_modal(
     return out
 
 
+def plot_receptance(freqs_hz: np.ndarray, curves: dict[str, np.ndarray], title: str = "rail receptance",
+                    path: str | Path | None = None, *, axes=None):
+    """Bode plot of receptances: |H| (m/N, log–log) above the phase (°).
+
+    Parameters
+    ----------
+    freqs_hz : numpy.ndarray
+        Frequencies, Hz.
+    curves : dict of str to numpy.ndarray
+        Complex receptances (m/N) per label, one value per frequency.
+    title : str
+        Title of the magnitude panel.
+    path : str or Path, optional
+        Write the figure there (PNG, atomically); None: only return it.
+    axes : pair of matplotlib.axes.Axes, optional
+        The magnitude and phase axes to draw into (e.g. ``plt.subplots(2, 1, sharex=True)[1]`` in a
+        notebook); None: a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn (that of ``axes[0]`` when ``axes`` is given); the backend is never switched.
+    """
+    from slabtrack.io.figures import subplots
+
+    if axes is None:
+        fig, (ax1, ax2) = subplots(2, 1, figsize=(7, 6), sharex=True)
+    else:
+        ax1, ax2 = axes
+        fig = ax1.figure
+    for name, H in curves.items():
+        ax1.loglog(freqs_hz, np.abs(H), label=name)
+        ax2.semilogx(freqs_hz, np.degrees(np.angle(H)), label=name)
+    ax1.set_ylabel("|H| (m/N)")
+    ax2.set_ylabel("phase (°)")
+    ax2.set_xlabel("frequency (Hz)")
+    ax1.set_title(title)
+    ax1.grid(True, which="both", alpha=0.3)
+    ax2.grid(True, which="both", alpha=0.3)
+    ax1.legend(fontsize=8)
+    if path is not None:
+        save_png(fig, path)
+    return fig
+
+
 def write_receptance(
     out_dir: str | Path, freqs_hz: np.ndarray, curves: dict[str, np.ndarray], title: str = "rail receptance",
     header: str = "",
@@ -121,18 +166,6 @@ def write_receptance(
     lines.append(",".join(cols))
     lines += [",".join(f"{v:.10g}" for v in row) for row in table]
     csv_path = write_text_atomic(out / "receptance.csv", "\n".join(lines) + "\n")
-
-    from slabtrack.io.figures import subplots
-
-    fig, (ax1, ax2) = subplots(2, 1, figsize=(7, 6), sharex=True)
-    for name, H in curves.items():
-        ax1.loglog(freqs_hz, np.abs(H), label=name)
-        ax2.semilogx(freqs_hz, np.degrees(np.angle(H)), label=name)
-    ax1.set_ylabel("|H| (m/N)")
-    ax2.set_ylabel("phase (°)")
-    ax2.set_xlabel("frequency (Hz)")
-    ax1.set_title(title)
-    ax1.grid(True, which="both", alpha=0.3)
-    ax2.grid(True, which="both", alpha=0.3)
-    ax1.legend(fontsize=8)
-    return csv_path, save_png(fig, out / "receptance.png")
+    png_path = out / "receptance.png"
+    plot_receptance(freqs_hz, curves, title, png_path)
+    return csv_path, png_path

@@ -197,9 +197,16 @@ def min_steel_study(config: SlabtrackConfig, moment_per_m: float | None = None) 
 # --------------------------------------------------------------------------------------------------
 
 
-def _figure(ncols: int, nrows: int = 1, width: float = 4.0, height: float = 3.2):
+def _figure(ncols: int, nrows: int = 1, width: float = 4.0, height: float = 3.2, axes=None):
+    """A new figure of ``nrows`` × ``ncols`` panels, or the given ``axes`` (as many) and their figure."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
+    if axes is not None:
+        axes = np.ravel(np.asarray(axes, dtype=object))
+        if axes.size != nrows * ncols:
+            raise ValueError(f"axes: {nrows * ncols} axes needed (one per panel), got {axes.size}")
+        return axes[0].figure, axes
 
     fig = Figure(figsize=(width * ncols, height * nrows))
     fig.subplots_adjust(left=0.08, right=0.92, bottom=0.17, top=0.82, wspace=0.45)
@@ -228,9 +235,9 @@ def _moment_label(M: float, config: SlabtrackConfig | None) -> str:
 
 
 def _plot_cover(study: CoverStudy, cases, values: dict, scale: float, ylabel: str, title: str,
-                config: SlabtrackConfig | None, labels, limit: float | None = None, strip: int = 0):
+                config: SlabtrackConfig | None, labels, limit: float | None = None, strip: int = 0, axes=None):
     """Figs. 13–14: one panel per case, one line per class against the cover (mm)."""
-    fig, axes = _figure(len(cases))
+    fig, axes = _figure(len(cases), axes=axes)
     for ax, (key, label, *_rest) in zip(axes, cases, strict=True):
         for i in range(len(study.classes)):
             ax.plot(study.covers * 1e3, values[key][i] * scale, label=labels[i])
@@ -240,23 +247,29 @@ def _plot_cover(study: CoverStudy, cases, values: dict, scale: float, ylabel: st
     return _titled(fig, axes, f"{title}, {_moment_label(study.moment_per_m, config)}")
 
 
-def plot_fig13(study: CoverStudy, config: SlabtrackConfig | None = None):
-    """Paper Fig. 13: maximum steel stress against cover, four cases."""
+def plot_fig13(study: CoverStudy, config: SlabtrackConfig | None = None, *, axes=None):
+    """Paper Fig. 13: maximum steel stress against cover, four cases.
+
+    ``axes``: the panels to draw into (e.g. ``plt.subplots(1, 4)[1]`` in a notebook), else a new
+    figure; returns the figure (``axes[0].figure``), never writes a file or switches the backend."""
     labels = [f"{name}, t1 = {study.thicknesses[i] * 100:.0f} cm" for i, name in enumerate(study.classes)]
     return _plot_cover(study, FIG13_CASES, study.steel_stress, 1e-6, "max. steel stress [MPa]",
-                       "Fig. 13 reproduction: steel stress vs cover", config, labels)
+                       "Fig. 13 reproduction: steel stress vs cover", config, labels, axes=axes)
 
 
-def plot_fig14(study: CoverStudy, config: SlabtrackConfig | None = None):
-    """Paper Fig. 14: crack width against cover, with the 0.3 mm limit."""
+def plot_fig14(study: CoverStudy, config: SlabtrackConfig | None = None, *, axes=None):
+    """Paper Fig. 14: crack width against cover, with the 0.3 mm limit.
+
+    ``axes``: the panels to draw into (e.g. ``plt.subplots(1, 3)[1]`` in a notebook), else a new
+    figure; returns the figure (``axes[0].figure``), never writes a file or switches the backend."""
     return _plot_cover(study, FIG14_CASES, study.crack_width, 1e3, "crack width w [mm]",
                        "Fig. 14 reproduction: crack width vs cover", config, list(study.classes),
-                       limit=study.crack_width_limit, strip=4)
+                       limit=study.crack_width_limit, strip=4, axes=axes)
 
 
 def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: float, title: str,
-                config: SlabtrackConfig | None):
-    fig, axes = _figure(2)
+                config: SlabtrackConfig | None, axes=None):
+    fig, axes = _figure(2, axes=axes)
     for ax, restraint in zip(axes, ("none", "full"), strict=True):
         styles = ("-", "--", ":", "-.")
         for k, s in enumerate(study.spacings):
@@ -269,19 +282,28 @@ def _plot_ratio(study: RatioStudy, data: dict, line: float, ylabel: str, scale: 
     return _titled(fig, axes, f"{title}, {study.panel_class} long term, {_moment_label(study.moment_per_m, config)}")
 
 
-def plot_fig15(study: RatioStudy, config: SlabtrackConfig | None = None):
-    """Paper Fig. 15: steel stress against steel ratio, fatigue line."""
-    return _plot_ratio(study, study.steel_stress, study.fatigue_stress_line, "steel stress [MPa]", 1e-6, "Fig. 15 reproduction", config)
+def plot_fig15(study: RatioStudy, config: SlabtrackConfig | None = None, *, axes=None):
+    """Paper Fig. 15: steel stress against steel ratio, fatigue line.
+
+    ``axes``: the panels to draw into (e.g. ``plt.subplots(1, 2)[1]`` in a notebook), else a new
+    figure; returns the figure (``axes[0].figure``), never writes a file or switches the backend."""
+    return _plot_ratio(study, study.steel_stress, study.fatigue_stress_line, "steel stress [MPa]", 1e-6, "Fig. 15 reproduction", config, axes=axes)
 
 
-def plot_fig16(study: RatioStudy, config: SlabtrackConfig | None = None):
-    """Paper Fig. 16: crack width against steel ratio, 0.3 mm line."""
-    return _plot_ratio(study, study.crack_width, study.crack_width_limit, "crack width [mm]", 1e3, "Fig. 16 reproduction", config)
+def plot_fig16(study: RatioStudy, config: SlabtrackConfig | None = None, *, axes=None):
+    """Paper Fig. 16: crack width against steel ratio, 0.3 mm line.
+
+    ``axes``: the panels to draw into (e.g. ``plt.subplots(1, 2)[1]`` in a notebook), else a new
+    figure; returns the figure (``axes[0].figure``), never writes a file or switches the backend."""
+    return _plot_ratio(study, study.crack_width, study.crack_width_limit, "crack width [mm]", 1e3, "Fig. 16 reproduction", config, axes=axes)
 
 
-def plot_fig17(results: dict[str, list[MinSteelResult]], config: SlabtrackConfig | None = None):
-    """Paper Fig. 17: minimum steel mass and CO2 per panel against bar diameter, with φ20/140."""
-    fig, axes = _figure(2)
+def plot_fig17(results: dict[str, list[MinSteelResult]], config: SlabtrackConfig | None = None, *, axes=None):
+    """Paper Fig. 17: minimum steel mass and CO2 per panel against bar diameter, with φ20/140.
+
+    ``axes``: the panels to draw into (e.g. ``plt.subplots(1, 2)[1]`` in a notebook), else a new
+    figure; returns the figure (``axes[0].figure``), never writes a file or switches the backend."""
+    fig, axes = _figure(2, axes=axes)
     for ax, restraint in zip(axes, ("none", "full"), strict=True):
         rows = results[restraint]
         phi = np.array([r.bar_diameter_m for r in rows]) * 1e3

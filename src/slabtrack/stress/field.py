@@ -132,11 +132,48 @@ class StressField:
         return MapGeometry(xy=self.xyz[:, :2], cells=self.cells, point_panel=self.point_panel,
                            seat_x=self.seat_x, rail_y=self.rail_y)
 
-    def plot_maps(self, folder: str | Path, *, panel_only: bool = True) -> list[Path]:
-        """Figs. 9–11: filled-contour maps of the maxima over the panels (PNG, one file each)."""
-        m = self.maxima
-        fields = {name: getattr(m, name) for name in MAP_QUANTITIES}
-        return save_map_figures(self.map_geometry(), fields, folder, panel_only=panel_only)
+    def map_fields(self) -> dict[str, np.ndarray]:
+        """The three map quantities (keys of ``MAP_QUANTITIES``), SI values per point."""
+        return {name: getattr(self.maxima, name) for name in MAP_QUANTITIES}
+
+    def plot_maps(self, path: str | Path | None = None, *, axes=None, panel_only: bool = True):
+        """Figs. 9–11: filled-contour maps of the maxima of M_xx, M_yy (kN·m/m) and σ_I (MPa), stacked.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Write the figure there (PNG); None: only return it. A folder (an existing directory or a
+            name without suffix) is the earlier call ``plot_maps(folder)``: deprecated, it writes the
+            three files of :meth:`save_maps` there.
+        axes : sequence of three matplotlib.axes.Axes, optional
+            Draw the three maps into these (e.g. ``plt.subplots(3, 1)[1]`` in a notebook).
+        panel_only : bool
+            The panel only (True) or the roadbed too.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure drawn (that of ``axes[0]`` when ``axes`` is given); the backend is never switched.
+        """
+        from slabtrack.io.figures import save_png
+        from slabtrack.stress.maps import stacked_map_figure
+
+        if path is not None and (Path(path).is_dir() or not Path(path).suffix):
+            import warnings
+
+            warnings.warn("StressField.plot_maps(folder) is deprecated: save_maps(folder) writes the three "
+                          "PNG files, plot_maps(path) one figure", DeprecationWarning, stacklevel=2)
+            self.save_maps(path, panel_only=panel_only)
+            path = None
+        fig = stacked_map_figure(self.map_geometry(), self.map_fields(), panel_only=panel_only, axes=axes)
+        if path is not None:
+            save_png(fig, path)
+        return fig
+
+    def save_maps(self, folder: str | Path, *, panel_only: bool = True) -> list[Path]:
+        """Figs. 9–11 as three PNG files in ``folder``: ``fig9_max_Mxx.png``, ``fig10_max_Myy.png``,
+        ``fig11_max_sigma1.png`` (written atomically); returns their paths."""
+        return save_map_figures(self.map_geometry(), self.map_fields(), folder, panel_only=panel_only)
 
     def write_vtk(self, folder: str | Path, prefix: str = "stress") -> list[Path]:
         """Maxima (``<prefix>_maxima.vtu``) and, if frames were kept, the time series

@@ -126,17 +126,45 @@ def map_figures(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only:
 
 
 def stacked_map_figure(geom: MapGeometry, fields: dict[str, np.ndarray], *, panel_only: bool = True,
-                       width: float = 10.0):
-    """Figs. 9–11 stacked in one figure (one row and one colour bar per quantity)."""
+                       width: float = 10.0, axes=None):
+    """Figs. 9–11 stacked in one figure (one row and one colour bar per quantity).
+
+    Parameters
+    ----------
+    geom : MapGeometry
+        Mesh (m), panels, seats and rails.
+    fields : dict of str to numpy.ndarray
+        SI values per point (N·m/m, Pa), keys of :data:`MAP_QUANTITIES`, one row each in this order.
+    panel_only : bool
+        Draw the panel points only (True) or the roadbed too.
+    width : float
+        Width of a new figure, inches.
+    axes : sequence of matplotlib.axes.Axes, optional
+        One axes per quantity to draw into (e.g. ``plt.subplots(3, 1)[1]`` in a notebook); None: a
+        new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn (that of ``axes[0]`` when ``axes`` is given); nothing is written and the
+        backend is never switched.
+    """
     from slabtrack.io.figures import subplots
 
     points = np.flatnonzero(geom.point_panel >= 0) if panel_only else np.arange(geom.xy.shape[0])
-    span = np.ptp(geom.xy[points], axis=0)
-    row = max(1.6, 0.9 * width * span[1] / max(span[0], 1e-9) + 0.9)
-    fig, axes = subplots(len(fields), 1, figsize=(width, row * len(fields)), squeeze=False)
-    for ax, (name, v) in zip(axes[:, 0], fields.items(), strict=True):
+    if axes is None:
+        span = np.ptp(geom.xy[points], axis=0)
+        row = max(1.6, 0.9 * width * span[1] / max(span[0], 1e-9) + 0.9)
+        fig, grid = subplots(len(fields), 1, figsize=(width, row * len(fields)), squeeze=False)
+        axes = list(grid[:, 0])
+    else:
+        axes = list(np.ravel(np.asarray(axes, dtype=object)))
+        if len(axes) != len(fields):
+            raise ValueError(f"axes: {len(fields)} axes needed (one per map), got {len(axes)}")
+        fig = axes[0].figure
+    for ax, (name, v) in zip(axes, fields.items(), strict=True):
         title, unit, scale = MAP_QUANTITIES[name]
-        draw_map(ax, fig, geom, np.asarray(v)[points] * scale, points, title, unit)
+        draw_map(ax, ax.figure, geom, np.asarray(v)[points] * scale, points, title, unit)
     return fig
 
 
