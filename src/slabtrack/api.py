@@ -154,7 +154,7 @@ def optimise_static_design(config: SlabtrackConfig, axle_load_kg: float | None =
     return optimise_classes(config, axle_load_kg, tuple(classes) if classes is not None else PANEL_CLASSES)
 
 
-def build_track(config: SlabtrackConfig, panel_state: str = "uncracked", model: str = "2d") -> TrackModel:
+def build_track(config: SlabtrackConfig, panel_state: str = "uncracked", model: str | None = None) -> TrackModel:
     """The finite-element track of ``config`` (paper §3; docs/fe_model.md).
 
     Parameters
@@ -163,8 +163,9 @@ def build_track(config: SlabtrackConfig, panel_state: str = "uncracked", model: 
         Track layout, rail, pads, layers and mesh (``[track]``).
     panel_state : {"uncracked", "cracked_short", "cracked_long"}
         The panel's stiffness: uncracked, or the cracked equivalent panel (docs/stress.md, Model).
-    model : {"2d", "3d"}
-        2D beam stack (half track, fast) or the 3D shell model of the paper.
+    model : {"3d", "2d"}, optional
+        The 3D shell model of the paper or the 2D beam stack (half track, fast); None:
+        ``config.simulation.model``, **3d** by default (the one default of the API and the CLI).
 
     Returns
     -------
@@ -188,15 +189,15 @@ def build_track(config: SlabtrackConfig, panel_state: str = "uncracked", model: 
     return _build(config, panel_state, model)
 
 
-def build_vehicle(config: SlabtrackConfig, model: str = "2d") -> VehicleModel:
+def build_vehicle(config: SlabtrackConfig, model: str | None = None) -> VehicleModel:
     """The vehicle of ``config.vehicle``: the 11-DOF bogie (3D), the half bogie (2D) or moving loads.
 
     Parameters
     ----------
     config : SlabtrackConfig
         Masses (kg), stiffnesses (N/m), dampings (N·s/m), the Hertz contact (``[vehicle]``).
-    model : {"2d", "3d"}
-        The track model the vehicle runs on.
+    model : {"3d", "2d"}, optional
+        The track model the vehicle runs on; None: ``config.simulation.model`` (3d by default).
 
     Returns
     -------
@@ -216,7 +217,7 @@ def build_vehicle(config: SlabtrackConfig, model: str = "2d") -> VehicleModel:
     """
     from slabtrack.dynamics.passage import vehicle_for
 
-    return vehicle_for(config, model)
+    return vehicle_for(config, config.simulation.model if model is None else model)
 
 
 def modal_basis(track: TrackModel, config: SlabtrackConfig, *, cache: bool = True) -> ModalBasis:
@@ -245,7 +246,7 @@ def modal_basis(track: TrackModel, config: SlabtrackConfig, *, cache: bool = Tru
     --------
     >>> import slabtrack as st
     >>> cfg = st.load_config(overrides={"track": {"layout": {"n_seats": 48, "shell_panels": 2}}})
-    >>> basis = st.modal_basis(st.build_track(cfg), cfg)
+    >>> basis = st.modal_basis(st.build_track(cfg, model="2d"), cfg)
     >>> basis.n_modes > 0
     True
     """
@@ -260,7 +261,7 @@ def run_passage(
     speed: float | None = None,
     seed: int | None = None,
     panel_state: str = "uncracked",
-    model: str = "2d",
+    model: str | None = None,
     *,
     track_basis: tuple[TrackModel, ModalBasis] | None = None,
     progress: Callable[[int], None] | None = None,
@@ -279,8 +280,10 @@ def run_passage(
         Seed of the random irregularity; None: ``config.simulation.seed``.
     panel_state : {"uncracked", "cracked_short", "cracked_long"}
         The panel's stiffness.
-    model : {"2d", "3d"}
-        The track model (2D: quick; 3D: the paper's shell model).
+    model : {"3d", "2d"}, optional
+        The track model: 3D, the paper's shell model, or 2D, quick beams; None:
+        ``config.simulation.model``, **3d** by default (a 3D basis of the paper's track takes minutes
+        and several GiB once, then comes from the cache; pass ``"2d"`` for a quick look).
     track_basis : tuple, optional
         A prebuilt ``(TrackModel, ModalBasis)`` to reuse.
     progress : callable, optional
@@ -303,7 +306,7 @@ def run_passage(
     --------
     >>> import slabtrack as st
     >>> cfg = st.load_config(overrides={"track": {"layout": {"n_seats": 48, "shell_panels": 2}}})
-    >>> p = st.run_passage(cfg, track_class="C", speed=250 / 3.6, seed=1)
+    >>> p = st.run_passage(cfg, track_class="C", speed=250 / 3.6, seed=1, model="2d")
     >>> 1.0 < p.summary()["max_contact_force_ratio"] < 2.0
     True
     """
