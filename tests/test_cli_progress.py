@@ -45,7 +45,7 @@ def test_unknown_total_and_heartbeat_without_steps():
     p = LogProgress("modal basis", None, lines.append, clock=clock, heartbeat=False)
     clock.t += 12
     p.tick()  # what the heartbeat thread calls: a line although no step completed
-    assert lines[-1] == "modal basis: 0 done, 12 s elapsed"
+    assert lines[-1] == "modal basis: running, 12 s elapsed"
     clock.t += 3
     p.tick()
     assert len(lines) == 2  # not again within 10 s

@@ -4,7 +4,8 @@ command always shows that it is alive and how far it is.
 * at the start: ``<what>: started (N steps)``;
 * at least every :data:`INTERVAL_S` while it runs (a heartbeat thread, so a single long step such as a
   modal basis still reports): ``<what>: k/N (p %), 1 min 05 s elapsed, ETA 2 min 10 s``; without a known
-  total ``<what>: k done, 1 min 05 s elapsed``;
+  total ``<what>: k done, 1 min 05 s elapsed`` (``<what>: running, 1 min 05 s elapsed`` while the work has
+  no steps to count, e.g. one modal basis);
 * at the end: ``<what>: done in 3 min 15 s``.
 
 The ETA is the elapsed time per completed step times the steps left (steps of one kind take alike);
@@ -69,7 +70,8 @@ class LogProgress:
         """The progress line of now."""
         elapsed = self.clock() - self.t0
         if not self.total:
-            return f"{self.description}: {self.done} done, {format_duration(elapsed)} elapsed"
+            count = f"{self.done} done" if self.done else "running"
+            return f"{self.description}: {count}, {format_duration(elapsed)} elapsed"
         text = (f"{self.description}: {self.done}/{self.total} ({100 * self.done / self.total:.0f} %), "
                 f"{format_duration(elapsed)} elapsed")
         if 0 < self.done < self.total:

@@ -111,19 +111,19 @@ def check_cmd(
         emit_json(res.to_dict())
         return code
     d = cfg.design
+    # the method name in parentheses: square brackets would be read as console markup and vanish
     tab = Table(title=f"Static check {d.panel_class}, t1 = {d.t1 * 100:.1f} cm, t2 = {d.t2 * 100:.1f} cm, "
-                f"w = {d.w1:g}/{d.w2:g} m, {axle / tonne:g} t  [{res.method_name}]; stresses in MPa")
+                f"w = {d.w1:g}/{d.w2:g} m, {axle / tonne:g} t ({res.method_name}); stresses in MPa")
     for col in ("check", "traffic σ", "temp. σ", "limit", "SF", ""):
         tab.add_column(col, justify="right" if col not in ("check", "") else "left")
+
+    def mpa(values: dict, name: str) -> str:  # a check that is not a stress (min. t1) has none: a dash
+        return f"{values[name] / 1e6:.3f}" if name in values else "–"
+
     for name, sf in res.safety_factors.items():
-        tab.add_row(
-            _short(name),
-            f"{res.traffic_stress_Pa.get(name, float('nan')) / 1e6:.3f}",
-            f"{res.temperature_stress_Pa.get(name, float('nan')) / 1e6:.3f}",
-            f"{res.strength_limit_Pa.get(name, float('nan')) / 1e6:.3f}",
-            f"{sf:.3f}",
-            "limiting" if name == res.limiting else ("FAIL" if sf < 1 else ""),
-        )
+        flags = (["limiting"] if name == res.limiting else []) + (["FAIL"] if sf < 1 else [])
+        tab.add_row(_short(name), mpa(res.traffic_stress_Pa, name), mpa(res.temperature_stress_Pa, name),
+                    mpa(res.strength_limit_Pa, name), f"{sf:.3f}", ", ".join(flags))
     console.print(tab)
     console.print(f"{'PASSED' if res.passed else 'FAILED'}; limiting: {res.limiting}; "
                   f"CO2 = {res.co2_kg_per_m:.1f} kg/m (paper Eq. 1)")
