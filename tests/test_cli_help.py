@@ -55,6 +55,23 @@ def test_help_shows_examples_and_no_bool_placeholder(capsys, path):
 def test_default_model_named_in_every_dynamic_help(capsys, path):
     text = _flat(_help(capsys, path))
     assert "default: simulation.model, 3d" in text
+    # what the default costs, and the quick alternative in the text and in an example
+    assert "GiB" in text and "--model 2d" in text
+    assert any("--model 2d" in line for line in EXAMPLES[path])
+
+
+def test_contact_study_help_counts_its_default_plan(capsys):
+    """The plan the help announces is the product of the command's own defaults (realisations ×
+    speeds × classes × panel states) and one modal basis per panel state."""
+    import inspect
+
+    from slabtrack.cli.dynamics_cmds import contact_study_cmd
+
+    d = {k: p.default for k, p in inspect.signature(contact_study_cmd).parameters.items()}
+    n = d["realisations"] * len(d["speeds"].split(",")) * len(d["classes"]) * len(d["panel_states"].split(","))
+    n_states = len(d["panel_states"].split(","))
+    text = _flat(_help(capsys, "contact-study"))
+    assert f"= {n} passages and {n_states} modal bases (one per panel state)" in text
 
 
 def test_defaults_carry_their_unit(capsys):

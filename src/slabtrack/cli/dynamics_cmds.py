@@ -36,6 +36,7 @@ from slabtrack.cli.common import (
     passage_overrides,
     progress_bar,
     speed_kmh,
+    status,
 )
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.types import PANEL_STATES, TRACK_CLASSES
@@ -109,8 +110,12 @@ def simulate_cmd(
 ) -> int:
     """One vehicle passage over a random (or measured) irregularity: contact-force statistics.
 
-    The statistics are over the evaluation (shell) zone, normalised by the static wheel load P_0; the track
-    model is simulation.model (3d unless --model or the config says 2d)."""
+    The statistics are over the evaluation (shell) zone, normalised by the static wheel load P_0.
+
+    Model: simulation.model, 3d unless --model or the config says 2d. The first 3d run computes the modal
+    basis of the paper's track: a few minutes and ≈ 7.5 GiB on a 2-core machine, cached after that (see
+    slabtrack cache); a passage then takes seconds. --model 2d (quick beams) needs about a minute for its
+    basis and seconds per passage."""
     from slabtrack.dynamics.passage import run_passage, track_and_basis, truncation_check
 
     t0 = time.perf_counter()
@@ -196,7 +201,10 @@ def contact_study_cmd(
 ) -> int:
     """Paper Fig. 8 and Tables 6–7: max contact force / P_0 per track class, speed and panel state.
 
-    Several realisations per case (CSV + PNG), on simulation.model (3d unless --model or the config says 2d)."""
+    Several realisations per case (CSV + PNG). Model: simulation.model, 3d unless --model or the config
+    says 2d. The default plan is 5 realisations × 2 speeds × 5 classes × 3 panel states = 150 passages and
+    3 modal bases (one per panel state): on 3d roughly half an hour and ≈ 8 GiB on a 2-core machine (a
+    basis a few minutes each, cached; a passage 5–10 s); with --model 2d a few minutes."""
     from slabtrack.dynamics.contact_study import (
         aggregate_contact_study,
         contact_study_record,
@@ -221,6 +229,8 @@ def contact_study_cmd(
     check_run_inputs(cfg, out)
     tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,
                                 realisations=realisations, base_seed=base_seed, model=mdl)
+    status(f"contact-study: {len(tasks)} passages on the {mdl} model, {len(st_list)} modal "
+           f"{'basis' if len(st_list) == 1 else 'bases'} (one per panel state)")
     records = []
     with progress_bar("contact study", len(tasks)) as advance:
         for task in tasks:

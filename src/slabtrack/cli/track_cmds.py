@@ -93,7 +93,11 @@ def modes_cmd(
     regression: Annotated[bool, typer.Option("--regression", help="Use the 2D regression track of docs/verification.md.")] = False,
     json_out: JsonOption = False,
 ) -> int:
-    """Complex modal basis of the track below fmax (cached): counts, frequencies, damping ratios."""
+    """Complex modal basis of the track below fmax (cached): counts, frequencies, damping ratios.
+
+    Model: simulation.model, 3d unless --model or the config says 2d. The 3d basis of the paper's track
+    takes a few minutes and ≈ 7.5 GiB on a 2-core machine (2 min 20 s idle), once: it is cached (see
+    slabtrack cache). --model 2d needs about a minute."""
     t0 = time.perf_counter()
     _regression_conflicts(regression, model, **{"--element-size": element_size, "--panel-class": panel_class,
                                                 "--t1": t1, "--t2": t2})
@@ -141,7 +145,12 @@ def receptance_cmd(
     fmax: FmaxOption = None,
     json_out: JsonSummaryOption = False,
 ) -> int:
-    """Rail point/transfer receptances by complex modal superposition (and direct solve): CSV + PNG."""
+    """Rail point/transfer receptances by complex modal superposition (and direct solve): CSV + PNG.
+
+    Model: simulation.model, 3d unless --model or the config says 2d. On 3d the modal basis takes a few
+    minutes and ≈ 7.5 GiB once (cached), and --direct (the default) factorises the whole track once per
+    frequency (--n-freq of them), each a sparse complex LU of the full shell model: slow. For a quick
+    look: --model 2d, or --no-direct."""
     from slabtrack.io.results import provenance, to_json
     from slabtrack.modal.receptance import receptance_direct, receptance_modal, write_receptance
 
