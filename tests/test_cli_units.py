@@ -202,3 +202,25 @@ def test_axle_load_study_options_in_tonnes(capsys, tmp_path):
     assert code == 2 and err.startswith("error: --max: must not be below --min-t")  # each as typed
     code, _, err = run(capsys, "axle-load-study", "--step-t", "-1", "--out", str(tmp_path / "o"))
     assert code == 2 and "> 0 t" in err
+
+
+@pytest.mark.parametrize("toml, line", [
+    ("[design]\nt_1 = 0.2\n", "error: design.t_1: unknown key; did you mean t1?"),
+    ("[modal]\nfmx = 500\n", "error: modal.fmx: unknown key; did you mean fmax?"),
+    ("[desgn]\nt1 = 0.2\n", "error: desgn: unknown key; did you mean design?"),
+    ("[track.layout]\nn_seat = 20\n", "error: track.layout.n_seat: unknown key; did you mean n_seats?"),
+    ("[design]\nthickness = 0.2\n", "error: design.thickness: unknown key"),  # nothing close: no guess
+])
+def test_config_key_typo_is_checked_against_the_known_keys(capsys, tmp_path, toml, line):
+    """A misspelt key names the closest key of its table (the schema's field names), one line, exit 2."""
+    cfg = tmp_path / "typo.toml"
+    cfg.write_text(toml)
+    code, out, err = run(capsys, "check", "--config", str(cfg))
+    assert code == 2 and out == "" and err == line + "\n"
+
+
+def test_config_key_typo_in_a_list_of_tables(capsys, tmp_path):
+    cfg = tmp_path / "typo.toml"
+    cfg.write_text("[[study.sweeps]]\nname = 'a'\ntask = 'co2'\nparameter = {}\n")
+    code, _, err = run(capsys, "study", "--config", str(cfg), "--serial")
+    assert code == 2 and err == "error: study.sweeps.0.parameter: unknown key; did you mean parameters?\n"

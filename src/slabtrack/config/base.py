@@ -250,6 +250,30 @@ def validation_error_to_input_error(err: ValidationError, prefix: str = "") -> S
     return SlabtrackInputError(field, msg)
 
 
+def _known_key_hint(cls: type, loc: tuple) -> str:
+    """``did you mean t1?`` for a misspelt key at ``loc`` (the keys of the table it is in); '' if none is close."""
+    import difflib
+
+    model: Any = cls
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue  # an item of a list of tables: its model is the list's item type, taken below
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            return ""  # a dict of tables: the table's model is not known here
+        sub = field.annotation
+        if typing.get_origin(sub) in (typing.Union, types.UnionType):
+            sub = next((a for a in typing.get_args(sub) if a is not type(None)), None)
+        if typing.get_origin(sub) in (list, tuple):
+            sub = typing.get_args(sub)[0]
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            return ""
+        model = sub
+    known = list(getattr(model, "model_fields", {}))
+    close = difflib.get_close_matches(str(loc[-1]), known, n=1, cutoff=0.6) if loc else []
+    return f"did you mean {close[0]}?" if close else ""
+
+
 def validate_model(cls: type[M], data: dict[str, Any], prefix: str = "", warn: bool = True) -> M:
     """``cls.model_validate(data)`` with errors converted to :class:`SlabtrackInputError`; values
     outside a field's typical range give one warning line (``warn``)."""
@@ -257,7 +281,13 @@ def validate_model(cls: type[M], data: dict[str, Any], prefix: str = "", warn: b
     try:
         model = cls.model_validate(data)
     except ValidationError as err:
-        raise validation_error_to_input_error(err, prefix) from None
+        error = validation_error_to_input_error(err, prefix)
+        first = err.errors()[0]
+        if first.get("type") == "extra_forbidden":
+            hint = _known_key_hint(cls, first.get("loc", ()))
+            if hint:
+                error = SlabtrackInputError(error.field, f"unknown key; {hint}")
+        raise error from None
     except RecursionError:
         raise SlabtrackInputError(prefix or "config", "nested too deeply") from None
     _check_typical(model, prefix, warn)
