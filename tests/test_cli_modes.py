@@ -114,3 +114,23 @@ def test_modes_3d_small_model(capsys, tmp_path):
     assert d["n_dofs"] > 1000 and d["n_modes"] > 10
     f = d["frequencies_hz"]
     assert f == sorted(f) and f[-1] < 150
+
+
+def test_receptance_direct_by_default_on_2d_only(capsys, tmp_path):
+    """The direct columns are computed by default on 2d, on 3d only with --direct (there a frequency is
+    one LU of the whole shell track). On a tiny 3D track with every complex mode the modal receptance
+    equals the direct solve (docs/verification.md F7, here on the 3D model)."""
+    from test_cli_stress import TINY_TOML
+
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(TINY_TOML.format(cache=(tmp_path / "cache").as_posix()))
+    args = ["receptance", "--config", str(cfg), "--model", "3d", "--x", "2.9", "--n-freq", "4", "--f-min", "20",
+            "--f-max", "400", "--json"]
+    code, out, _ = _run(capsys, [*args, "--out", str(tmp_path / "a")])
+    assert code == 0 and json.loads(out)["curves"] == ["modal_x2.9"]
+    code, out, _ = _run(capsys, [*args, "--out", str(tmp_path / "b"), "--direct"])
+    d = json.loads(out)
+    assert code == 0 and d["curves"] == ["modal_x2.9", "direct_x2.9"]
+    lines = [ln for ln in open(d["csv"], encoding="utf-8").read().splitlines() if not ln.startswith("#")]
+    data = np.loadtxt(lines[1:], delimiter=",")
+    np.testing.assert_allclose(data[:, 1], data[:, 5], rtol=1e-6)  # |H| modal vs direct

@@ -140,7 +140,10 @@ def receptance_cmd(
     f_min: Annotated[float, typer.Option("--f-min", show_default=False, help="Lowest frequency, Hz (default 10 Hz).")] = 10.0,
     f_max: Annotated[float, typer.Option("--f-max", show_default=False, help="Highest frequency, Hz (default 1500 Hz).")] = 1500.0,
     n_freq: Annotated[int, typer.Option("--n-freq", help="Number of log-spaced frequencies.")] = 200,
-    direct: Annotated[bool, typer.Option("--direct/--no-direct", help="Also solve (K − ω²M + iωC)⁻¹ directly.")] = True,
+    direct: Annotated[bool | None, typer.Option(
+        "--direct/--no-direct", show_default=False,
+        help="Also solve (K − ω²M + iωC)⁻¹ directly (default: on for 2d, off for 3d, where each frequency "
+             "is one sparse complex LU of the whole shell track: over 10 min on the coarse 0.22 m mesh).")] = None,
     element_size: ElementSizeOption = None,
     fmax: FmaxOption = None,
     json_out: JsonSummaryOption = False,
@@ -148,9 +151,8 @@ def receptance_cmd(
     """Rail point/transfer receptances by complex modal superposition (and direct solve): CSV + PNG.
 
     Model: simulation.model, 3d unless --model or the config says 2d. On 3d the modal basis takes a few
-    minutes and ≈ 7.5 GiB once (cached), and --direct (the default) factorises the whole track once per
-    frequency (--n-freq of them), each a sparse complex LU of the full shell model: slow. For a quick
-    look: --model 2d, or --no-direct."""
+    minutes and ≈ 7.5 GiB once (cached); the direct solve, one sparse complex LU of the whole track per
+    frequency, is therefore off on 3d unless --direct is given. For a quick look: --model 2d."""
     from slabtrack.io.results import provenance, to_json
     from slabtrack.modal.receptance import receptance_direct, receptance_modal, write_receptance
 
@@ -167,6 +169,7 @@ def receptance_cmd(
         check_finite("--x", xv, unit="m")
     cfg = _config(config, None, None, None, element_size, fmax)
     model = "2d" if regression else (model or cfg.simulation.model)
+    direct = model.lower() == "2d" if direct is None else direct  # a 3d LU per frequency takes minutes
     check_output_dir(out, "--out")
     track = _build_model(cfg, model.lower(), regression)
     rail = track.rails[0]
