@@ -45,7 +45,8 @@ def stress_cmd(
 ) -> None:
     """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11).
 
-    Always on the 3D shell model (simulation.model does not apply: the 2D beams have no slab stresses)."""
+    Always on the 3D shell model (simulation.model does not apply: the 2D beams have no slab stresses). Its
+    modal basis takes a few minutes and ≈ 7.5 GiB on a 2-core machine once (cached, see slabtrack cache)."""
     from slabtrack.codes.ec2 import f_ctm_fl
     from slabtrack.stress.analysis import rc_check_of_field, stress_analysis
     from slabtrack.stress.analysis import table8 as run_table8
