@@ -23,6 +23,16 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from slabtrack.cli.out_rule import (  # noqa: F401 — the --out rule, named here with the other shared options
+    OutOverwriteOption,
+    OutputClaim,
+    begin_output,
+    claim_run_output,
+    read_output_record,
+    record_text,
+    reset_claim,
+    set_claim,
+)
 from slabtrack.config import SlabtrackConfig, load_config
 from slabtrack.config.base import flush_warnings, set_quiet, warn_input
 from slabtrack.errors import NumericalCheckError, SlabtrackInputError
@@ -41,6 +51,7 @@ def set_cli_quiet(quiet: bool) -> None:
     """``slabtrack --quiet``: no warnings and no progress on stderr (errors are always printed)."""
     _state["quiet"] = bool(quiet)
     _state.pop("cache_dir", None)  # set at the start of every command: nothing left from an earlier one
+    reset_claim()
     set_quiet(quiet)
 
 
@@ -345,12 +356,9 @@ def _probe_writable_dir(path: Path, flag: str) -> None:
 
 def check_output_dir(path: Path | str | None, flag: str = "--out") -> Path | None:
     """An output folder that exists as a folder or can be created, and is writable; checked up front
-    (nothing is left behind by the check).  A folder holding a study's runs belongs to that study
-    (:func:`claim_output_dir`): another command's output is not written into it."""
-    p = _writable_output_dir(path, flag)
-    if p is not None:
-        claim_output_dir(p, flag, plan=None, replaceable=False)
-    return p
+    (nothing is left behind by the check).  Whether it already holds another run's results is the
+    claim's question: :func:`claim_run_output` (a command), :func:`claim_output_dir` (a study)."""
+    return _writable_output_dir(path, flag)
 
 
 def _writable_output_dir(path: Path | str | None, flag: str) -> Path | None:
@@ -378,7 +386,16 @@ def claim_output_dir(path: Path | str, flag: str = "--out", *, plan: str | tuple
         raise conflict("--overwrite", "--append", "one moves the folder's study aside, the other adds to it")
     mode = "overwrite" if overwrite else ("append" if append else "refuse")
     p = _writable_output_dir(path, flag)
-    if p is None or not known_plan or mode != "refuse":
+    if p is None:
+        return mode
+    record = read_output_record(p)
+    if record is not None:  # a command's results, not a study's: moved aside on --overwrite, never appended to
+        if mode != "overwrite":
+            raise SlabtrackInputError(flag, f"{p} holds {record_text(record)}; pass --overwrite to move it aside "
+                                      "first, or choose another folder")
+        set_claim(OutputClaim(p, move_aside=True, record=None))
+        return mode
+    if not known_plan or mode != "refuse":
         return mode
     from slabtrack.study.store import other_study
 
@@ -439,6 +456,7 @@ def status(message: str) -> None:
     """One progress line on stderr (not with --quiet); the input is accepted by then, so the warnings
     held back during validation are printed first."""
     flush_warnings()
+    begin_output()
     _announce_cache()
     if not is_quiet():
         sys.stderr.write(f"{message}\n")
@@ -452,6 +470,7 @@ def progress_bar(description: str, total: int | None, enabled: bool = True) -> I
     (:class:`slabtrack.cli.progress.LogProgress`): started, k/N with elapsed time and ETA at least every
     10 s, and "done in X s"."""
     flush_warnings()
+    begin_output()
     _announce_cache()
     if not enabled or is_quiet():
         yield lambda n=1: None

@@ -13,7 +13,15 @@ from typing import Annotated
 
 import typer
 
-from slabtrack.cli.common import ConfigOption, config_from_options, console, emit_json, progress_bar
+from slabtrack.cli.common import (
+    ConfigOption,
+    OutOverwriteOption,
+    claim_run_output,
+    config_from_options,
+    console,
+    emit_json,
+    progress_bar,
+)
 from slabtrack.errors import SlabtrackInputError
 
 
@@ -24,6 +32,7 @@ def design_cmd(
                                                         "without it, each optimum is refined on the reference model.")] = False,
     executor: Annotated[str | None, typer.Option("--executor", help="dask or serial (default: study.executor).")] = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object per class.")] = False,
+    overwrite: OutOverwriteOption = False,
 ) -> None:
     """CO2-optimal thickness, concrete class and reinforcement under static and dynamic constraints."""
     from slabtrack.design.optimise import run_design, validate_request
@@ -36,6 +45,7 @@ def design_cmd(
     validate_request(cfg)  # bad input stops here, before anything is written
     if cfg.study.executor != (executor or cfg.study.executor):
         cfg = cfg.updated({"study": {"executor": executor}})
+    claim_run_output(out, "design", cfg, overwrite=overwrite)  # --quick or not: the same request resumes its store
     out.mkdir(parents=True, exist_ok=True)
     with progress_bar("design evaluations", None, enabled=not json_out) as adv:
         result = run_design(cfg, out, quick=quick, progress=adv)

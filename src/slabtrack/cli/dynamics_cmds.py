@@ -14,6 +14,7 @@ from slabtrack.cli.common import (
     JsonOption,
     JsonSummaryOption,
     ModelOption,
+    OutOverwriteOption,
     PanelClassOption,
     PanelStateOption,
     SeedOption,
@@ -29,6 +30,7 @@ from slabtrack.cli.common import (
     check_seed,
     check_speed_kmh,
     check_track_class,
+    claim_run_output,
     config_from_options,
     console,
     design_overrides,
@@ -100,6 +102,7 @@ def simulate_cmd(
     panel_state: PanelStateOption = "uncracked",
     time_step: Annotated[float | None, typer.Option("--time-step", help="Time step, s.")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for the netCDF result (passage.nc).")] = None,
+    overwrite: OutOverwriteOption = False,
     json_out: JsonOption = False,
     irregularity: Annotated[Path | None, typer.Option(
         "--irregularity", help="Measured profile: CSV x_m,left_m[,right_m] or netCDF (m).")] = None,
@@ -119,6 +122,7 @@ def simulate_cmd(
                                   time_step, irregularity)
     sim = cfg.simulation
     check_run_inputs(cfg, out)
+    claim_run_output(out, "simulate", cfg, overwrite=overwrite, panel_state=state)
     with progress_bar("modal basis", None):
         tb = track_and_basis(cfg, state, sim.model)
     n_chunks = 20
@@ -185,6 +189,7 @@ def _contact_study_grid(speeds: str, classes: str, panel_states: str) -> tuple[l
 
 def contact_study_cmd(
     out: Annotated[Path, typer.Option("--out", help="Output folder for the CSV and PNG files.")],
+    overwrite: OutOverwriteOption = False,
     config: ConfigOption = None,
     model: ModelOption = None,
     realisations: Annotated[int, typer.Option("--realisations", help="Irregularity realisations per case.")] = 5,
@@ -221,6 +226,8 @@ def contact_study_cmd(
     check_time_step(cfg)
     check_run_inputs(cfg, out)
     check_classes_configured(cfg, cls_list, "--classes")
+    claim_run_output(out, "contact-study", cfg, overwrite=overwrite, model=mdl, realisations=realisations,
+                     speeds_kmh=v_list, classes=cls_list, panel_states=st_list, seed=base_seed)
     tasks = contact_study_tasks(speeds_kmh=v_list, classes=cls_list, panel_states=st_list,
                                 realisations=realisations, base_seed=base_seed, model=mdl)
     records = []

@@ -13,10 +13,12 @@ from slabtrack.cli.common import (
     ConfigOption,
     ElementSizeOption,
     JsonSummaryOption,
+    OutOverwriteOption,
     PanelClassOption,
     T1Option,
     T2Option,
     check_run_inputs,
+    claim_run_output,
     config_from_options,
     design_overrides,
     emit,
@@ -61,6 +63,7 @@ def export_vtk_cmd(
     panel_class: PanelClassOption = None, t1: T1Option = None, t2: T2Option = None,
     modes: Annotated[str | None, typer.Option("--modes", help="Mode numbers to export, e.g. 1,2,3.")] = None,
     json_out: JsonSummaryOption = False,
+    overwrite: OutOverwriteOption = False,
 ) -> int:
     """Write the 3D track mesh (and chosen undamped mode shapes) as .vtu files for ParaView."""
     from slabtrack.fe.track3d import build_track3d
@@ -72,6 +75,7 @@ def export_vtk_cmd(
         raise SlabtrackInputError("track.mesh.element_size", f"must be > 0, got {element_size}")
     cfg = config_from_options(config, **design_overrides(panel_class, t1, t2, element_size))
     check_run_inputs(cfg, out, cache=False)
+    claim_run_output(out, "export-vtk", cfg, overwrite=overwrite, modes=wanted)
     with progress_bar("export-vtk: building the 3D track model", None):
         model = build_track3d(cfg)
     files = [str(vtk.write_mesh(out / "track_mesh.vtu", model))]

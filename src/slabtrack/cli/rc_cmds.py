@@ -18,9 +18,11 @@ from slabtrack.cli.common import (
     DEFAULTS,
     ConfigOption,
     JsonOption,
+    OutOverwriteOption,
     PanelClassOption,
     T1Option,
     check_output_dir,
+    claim_run_output,
     conflict,
     console,
     emit,
@@ -255,6 +257,7 @@ def studies_cmd(
     no_plots: NoPlotsOption = False,
     config: ConfigOption = None,
     json_out: JsonOption = False,
+    overwrite: OutOverwriteOption = False,
 ) -> None:
     """Table 9 and Figs. 13–17 of the paper as CSV + PNG."""
     from slabtrack.rc.parametric import write_studies
@@ -262,6 +265,7 @@ def studies_cmd(
     cfg = _config(config)
     m = _moment(moment, cfg, moment_knm)
     check_output_dir(out, "--out")
+    claim_run_output(out, "rc studies", cfg, overwrite=overwrite, moment_Nm_per_m=m, plots=not no_plots)
     with progress_bar("rc studies: Table 9 and Figs 13–17", None):
         paths = write_studies(cfg, out, m, plots=not no_plots)
     if json_out:

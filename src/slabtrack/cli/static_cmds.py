@@ -15,10 +15,12 @@ from slabtrack.cli.common import (
     DEFAULTS,
     ConfigOption,
     JsonOption,
+    OutOverwriteOption,
     PanelClassOption,
     T1Option,
     as_typed,
     check_output_dir,
+    claim_run_output,
     config_from_options,
     conflict,
     console,
@@ -183,6 +185,7 @@ def feasibility_map_cmd(
     points: Annotated[int, typer.Option("--points", help="Grid points per axis.")] = 200,
     config: ConfigOption = None,
     json_out: JsonOption = False,
+    overwrite: OutOverwriteOption = False,
 ) -> None:
     """Paper Fig. 6: pass/fail map in (t1, t2) per panel class with boundaries, kinks and optima."""
     from slabtrack.static.feasibility import feasibility_map
@@ -194,6 +197,7 @@ def feasibility_map_cmd(
     cfg = config_from_options(config)
     out = _out_dir(out)
     axle = _axle_kg(axle_load) if axle_load is not None else cfg.static.load.axle_load
+    claim_run_output(out, "feasibility-map", cfg, overwrite=overwrite, axle_load_kg=axle, points=points)
     with progress_bar(f"feasibility-map: {points} × {points} designs per panel class", None):
         fm = feasibility_map(cfg, axle, n_t1=points, n_t2=points)
     stem = f"fig6_feasibility_{axle / tonne:g}t"
@@ -220,6 +224,7 @@ def axle_load_study_cmd(
     step: Annotated[float, typer.Option("--step-t", "--step", show_default=False, help="Axle-load step, t (--step: the same; default 1 t).")] = 1.0,
     config: ConfigOption = None,
     json_out: JsonOption = False,
+    overwrite: OutOverwriteOption = False,
 ) -> None:
     """Paper Fig. 7: optimal t1, t2 and CO2 per panel class against the axle load."""
     import numpy as np
@@ -238,6 +243,7 @@ def axle_load_study_cmd(
     loads = tuple(float(x) for x in np.arange(lo, hi + 1e-6, step * tonne))
     cfg = config_from_options(config)
     out = _out_dir(out)
+    claim_run_output(out, "axle-load-study", cfg, overwrite=overwrite, axle_loads_kg=loads)
     with progress_bar(f"axle-load-study: {len(loads)} axle loads", None):
         st = axle_load_study(cfg, loads)
     st.plot(out / "fig7_axle_load_study.png")

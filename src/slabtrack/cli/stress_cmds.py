@@ -12,6 +12,7 @@ from slabtrack.cli.common import (
     ConfigOption,
     ElementSizeOption,
     JsonOption,
+    OutOverwriteOption,
     PanelClassOption,
     PanelStateOption,
     SeedOption,
@@ -21,6 +22,7 @@ from slabtrack.cli.common import (
     TrackClassOption,
     check_panel_state,
     check_run_inputs,
+    claim_run_output,
     config_from_options,
     console,
     design_overrides,
@@ -41,6 +43,7 @@ def stress_cmd(
     panel_state: PanelStateOption = "uncracked",
     table8: Annotated[bool, typer.Option("--table8", help="Also run the realisations of Table 8.")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for maps (PNG), VTK and netCDF.")] = None,
+    overwrite: OutOverwriteOption = False,
     json_out: JsonOption = False,
 ) -> None:
     """Stress fields in panel and roadbed for one passage: max M_xx, M_yy and σ_I (Figs. 9–11).
@@ -55,6 +58,7 @@ def stress_cmd(
     cfg = config_from_options(config, **design_overrides(panel_class, t1, t2, element_size), **passage)
     check_panel_state(panel_state)
     check_run_inputs(cfg, out)
+    claim_run_output(out, "stress", cfg, overwrite=overwrite, panel_state=panel_state)
     with progress_bar("stress: modal basis and passage", None):
         field = stress_analysis(cfg, panel_state=panel_state)
     s = field.summary()
@@ -102,6 +106,7 @@ def thickness_study_cmd(
     config: ConfigOption = None,
     element_size: Annotated[float | None, typer.Option("--element-size", help="Shell element size of the study, m.")] = None,
     out: Annotated[Path | None, typer.Option("--out", help="Folder for Fig. 12 (PNG), CSV and JSON.")] = None,
+    overwrite: OutOverwriteOption = False,
     json_out: JsonOption = False,
 ) -> None:
     """Fig. 12: max principal stress vs panel thickness for three bed moduli, against f_ctm,fl."""
@@ -113,6 +118,7 @@ def thickness_study_cmd(
     cfg = config_from_options(config, stress={"study_element_size": element_size})
     n = len(cfg.stress.thicknesses) * len(cfg.stress.bed_moduli)
     check_run_inputs(cfg, out)
+    claim_run_output(out, "thickness-study", cfg, overwrite=overwrite)
     with progress_bar("thickness study", n) as adv:
         study = thickness_study(cfg, progress=adv)
     result = study.to_dict()

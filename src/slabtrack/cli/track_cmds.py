@@ -16,6 +16,7 @@ from slabtrack.cli.common import (
     JsonOption,
     JsonSummaryOption,
     ModelOption,
+    OutOverwriteOption,
     PanelClassOption,
     T1Option,
     T2Option,
@@ -24,6 +25,7 @@ from slabtrack.cli.common import (
     check_model,
     check_output_dir,
     check_run_inputs,
+    claim_run_output,
     config_from_options,
     conflict,
     console,
@@ -140,6 +142,7 @@ def receptance_cmd(
     element_size: ElementSizeOption = None,
     fmax: FmaxOption = None,
     json_out: JsonSummaryOption = False,
+    overwrite: OutOverwriteOption = False,
 ) -> int:
     """Rail point/transfer receptances by complex modal superposition (and direct solve): CSV + PNG."""
     from slabtrack.io.results import provenance, to_json
@@ -159,6 +162,8 @@ def receptance_cmd(
     cfg = _config(config, None, None, None, element_size, fmax)
     model = "2d" if regression else (model or cfg.simulation.model)
     check_output_dir(out, "--out")
+    claim_run_output(out, "receptance", cfg, overwrite=overwrite, model=model, regression=regression, x=x,
+                     x_force=x_force, f_min_hz=f_min, f_max_hz=f_max, n_freq=n_freq, direct=direct)
     track = _build_model(cfg, model.lower(), regression)
     rail = track.rails[0]
     if not x:
