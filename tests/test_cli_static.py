@@ -69,12 +69,13 @@ def test_feasibility_map_and_study_write_files(capsys, tmp_path):
     assert code == 0
     d = json.loads(out)
     names = sorted(p.name for p in (tmp_path / "m").iterdir())
-    assert names == ["fig6_feasibility_25t.csv", "fig6_feasibility_25t.json", "fig6_feasibility_25t.png"]
+    assert names == [".slabtrack-output.json",  # the --out record (docs/user_guide.md, one run per folder)
+                     "fig6_feasibility_25t.csv", "fig6_feasibility_25t.json", "fig6_feasibility_25t.png"]
     assert set(d["kinks"]) == {"C25/30", "C40/50", "C50/60"}
     code, out, _ = run(capsys, ["axle-load-study", "--min", "15", "--max", "17", "--step", "2", "--out",
                                 str(tmp_path / "s")])
     assert code == 0
-    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["fig7_axle_load_study.csv",
+    assert sorted(p.name for p in (tmp_path / "s").iterdir()) == [".slabtrack-output.json", "fig7_axle_load_study.csv",
                                                                    "fig7_axle_load_study.png"]
     rows = (tmp_path / "s" / "fig7_axle_load_study.csv").read_text().splitlines()
     assert len(rows) == 3 + 3 * 2  # 2 comment lines (title, provenance) + header + 3 classes × 2 loads
