@@ -375,8 +375,10 @@ def _writable_output_dir(path: Path | str | None, flag: str) -> Path | None:
 
 def claim_output_dir(path: Path | str, flag: str = "--out", *, plan: str | tuple[str, ...] | None, overwrite: bool = False,
                      append: bool = False, replaceable: bool = True, known_plan: bool = True) -> str:
-    """The rule of every command's ``--out``: a folder holding the runs of a study (``study.json``)
-    belongs to that study.  A run of another plan (``plan``, :func:`slabtrack.study.spec.plan_fingerprint`;
+    """The ``--out`` rule of ``study`` and ``reproduce`` (the other commands': :func:`claim_run_output`,
+    cli/out_rule.py): a folder holding the runs of a study (``study.json``) belongs to that study, and
+    one holding a command's results (its record) is refused unless ``--overwrite`` (moved aside when the
+    work starts, never appended to).  A run of another plan (``plan``, :func:`slabtrack.study.spec.plan_fingerprint`;
     ``None``: a command that is no study) into it is refused with one line, unless ``--append`` (a
     declared extension: both kept, manifests merged) or ``--overwrite`` (the old folder moved aside in one
     atomic rename, never deleted).  Returns the mode for :func:`slabtrack.study.run_study` (``refuse``,

@@ -79,7 +79,21 @@ def set_claim(claim: OutputClaim) -> None:
 def inputs_fingerprint(cfg: SlabtrackConfig, **options: Any) -> str:
     """The fingerprint of a command's inputs: 16 hex digits of the SHA-256 of the whole effective config
     (its key-neutral dump, as for the run keys, less :data:`NOT_INPUTS`) and of the command's own options
-    that change what it writes (``options``, JSON-able values)."""
+    that change what it writes (``options``, JSON-able values).
+
+    Parameters
+    ----------
+    cfg
+        The validated effective config (SI units, as everywhere inside).
+    **options
+        The command's own options, in the units of their names (``axle_load_kg``, ``speeds_kmh``).
+
+    Returns
+    -------
+    str
+        16 hexadecimal digits; equal inputs give equal fingerprints in any process and release whose
+        config dump is unchanged (new fields are key-neutral at their defaults).
+    """
     from slabtrack.study.spec import content_hash
 
     data = cfg.model_dump(mode="json")
