@@ -68,6 +68,7 @@ def stress_cmd(
         "f_ctm_fl_Pa": fct,
         "crack_initiation": bool(s["max_principal_stress_Pa"] >= fct),
         "dead_weight_share": s["dead_weight_share"],
+        "curling_share": s["curling_share"],
         "summary": s,
         "rc_check": {"moment_per_m_Nm": rc.moment_per_m_Nm, "state": rc.state,
                      "steel_stress_Pa": rc.steel_stress_Pa, "crack_width_m": rc.crack_width_m},

@@ -54,6 +54,13 @@ class DynamicDesignConfig(StrictModel):
     temperature: bool = Field(
         default=True, description="add the panel's curling stress of [static.temperature] to the dynamic σ_I"
     )
+    # -- temperature combination (docs/design.md, Temperature: Bradbury bound or FE load case)
+    temperature_model: Literal["bradbury", "fe"] = Field(
+        default="bradbury", json_schema_extra={"key_neutral": "bradbury"},
+        description="with temperature on: 'bradbury' adds the static method's curling stress (Bradbury's "
+        "finite-slab factor) to the characteristic dynamic σ_I, wherever each occurs (an upper bound); 'fe' "
+        "superposes the curling FE load case on the dynamic resultants point by point (stress.curling)",
+    )
     gamma_ct: float = Field(
         default=1.0, ge=1.0, le=3.0, json_schema_extra={"typical": [1.0, 1.5]},
         description="partial factor on the flexural tensile strength f_ctm,fl (1.0 as in the paper)",

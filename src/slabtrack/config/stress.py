@@ -48,6 +48,13 @@ class StressConfig(StrictModel):
         "the dynamic resultants: 'auto' when the support is non-uniform (zones, map, field, voids), true/false "
         "force it (docs/fe_model.md, Dead weight)",
     )
+    # -- curling as a static FE load case (docs/design.md, Temperature: Bradbury bound or FE load case)
+    curling: bool = Field(
+        default=False, json_schema_extra={"key_neutral": False},
+        description="superpose the panel's curling under the linear temperature differences of "
+        "[static.temperature] (warm and cool top, each a static FE load case on the actual support) on the "
+        "dynamic resultants point by point; the maxima are the larger of the two combinations",
+    )
     chunk_size: int = Field(default=512, ge=1, description="time steps per BLAS block")
     maxima_method: Literal["refine", "brute", "headline"] = Field(
         default="refine",

@@ -97,6 +97,33 @@ def static_margins(config: SlabtrackConfig, panel_class: str, t1: float, t2: flo
     return float(1.0 - 1.0 / min(sf.values())), sf, sig_t
 
 
+def added_curling_stress(temperature: bool, temperature_model: str, curling_stress: float) -> float:
+    """What the dynamic σ_I check adds to the characteristic dynamic stress for temperature, Pa.
+
+    Parameters
+    ----------
+    temperature : bool
+        ``dynamic_design.temperature``.
+    temperature_model : str
+        ``dynamic_design.temperature_model``.
+    curling_stress : float
+        The static method's (Bradbury) curling stress of the panel, Pa.
+
+    Returns
+    -------
+    float
+        ``curling_stress`` with "bradbury" (an upper bound: the two maxima need not share point, face or
+        direction); 0 with "fe" (the curling cases are already in the passages' σ_I, point by point:
+        :func:`fe_curling`) or with the temperature off, Pa."""
+    return float(curling_stress) if temperature and temperature_model == "bradbury" else 0.0
+
+
+def fe_curling(config: SlabtrackConfig) -> bool:
+    """True when the design's passages superpose the FE curling cases (``stress.curling``)."""
+    dd = config.dynamic_design
+    return bool(dd.temperature and dd.temperature_model == "fe")
+
+
 # ------------------------------------------------------------------------------------------ reinforcement
 @dataclass(frozen=True)
 class Reinforcement:

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from slabtrack.config import SlabtrackConfig
+from slabtrack.design.constraints import fe_curling
 from slabtrack.study.tasks import Task, cracked_panel_sections
 
 #: Maxima a passage reports (per realisation: the maximum over the panel / the roadbed and time).
@@ -67,6 +68,8 @@ def request_config(config: SlabtrackConfig, req: PassageRequest, quick: bool) ->
         # a design passage reads only the panel's and the roadbed's maxima: "headline" gives the same ones
         # and evaluates exactly only where they can lie (slabtrack.stress.superposition.superpose_maxima)
         base = base.updated({"stress": {"maxima_method": "headline"}})
+    if fe_curling(config):  # the temperature as FE load cases in the passages' σ_I (docs/design.md)
+        base = base.updated({"stress": {"curling": True}})
     if not quick:
         base = base.updated({"stress": {"study_element_size": None, "study_n_seats": None, "study_shell_panels": None}})
         return study_config(base, req.t1, req.bed_modulus)

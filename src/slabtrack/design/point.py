@@ -45,6 +45,7 @@ class Problem:
     t2_step: float
     rc_max_iterations: int
     confirm_step: int = 2
+    temperature_model: str = "bradbury"  #: dynamic_design.temperature_model
     w1: float = 2.6
     w2: float = 3.2
     #: memo of the closed-form constraints (shared by copies from :meth:`with_`; keyed by the constraints)
@@ -65,7 +66,8 @@ class Problem:
             continuous=dd.spacing == "continuous", temperature=dd.temperature, gamma_ct=dd.gamma_ct,
             roadbed_limit=float(dd.roadbed_stress_limit or config.materials.roadbed.f_flex), t1_grid=grid,
             t2_values=tuple(dd.t2_values), t2_step=dd.t2_step, rc_max_iterations=dd.rc_max_iterations,
-            confirm_step=dd.monotonicity_check_steps, w1=W_LOWER[0], w2=W_LOWER[1])
+            confirm_step=dd.monotonicity_check_steps, w1=W_LOWER[0], w2=W_LOWER[1],
+            temperature_model=dd.temperature_model)
 
     def with_(self, **changes) -> Problem:
         return replace(self, **changes)
@@ -228,7 +230,7 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
         res = yield reqs
         stats, demand = _aggregate(prob, reqs, res)
         if "dynamic_uncracked" in dyn:
-            sig_t = info["curling_stress_Pa"] if prob.temperature else 0.0
+            sig_t = cons.added_curling_stress(prob.temperature, prob.temperature_model, info["curling_stress_Pa"])
             s = demand["panel_sigma1_Pa"] + sig_t
             p.margins["dynamic_uncracked"] = cons.margin(s, info["f_ctm_fl_Pa"] / prob.gamma_ct)
             parts["dynamic_uncracked"] = demand["panel_sigma1_Pa"]

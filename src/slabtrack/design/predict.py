@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slabtrack.design.constraints import added_curling_stress
 from slabtrack.design.point import PointResult, Problem, cheap_point
 
 
@@ -129,7 +130,8 @@ def predict_index(prob: Problem, cls: str, t2: float, known: dict[int, PointResu
         cp = cheap_point(prob, cls, t, t2)
         ok = True
         if "dynamic_uncracked" in laws:
-            sig = laws["dynamic_uncracked"](t) + (cp.info["curling_stress_Pa"] if prob.temperature else 0.0)
+            sig = laws["dynamic_uncracked"](t) + added_curling_stress(prob.temperature, prob.temperature_model,
+                                                                 cp.info["curling_stress_Pa"])
             ok = sig <= cp.info["f_ctm_fl_Pa"] / prob.gamma_ct
         if ok and "roadbed" in laws:
             ok = laws["roadbed"](t) <= prob.roadbed_limit

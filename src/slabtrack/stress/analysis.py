@@ -23,7 +23,13 @@ from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.stress.field import StressField
 from slabtrack.stress.recovery import ShellRecovery, shell_recovery
-from slabtrack.stress.static_cases import constant_columns, dead_weight_for
+from slabtrack.stress.static_cases import (
+    constant_columns,
+    curling_cases_for,
+    curling_differences,
+    dead_weight_for,
+    merge_maxima,
+)
 from slabtrack.stress.superposition import (
     passage_samples,
     shell_zone_rail_dofs,
@@ -84,12 +90,17 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
     dead = dead_weight_for(config, track, rec)  # static state on the actual support (None: off)
     if dead is not None:
         correction = constant_columns(correction, dead.resultants, idx.size)
+    # curling (stress.curling): one combination per temperature case, enveloped point by point
+    curl = curling_cases_for(config, track, rec)
+    combos = [constant_columns(correction, c.resultants, idx.size) for c in curl] or [correction]
     t1 = time.perf_counter()
-    mx = superpose_maxima(rec, basis, passage, stride=sc.output_stride, chunk=sc.chunk_size,
-                          dtype=np.dtype(sc.precision), window_margin=sc.time_window_margin,
-                          correction=correction, panel_length=float(lay.panel_length),
-                          x0=float(lay.shell_x[0]), method=sc.maxima_method, coarse_stride=sc.coarse_stride,
-                          refine_safety=sc.refine_safety, coarse_rank_tol=sc.coarse_rank_tol, progress=progress)
+    mxs = [superpose_maxima(rec, basis, passage, stride=sc.output_stride, chunk=sc.chunk_size,
+                            dtype=np.dtype(sc.precision), window_margin=sc.time_window_margin,
+                            correction=corr, panel_length=float(lay.panel_length),
+                            x0=float(lay.shell_x[0]), method=sc.maxima_method, coarse_stride=sc.coarse_stride,
+                            refine_safety=sc.refine_safety, coarse_rank_tol=sc.coarse_rank_tol, progress=progress)
+           for corr in combos]
+    mx, picks = merge_maxima(mxs) if curl else (mxs[0], None)
     t2 = time.perf_counter()
     n_frames = sc.vtk_frames if frames is None else frames
     frame_t = np.zeros(0)
@@ -121,6 +132,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         # provenance of a reused basis (modal.reuse = "auto"): the seed basis and the certificate
         "modal_reuse": basis.meta.get("reuse"),
         "dead_weight": None if dead is None else dead.summary(),
+        "curling_cases": [c.name for c in curl],
     }
     return StressField(
         points_kind=rec.points, xyz=rec.xyz, point_panel=rec.point_panel, thickness=rec.thickness,
@@ -128,6 +140,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         seat_x=np.asarray(track.parts3d.pads.seat_x) if track.parts3d is not None else None,
         rail_y=np.asarray([rl.y for rl in track.rails]), inputs=dict(passage.inputs), seed=passage.seed, meta=meta,
         static_resultants=None if dead is None else dead.resultants,
+        curling_resultants=np.stack([c.resultants for c in curl]) if curl else None, curling_picks=picks,
     )
 
 
@@ -157,6 +170,8 @@ def stress_analysis(
         raise SlabtrackInputError("speed", f"must be > 0, got {v}")
     if panel_state not in PANEL_STATES:
         raise SlabtrackInputError("panel_state", f"must be one of {', '.join(PANEL_STATES)}, got {panel_state!r}")
+    if config.stress.curling:
+        curling_differences(config, config.design.t1)  # refuses a temperature load the FE case cannot take
     track, rec, basis = stress_setup(config, panel_state)
     t_basis = time.perf_counter() - t0
     passage = run_passage(config, cls, v, s, panel_state, "3d", track_basis=(track, basis))

@@ -38,6 +38,10 @@ class StressField:
     receivers: Any = None  #: the passage's ``[[output.receivers]]`` histories (dynamics.receivers.Receivers)
     #: (n_pts, 6) static resultants included in the maxima (the dead weight, stress.static_cases); None: none
     static_resultants: np.ndarray | None = None
+    #: (n_cases, n_pts, 6) curling cases enveloped in the maxima (stress.curling), and per quantity
+    #: ("Mxx", "Myy", "sigma1") the case giving each point's maximum; None: no curling
+    curling_resultants: np.ndarray | None = None
+    curling_picks: dict[str, np.ndarray] | None = None
 
     @property
     def panel(self) -> np.ndarray:
@@ -75,6 +79,7 @@ class StressField:
             out["roadbed_max_moment_longitudinal_Nm_per_m"] = float(np.max(m.max_Mxx[rb]))
             out["roadbed_max_moment_lateral_Nm_per_m"] = float(np.max(m.max_Myy[rb]))
         out["dead_weight_share"] = self.dead_weight_share()
+        out["curling_share"] = self.curling_share()
         out["n_points"] = int(self.xyz.shape[0])
         out["n_steps_evaluated"] = int(m.n_steps)
         return out
@@ -82,15 +87,27 @@ class StressField:
     def dead_weight_share(self) -> dict[str, float]:
         """Share of each panel maximum that is the static (dead-weight) part at the same point: M_dw/M_max
         for the moments, σ_I of the static state alone on the face of the maximum over σ_I,max (0 when off)."""
+        return self._share(None if self.static_resultants is None else {q: self.static_resultants
+                                                                         for q in ("Mxx", "Myy", "sigma1")})
+
+    def curling_share(self) -> dict[str, float]:
+        """As :meth:`dead_weight_share` for the curling case that gives each panel maximum (0 when off)."""
+        if self.curling_resultants is None or self.curling_picks is None:
+            return self._share(None)
+        C, pk = self.curling_resultants, self.curling_picks
+        return self._share({q: C[pk[q], np.arange(C.shape[1])] for q in ("Mxx", "Myy", "sigma1")})
+
+    def _share(self, static: dict[str, np.ndarray] | None) -> dict[str, float]:
         names = ("moment_longitudinal", "moment_lateral", "principal_stress")
-        if self.static_resultants is None:
+        if static is None:
             return dict.fromkeys(names, 0.0)
-        m, R = self.maxima, self.static_resultants
+        m = self.maxima
         out = {}
-        for name, arr, comp in (("moment_longitudinal", m.max_Mxx, 3), ("moment_lateral", m.max_Myy, 4)):
+        for name, arr, comp, q in (("moment_longitudinal", m.max_Mxx, 3, "Mxx"), ("moment_lateral", m.max_Myy, 4, "Myy")):
             i = self._argmax(arr)
-            out[name] = float(R[i, comp] / arr[i]) if arr[i] else 0.0
+            out[name] = float(static[q][i, comp] / arr[i]) if arr[i] else 0.0
         i = self._argmax(m.max_sigma1)
+        R = static["sigma1"]
         s = surface_stresses(R[i : i + 1], self.thickness[i : i + 1])[0, int(m.face_sigma1[i])]
         s1 = float(principal_max(*s))
         out["principal_stress"] = s1 / float(m.max_sigma1[i]) if m.max_sigma1[i] else 0.0

@@ -198,6 +198,56 @@ def curling_case(model: TrackModel, delta_T: float, alpha: float, recovery=None)
     return StaticCase("curling", q, R, 0.0)
 
 
+def curling_differences(config, t1: float) -> tuple[float, ...]:
+    """ΔT = T_top − T_bottom (K) of the panel's curling load cases from ``[static.temperature]`` (the
+    values the Bradbury check uses): the warm top (+``positive_difference``, or +``positive_gradient``·t1)
+    and the cool top (−``negative_difference`` or −``negative_gradient``·t1); () when the panel is not
+    heated (``acts_on`` "none" or "roadbed").  The FE case heats the panel only (``fe.thermal``), so
+    ``acts_on = "composite"`` (one gradient over panel and roadbed) is refused.
+
+    Parameters
+    ----------
+    config : SlabtrackConfig
+        The validated config.
+    t1 : float
+        Panel depth, m (for a ``gradient`` load).
+
+    Returns
+    -------
+    tuple of float
+        The temperature differences, K."""
+    from slabtrack.errors import SlabtrackInputError
+
+    T = config.static.temperature
+    if T.acts_on in ("none", "roadbed"):
+        return ()
+    if T.acts_on == "composite":
+        raise SlabtrackInputError("static.temperature.acts_on", "the FE curling case (stress.curling, "
+                                  "dynamic_design.temperature_model = 'fe') heats the panel only: use 'panel' or "
+                                  "'panel_and_roadbed'")
+    if T.load == "gradient":
+        return (float(T.positive_gradient) * t1, -float(T.negative_gradient) * t1)
+    return (float(T.positive_difference), -float(T.negative_difference))
+
+
+def curling_cases_for(config, model: TrackModel, recovery) -> tuple[StaticCase, ...]:
+    """The curling load cases superposed on the stresses of ``model`` when ``stress.curling`` is on (one
+    per temperature difference of :func:`curling_differences`, expansion ``static.temperature.alpha_T``);
+    () when off.  Curling is linear in ΔT: the cool-top case is the warm-top one scaled."""
+    if not config.stress.curling:
+        return ()
+    dts = [d for d in curling_differences(config, float(model.inputs["panel"]["t"])) if d != 0.0]
+    if not dts:
+        return ()
+    alpha = float(config.static.temperature.alpha_T)
+    unit = curling_case(model, 1.0, alpha, recovery)
+    out = []
+    for d in dts:
+        R = None if unit.resultants is None else unit.resultants * d
+        out.append(StaticCase(f"curling_{d:+g}K", unit.q * d, R, 0.0))
+    return tuple(out)
+
+
 def dead_weight_enabled(config) -> bool:
     """``stress.dead_weight``: "auto" → on when the support is non-uniform; True/False force it."""
     setting = config.stress.dead_weight
@@ -240,3 +290,39 @@ def constant_columns(correction: tuple[np.ndarray, np.ndarray] | None, resultant
         return R, ones
     R0, f0 = correction
     return np.concatenate([R0, R], axis=2), np.concatenate([f0, ones], axis=0)
+
+
+def merge_maxima(maxima: list) -> tuple[Any, dict[str, np.ndarray]]:
+    """Point-by-point envelope of the maxima of several combinations (the dynamic field with each
+    curling case): the largest maximum, the smallest minimum at every point, with the time and face of
+    the combination that gives it.
+
+    Parameters
+    ----------
+    maxima : list of slabtrack.stress.superposition.Maxima
+        One per combination, on the same points.
+
+    Returns
+    -------
+    (Maxima, dict)
+        The envelope (cost counters summed) and, per quantity ("Mxx", "Myy", "sigma1"), the index of the
+        combination that gives the maximum at each point (n_pts,)."""
+    from dataclasses import replace
+
+    first = maxima[0]
+    picks = {}
+    changes: dict[str, Any] = {}
+    for q in ("Mxx", "Myy", "sigma1"):
+        stack = np.stack([getattr(m, f"max_{q}") for m in maxima])
+        k = np.argmax(stack, axis=0)
+        picks[q] = k
+        pts = np.arange(k.size)
+        changes[f"max_{q}"] = stack[k, pts]
+        changes[f"t_max_{q}"] = np.stack([getattr(m, f"t_max_{q}") for m in maxima])[k, pts]
+        if q == "sigma1":
+            changes["face_sigma1"] = np.stack([m.face_sigma1 for m in maxima])[k, pts]
+        else:
+            changes[f"min_{q}"] = np.min(np.stack([getattr(m, f"min_{q}") for m in maxima]), axis=0)
+    for name in ("n_steps", "flops", "n_coarse_steps", "n_exact_steps", "n_window_steps"):
+        changes[name] = sum(getattr(m, name) for m in maxima)
+    return replace(first, **changes), picks
