@@ -87,6 +87,30 @@ def test_large_panel_on_winkler_against_westergaard_and_bradbury():
     assert abs(bottom[edge, 1]) < 1e-2 * westergaard_edge  # the free edge carries no normal stress
 
 
+def test_track_panel_curls_against_its_slab_mat_like_bradbury():
+    """The 3D track's panel (C25/30, t1 0.19 m, 5.2 m × 2.6 m) on the 3 mm slab mat (k 1 GN/m³, paper
+    Table 1) over the unheated roadbed, warm top 15 K: the mat holds the panel against the roadbed, so its
+    radius of relative stiffness is that of the panel on the mat, ℓ = (D/k_mat)^¼ = 0.37 m (L/ℓ = 14).
+    Reference: Bradbury's interior stress with C(5.2 m/ℓ), C(2.6 m/ℓ) in the longitudinal direction, within
+    1 % at the panel centre.  (Laterally the FE stress is ≈ 13 % below Bradbury's: the roadbed, 3.2 m wide
+    on the soil, bends with the panel across the track, so it is no rigid base there — not asserted.)"""
+    cfg = load_config(None, {"track": {"layout": {"n_seats": 24, "shell_panels": 1}, "mesh": {"element_size": 0.26}}})
+    model = build_track3d(cfg)
+    rec = shell_recovery(model)
+    case = curling_case(model, 15.0, ALPHA, rec)
+    panel = np.flatnonzero(rec.point_panel >= 0)
+    x0 = model.layout.shell_x[0]
+    c = panel[np.argmin((rec.xyz[panel, 0] - x0 - model.layout.panel_length / 2) ** 2 + rec.xyz[panel, 1] ** 2)]
+    sx = surface_stresses(case.resultants[c : c + 1], rec.thickness[c : c + 1])[0, 1, 0]  # bottom face
+    pan = model.inputs["panel"]
+    Dp = pan["E"] * pan["t"] ** 3 / (12 * (1 - pan["nu"] ** 2))
+    ell = (Dp / cfg.track.slab_mat.stiffness) ** 0.25
+    Cx = float(bradbury_coefficient(bradbury_lambda(model.layout.panel_length, ell)))
+    Cy = float(bradbury_coefficient(bradbury_lambda(cfg.design.w1, ell)))
+    bradbury = pan["E"] * ALPHA * 15.0 / (2 * (1 - pan["nu"] ** 2)) * (Cx + pan["nu"] * Cy)
+    assert sx == pytest.approx(bradbury, rel=1e-2)
+
+
 def test_temperature_differences_are_those_of_the_bradbury_check():
     """Reference: [static.temperature] (EN 1991-1-5 Table 6.1 ΔT_M,heat = 15 K, ΔT_M,cool = 8 K by default;
     a gradient g·t1 with load = 'gradient'); the FE case heats the panel only."""

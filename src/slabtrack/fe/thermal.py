@@ -2,8 +2,8 @@
 (docs/fe_model.md, Curling).
 
 ΔT = T_top − T_bottom (K) over the panel depth t₁ with expansion coefficient α gives the stress-free
-curvature κ₀ = −α ΔT/t₁ in x and y (z downward, sagging positive: a warm top curls the panel up at
-its edges).  Shell panels take the initial-curvature load ∫ B_bᵀ D_b κ₀ dA
+curvature κ₀ = −α ΔT/t₁ in x and y (z downward, sagging positive: a free panel with a warm top arches
+up at its centre, hogging; held flat by its support it takes sagging moments, bottom in tension).  Shell panels take the initial-curvature load ∫ B_bᵀ D_b κ₀ dA
 (``shell8.initial_curvature_load``); panel beams the end moments ∓E I_y κ₀ on θy of their two nodes
 (∫ dN_θy/dx dx); the roadbed is not heated [assumption].  The moments of the state q are
 M = D_b (κ(q) − κ₀): the recovery's D_b κ less :func:`curling_moment_offset`.
