@@ -240,3 +240,47 @@ def test_design_combination_of_the_temperature(model):
     assert cons.added_curling_stress(False, model, sig_t) == 0.0
     no_t = cfg.updated({"dynamic_design": {"temperature": False}})
     assert request_config(no_t, req, quick=True).stress.curling is False
+
+
+CLI_TOML = """
+[track.layout]
+n_seats = 12
+seats_per_panel = 4
+shell_panels = 1
+[track.mesh]
+element_size = 2.6
+rail_elements_per_bay = 1
+[modal]
+method = "dense"
+all_modes = true
+dense_max_dofs = 5000
+cache_dir = "{cache}"
+[simulation]
+backend = "numpy"
+time_step = 1e-4
+[stress]
+vtk_frames = 0
+curling = {curling}
+"""
+
+
+def test_stress_json_gives_the_curling_share(tmp_path, capsys):
+    """``slabtrack stress --json``: ``curling_share`` beside ``dead_weight_share`` (0 when off); with the
+    curling on, the share is > 0 and σ_I,max is above the same passage's without curling (reference: that
+    run; here the dynamic maximum is on the bottom face, where a warm top adds tension)."""
+    import json
+
+    from slabtrack.cli import main
+
+    out = {}
+    for curling in ("false", "true"):
+        p = tmp_path / f"c_{curling}.toml"
+        p.write_text(CLI_TOML.format(cache=(tmp_path / "cache").as_posix(), curling=curling))
+        code = main(["stress", "--config", str(p), "--speed", "250", "--seed", "1", "--track-class", "C", "--json",
+                     "--out", str(tmp_path / curling)])
+        assert code == 0
+        out[curling] = json.loads(capsys.readouterr().out)
+    assert out["false"]["curling_share"] == dict.fromkeys(("moment_longitudinal", "moment_lateral",
+                                                           "principal_stress"), 0.0)
+    assert out["true"]["curling_share"]["principal_stress"] > 0
+    assert out["true"]["max_principal_stress_Pa"] > out["false"]["max_principal_stress_Pa"]
