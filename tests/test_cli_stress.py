@@ -53,7 +53,7 @@ def test_stress_json_and_files(tiny_config, tmp_path, capsys):
     assert r["f_ctm_fl_Pa"] == pytest.approx(3.666e6, rel=1e-3)
     assert r["max_principal_stress_Pa"] > 0 and r["max_moment_longitudinal_Nm_per_m"] > 0
     # the RC check got the largest moment through its moment input
-    assert r["rc_check"]["moment_per_m_Nm"] == pytest.approx(
+    assert r["rc_check"]["moment_Nm_per_m"] == pytest.approx(
         max(r["max_moment_longitudinal_Nm_per_m"], r["max_moment_lateral_Nm_per_m"]))
     names = {p.rsplit("/", 1)[-1] for p in r["files"]}
     assert {"stress_field.nc", "fig9_max_Mxx.png", "fig10_max_Myy.png", "fig11_max_sigma1.png",

@@ -39,13 +39,13 @@ def test_moment_in_knm_equals_moment_in_si(capsys):
     b = run(capsys, "rc", "check", "--moment-kNm", "9.72", "--restraint", "full", "--json")
     assert a[0] == b[0] == 0 and a[2] == b[2] == ""  # no warning for the paper's moment in either unit
     da, db = json.loads(a[1]), json.loads(b[1])
-    assert da["moment_per_m_Nm"] == db["moment_per_m_Nm"] == 9720.0
+    assert da["moment_Nm_per_m"] == db["moment_Nm_per_m"] == 9720.0
     assert db["steel_stress_Pa"] == pytest.approx(125.81e6, rel=1e-3)  # T6
 
 
 def test_moment_plausible_only_in_knm_warns_with_the_meant_option(capsys):
     code, out, err = run(capsys, "rc", "check", "--moment", "9.72", "--json")
-    assert code == 0 and json.loads(out)["moment_per_m_Nm"] == 9.72  # SI as documented, not reinterpreted
+    assert code == 0 and json.loads(out)["moment_Nm_per_m"] == 9.72  # SI as documented, not reinterpreted
     assert err.count("\n") == 1 and err.startswith("warning: --moment:")
     assert "N·m/m" in err and "did you mean --moment-kNm 9.72" in err
 

@@ -174,7 +174,9 @@ def simulate_cmd(
 
         result |= impact_summary(passage)
         if plot is not None and result["wheel_impacts"]:
-            result["impacts_png"] = str(plot_impacts(passage, Path(plot).with_name(Path(plot).stem + "_impacts.png")))
+            impacts_png = Path(plot).with_name(Path(plot).stem + "_impacts.png")
+            plot_impacts(passage, impacts_png)
+            result["impacts_png"] = str(impacts_png)
     if json_out:
         emit_json(result)
     else:

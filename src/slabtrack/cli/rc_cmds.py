@@ -190,7 +190,7 @@ def check_cmd(
         return code
     verdict = "[green]passed[/green]" if r.passed else "[red]failed[/red]"
     console.print(
-        f"[bold]{r.panel_class}, t1 = {r.t1_m:.3f} m, M = {r.moment_per_m_Nm / 1e3:.2f} kNm/m, "
+        f"[bold]{r.panel_class}, t1 = {r.t1_m:.3f} m, M = {r.moment_Nm_per_m / 1e3:.2f} kNm/m, "
         f"{'no' if r.restraint == 'none' else 'full'} restraint, {r.term} term[/bold]: State {r.state}, {verdict}"
     )
     console.print(f"  steel stress         {r.steel_stress_Pa / 1e6:8.2f} MPa (f_yk {r.yield_stress_Pa / 1e6:.0f})")
@@ -220,7 +220,7 @@ def min_steel_cmd(
         return
     ref = rows[0]
     console.print(
-        f"[bold]Minimum steel, {'no' if restraint.value == 'none' else 'full'} restraint, M = {rows[0].moment_per_m_Nm / 1e3:.2f} kNm/m[/bold] "
+        f"[bold]Minimum steel, {'no' if restraint.value == 'none' else 'full'} restraint, M = {rows[0].moment_Nm_per_m / 1e3:.2f} kNm/m[/bold] "
         f"(φ20/140: {ref.reference_steel_kg_per_panel:.1f} kg, {ref.reference_co2_kg_per_panel:.1f} kg CO2 per panel)"
     )
     for r in rows:

@@ -75,7 +75,7 @@ def stress_cmd(
         "dead_weight_share": s["dead_weight_share"],
         "curling_share": s["curling_share"],
         "summary": s,
-        "rc_check": {"moment_per_m_Nm": rc.moment_per_m_Nm, "state": rc.state,
+        "rc_check": {"moment_Nm_per_m": rc.moment_Nm_per_m, "state": rc.state,
                      "steel_stress_Pa": rc.steel_stress_Pa, "crack_width_m": rc.crack_width_m},
         "paper": STRESS_MAXIMA,
         "meta": field.meta,

@@ -16,6 +16,7 @@ import numpy as np
 
 from slabtrack.codes.ec2 import f_ctm_fl
 from slabtrack.config import SlabtrackConfig
+from slabtrack.config.dynamic_design import LoadCaseConfig
 from slabtrack.design import constraints as cons
 from slabtrack.design.evaluate import PassageRequest
 
@@ -39,7 +40,7 @@ class LoadCase:
     seeds: tuple[int, ...]
 
     @classmethod
-    def resolve(cls, config, case) -> LoadCase:
+    def resolve(cls, config: SlabtrackConfig, case: LoadCaseConfig) -> LoadCase:
         merged = config.updated(case.overrides)
         n = case.realisations or config.dynamic_design.realisations
         s0 = int(merged.simulation.seed)

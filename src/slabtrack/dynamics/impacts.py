@@ -20,6 +20,7 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -97,20 +98,35 @@ def impact_summary(passage: Passage) -> dict[str, Any]:
             "p2_cutoff_hz": P2_CUTOFF_HZ, "impact_window_s": IMPACT_WINDOW_S}
 
 
-def plot_impacts(passage: Passage, path) -> Any:
-    """PNG of the contact force around each impact (unfiltered and low-pass filtered at
-    :data:`P2_CUTOFF_HZ`) with P1 and P2 marked, one panel per impact (at most 6), force in kN against the
-    time from the impact (ms)."""
-    import matplotlib
+def plot_impacts(passage: Passage, path: str | Path | None = None, *, axes: Any = None) -> Any:
+    """The contact force around each impact (unfiltered and low-pass filtered at :data:`P2_CUTOFF_HZ`)
+    with P1 and P2 marked, one panel per impact (at most 6), force in kN against the time from the impact
+    (ms).
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Parameters
+    ----------
+    passage : Passage
+        A passage with wheel defects.
+    path : str or Path, optional
+        PNG file to write; nothing is written without it.
+    axes : sequence of matplotlib Axes, optional
+        One axes per impact to draw into (a new figure otherwise).
 
-    from slabtrack.io.figures import save_png
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn on (the backend is never switched)."""
+    from slabtrack.io.figures import save_png, subplots
 
     imp = wheel_impacts(passage)[:6]
     n = max(1, len(imp))
-    fig, axes = plt.subplots(n, 1, figsize=(6.5, 2.3 * n), squeeze=False)
+    if axes is None:
+        fig, axes = subplots(n, 1, figsize=(6.5, 2.3 * n), squeeze=False)
+    else:
+        axes = np.asarray(axes, dtype=object).reshape(-1, 1)
+        if axes.shape[0] < n:
+            raise ValueError(f"axes: {n} impacts need {n} axes, got {axes.shape[0]}")
+        fig = axes[0, 0].figure
     t, h = passage.t, float(passage.t[1] - passage.t[0])
     speed = float((passage.contact_x[-1, 0] - passage.contact_x[0, 0]) / (t[-1] - t[0]))
     for ax, i in zip(axes[:, 0], imp, strict=False):
@@ -127,5 +143,7 @@ def plot_impacts(passage: Passage, path) -> Any:
         ax.set_ylabel("F [kN]")
         ax.legend(fontsize=6, loc="upper right")
     axes[-1, 0].set_xlabel("time from the impact [ms]")
-    fig.tight_layout()
-    return save_png(fig, path, dpi=120)
+    if path is not None:
+        fig.tight_layout()
+        save_png(fig, path, dpi=120)
+    return fig

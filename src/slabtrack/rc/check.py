@@ -183,7 +183,7 @@ class CrackCheck:
 
     panel_class: str
     t1_m: float
-    moment_per_m_Nm: float
+    moment_Nm_per_m: float
     restraint: str
     term: str
     state: str  #: "I" or "II"
@@ -252,7 +252,7 @@ def check_panel(
     return CrackCheck(
         panel_class=mat.panel_class,
         t1_m=float(config.design.t1),
-        moment_per_m_Nm=M,
+        moment_Nm_per_m=M,
         restraint=restraint,
         term=term,
         state="II" if b(r.cracked) else "I",

@@ -70,7 +70,7 @@ class MinSteelResult:
     reference_steel_kg_per_panel: float  #: φ20/140 (EN 16432-2 example, paper Table 4)
     reference_co2_kg_per_panel: float
     restraint: str
-    moment_per_m_Nm: float
+    moment_Nm_per_m: float
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -153,7 +153,7 @@ def min_steel_search(
                 reference_steel_kg_per_panel=ref_mass,
                 reference_co2_kg_per_panel=float(steel_co2(config.materials.steel.alpha_s, ref_mass)),
                 restraint=restraint,
-                moment_per_m_Nm=M,
+                moment_Nm_per_m=M,
             )
         )
     return out

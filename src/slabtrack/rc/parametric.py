@@ -321,7 +321,7 @@ def plot_fig17(results: dict[str, list[MinSteelResult]], config: SlabtrackConfig
         sec = ax.secondary_yaxis("right", functions=(lambda m, a=alpha: m * a, lambda c, a=alpha: c / a))
         sec.set_ylabel("CO2 per panel [kg]")
     axes[0].legend(fontsize=7)
-    M = results["none"][0].moment_per_m_Nm if results["none"] else float("nan")
+    M = results["none"][0].moment_Nm_per_m if results["none"] else float("nan")
     fig.suptitle(f"Fig. 17 reproduction: minimum steel per panel, {_moment_label(M, config)}", fontsize=10)
     return fig
 
