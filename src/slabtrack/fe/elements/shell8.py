@@ -198,6 +198,41 @@ def shell8_matrices(
     return Shell8Matrices(Km, Kp, gram, rho * t, rho * t**3 / 12.0)
 
 
+@dataclass(frozen=True)
+class Shell8Terms:
+    """The stiffness of :func:`shell8_matrices` split by its dependence on E and t (n_el stacked):
+    K_membrane = E t ``membrane``, K_plate = E t³ ``bending`` + E t ``shear``; the mass is ρt·``gram`` on
+    u, v, w and ρt³/12·``gram`` on θx, θy (``membrane`` on ``MEMBRANE_DOFS``, the others on ``PLATE_DOFS``)."""
+
+    membrane: np.ndarray
+    bending: np.ndarray
+    shear: np.ndarray
+    gram: np.ndarray
+
+
+def shell8_terms(xy: ArrayLike, nu: ArrayLike, *, shear_factor: float = 5.0 / 6.0) -> Shell8Terms:
+    """The E- and t-free factors of the element matrices (the affine terms of a thickness or modulus
+    change, docs/modal.md "Parameter dependence of the operators").
+
+    D_m = E t D̂, D_b = E t³ D̂/12 and D_s = E t κ_s/(2(1+ν)) I are exactly linear in E t and E t³,
+    so the element integrals with D̂ (the moduli of E = t = 1, formed here exactly) are the terms.
+    ``xy`` (n_el, 8, 2), ``nu`` scalar or (n_el,)."""
+    xy, nu = stacked_elements(xy, nu)
+    one = np.ones_like(nu)
+    Dm, Db, Ds = _elastic(one, one, nu, shear_factor)
+    N2, dNdx2, det2 = _geometry(xy, GAUSS2_XI)
+    wdet = det2 * GAUSS2_W[None]
+    Bm, Bb, Bs = _membrane_B(dNdx2), _bending_B(dNdx2), _shear_B(N2, dNdx2)
+    form = "ep,epki,ekl,eplj->eij"
+    N3, _, det3 = _geometry(xy, GAUSS3_XI)
+    return Shell8Terms(
+        membrane=np.einsum(form, wdet, Bm, Dm, Bm, optimize=True),
+        bending=np.einsum(form, wdet, Bb, Db, Bb, optimize=True),
+        shear=np.einsum(form, wdet, Bs, Ds, Bs, optimize=True),
+        gram=np.einsum("ep,pi,pj->eij", det3 * GAUSS3_W[None], N3, N3),
+    )
+
+
 def shell8_load_gram(xy: ArrayLike) -> np.ndarray:
     """∫ N dA per node (n_el, 8): the consistent nodal weights of a uniform pressure (corner weights
     are negative for the serendipity element — which is why springs must never be lumped with them)."""
