@@ -12,13 +12,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 
 from slabtrack.config import load_config
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.affine import ASSEMBLY_BOUND, AffineTerm, TrackParameters, affine_operators
 from slabtrack.fe.elements import shell8
+from slabtrack.fe.symmetry import parity_classes
 from slabtrack.fe.track3d import build_track3d
+from slabtrack.modal.solve import model_symmetries
 
 #: β ≠ 0 and an in-plane slab-mat ratio ≠ 1, so that every damping and shear term is exercised.
 TRACK = {"mesh": {"element_size": 0.5}, "concrete_damping": 2e-4, "slab_mat": {"shear_stiffness_ratio": 0.4}}
@@ -144,3 +147,16 @@ def test_bad_parameters_and_models_are_refused(with_beams):
     cracked = build_track3d(cfg, panel_E=20e9)
     with pytest.raises(SlabtrackInputError, match="uncracked"):
         affine_operators(cracked, cfg)
+
+
+def test_sparse_projection_on_a_parity_class_is_the_class_model(with_beams):
+    """Reference: V_χᵀ A(μ) V_χ of the directly assembled operators, V_χ a parity-class subspace
+    (fe.symmetry): projected on a sparse V the terms stay sparse and sum to the class model."""
+    cfg, m, ops = with_beams
+    V = parity_classes(model_symmetries(m, cfg.modal), m.dof_x)[1].basis
+    red = ops.project(V)
+    mu = _random_mu(np.random.default_rng(17))
+    direct = _direct(cfg, mu)
+    for got, ref in zip(red.assemble(mu), (direct.K, direct.C, direct.M), strict=True):
+        assert sp.issparse(got) and got.shape == (V.shape[1],) * 2
+        assert _rel(got, V.T @ ref @ V) < ASSEMBLY_BOUND

@@ -83,7 +83,7 @@ def test_online_modes_match_a_fresh_basis_and_are_certified(reduced):
     for _ in range(2):
         mu = TrackParameters(*map(float, LO + rng.uniform(size=5) * (HI - LO)))
         direct = _direct(cfg, mu)
-        got = online_modes(spaces, ops, mu, F_MAX)
+        got = online_modes(spaces, mu, F_MAX)
         for res, c in zip(got, classes, strict=True):
             lam, _ = _class_eigh(direct.K, direct.M, c.basis, 1.2 * F_MAX)
             exact_hz = np.sqrt(lam) / (2 * np.pi)
@@ -108,7 +108,7 @@ def test_a_space_missing_modes_fails_the_sturm_check(reduced):
     c = classes[0]
     poor = class_space(ops, c, [_class_eigh(K, M, c.basis, 0.5 * F_MAX)[1]])
     mu = TrackParameters(0.21, 0.27, 35e9, 120e6, 9e9)
-    res = online_class_modes(poor, ops, mu, F_MAX)
+    res = online_class_modes(poor, mu, F_MAX)
     cert = res.certificate
     assert not cert.passed and cert.ritz_within_tolerance < cert.sturm_count
 

@@ -94,20 +94,21 @@ class AffineTerm:
 
 @dataclass(frozen=True)
 class ReducedOperators:
-    """Vᵀ A_q V of every term (dense r × r) and the remainder through ``V_remainder`` = V[remainder.dofs]."""
+    """Vᵀ A_q V of every term (r × r, dense or sparse as V) and the remainder through
+    ``V_remainder`` = V[remainder.dofs]."""
 
     terms: tuple[AffineTerm, ...]
     remainder: BeamRemainder
-    V_remainder: np.ndarray
+    V_remainder: np.ndarray | sp.csr_matrix
 
     def assemble(self, mu: TrackParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Reduced (K, C, M) (r × r) at μ."""
+        """Reduced (K, C, M) (r × r) at μ (sparse CSR where the projection was sparse)."""
         out = [sum(t.theta(mu) * getattr(t, a) for t in self.terms) for a in "KCM"]
         if self.remainder.dofs.size:
             W = self.V_remainder
             for i, R in enumerate(self.remainder.assemble(*mu.values())):
                 out[i] = out[i] + W.T @ (R @ W)
-        return tuple(np.asarray(a) for a in out)
+        return tuple(sp.csr_matrix(a) if sp.issparse(a) else np.asarray(a) for a in out)
 
 
 @dataclass(frozen=True)
@@ -133,9 +134,10 @@ class AffineOperators:
         d = self.remainder.dofs
         return sp.csr_matrix((np.ones(d.size), (d, np.arange(d.size))), shape=(self.n_dofs, d.size))
 
-    def project(self, V: np.ndarray) -> ReducedOperators:
-        """The reduced terms Vᵀ K_q V, Vᵀ C_q V, Vᵀ M_q V for a basis V (n_dofs × r)."""
-        V = np.asarray(V, dtype=float)
+    def project(self, V: np.ndarray | sp.spmatrix) -> ReducedOperators:
+        """The reduced terms Vᵀ K_q V, Vᵀ C_q V, Vᵀ M_q V for a basis V (n_dofs × r): dense for a dense
+        V, sparse for a sparse one (a parity-class subspace: the class model's own terms)."""
+        V = sp.csr_matrix(V) if sp.issparse(V) else np.asarray(V, dtype=float)
         if V.ndim != 2 or V.shape[0] != self.n_dofs:
             raise ValueError(f"V must be ({self.n_dofs}, r), got {V.shape}")
         red = tuple(AffineTerm(t.powers, *(V.T @ (getattr(t, a) @ V) for a in "KCM")) for t in self.terms)

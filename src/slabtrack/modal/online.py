@@ -48,11 +48,13 @@ SNAPSHOT_RTOL = 1e-10
 @dataclass(frozen=True)
 class ClassSpace:
     """The reduced space of one parity class: ``W`` (n_χ × r) M-orthonormal at the reference design
-    in the class coordinates, and the affine terms projected on Z = V_χ W (``reduced``)."""
+    in the class coordinates, the affine terms projected on Z = V_χ W (``reduced``, dense r × r) and
+    on V_χ (``class_terms``, the sparse full class model of the certificate)."""
 
     parity_class: ParityClass
     W: np.ndarray
     reduced: ReducedOperators
+    class_terms: ReducedOperators
     n_snapshots: int
 
     @property
@@ -90,11 +92,6 @@ class OnlineClassModes:
         return np.asarray(parity_class.basis @ self.modes.Phi)
 
 
-def _class_matrices(ops: AffineOperators, V: sp.spmatrix, mu: TrackParameters) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-    K, _, M = ops.assemble(mu)
-    return sp.csr_matrix(V.T @ K @ V), sp.csr_matrix(V.T @ M @ V)
-
-
 def class_space(ops: AffineOperators, parity_class: ParityClass, snapshots: list[np.ndarray], *,
                 rtol: float = SNAPSHOT_RTOL) -> ClassSpace:
     """The reduced space of one class from snapshot bases (offline).
@@ -124,18 +121,19 @@ def class_space(ops: AffineOperators, parity_class: ParityClass, snapshots: list
             raise ValueError(f"snapshot of shape {S.shape}: expected ({n_c}, m) or ({n}, m)")
         blocks.append(np.asarray(V.T @ S) if S.shape[0] != n_c else S)
     X = np.concatenate(blocks, axis=1)
-    _, M0 = _class_matrices(ops, V, ops.reference)
+    class_terms = ops.project(V)
+    _, _, M0 = class_terms.assemble(ops.reference)
     X = X / np.sqrt(np.maximum(np.einsum("ij,ij->j", X, M0 @ X), 1e-300))
     G = X.T @ (M0 @ X)
     w, U = la.eigh(0.5 * (G + G.T))
     keep = w > w.max() * rtol
     W = X @ (U[:, keep] / np.sqrt(w[keep]))
     Z = np.asarray(V @ W)
-    return ClassSpace(parity_class, W, ops.project(Z), int(X.shape[1]))
+    return ClassSpace(parity_class, W, ops.project(Z), class_terms, int(X.shape[1]))
 
 
 def online_class_modes(
-    space: ClassSpace, ops: AffineOperators, mu: TrackParameters, f_max_hz: float, *,
+    space: ClassSpace, mu: TrackParameters, f_max_hz: float, *,
     f_check_hz: float | None = None, residual_tol: float = 0.005, check_tolerance: float = 0.01,
 ) -> OnlineClassModes:
     """Real modes of one class at μ from its reduced space, certified on the full class model.
@@ -143,9 +141,7 @@ def online_class_modes(
     Parameters
     ----------
     space : ClassSpace
-        The class's reduced space (:func:`class_space`).
-    ops : AffineOperators
-        The model's affine decomposition (for the certificate's full class model).
+        The class's reduced space (:func:`class_space`), with the class model's terms.
     mu : TrackParameters
         The design (SI).
     f_max_hz : float
@@ -170,7 +166,7 @@ def online_class_modes(
     keep = theta <= max(lam_max, lam_check * (1 + check_tolerance) ** 2)
     theta, Phi = theta[keep], space.W @ Y[:, keep]
     t1 = time.perf_counter()
-    K, M = _class_matrices(ops, space.parity_class.basis, mu)
+    K, _, M = space.class_terms.assemble(mu)
     top = ShiftFactor(K, M, lam_check)
     nu = int(top.nu)
     top.free()
@@ -192,8 +188,8 @@ def online_class_modes(
     return OnlineClassModes(space.parity_class.name, modes, cert, eta, t1 - t0, time.perf_counter() - t1)
 
 
-def online_modes(spaces: list[ClassSpace], ops: AffineOperators, mu: TrackParameters, f_max_hz: float, *,
+def online_modes(spaces: list[ClassSpace], mu: TrackParameters, f_max_hz: float, *,
                  f_check_hz: float | None = None, residual_tol: float = 0.005) -> list[OnlineClassModes]:
     """:func:`online_class_modes` of every class, in the order of ``spaces``."""
-    return [online_class_modes(s, ops, mu, f_max_hz, f_check_hz=f_check_hz, residual_tol=residual_tol)
+    return [online_class_modes(s, mu, f_max_hz, f_check_hz=f_check_hz, residual_tol=residual_tol)
             for s in spaces]
