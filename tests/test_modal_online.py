@@ -5,7 +5,9 @@ V_χᵀK(μ)V_χ, V_χᵀM(μ)V_χ with K, M of a direct ``build_track3d`` of th
 basis; the target is the design-study one, frequencies below fmax within 0.1 %.  The certificate is
 checked against the same spectrum: Sturm count = the number of exact eigenvalues below f_check, and
 the Krylov–Weinstein bound (Parlett, *The Symmetric Eigenvalue Problem*, Thm 4.5.1): an exact
-eigenvalue within |θ/λ − 1| ≤ η of every certified Ritz value.
+eigenvalue within |θ/λ − 1| ≤ η of every certified Ritz value.  The modal damping matrix ΦᵀCΦ
+formed from the reduced terms alone against ``modal.complex.project_damping`` of the mode shapes on
+the directly built C.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from slabtrack.config import load_config
 from slabtrack.fe.affine import TrackParameters, affine_operators
 from slabtrack.fe.symmetry import parity_classes
 from slabtrack.fe.track3d import build_track3d
+from slabtrack.modal.complex import project_damping
 from slabtrack.modal.online import class_space, online_class_modes, online_modes
 from slabtrack.modal.real import real_modes
 from slabtrack.modal.solve import model_symmetries
@@ -98,6 +101,9 @@ def test_online_modes_match_a_fresh_basis_and_are_certified(reduced):
             assert np.all(nearest <= res.residuals)
             Phi = res.full_shapes(c)
             assert np.allclose(Phi.T @ (direct.M @ Phi), np.eye(Phi.shape[1]), atol=1e-8)
+            # the complex step's input from reduced terms alone = ΦᵀCΦ on the direct build
+            Cd = project_damping(Phi, direct.C)
+            assert np.linalg.norm(res.damping_projection - Cd) <= 1e-10 * np.linalg.norm(Cd)
 
 
 def test_a_space_missing_modes_fails_the_sturm_check(reduced):

@@ -77,13 +77,16 @@ class OnlineCertificate:
 @dataclass(frozen=True)
 class OnlineClassModes:
     """Online modes of one class: ``modes.Phi`` in the class coordinates (n_χ × m, M_χ-orthonormal),
-    ``modes.omega2`` ascending (rad²/s²); ``residuals`` η of the Ritz pairs below f_check; timings in
-    seconds (reduced solve; certificate)."""
+    ``modes.omega2`` ascending (rad²/s²); ``residuals`` η of the Ritz pairs below f_check;
+    ``damping_projection`` ΦᵀC(μ)Φ (m × m, N·s/m per unit modal mass) from the reduced terms alone —
+    the input of the complex step (``modal.complex.complex_modes(..., damping_projection=)``);
+    timings in seconds (reduced solve; certificate)."""
 
     name: str
     modes: RealModes
     certificate: OnlineCertificate
     residuals: np.ndarray
+    damping_projection: np.ndarray
     time_reduced_s: float
     time_certificate_s: float
 
@@ -161,10 +164,14 @@ def online_class_modes(
     f_check = float(f_max_hz if f_check_hz is None else f_check_hz)
     lam_max, lam_check = (2 * np.pi * float(f_max_hz)) ** 2, (2 * np.pi * f_check) ** 2
     t0 = time.perf_counter()
-    Kr, _, Mr = space.reduced.assemble(mu)
+    Kr, Cr, Mr = space.reduced.assemble(mu)
     theta, Y = la.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
     keep = theta <= max(lam_max, lam_check * (1 + check_tolerance) ** 2)
-    theta, Phi = theta[keep], space.W @ Y[:, keep]
+    theta, Y = theta[keep], Y[:, keep]
+    Phi = space.W @ Y
+    kept = theta <= lam_max
+    Yk = Y[:, kept]
+    Cm = Yk.T @ (0.5 * (Cr + Cr.T)) @ Yk
     t1 = time.perf_counter()
     K, _, M = space.class_terms.assemble(mu)
     top = ShiftFactor(K, M, lam_check)
@@ -182,10 +189,9 @@ def online_class_modes(
     res_max = float(eta.max(initial=0.0))
     cert = OnlineCertificate(nu, n_tol, res_max, float(residual_tol), f_check,
                              bool(n_tol >= nu and res_max <= residual_tol))
-    kept = theta <= lam_max
     modes = RealModes(theta[kept], np.ascontiguousarray(Phi[:, kept]), lam_check, nu,
                       meta={"method": "reduced", "dimension": space.dimension})
-    return OnlineClassModes(space.parity_class.name, modes, cert, eta, t1 - t0, time.perf_counter() - t1)
+    return OnlineClassModes(space.parity_class.name, modes, cert, eta, Cm, t1 - t0, time.perf_counter() - t1)
 
 
 def online_modes(spaces: list[ClassSpace], mu: TrackParameters, f_max_hz: float, *,
