@@ -17,6 +17,8 @@ import itertools
 import numpy as np
 import pytest
 import scipy.linalg as la
+import scipy.sparse as sp
+import scipy.sparse.linalg as sla
 
 from slabtrack.config import load_config
 from slabtrack.fe.affine import TrackParameters, affine_operators
@@ -25,7 +27,7 @@ from slabtrack.fe.track3d import build_track3d
 from slabtrack.modal.complex import project_damping
 from slabtrack.modal.online import class_space, online_class_modes, online_modes
 from slabtrack.modal.real import real_modes
-from slabtrack.modal.solve import model_symmetries
+from slabtrack.modal.solve import model_symmetries, rail_dofs
 
 LAYOUT = {"n_seats": 24, "seats_per_panel": 3, "shell_panels": 4}
 F_MAX = 150.0
@@ -104,6 +106,19 @@ def test_online_modes_match_a_fresh_basis_and_are_certified(reduced):
             # the complex step's input from reduced terms alone = ΦᵀCΦ on the direct build
             Cd = project_damping(Phi, direct.C)
             assert np.linalg.norm(res.damping_projection - Cd) <= 1e-10 * np.linalg.norm(Cd)
+
+
+def test_static_flexibility_at_the_rails_sums_to_the_direct_solve(reduced):
+    """Reference: SciPy's sparse direct solve of the directly built K at the rail DOFs; the class
+    shares from the certificate's factorisations sum to K⁻¹ there."""
+    cfg, ops, classes, spaces = reduced
+    mu = TrackParameters(0.19, 0.28, 36e9, 90e6, 11e9)
+    direct = _direct(cfg, mu)
+    dofs = rail_dofs(direct)
+    got = sum(r.static_flexibility for r in online_modes(spaces, mu, F_MAX, flexibility_dofs=dofs))
+    E = sp.csc_matrix((np.ones(dofs.size), (dofs, np.arange(dofs.size))), shape=(direct.n_dofs, dofs.size))
+    ref = sla.spsolve(direct.K.tocsc(), E).toarray()[dofs]
+    assert np.linalg.norm(got - ref) <= 1e-9 * np.linalg.norm(ref)
 
 
 def test_a_space_missing_modes_fails_the_sturm_check(reduced):

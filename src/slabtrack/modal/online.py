@@ -37,6 +37,7 @@ import scipy.sparse as sp
 
 from slabtrack.fe.affine import AffineOperators, ReducedOperators, TrackParameters
 from slabtrack.fe.symmetry import ParityClass
+from slabtrack.modal.complex import class_static_flexibility, flexibility_columns
 from slabtrack.modal.factor import ShiftFactor
 from slabtrack.modal.real import RealModes
 from slabtrack.modal.reuse import energy_residuals
@@ -80,6 +81,8 @@ class OnlineClassModes:
     ``modes.omega2`` ascending (rad²/s²); ``residuals`` η of the Ritz pairs below f_check;
     ``damping_projection`` ΦᵀC(μ)Φ (m × m, N·s/m per unit modal mass) from the reduced terms alone —
     the input of the complex step (``modal.complex.complex_modes(..., damping_projection=)``);
+    ``static_flexibility`` the class's exact share of K(μ)⁻¹ at the requested DOFs (m/N or rad/(N·m);
+    the shares of all classes sum to K⁻¹ there), from the certificate's factorisation of K_χ;
     timings in seconds (reduced solve; certificate)."""
 
     name: str
@@ -89,6 +92,7 @@ class OnlineClassModes:
     damping_projection: np.ndarray
     time_reduced_s: float
     time_certificate_s: float
+    static_flexibility: np.ndarray | None = None
 
     def full_shapes(self, parity_class: ParityClass) -> np.ndarray:
         """The mode shapes in the model's reduced numbering, V_χ Φ (n × m)."""
@@ -138,6 +142,7 @@ def class_space(ops: AffineOperators, parity_class: ParityClass, snapshots: list
 def online_class_modes(
     space: ClassSpace, mu: TrackParameters, f_max_hz: float, *,
     f_check_hz: float | None = None, residual_tol: float = 0.005, check_tolerance: float = 0.01,
+    flexibility_dofs: np.ndarray | None = None,
 ) -> OnlineClassModes:
     """Real modes of one class at μ from its reduced space, certified on the full class model.
 
@@ -155,6 +160,8 @@ def online_class_modes(
         Bound on the relative energy-norm residual η of each Ritz pair below ``f_check_hz``.
     check_tolerance : float
         Relative frequency slack of the Sturm comparison (the Ritz values are upper bounds).
+    flexibility_dofs : ndarray, optional
+        Reduced DOFs (e.g. the rail DOFs) at which the class's share of K(μ)⁻¹ is returned.
 
     Returns
     -------
@@ -178,11 +185,14 @@ def online_class_modes(
     nu = int(top.nu)
     top.free()
     below = np.flatnonzero(theta < lam_check)
-    eta = np.zeros(0)
-    if below.size:
+    eta, flex = np.zeros(0), None
+    if below.size or flexibility_dofs is not None:
         k0 = ShiftFactor(K, M, 0.0)
         try:
-            eta = energy_residuals(K, M, Phi[:, below], theta[below], k0)
+            if below.size:
+                eta = energy_residuals(K, M, Phi[:, below], theta[below], k0)
+            if flexibility_dofs is not None:
+                flex = _class_flexibility(k0, space.parity_class, np.asarray(flexibility_dofs, dtype=np.int64))
         finally:
             k0.free()
     n_tol = int(np.count_nonzero(theta < lam_check * (1 + check_tolerance) ** 2))
@@ -191,11 +201,27 @@ def online_class_modes(
                              bool(n_tol >= nu and res_max <= residual_tol))
     modes = RealModes(theta[kept], np.ascontiguousarray(Phi[:, kept]), lam_check, nu,
                       meta={"method": "reduced", "dimension": space.dimension})
-    return OnlineClassModes(space.parity_class.name, modes, cert, eta, Cm, t1 - t0, time.perf_counter() - t1)
+    return OnlineClassModes(space.parity_class.name, modes, cert, eta, Cm, t1 - t0, time.perf_counter() - t1, flex)
+
+
+def _class_flexibility(k0: ShiftFactor, parity_class: ParityClass, dofs: np.ndarray, block: int = 256) -> np.ndarray:
+    """V_χ[dofs] K_χ⁻¹ V_χ[dofs]ᵀ with the factor of K_χ, solved only for the class vectors the DOFs'
+    orbits touch (``modal.complex.flexibility_columns``)."""
+    V_at = sp.csr_matrix(parity_class.basis)[dofs]
+    cols, Vc = flexibility_columns(V_at)
+    n_c = parity_class.n_dofs
+    Y = np.empty((cols.size, cols.size))
+    for s in range(0, cols.size, block):
+        c = cols[s : s + block]
+        E = np.zeros((n_c, c.size))
+        E[c, np.arange(c.size)] = 1.0
+        Y[:, s : s + c.size] = np.asarray(k0.solve(E)).reshape(n_c, c.size)[cols]
+    return class_static_flexibility(None, V_at, inverse=Y)
 
 
 def online_modes(spaces: list[ClassSpace], mu: TrackParameters, f_max_hz: float, *,
-                 f_check_hz: float | None = None, residual_tol: float = 0.005) -> list[OnlineClassModes]:
+                 f_check_hz: float | None = None, residual_tol: float = 0.005,
+                 flexibility_dofs: np.ndarray | None = None) -> list[OnlineClassModes]:
     """:func:`online_class_modes` of every class, in the order of ``spaces``."""
-    return [online_class_modes(s, mu, f_max_hz, f_check_hz=f_check_hz, residual_tol=residual_tol)
-            for s in spaces]
+    return [online_class_modes(s, mu, f_max_hz, f_check_hz=f_check_hz, residual_tol=residual_tol,
+                               flexibility_dofs=flexibility_dofs) for s in spaces]
