@@ -25,6 +25,7 @@ projected through the rows of V on its DOFs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -92,6 +93,49 @@ class AffineTerm:
         return float(np.prod([v**k for v, k in zip(mu.values(), self.powers, strict=True)]))
 
 
+class SparseSum:
+    """Σ_q θ_q A_q of sparse A_q on their union pattern, formed once: the sum is then one pass over
+    each term's entries into a preallocated CSR (no CSR additions, no re-sorting)."""
+
+    def __init__(self, mats: list[sp.spmatrix]):
+        mats = [sp.csr_matrix(a) for a in mats]
+        for a in mats:
+            a.sum_duplicates()
+        shape = mats[0].shape
+        ones = [sp.csr_matrix((np.ones(a.nnz), a.indices, a.indptr), shape=shape) for a in mats]
+        union = sum(ones[1:], ones[0]).tocsr()
+        union.sort_indices()
+        self.indptr, self.indices, self.shape = union.indptr, union.indices, shape
+        key_u = self._keys(union)
+        idx = np.int32 if union.nnz < 2**31 else np.int64
+        self.positions = [np.searchsorted(key_u, self._keys(a)).astype(idx) for a in mats]
+        self.values = [a.data for a in mats]
+
+    @staticmethod
+    def _keys(a: sp.csr_matrix) -> np.ndarray:
+        rows = np.repeat(np.arange(a.shape[0], dtype=np.int64), np.diff(a.indptr))
+        return rows * a.shape[1] + a.indices
+
+    def __call__(self, theta: list[float]) -> sp.csr_matrix:
+        data = np.zeros(self.indices.size)
+        for th, pos, val in zip(theta, self.positions, self.values, strict=True):
+            data[pos] += th * val  # positions are unique within a term (duplicates summed)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+
+def _sum_terms(terms: tuple[AffineTerm, ...], sums: dict[str, SparseSum] | None, mu: TrackParameters) -> list:
+    theta = [t.theta(mu) for t in terms]
+    if sums is not None:
+        return [sums[a](theta) for a in "KCM"]
+    return [sum(th * getattr(t, a) for th, t in zip(theta, terms, strict=True)) for a in "KCM"]
+
+
+def _sparse_sums(terms: tuple[AffineTerm, ...]) -> dict[str, SparseSum] | None:
+    if not terms or not sp.issparse(terms[0].K):
+        return None
+    return {a: SparseSum([getattr(t, a) for t in terms]) for a in "KCM"}
+
+
 @dataclass(frozen=True)
 class ReducedOperators:
     """Vᵀ A_q V of every term (r × r, dense or sparse as V) and the remainder through
@@ -101,9 +145,13 @@ class ReducedOperators:
     remainder: BeamRemainder
     V_remainder: np.ndarray | sp.csr_matrix
 
+    @cached_property
+    def _sums(self) -> dict[str, SparseSum] | None:
+        return _sparse_sums(self.terms)
+
     def assemble(self, mu: TrackParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Reduced (K, C, M) (r × r) at μ (sparse CSR where the projection was sparse)."""
-        out = [sum(t.theta(mu) * getattr(t, a) for t in self.terms) for a in "KCM"]
+        out = _sum_terms(self.terms, self._sums, mu)
         if self.remainder.dofs.size:
             W = self.V_remainder
             for i, R in enumerate(self.remainder.assemble(*mu.values())):
@@ -121,9 +169,13 @@ class AffineOperators:
     reference: TrackParameters
     n_dofs: int
 
+    @cached_property
+    def _sums(self) -> dict[str, SparseSum] | None:
+        return _sparse_sums(self.terms)
+
     def assemble(self, mu: TrackParameters) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
         """(K, C, M) at μ in the model's reduced numbering, within :data:`ASSEMBLY_BOUND` of a direct build."""
-        out = [sum(t.theta(mu) * getattr(t, a) for t in self.terms) for a in "KCM"]
+        out = _sum_terms(self.terms, self._sums, mu)
         if self.remainder.dofs.size:
             P = self._remainder_map()
             for i, R in enumerate(self.remainder.assemble(*mu.values())):
