@@ -160,3 +160,15 @@ def test_sparse_projection_on_a_parity_class_is_the_class_model(with_beams):
     for got, ref in zip(red.assemble(mu), (direct.K, direct.C, direct.M), strict=True):
         assert sp.issparse(got) and got.shape == (V.shape[1],) * 2
         assert _rel(got, V.T @ ref @ V) < ASSEMBLY_BOUND
+
+
+@pytest.mark.parametrize("layout", [WITH_BEAMS, ALL_SHELLS])
+def test_free_ends_keep_the_decomposition(layout):
+    """Reference: the direct assembly of the free-ended track (other supports, so other eliminated
+    DOFs) at a random design of the box."""
+    cfg = _config(layout | {"end_condition": "free"})
+    ops = affine_operators(build_track3d(cfg), cfg)
+    mu = _random_mu(np.random.default_rng(31))
+    direct = _direct(cfg, mu)
+    for got, ref in zip(ops.assemble(mu), (direct.K, direct.C, direct.M), strict=True):
+        assert _rel(got, ref) < ASSEMBLY_BOUND

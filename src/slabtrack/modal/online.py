@@ -78,8 +78,9 @@ class OnlineCertificate:
 @dataclass(frozen=True)
 class OnlineClassModes:
     """Online modes of one class: ``modes.Phi`` in the class coordinates (n_χ × m, M_χ-orthonormal),
-    ``modes.omega2`` ascending (rad²/s²); ``residuals`` η of the Ritz pairs below f_check;
-    ``damping_projection`` ΦᵀC(μ)Φ (m × m, N·s/m per unit modal mass) from the reduced terms alone —
+    ``modes.omega2`` ascending (rad²/s²), ``modes.lambda_max``/``sturm_count`` the certificate's check
+    (the modes are complete below it only when ``certificate.passed``); ``residuals`` η of the Ritz
+    pairs below f_check; ``damping_projection`` ΦᵀC(μ)Φ (m × m, N·s/m per unit modal mass) from the reduced terms alone —
     the input of the complex step (``modal.complex.complex_modes(..., damping_projection=)``);
     ``static_flexibility`` the class's exact share of K(μ)⁻¹ at the requested DOFs (m/N or rad/(N·m);
     the shares of all classes sum to K⁻¹ there), from the certificate's factorisation of K_χ;
