@@ -103,6 +103,8 @@ def test_online_modes_match_a_fresh_basis_and_are_certified(reduced):
             assert np.all(nearest <= res.residuals)
             Phi = res.full_shapes(c)
             assert np.allclose(Phi.T @ (direct.M @ Phi), np.eye(Phi.shape[1]), atol=1e-8)
+            rails = rail_dofs(direct)
+            assert np.allclose(res.rows(c, rails), Phi[rails], rtol=0, atol=1e-12 * np.abs(Phi).max())
             # the complex step's input from reduced terms alone = ΦᵀCΦ on the direct build
             Cd = project_damping(Phi, direct.C)
             assert np.linalg.norm(res.damping_projection - Cd) <= 1e-10 * np.linalg.norm(Cd)

@@ -99,6 +99,11 @@ class OnlineClassModes:
         """The mode shapes in the model's reduced numbering, V_χ Φ (n × m)."""
         return np.asarray(parity_class.basis @ self.modes.Phi)
 
+    def rows(self, parity_class: ParityClass, dofs: np.ndarray) -> np.ndarray:
+        """The mode shapes at some reduced DOFs (e.g. the rail rows), V_χ[dofs] Φ (|dofs| × m),
+        without forming the full shapes."""
+        return np.asarray(sp.csr_matrix(parity_class.basis)[np.asarray(dofs, dtype=np.int64)] @ self.modes.Phi)
+
 
 def class_space(ops: AffineOperators, parity_class: ParityClass, snapshots: list[np.ndarray], *,
                 rtol: float = SNAPSHOT_RTOL) -> ClassSpace:
