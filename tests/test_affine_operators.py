@@ -160,6 +160,11 @@ def test_sparse_projection_on_a_parity_class_is_the_class_model(with_beams):
     for got, ref in zip(red.assemble(mu), (direct.K, direct.C, direct.M), strict=True):
         assert sp.issparse(got) and got.shape == (V.shape[1],) * 2
         assert _rel(got, V.T @ ref @ V) < ASSEMBLY_BOUND
+    # projected further on W: the projection of the model's terms on V W
+    W = np.random.default_rng(3).standard_normal((V.shape[1], 6))
+    Z = np.asarray(V @ W)
+    for got, ref in zip(red.project(W).assemble(mu), (direct.K, direct.C, direct.M), strict=True):
+        assert _rel(got, Z.T @ (ref @ Z)) < ASSEMBLY_BOUND
 
 
 @pytest.mark.parametrize("layout", [WITH_BEAMS, ALL_SHELLS])

@@ -93,6 +93,15 @@ class AffineTerm:
         return float(np.prod([v**k for v, k in zip(mu.values(), self.powers, strict=True)]))
 
 
+def _project(A: sp.spmatrix | np.ndarray, V: np.ndarray | sp.spmatrix) -> np.ndarray | sp.csr_matrix:
+    """Vᵀ A V; an empty term (no entries) stays empty without the products."""
+    if sp.issparse(A) and A.nnz == 0:
+        r = V.shape[1]
+        return sp.csr_matrix((r, r)) if sp.issparse(V) else np.zeros((r, r))
+    P = V.T @ (A @ V)
+    return sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P)
+
+
 class SparseSum:
     """Σ_q θ_q A_q of sparse A_q on their union pattern, formed once: the sum is then one pass over
     each term's entries into a preallocated CSR (no CSR additions, no re-sorting)."""
@@ -149,6 +158,14 @@ class ReducedOperators:
     def _sums(self) -> dict[str, SparseSum] | None:
         return _sparse_sums(self.terms)
 
+    def project(self, W: np.ndarray) -> ReducedOperators:
+        """The terms projected further on W (r × s): Wᵀ A_q W — equal to projecting the model's terms
+        on V W, at the cost of the r-dimensional terms (e.g. a parity class's sparse terms on a class
+        space)."""
+        W = np.asarray(W, dtype=float)
+        red = tuple(AffineTerm(t.powers, *(_project(getattr(t, a), W) for a in "KCM")) for t in self.terms)
+        return ReducedOperators(red, self.remainder, np.asarray(self.V_remainder @ W))
+
     def assemble(self, mu: TrackParameters) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Reduced (K, C, M) (r × r) at μ (sparse CSR where the projection was sparse)."""
         out = _sum_terms(self.terms, self._sums, mu)
@@ -192,7 +209,7 @@ class AffineOperators:
         V = sp.csr_matrix(V) if sp.issparse(V) else np.asarray(V, dtype=float)
         if V.ndim != 2 or V.shape[0] != self.n_dofs:
             raise ValueError(f"V must be ({self.n_dofs}, r), got {V.shape}")
-        red = tuple(AffineTerm(t.powers, *(V.T @ (getattr(t, a) @ V) for a in "KCM")) for t in self.terms)
+        red = tuple(AffineTerm(t.powers, *(_project(getattr(t, a), V) for a in "KCM")) for t in self.terms)
         return ReducedOperators(red, self.remainder, V[self.remainder.dofs])
 
 

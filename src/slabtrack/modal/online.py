@@ -141,8 +141,8 @@ def class_space(ops: AffineOperators, parity_class: ParityClass, snapshots: list
     w, U = la.eigh(0.5 * (G + G.T))
     keep = w > w.max() * rtol
     W = X @ (U[:, keep] / np.sqrt(w[keep]))
-    Z = np.asarray(V @ W)
-    return ClassSpace(parity_class, W, ops.project(Z), class_terms, int(X.shape[1]))
+    # Zᵀ A_q Z = Wᵀ (V_χᵀ A_q V_χ) W: projected from the class's own sparse terms
+    return ClassSpace(parity_class, W, class_terms.project(W), class_terms, int(X.shape[1]))
 
 
 def online_class_modes(
@@ -178,9 +178,9 @@ def online_class_modes(
     lam_max, lam_check = (2 * np.pi * float(f_max_hz)) ** 2, (2 * np.pi * f_check) ** 2
     t0 = time.perf_counter()
     Kr, Cr, Mr = space.reduced.assemble(mu)
-    theta, Y = la.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
-    keep = theta <= max(lam_max, lam_check * (1 + check_tolerance) ** 2)
-    theta, Y = theta[keep], Y[:, keep]
+    lam_keep = max(lam_max, lam_check * (1 + check_tolerance) ** 2)
+    # only the pairs kept are formed (LAPACK's subset driver); the reduction to tridiagonal form stays
+    theta, Y = la.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T), subset_by_value=(-np.inf, lam_keep))
     Phi = space.W @ Y
     kept = theta <= lam_max
     Yk = Y[:, kept]
