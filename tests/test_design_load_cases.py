@@ -110,3 +110,53 @@ def test_quick_model_of_a_flat_case_gets_the_automatic_settings():
     quick_flat = request_config(cfg, named, quick=True)
     assert quick_flat.modal.fmax == 400.0 and defect_settings(quick_flat).modal.fmax == 5000.0
     assert defect_settings(request_config(cfg, reqs[0], quick=True)).modal.fmax == 400.0
+
+
+def _flat_design():
+    cfg = config(constraints=["dynamic_uncracked", "roadbed"], load_cases=[flat_case()])
+    return run_design(cfg, evaluator=FunctionEvaluator(with_flat))
+
+
+def test_report_tabulates_cases_and_names_the_governing_one(tmp_path):
+    """The design report (markdown and HTML) has a per-class load-case table: the case names, the demand in MPa
+    and the margin of each constraint per case, the governing case named per constraint.  References: the
+    surrogate's construction (the flat case scales every panel stress by 1.25, so its characteristic value,
+    mean + k·std, is exactly 1.25 × the plain one) and the design's own margin, the worst over the cases."""
+    from slabtrack.report.design import design_section, write_design_report
+
+    res = _flat_design()
+    best = res.classes[0].best
+    table = next(t for t in design_section(res).tables if "load cases at the optimum" in t.title)
+    assert table.title.startswith("C25/30")
+    assert table.column("load case") == ["plain", "flat"]
+    demand = table.column("dynamic_uncracked demand [MPa]")
+    assert demand[1] == pytest.approx(1.25 * demand[0], rel=1e-12)
+    assert 1.0 < demand[0] < 10.0  # in MPa, not Pa
+    margins = table.column("dynamic_uncracked margin [–]")
+    assert min(margins) == pytest.approx(best.margins["dynamic_uncracked"], rel=1e-12) == margins[1]
+    assert table.column("roadbed margin [–]")[0] == pytest.approx(best.margins["roadbed"], rel=1e-12)
+    assert table.column("governs") == ["roadbed", "dynamic_uncracked"]
+    assert "dynamic_uncracked: flat (margin" in table.notes
+    write_design_report(res, tmp_path)
+    for name in ("design.md", "design.html"):
+        text = (tmp_path / name).read_text()
+        assert "load cases at the optimum" in text and "dynamic_uncracked: flat (margin" in text
+        assert "dynamic_uncracked margin [–]" in text and "roadbed demand [MPa]" in text
+
+
+def test_report_without_named_cases_is_unchanged():
+    """Without named load cases the report has exactly the tables and columns it had before the load-case
+    tables existed (pinned here), and no load-case column or text."""
+    from slabtrack.report.design import design_section
+    from slabtrack.report.render import to_markdown
+
+    res = run_design(config(constraints=["dynamic_uncracked", "roadbed"]), evaluator=FunctionEvaluator(surrogate))
+    sec = design_section(res)
+    assert [t.title for t in sec.tables] == [
+        "Optimum per concrete class, beside the static-standard optimum and the dynamic-only optimum",
+        "Margins of every constraint (1 − demand/capacity)",
+        "Characteristic values at the optimum (per realisation: the maximum over the panel / roadbed)",
+        "Evaluated designs (all margins in design.csv)"]
+    assert sec.tables[2].columns == ["class", "k_f [MN/m³]", "track class", "speed [km/h]", "quantity (MPa or kNm/m)",
+                                     "N", "mean", "std", "95 % interval of the mean", "k", "characteristic"]
+    assert "load case" not in to_markdown("t", [sec], {}, "figures").lower()

@@ -26,6 +26,9 @@ Search = Generator[list[PassageRequest], list[dict[str, float]], Any]
 
 #: The label of the plain track_classes × speeds_kmh × bed_moduli cases in the per-case results.
 PLAIN = "plain"
+#: the statistics quantity whose characteristic value is the demand of each dynamic constraint
+DEMAND_QUANTITY = {"dynamic_uncracked": "panel_sigma1_Pa", "dynamic_rc": "panel_moment_Nm_per_m",
+                   "roadbed": "roadbed_sigma1_Pa"}
 
 
 @dataclass(frozen=True)
@@ -298,9 +301,7 @@ def evaluate_point(prob: Problem, cls: str, t1: float, t2: float, *, screen: boo
     info["demand"] = demand
     info["dynamic_parts"] = parts
     _case_margins(prob, stats, info)
-    quantity = {"dynamic_uncracked": "panel_sigma1_Pa", "dynamic_rc": "panel_moment_Nm_per_m",
-                "roadbed": "roadbed_sigma1_Pa"}
-    info["governing_load_case"] = {c: governing.get(quantity[c]) for c in dyn}
+    info["governing_load_case"] = {c: governing.get(DEMAND_QUANTITY[c]) for c in dyn}
     if parts and "dynamic_rc" not in dyn:
         prob.demands()[(cls, round(float(t1), 9), round(float(t2), 9))] = dict(parts)
     p.reinforcement = reinf

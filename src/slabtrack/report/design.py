@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from slabtrack.design.point import DEMAND_QUANTITY, PLAIN
 from slabtrack.io.atomic import write_atomic, write_text_atomic
 from slabtrack.report.model import Section, Table
 from slabtrack.report.render import to_html, to_markdown
@@ -102,6 +103,8 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
                                                            "CO2 total [kg/m]", "governing"], srows))
         sec.figures.append(_figure(result.plot_sensitivity, "design_sensitivity", "Sensitivity",
                                    "Optimum t1 and total CO2 against bed modulus and speed.", dpi))
+    named = _has_named_cases(result)
+    sec.tables.extend(_load_case_tables(result) if named else [])
     st_rows = []
     for c in result.classes:
         b = c.best or c.search.least_violated()
@@ -111,15 +114,17 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
             for q in ("panel_sigma1_Pa", "panel_moment_Nm_per_m", "roadbed_sigma1_Pa"):
                 ch = row[q]
                 scale = 1e-6 if q.endswith("Pa") else 1e-3
-                st_rows.append([c.panel_class, row["bed_modulus_N_per_m3"] / 1e6, row["track_class"], row["speed_kmh"], q,
-                                ch["n"], ch["mean"] * scale, ch["std"] * scale,
-                                f"[{ch['mean_interval'][0] * scale:.4g}, {ch['mean_interval'][1] * scale:.4g}]",
-                                ch["k"], ch["value"] * scale])
+                st_rows.append([c.panel_class] + ([row["load_case"]] if named else [])
+                               + [row["bed_modulus_N_per_m3"] / 1e6, row["track_class"], row["speed_kmh"], q,
+                                  ch["n"], ch["mean"] * scale, ch["std"] * scale,
+                                  f"[{ch['mean_interval'][0] * scale:.4g}, {ch['mean_interval'][1] * scale:.4g}]",
+                                  ch["k"], ch["value"] * scale])
     if st_rows:
         sec.tables.append(Table(
             "Characteristic values at the optimum (per realisation: the maximum over the panel / roadbed)",
-            ["class", "k_f [MN/m³]", "track class", "speed [km/h]", "quantity (MPa or kNm/m)", "N", "mean", "std",
-             "95 % interval of the mean", "k", "characteristic"], st_rows,
+            ["class"] + (["load case"] if named else [])
+            + ["k_f [MN/m³]", "track class", "speed [km/h]", "quantity (MPa or kNm/m)", "N", "mean", "std",
+               "95 % interval of the mean", "k", "characteristic"], st_rows,
             notes="std with ddof = 1; the interval is mean ± t(0.975, N−1)·std/√N (none for N = 1)."))
     ev = []
     for r in result.rows():
@@ -135,6 +140,56 @@ def design_section(result, *, key: str = KEY, title: str = TITLE, dpi: int = 110
                          f"computed now), {e.get('n_passages')} passages ({e.get('n_passages_computed')} computed), "
                          f"{e.get('n_batches')} parallel batches, {e.get('evaluation_wall_time_s', 0):.1f} s.")
     return sec
+
+
+#: unit label and scale (SI → unit) of each demand quantity in the load-case tables
+_DEMAND_UNIT = {"panel_sigma1_Pa": ("MPa", 1e-6), "panel_moment_Nm_per_m": ("kNm/m", 1e-3),
+                "roadbed_sigma1_Pa": ("MPa", 1e-6)}
+
+
+def _has_named_cases(result) -> bool:
+    """True when a reported design carries per-case rows of a named ``[[dynamic_design.load_cases]]`` entry."""
+    pts = [c.best or c.search.least_violated() for c in result.classes]
+    return any(row.get("load_case", PLAIN) != PLAIN for p in pts if p is not None for row in p.statistics)
+
+
+def _load_case_tables(result) -> list[Table]:
+    """Per class: each load case's characteristic demand and margin of every dynamic constraint at the reported
+    design, the case that governs each constraint marked (the largest characteristic demand, as the design uses)."""
+    tables = []
+    for c in result.classes:
+        b = c.best or c.search.least_violated()
+        if b is None or not b.statistics:
+            continue
+        cons_names = list(b.info.get("governing_load_case") or {})
+        rows_in = b.statistics
+        governs: dict[int, list[str]] = {}
+        for n in cons_names:  # first strict maximum, the tie rule of the design's own aggregation
+            vals = [r[DEMAND_QUANTITY[n]]["value"] for r in rows_in]
+            governs.setdefault(max(range(len(vals)), key=lambda i, v=vals: (v[i], -i)), []).append(n)
+        rows = []
+        for i, r in enumerate(rows_in):
+            cells: list[Any] = [r["load_case"], r["track_class"], r["speed_kmh"], r["bed_modulus_N_per_m3"] / 1e6]
+            for n in cons_names:
+                unit, scale = _DEMAND_UNIT[DEMAND_QUANTITY[n]]
+                cells += [r[DEMAND_QUANTITY[n]]["value"] * scale, r.get("margins", {}).get(n, "n/a")]
+            rows.append(cells + [", ".join(governs.get(i, [])) or "–"])
+        columns = ["load case", "track class", "speed [km/h]", "k_f [MN/m³]"]
+        for n in cons_names:
+            columns += [f"{n} demand [{_DEMAND_UNIT[DEMAND_QUANTITY[n]][0]}]", f"{n} margin [–]"]
+        gov = b.info["governing_load_case"]
+        which = "optimum" if c.best is not None else "least violated design"
+        named = "; ".join(f"{n}: {gov[n]} (margin {b.margins[n]:.3g} [–])" for n in cons_names if n in b.margins)
+        tables.append(Table(
+            f"{c.panel_class}: load cases at the {which}, demand and margin of each dynamic constraint per case",
+            columns + ["governs"], rows,
+            notes=f"Governing load case per constraint: {named}. Demand: the characteristic value (mean + k·std over "
+                  f"the case's realisations) of the panel's maximum principal stress (dynamic_uncracked, without the "
+                  f"curling stress, which the margin includes), of the panel moment (dynamic_rc; its margin is the "
+                  f"reinforcement check on the largest demand, not per case) or of the roadbed's maximum principal "
+                  f"stress (roadbed). Margin = 1 − demand/capacity. The design must hold in every case "
+                  f"(docs/design.md, \"Load cases\")."))
+    return tables
 
 
 def _rc_iterations_table(result) -> Table | None:
