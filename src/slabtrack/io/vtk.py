@@ -7,7 +7,12 @@ carry only w) are drawn 0.2 m above the panel top (a display offset, not a model
 
 Cells: ``quad8`` for the shells (the shell8 node order is VTK_QUADRATIC_QUAD's), ``line`` for the
 panel/roadbed beams and for the rails.  Cell data ``part``: 0 panel shell, 1 roadbed shell,
-2 panel beam, 3 roadbed beam, 4 rail; ``thickness`` for the shells (0 elsewhere).
+2 panel beam, 3 roadbed beam, 4 rail; ``thickness`` for the shells (0 elsewhere); ``k_f`` the bed
+modulus under each roadbed element, N/m³, the integration-weighted mean over the element's Gauss
+points (3 × 3 on a shell, 6 along × the lateral section rule on a beam: the points the stiffness is
+assembled with, docs/fe_model.md "Non-uniform support"), NaN on the other cells; ``void`` 1 where any
+of those Gauss points lies in a void of ``track.foundation.voids`` (0 elsewhere).  A uniform bed gives
+the constant ``track.foundation.stiffness``.
 """
 
 from __future__ import annotations
@@ -18,6 +23,9 @@ from xml.sax.saxutils import quoteattr
 import meshio
 import numpy as np
 
+from slabtrack.fe.elements import shell8
+from slabtrack.fe.elements.beam import GAUSS6_W, GAUSS6_XI
+from slabtrack.fe.foundation import section_points
 from slabtrack.fe.model import TrackModel
 from slabtrack.io.atomic import write_atomic, write_text_atomic
 
@@ -68,8 +76,48 @@ def _points_and_maps(model: TrackModel) -> tuple[np.ndarray, list, dict, np.ndar
         part_data.append(np.full(n - 1, PART_CODES["rail"]))
         thick_data.append(np.zeros(n - 1))
         off += n
-    cell_data = {"part": [p.astype(np.int32) for p in part_data], "thickness": thick_data}
+    cell_data = {"part": [p.astype(np.int32) for p in part_data], "thickness": thick_data,
+                 **_bed_cell_data(model, part_data)}
     return np.concatenate(pts), cells, cell_data, np.concatenate(dof_map)
+
+
+def _bed_at(model: TrackModel, x: np.ndarray, y: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weighted mean k_f (N/m³) and void flag per element of Gauss points ``x``, ``y`` (n_el, n_p) m
+    with weights ``w`` (n_el, n_p)."""
+    support = model.parts3d.foundation
+    if support is None:  # uniform bed: the builders' constant modulus, exactly (no averaging round-off)
+        k0 = float(model.inputs["track"]["foundation"]["stiffness"])
+        return np.full(x.shape[0], k0), np.zeros(x.shape[0], dtype=np.int32)
+    k, _ = support.at(x, y)
+    void = support.in_void(x, y) >= 0
+    return np.sum(k * w, axis=1) / np.sum(w, axis=1), void.any(axis=1).astype(np.int32)
+
+
+def _bed_cell_data(model: TrackModel, part_data: list[np.ndarray]) -> dict[str, list[np.ndarray]]:
+    """Cell data ``k_f`` and ``void`` per block of ``part_data`` (module doc)."""
+    parts = model.parts3d
+    k_blocks = [np.full(p.size, np.nan) for p in part_data]
+    v_blocks = [np.zeros(p.size, dtype=np.int32) for p in part_data]
+    b = 0
+    if parts.shell is not None:
+        sh = parts.shell
+        road = np.flatnonzero(~sh.is_panel)
+        if road.size:
+            pts, _, wdet = shell8.gauss3_points(sh.nodes[sh.elements[road]][..., :2])
+            k_blocks[b][road], v_blocks[b][road] = _bed_at(model, pts[..., 0], pts[..., 1], wdet)
+        b += 1
+    bm = parts.beams
+    if bm.nodes.shape[0]:
+        road = np.flatnonzero(~bm.is_panel)
+        if road.size:
+            x0, x1 = bm.nodes[bm.elements[road, 0], 0], bm.nodes[bm.elements[road, 1], 0]
+            ys, wy = section_points(float(model.inputs["design"]["w2"]))
+            xg = x0[:, None] + (x1 - x0)[:, None] * GAUSS6_XI[None, :]  # (e, 6)
+            X = np.repeat(xg, ys.size, axis=1)
+            Y = np.tile(ys, (road.size, GAUSS6_XI.size))
+            W = np.repeat((x1 - x0)[:, None] * GAUSS6_W[None, :], ys.size, axis=1) * np.tile(wy, GAUSS6_XI.size)
+            k_blocks[b][road], v_blocks[b][road] = _bed_at(model, X, Y, W)
+    return {"k_f": k_blocks, "void": v_blocks}
 
 
 def _to_vtk_frame(a: np.ndarray) -> np.ndarray:
@@ -102,7 +150,7 @@ def _write_vtu(path: Path, mesh: meshio.Mesh) -> Path:
 
 
 def write_mesh(path: str | Path, model: TrackModel) -> Path:
-    """Write the bare mesh (with cell data ``part`` and ``thickness``) to ``path`` (.vtu)."""
+    """Write the bare mesh (with cell data ``part``, ``thickness``, ``k_f`` and ``void``) to ``path`` (.vtu)."""
     return _write_vtu(Path(path), track_mesh(model))
 
 
