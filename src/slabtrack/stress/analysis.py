@@ -22,6 +22,7 @@ from slabtrack.dynamics.loads import rail_load_matrix
 from slabtrack.errors import SlabtrackInputError
 from slabtrack.fe.model import rail_section
 from slabtrack.stress.field import StressField
+from slabtrack.stress.maps import bed_outlines
 from slabtrack.stress.recovery import ShellRecovery, shell_recovery
 from slabtrack.stress.static_cases import (
     constant_columns,
@@ -135,6 +136,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         "dead_weight": None if dead is None else dead.summary(),
         "curling_cases": [c.name for c in curl],
     }
+    bed = bed_outlines(track.parts3d.foundation if track.parts3d is not None else None)
     return StressField(
         points_kind=rec.points, xyz=rec.xyz, point_panel=rec.point_panel, thickness=rec.thickness,
         cells=rec.cells, maxima=mx, frame_times=frame_t, frames=frame_R,
@@ -142,6 +144,7 @@ def field_from_passage(config, track, rec: ShellRecovery, basis, passage, *, fra
         rail_y=np.asarray([rl.y for rl in track.rails]), inputs=dict(passage.inputs), seed=passage.seed, meta=meta,
         static_resultants=None if dead is None else dead.resultants,
         curling_resultants=np.stack([c.resultants for c in curl]) if curl else None, curling_picks=picks,
+        bed_voids=bed[0], bed_zones=bed[1],
     )
 
 

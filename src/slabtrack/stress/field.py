@@ -42,6 +42,9 @@ class StressField:
     #: ("Mxx", "Myy", "sigma1") the case giving each point's maximum; None: no curling
     curling_resultants: np.ndarray | None = None
     curling_picks: dict[str, np.ndarray] | None = None
+    #: the bed's voids and zones outlined on the maps (``stress.maps.bed_outlines``); empty: uniform bed
+    bed_voids: tuple[tuple[float, float, float, float], ...] = ()
+    bed_zones: tuple[tuple[float, float, float, float], ...] = ()
 
     @property
     def panel(self) -> np.ndarray:
@@ -167,7 +170,7 @@ class StressField:
     def map_geometry(self) -> MapGeometry:
         """The mesh, seats and rails the maps draw (``slabtrack.stress.maps``)."""
         return MapGeometry(xy=self.xyz[:, :2], cells=self.cells, point_panel=self.point_panel,
-                           seat_x=self.seat_x, rail_y=self.rail_y)
+                           seat_x=self.seat_x, rail_y=self.rail_y, voids=self.bed_voids, zones=self.bed_zones)
 
     def map_fields(self) -> dict[str, np.ndarray]:
         """The three map quantities (keys of ``MAP_QUANTITIES``), SI values per point."""

@@ -5,7 +5,9 @@ and the rail seats drawn.
 Each 8-node shell element is split into six linear triangles through its mid-side nodes (nodal
 output) or into two triangles through its 2 × 2 Gauss points (Gauss output), so a contour never
 bridges a panel joint and the map shows the field the element computed; a result without its
-connectivity falls back to a Delaunay triangulation masked at the joints.
+connectivity falls back to a Delaunay triangulation masked at the joints.  A non-uniform bed
+(docs/fe_model.md, Non-uniform support) shows as thin dashed outlines of its voids (red) and zones
+(blue) under the panels; a uniform bed draws nothing more.
 """
 
 from __future__ import annotations
@@ -33,13 +35,17 @@ MAP_QUANTITIES = {
 class MapGeometry:
     """What a map needs of the mesh: point coordinates (n_pts, 2) m, the point connectivity per
     element (n_el, 8) for nodal or (n_el, 4) for Gauss points (None: unknown), the panel of each
-    point (−1: roadbed), the rail-seat positions and rail lines (None: not drawn)."""
+    point (−1: roadbed), the rail-seat positions and rail lines (None: not drawn), and the rectangles
+    (x_min, x_max, y_min, y_max) m of the bed's voids and zones (empty: a uniform bed; see
+    :func:`bed_outlines`)."""
 
     xy: np.ndarray
     cells: np.ndarray | None
     point_panel: np.ndarray
     seat_x: np.ndarray | None = None
     rail_y: np.ndarray | None = None
+    voids: tuple[tuple[float, float, float, float], ...] = ()
+    zones: tuple[tuple[float, float, float, float], ...] = ()
 
     def triangles(self, points: np.ndarray) -> np.ndarray:
         """Triangles (local to ``points``, the selected point ids) of the elements whose points are
@@ -52,6 +58,25 @@ class MapGeometry:
         cells = cells[(local[cells] >= 0).all(axis=1)]
         split = _QUAD8_TRIANGLES if cells.shape[1] == 8 else _GAUSS4_TRIANGLES
         return local[cells[:, split].reshape(-1, 3)]
+
+
+def bed_outlines(support) -> tuple[tuple[tuple[float, float, float, float], ...], tuple]:
+    """The void and zone rectangles of a bed, for ``MapGeometry(voids=..., zones=...)``.
+
+    Parameters
+    ----------
+    support : slabtrack.fe.foundation.FoundationSupport or None
+        The model's non-uniform bed (``parts3d.foundation``); None: the uniform bed.
+
+    Returns
+    -------
+    voids, zones : tuple of (x_min, x_max, y_min, y_max)
+        Rectangles in m (model frame); both empty for a uniform bed.
+    """
+    if support is None:
+        return (), ()
+    return (tuple(tuple(float(a) for a in v) for v in support.voids),
+            tuple(tuple(float(a) for a in z[:4]) for z in support.zones))
 
 
 def _triangulation(geom: MapGeometry, points: np.ndarray):
@@ -85,6 +110,13 @@ def _outlines(ax, geom: MapGeometry, points: np.ndarray) -> None:
         xs = geom.seat_x[(geom.seat_x >= xlo) & (geom.seat_x <= xhi)]
         for y in geom.rail_y:
             ax.plot(xs, np.full(xs.size, y), "s", mfc="none", mec="k", ms=3.5, mew=0.6)
+    for rects, colour, gid in ((geom.voids, "tab:red", "bed_void"), (geom.zones, "tab:blue", "bed_zone")):
+        for r in rects:  # dashed: the bed below the slab, not an edge of the concrete; clipped to the map
+            x0, x1 = max(r[0], xlo), min(r[1], xhi)
+            y0, y1 = max(r[2], xy[:, 1].min()), min(r[3], xy[:, 1].max())
+            if x1 <= x0 or y1 <= y0:
+                continue
+            ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec=colour, lw=0.7, ls="--", gid=gid))
 
 
 def draw_map(ax, fig, geom: MapGeometry, values: np.ndarray, points: np.ndarray, title: str, unit: str,
