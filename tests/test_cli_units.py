@@ -224,3 +224,16 @@ def test_config_key_typo_in_a_list_of_tables(capsys, tmp_path):
     cfg.write_text("[[study.sweeps]]\nname = 'a'\ntask = 'co2'\nparameter = {}\n")
     code, _, err = run(capsys, "study", "--config", str(cfg), "--serial")
     assert code == 2 and err == "error: study.sweeps.0.parameter: unknown key; did you mean 'parameters'?\n"
+
+
+def test_python_callers_get_the_neighbouring_unit_too():
+    """The hint lives in the schema's messages (slabtrack.config.messages), not only at the CLI edge: a
+    speed given in km/h to ``load_config`` is answered as on the command line (250 km/h = 69.4444 m/s,
+    the definition of the km/h)."""
+    from slabtrack.config import load_config
+    from slabtrack.errors import SlabtrackInputError
+
+    with pytest.raises(SlabtrackInputError) as err:
+        load_config(overrides={"simulation": {"speed": 250}})
+    assert err.value.field == "simulation.speed"
+    assert err.value.message == "must be ≤ 200 m/s, got 250 m/s; did you mean 69.4444 m/s (250 km/h)?"

@@ -13,22 +13,8 @@ from typing import Any
 
 from pydantic import BaseModel
 
+from slabtrack.config.messages import FIELD_UNITS, neighbour_hint
 from slabtrack.errors import SlabtrackInputError
-from slabtrack.units import KMH_PER_MS, cm, g_n, kNm, mm, plausible_in, tonne
-
-#: Config fields that users give in the wrong unit most often: SI unit and neighbouring units (how
-#: many of the SI unit one neighbour is).  Matched on the end of the dotted field name, so a sweep
-#: parameter (``study.sweeps.<name>.design.t1``) is explained as well.
-FIELD_UNITS: dict[str, tuple[str, dict[str, float]]] = {
-    "simulation.speed": ("m/s", {"km/h": 1 / KMH_PER_MS}),
-    "design.t1": ("m", {"cm": cm, "mm": mm}),
-    "design.t2": ("m", {"cm": cm, "mm": mm}),
-    "design.w1": ("m", {"cm": cm, "mm": mm}),
-    "design.w2": ("m", {"cm": cm, "mm": mm}),
-    "track.mesh.element_size": ("m", {"cm": cm, "mm": mm}),
-    "static.load.axle_load": ("kg", {"t": tonne, "kN": 1e3 / g_n}),
-    "rc.moment_per_m": ("N·m/m", {"kNm/m": kNm}),
-}
 
 #: Unit names as the schema's field descriptions write them ("target shell element size, m").
 DESCRIPTION_UNITS = frozenset({
@@ -54,21 +40,6 @@ def _field(path: str) -> Any:
         ann = info.annotation
         cls = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
     return info
-
-
-def _limits(info: Any) -> tuple[float, float, bool, bool]:
-    """(low, high, low inclusive, high inclusive) of a field."""
-    lo, hi, lo_in, hi_in = float("-inf"), float("inf"), True, True
-    for m in info.metadata:
-        if getattr(m, "ge", None) is not None:
-            lo, lo_in = float(m.ge), True
-        if getattr(m, "gt", None) is not None:
-            lo, lo_in = float(m.gt), False
-        if getattr(m, "le", None) is not None:
-            hi, hi_in = float(m.le), True
-        if getattr(m, "lt", None) is not None:
-            hi, hi_in = float(m.lt), False
-    return lo, hi, lo_in, hi_in
 
 
 def description_unit(info: Any) -> str | None:
@@ -99,27 +70,20 @@ def field_unit(field: str) -> tuple[str, str, dict[str, float]] | None:
 
 
 def config_value_hint(path: str, value: float, unit: str, neighbours: dict[str, float]) -> str:
-    """``"; did you mean 69.4444 m/s (250 km/h)?"`` if ``value`` is plausible in a neighbouring unit
-    (inside the field's typical range, or its limits without one), else ``""``."""
+    """``"; did you mean 69.4444 m/s (250 km/h)?"`` for the config field ``path``
+    (:func:`slabtrack.config.messages.neighbour_hint`), ``""`` for an unknown path."""
     info = _field(path)
-    if info is None:
-        return ""
-    lo, hi, _, _ = _limits(info)
-    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
-    t_lo, t_hi = extra.get("typical", (lo, hi))
-    hit = plausible_in(value, neighbours, lambda v: t_lo <= v <= t_hi and lo <= v <= hi and v != value)
-    if hit is None:
-        return ""
-    other, si = hit
-    return f"; did you mean {si:.6g} {unit} ({value:g} {other})?"
+    return "" if info is None else neighbour_hint(info, value, unit, neighbours)
 
 
 def explain(err: SlabtrackInputError) -> SlabtrackInputError:
     """A config range error with the field's unit and, where it helps, "did you mean …?"; any other
     error unchanged."""
     schema = _SCHEMA_BOUND.match(err.message)
-    if schema is not None:  # worded by the schema: only the neighbouring unit is added
+    if schema is not None:  # worded by the schema, which adds the neighbouring unit where it knows one
         known = field_unit(err.field)
+        if "did you mean" in err.message:
+            return err
         try:
             value = float(schema.group(1))
         except ValueError:

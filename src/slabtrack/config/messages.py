@@ -13,6 +13,54 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from slabtrack.errors import SlabtrackInputError
+from slabtrack.units import KMH_PER_MS, cm, g_n, kNm, mm, plausible_in, tonne
+
+#: Config fields that users give in the wrong unit most often: SI unit and neighbouring units (how
+#: many of the SI unit one neighbour is).  Matched on the end of the dotted field name, so a sweep
+#: parameter (``study.sweeps.<name>.design.t1``) is explained as well.
+FIELD_UNITS: dict[str, tuple[str, dict[str, float]]] = {
+    "simulation.speed": ("m/s", {"km/h": 1 / KMH_PER_MS}),
+    "design.t1": ("m", {"cm": cm, "mm": mm}),
+    "design.t2": ("m", {"cm": cm, "mm": mm}),
+    "design.w1": ("m", {"cm": cm, "mm": mm}),
+    "design.w2": ("m", {"cm": cm, "mm": mm}),
+    "track.mesh.element_size": ("m", {"cm": cm, "mm": mm}),
+    "static.load.axle_load": ("kg", {"t": tonne, "kN": 1e3 / g_n}),
+    "rc.moment_per_m": ("N·m/m", {"kNm/m": kNm}),
+}
+
+
+def _limits(info: Any) -> tuple[float, float]:
+    """(low, high) of a field's hard limits (±inf where it has none)."""
+    lo, hi = float("-inf"), float("inf")
+    for m in info.metadata:
+        for name in ("ge", "gt"):
+            if getattr(m, name, None) is not None:
+                lo = float(getattr(m, name))
+        for name in ("le", "lt"):
+            if getattr(m, name, None) is not None:
+                hi = float(getattr(m, name))
+    return lo, hi
+
+
+def neighbour_hint(info: Any, value: float, unit: str, neighbours: dict[str, float]) -> str:
+    """``"; did you mean 69.4444 m/s (250 km/h)?"`` if ``value`` is plausible in a neighbouring unit of
+    the field ``info`` (inside its typical range, or its limits without one), else ``""``."""
+    lo, hi = _limits(info)
+    extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+    t_lo, t_hi = extra.get("typical", (lo, hi))
+    hit = plausible_in(value, neighbours, lambda v: t_lo <= v <= t_hi and lo <= v <= hi and v != value)
+    if hit is None:
+        return ""
+    other, si = hit
+    return f"; did you mean {si:.6g} {unit} ({value:g} {other})?"
+
+
+def _neighbours(field: str) -> tuple[str, dict[str, float]] | None:
+    for path, known in FIELD_UNITS.items():
+        if field == path or field.endswith("." + path):
+            return known
+    return None
 
 
 def describe_input(value: Any) -> str:
@@ -137,6 +185,9 @@ def validation_error_to_input_error(err: ValidationError, prefix: str = "", mode
         msg = f"must be one of {ctx.get('expected', '?')}, got {describe_input(got)}"
     elif (limit := _limit_message(kind, ctx, got, field_unit(info) if info is not None else "")) is not None:
         msg = limit
+        known = _neighbours(field)
+        if known is not None and info is not None and isinstance(got, (int, float)) and not isinstance(got, bool):
+            msg += neighbour_hint(info, float(got), *known)
     elif kind in _TYPE_MESSAGES:
         msg = f"{_TYPE_MESSAGES[kind]}, got {describe_input(got)}"
     elif kind in ("too_short", "too_long"):
@@ -155,4 +206,4 @@ def validation_error_to_input_error(err: ValidationError, prefix: str = "", mode
     return SlabtrackInputError(field, msg)
 
 
-__all__ = ["describe_input", "field_unit", "validation_error_to_input_error"]
+__all__ = ["FIELD_UNITS", "describe_input", "field_unit", "neighbour_hint", "validation_error_to_input_error"]
