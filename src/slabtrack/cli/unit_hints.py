@@ -2,8 +2,9 @@
 
 A range error names the unit of the field and, where the value would be plausible in a neighbouring
 unit (km/h for m/s, cm or mm for m, t for kg, kNm/m for N·m/m), asks "did you mean …?".  Config fields
-are validated by the schema (``slabtrack.config``); its range errors are completed here, at the CLI
-edge, from the field's own limits and typical range, so the schema stays the one home of both.
+are validated by the schema (``slabtrack.config``), whose messages already name the unit and the
+neighbouring one (:func:`slabtrack.config.messages.neighbour_hint`); this module completes the errors the
+schema does not word itself and the options that are no config field.
 """
 
 from __future__ import annotations
