@@ -5,7 +5,7 @@ case (surrogate response of tests/test_design.py; the reference is a brute-force
 from __future__ import annotations
 
 import pytest
-from tests.test_design import config, surrogate
+from test_design import config, surrogate
 
 from slabtrack.config import load_config
 from slabtrack.design.evaluate import FunctionEvaluator, PassageRequest, request_config
