@@ -72,7 +72,23 @@ def field_unit(field: str) -> tuple[str, str, dict[str, float]] | None:
 
 def config_value_hint(path: str, value: float, unit: str, neighbours: dict[str, float]) -> str:
     """``"; did you mean 69.4444 m/s (250 km/h)?"`` for the config field ``path``
-    (:func:`slabtrack.config.messages.neighbour_hint`), ``""`` for an unknown path."""
+    (:func:`slabtrack.config.messages.neighbour_hint`), ``""`` for an unknown path.
+
+    Parameters
+    ----------
+    path : str
+        Dotted config path (``"simulation.speed"``).
+    value : float
+        The value given, in the field's SI unit.
+    unit : str
+        The field's SI unit as printed.
+    neighbours : dict of str to float
+        Neighbouring units and how many SI units one of them is.
+
+    Returns
+    -------
+    str
+        The hint or ``""``."""
     info = _field(path)
     return "" if info is None else neighbour_hint(info, value, unit, neighbours)
 

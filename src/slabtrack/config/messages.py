@@ -45,7 +45,23 @@ def _limits(info: Any) -> tuple[float, float]:
 
 def neighbour_hint(info: Any, value: float, unit: str, neighbours: dict[str, float]) -> str:
     """``"; did you mean 69.4444 m/s (250 km/h)?"`` if ``value`` is plausible in a neighbouring unit of
-    the field ``info`` (inside its typical range, or its limits without one), else ``""``."""
+    the field ``info`` (inside its typical range, or its limits without one), else ``""``.
+
+    Parameters
+    ----------
+    info : pydantic.fields.FieldInfo
+        The config field (its hard limits and ``typical`` range, SI).
+    value : float
+        The value given, read in the field's SI unit.
+    unit : str
+        The field's SI unit as printed (``"m/s"``).
+    neighbours : dict of str to float
+        Neighbouring units and how many SI units one of them is (``{"km/h": 1 / 3.6}``).
+
+    Returns
+    -------
+    str
+        The hint, starting with ``"; "``, or ``""``."""
     lo, hi = _limits(info)
     extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
     t_lo, t_hi = extra.get("typical", (lo, hi))

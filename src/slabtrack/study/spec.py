@@ -241,7 +241,17 @@ def plan_fingerprint(runs: Sequence[RunSpec]) -> str:
 def plan_fingerprints(runs: Sequence[RunSpec]) -> tuple[str, ...]:
     """The fingerprints under which a folder may hold this plan: :func:`plan_fingerprint`, and the one of
     its earlier run names (:attr:`RunSpec.legacy_name`, speeds in m/s) where they differ, so that a store
-    written by the previous release is recognised as the same study and resumes."""
+    written by the previous release is recognised as the same study and resumes.
+
+    Parameters
+    ----------
+    runs : sequence of RunSpec
+        The plan's runs.
+
+    Returns
+    -------
+    tuple of str
+        The present fingerprint first, then the earlier one if it differs."""
     legacy = content_hash(sorted({r.legacy_name for r in runs}), 16)
     current = plan_fingerprint(runs)
     return (current,) if legacy == current else (current, legacy)
