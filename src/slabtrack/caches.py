@@ -18,8 +18,18 @@ _CLEARS: list[Callable[[], None]] = []
 
 
 def register(clear: Callable[[], None]) -> Callable[[], None]:
-    """Add ``clear`` (e.g. an ``lru_cache`` function's ``cache_clear``) to what :func:`clear_caches` calls;
-    returns it."""
+    """Add ``clear`` to what :func:`clear_caches` calls.
+
+    Parameters
+    ----------
+    clear : callable
+        A function of no arguments that empties one cache (e.g. an ``lru_cache`` function's
+        ``cache_clear``).
+
+    Returns
+    -------
+    callable
+        ``clear`` itself, so the call can be used as a decorator."""
     _CLEARS.append(clear)
     return clear
 

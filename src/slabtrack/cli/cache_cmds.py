@@ -40,7 +40,17 @@ class CacheEntry:
 
 
 def cache_dir_of(config: Path | None) -> tuple[Path, str]:
-    """The cache folder of ``config`` (or of the defaults) and where it comes from."""
+    """The cache folder of ``config`` (or of the defaults) and where it comes from.
+
+    Parameters
+    ----------
+    config : Path or None
+        The TOML config file of ``--config`` (None: the defaults).
+
+    Returns
+    -------
+    tuple of (Path, str)
+        The folder and its source: ``"modal.cache_dir"``, ``"SLABTRACK_CACHE_DIR"`` or ``"default"``."""
     from slabtrack.modal.cache import default_cache_dir
 
     cfg = config_from_options(config)
@@ -53,7 +63,17 @@ def cache_dir_of(config: Path | None) -> tuple[Path, str]:
 
 
 def cache_entries(folder: Path) -> list[CacheEntry]:
-    """The entries in ``folder``, largest first (an absent folder holds none)."""
+    """The entries in ``folder``, largest first (an absent folder holds none).
+
+    Parameters
+    ----------
+    folder : Path
+        The modal cache folder.
+
+    Returns
+    -------
+    list of CacheEntry
+        One per cache key: its files, their total size in bytes and the newest modification time."""
     groups: dict[str, list[Path]] = {}
     if folder.is_dir():
         for f in folder.iterdir():
@@ -76,7 +96,12 @@ _announced: set[str] = set()
 
 def announce_new_cache(folder: Path) -> None:
     """One stderr line naming the cache folder when it holds no basis yet (the first use), once per
-    process; not with ``--quiet``."""
+    process; not with ``--quiet``.
+
+    Parameters
+    ----------
+    folder : Path
+        The modal cache folder about to be used."""
     if is_quiet() or str(folder) in _announced or cache_entries(folder):
         return
     _announced.add(str(folder))

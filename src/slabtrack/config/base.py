@@ -242,7 +242,7 @@ def _prescan(cls: type[BaseModel], data: Any, prefix: str) -> None:
 
 def _control_character(text: str) -> str | None:
     """The first control character of ``text`` (Unicode category Cc: NUL, escape, newline, …) as
-    ``U+XXXX``, else ``None``."""
+    its code point (``U+0000`` for NUL), else ``None``."""
     for ch in text:
         if unicodedata.category(ch) == "Cc":
             return f"U+{ord(ch):04X}"
